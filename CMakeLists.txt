@@ -1,0 +1,41 @@
+cmake_minimum_required(VERSION 3.20)
+project(mpcstudio VERSION 0.1.0 LANGUAGES C CXX)
+
+option(MPCSTUDIO_BUILD_GUI "Build the interactive GLFW application" ON)
+option(MPCSTUDIO_BUILD_TESTS "Build the Catch2 test suite" ON)
+option(MPCSTUDIO_WERROR "Treat warnings as errors on project targets" ON)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(yaml-cpp REQUIRED)
+find_package(SQLite3 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
+find_package(OpenGL REQUIRED)
+
+# Warnings for our own targets only.
+function(mpcstudio_warnings target)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow=local)
+  if(MPCSTUDIO_WERROR)
+    target_compile_options(${target} PRIVATE -Werror)
+  endif()
+endfunction()
+
+configure_file(engine/version.hpp.in ${CMAKE_BINARY_DIR}/generated/mpc/version.hpp @ONLY)
+
+add_subdirectory(engine)
+add_subdirectory(gui)
+add_subdirectory(headless)
+if(MPCSTUDIO_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,133 @@
+#include "commands.hpp"
+
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+#include "mpc/error.hpp"
+#include "mpc/export.hpp"
+#include "mpc/io.hpp"
+#include "mpc/scenario.hpp"
+#include "mpc/session.hpp"
+#include "mpc/store.hpp"
+#include "offscreen.hpp"
+
+namespace mpc::cli {
+
+int cmd_run(const RunArgs& a) {
+  const Session session = load_session(a.session);
+  const Scenario scenario = build_scenario(session);
+  Simulator sim(scenario);
+  const Trace& trace = sim.run();
+  const Metrics metrics = compute_metrics(trace, scenario.problem);
+  if (!a.quiet) {
+    std::cout << session.name << " (" << a.session << "): " << trace.steps() << " steps of " << trace.dt
+              << " s, N = " << trace.horizon << ", solver " << session.controller.solver.name << "\n"
+              << metrics_table(metrics);
+  }
+  std::string trace_csv;
+  if (!a.csv.empty() || !a.store.empty()) {
+    std::ostringstream o;
+    trace.write_csv(o);
+    trace_csv = o.str();
+  }
+  if (!a.csv.empty()) {
+    write_file_atomic(a.csv, trace_csv);
+    std::cout << "trace: " << a.csv << "\n";
+  }
+  const std::string json = metrics_to_json(metrics);
+  if (!a.json.empty()) {
+    write_file_atomic(a.json, json + "\n");
+    std::cout << "metrics: " << a.json << "\n";
+  }
+  if (!a.plot.empty()) {
+    gui::render_plots_png(trace, scenario.problem, a.plot);
+    std::cout << "plot: " << a.plot << "\n";
+  }
+  if (!a.store.empty()) {
+    SessionStore store(a.store);
+    const auto rev = store.save_revision(session.name, session_to_yaml(session), "headless run " + a.session);
+    const auto run = store.record_run(rev, json, trace_csv);
+    std::cout << "store: " << a.store << " (session '" << session.name << "', revision " << rev << ", run " << run
+              << ")\n";
+  }
+  return 0;
+}
+
+int cmd_export(const ExportArgs& a) {
+  const ExportFormat format = parse_export_format(a.format);
+  const Scenario scenario = build_scenario(load_session(a.session));
+  const std::string text = export_controller(scenario, format);
+  if (a.output == "-") {
+    std::cout << text;
+  } else {
+    write_file_atomic(a.output, text);
+    std::cerr << "wrote " << a.output << " (" << a.format << ")\n";
+  }
+  return 0;
+}
+
+int cmd_render(const RenderArgs& a) {
+  const Session session = load_session(a.session);
+  gui::RenderOptions opt;
+  opt.width = a.width;
+  opt.height = a.height;
+  opt.cursor_time = a.cursor;
+  gui::render_session_png(session, a.output, opt);
+  std::cout << "rendered " << a.output << " (" << a.width << "x" << a.height << ")\n";
+  return 0;
+}
+
+namespace {
+
+/// Line diff (longest common subsequence); prints "-"/"+"/" " prefixed lines.
+void print_diff(const std::string& a, const std::string& b) {
+  auto lines = [](const std::string& s) {
+    std::vector<std::string> out;
+    std::istringstream in(s);
+    for (std::string l; std::getline(in, l);) out.push_back(l);
+    return out;
+  };
+  const auto A = lines(a), B = lines(b);
+  const std::size_t n = A.size(), m = B.size();
+  std::vector<std::vector<int>> L(n + 1, std::vector<int>(m + 1, 0));
+  for (std::size_t i = n; i-- > 0;)
+    for (std::size_t j = m; j-- > 0;) L[i][j] = A[i] == B[j] ? L[i + 1][j + 1] + 1 : std::max(L[i + 1][j], L[i][j + 1]);
+  std::size_t i = 0, j = 0;
+  while (i < n || j < m) {
+    if (i < n && j < m && A[i] == B[j]) {
+      std::cout << "  " << A[i++] << "\n";
+      ++j;
+    } else if (j < m && (i == n || L[i][j + 1] >= L[i + 1][j])) {
+      std::cout << "+ " << B[j++] << "\n";
+    } else {
+      std::cout << "- " << A[i++] << "\n";
+    }
+  }
+}
+
+}  // namespace
+
+int cmd_sessions(const SessionsArgs& a) {
+  SessionStore store(a.store);
+  if (a.action == "list") {
+    for (const auto& name : store.sessions()) {
+      const auto revs = store.revisions(name);
+      std::cout << name << "  (" << revs.size() << " revisions";
+      if (!revs.empty()) std::cout << ", latest " << revs.back().id << " at " << revs.back().created;
+      std::cout << ")\n";
+    }
+  } else if (a.action == "show") {
+    if (a.name.empty()) throw InputError("--name", "required for 'sessions show'");
+    for (const auto& r : store.revisions(a.name)) {
+      std::cout << "revision " << r.id << "  parent " << (r.parent ? std::to_string(*r.parent) : "-") << "  "
+                << r.created << "  " << r.note << "  runs " << store.runs(r.id).size() << "\n";
+    }
+  } else {
+    if (!a.rev_a || !a.rev_b) throw InputError("--a/--b", "'sessions diff' needs two revision ids");
+    print_diff(store.revision(a.rev_a).yaml, store.revision(a.rev_b).yaml);
+  }
+  return 0;
+}
+
+}  // namespace mpc::cli

@@ -1,0 +1,42 @@
+#pragma once
+// mpcstudio-headless: each command is a function Args -> engine calls -> output.
+#include <string>
+#include <vector>
+
+namespace mpc::cli {
+
+struct RunArgs {
+  std::string session;
+  std::string csv, plot, json, store;
+  bool quiet = false;
+};
+int cmd_run(const RunArgs& a);
+
+struct ExportArgs {
+  std::string session, format = "json", output = "-";
+};
+int cmd_export(const ExportArgs& a);
+
+struct RenderArgs {
+  std::string session, output = "studio.png";
+  int width = 1600, height = 1000;
+  double cursor = -1;
+};
+int cmd_render(const RenderArgs& a);
+
+struct BenchArgs {
+  std::string session;  ///< default: sessions/tumbller_sine.yaml next to the executable's source tree
+  std::vector<int> horizons{10, 20, 40};
+  int repeats = 7;
+};
+int cmd_bench(const BenchArgs& a);
+
+struct SessionsArgs {
+  std::string action = "list";  ///< list | show | diff
+  std::string store = "studio.db";
+  std::string name;
+  long long rev_a = 0, rev_b = 0;
+};
+int cmd_sessions(const SessionsArgs& a);
+
+}  // namespace mpc::cli

@@ -1,0 +1,74 @@
+// mpcstudio-headless: replay sessions, benchmark, export and render without a display.
+#include <CLI/CLI.hpp>
+#include <exception>
+#include <iostream>
+
+#include "commands.hpp"
+#include "mpc/error.hpp"
+#include "mpc/log.hpp"
+#include "mpc/version.hpp"
+
+int main(int argc, char** argv) {
+  using namespace mpc::cli;
+  CLI::App app{"MPC Studio headless: run sessions, benchmark solvers, export controllers, render plots"};
+  app.set_version_flag("--version", std::string("mpcstudio-headless ") + mpc::kVersion);
+  app.require_subcommand(1);
+
+  RunArgs run;
+  auto* c_run = app.add_subcommand("run", "Simulate a session in closed loop and print its metrics");
+  c_run->add_option("session", run.session, "Session YAML file")->required();
+  c_run->add_option("--csv", run.csv, "Write the trace as CSV");
+  c_run->add_option("--plot", run.plot, "Render the plots to PNG (offscreen)");
+  c_run->add_option("--json", run.json, "Write the metrics as JSON");
+  c_run->add_option("--store", run.store, "Record the session revision and run in this SQLite store");
+  c_run->add_flag("--quiet", run.quiet, "Do not print the metrics table");
+
+  ExportArgs ex;
+  auto* c_ex = app.add_subcommand("export", "Export the tuned controller for a robot");
+  c_ex->add_option("session", ex.session, "Session YAML file")->required();
+  c_ex->add_option("--format", ex.format, "ros-yaml | c-header | json")->capture_default_str();
+  c_ex->add_option("-o,--output", ex.output, "Output file ('-' for stdout)")->capture_default_str();
+
+  RenderArgs rd;
+  auto* c_rd = app.add_subcommand("render", "Render the studio window for a session to PNG (offscreen)");
+  c_rd->add_option("session", rd.session, "Session YAML file")->required();
+  c_rd->add_option("-o,--output", rd.output, "PNG file")->capture_default_str();
+  c_rd->add_option("--width", rd.width)->capture_default_str();
+  c_rd->add_option("--height", rd.height)->capture_default_str();
+  c_rd->add_option("--cursor", rd.cursor, "Time [s] of the horizon overlay (default: mid-run)");
+
+  BenchArgs bn;
+  auto* c_bn = app.add_subcommand("bench", "Benchmark closed-loop solve and re-simulation times");
+  c_bn->add_option("--session", bn.session, "Session to benchmark (default: the Tumbller sine session)");
+  c_bn->add_option("--horizons", bn.horizons, "Horizons N to run")->capture_default_str();
+  c_bn->add_option("--repeats", bn.repeats, "Whole-run repetitions per horizon")->capture_default_str();
+
+  SessionsArgs ss;
+  auto* c_ss = app.add_subcommand("sessions", "Inspect the session store: list | show NAME | diff REV REV");
+  c_ss->add_option("action", ss.action, "list | show | diff")->check(CLI::IsMember({"list", "show", "diff"}));
+  c_ss->add_option("--store", ss.store, "SQLite store")->capture_default_str();
+  c_ss->add_option("--name", ss.name, "Session name (show)");
+  c_ss->add_option("--a", ss.rev_a, "First revision id (diff)");
+  c_ss->add_option("--b", ss.rev_b, "Second revision id (diff)");
+
+  CLI11_PARSE(app, argc, argv);
+
+  mpc::set_log_sink([](mpc::LogLevel level, const std::string& msg) {
+    std::cerr << (level == mpc::LogLevel::warning ? "warning: " : level == mpc::LogLevel::error ? "error: " : "")
+              << msg << "\n";
+  });
+  try {
+    if (*c_run) return cmd_run(run);
+    if (*c_ex) return cmd_export(ex);
+    if (*c_rd) return cmd_render(rd);
+    if (*c_bn) return cmd_bench(bn);
+    if (*c_ss) return cmd_sessions(ss);
+  } catch (const mpc::InputError& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}
