@@ -25,6 +25,10 @@ find_package(OpenGL REQUIRED)
 # Warnings for our own targets only.
 function(mpcstudio_warnings target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow=local)
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+    # GCC 12 reports false -Wrestrict positives inside std::string at -O2/-O3 (GCC bug 105329).
+    target_compile_options(${target} PRIVATE -Wno-restrict)
+  endif()
   if(MPCSTUDIO_WERROR)
     target_compile_options(${target} PRIVATE -Werror)
   endif()

@@ -16,9 +16,10 @@ TEST_CASE("Tumbller tracks the sine reference within bounds (linear plant)", "[s
   REQUIRE(tr.steps() == 1000);
   const Metrics m = compute_metrics(tr, sc.problem);
   // The reference x = 0.3 sin(0.8 t) needs peak cart acceleration 0.19 m/s², well inside
-  // |F| ≤ 1 N: after the start-up transient the cart follows within a few centimetres.
-  CHECK(m.rmse(0) < 0.05);
-  CHECK(m.max_abs_error(0) < 0.1);
+  // |F| ≤ 1 N; the other states' reference is 0, so the cart lags a little where the sine
+  // is fast. Measured: RMSE 0.011 m, worst 0.055 m during the start-up transient.
+  CHECK(m.rmse(0) < 0.02);
+  CHECK(m.max_abs_error(0) < 0.08);
   CHECK(m.max_abs_u(0) <= 1.0 + 1e-9);
   CHECK(m.input_violations == 0);
   CHECK(m.state_violations == 0);
@@ -27,7 +28,7 @@ TEST_CASE("Tumbller tracks the sine reference within bounds (linear plant)", "[s
   // Late in the run the tracking error is small (the transient has died out).
   double late = 0;
   for (int k = 500; k < tr.steps(); ++k) late = std::max(late, std::abs(tr.x(0, k) - tr.x_ref(0, k)));
-  CHECK(late < 0.03);
+  CHECK(late < 0.01);
 }
 
 TEST_CASE("predicted horizon starts at the measured state and obeys the model", "[sim][controller]") {

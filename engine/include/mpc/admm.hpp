@@ -27,6 +27,10 @@ struct AdmmSettings {
   ///   ρ ← ρ · sqrt((‖r_prim‖∞ / max(‖Ax‖∞, ‖z‖∞)) / (‖r_dual‖∞ / max(‖Px‖∞, ‖Aᵀy‖∞, ‖q‖∞)))
   /// refactoring the KKT matrix only when ρ moves by more than adaptive_rho_tolerance.
   bool adaptive_rho = true;
+  /// Ruiz equilibration passes on the KKT matrix [P Aᵀ; A 0] before solving (0 = none, ≥ 0):
+  /// the solver iterates on P̄ = c D P D, q̄ = c D q, Ā = E A D, [l̄, ū] = E [l, u]; tolerances
+  /// and results are always in the original units.
+  int scaling_iterations = 10;
   int adaptive_rho_interval = 25;        ///< iterations between ρ estimates (≥ 1)
   double adaptive_rho_tolerance = 5.0;   ///< refactor when ρ changes by more than this factor (> 1)
   /// One message per bad field, naming it ("admm.rho: must be > 0, got -1"); empty if valid.

@@ -4,10 +4,14 @@
 
 namespace mpc {
 
-/// Write `content` to `path` atomically: a temporary file in the same folder, flushed, then
-/// renamed over the target. Throws InputError(path, reason) on failure; the old file survives.
+/// Write `content` to `path` atomically: a temporary file in the same folder
+/// ("<path>.tmp.<pid>.<unique>"), written, fsync'ed, then renamed over the target (the folder
+/// is fsync'ed after). A replaced file keeps its permissions; a new one gets 0666 & ~umask.
+/// Throws InputError(path, "cannot write (<step>): <strerror>") on failure; the temporary is
+/// removed and the old file survives unchanged.
 void write_file_atomic(const std::string& path, const std::string& content);
-/// Throws InputError(path, reason) if the file cannot be read.
+/// The whole file, bytes as they are. Throws InputError(path, "cannot open: <strerror>") (or
+/// "cannot read: ...") if the file cannot be read.
 std::string read_file(const std::string& path);
 
 }  // namespace mpc

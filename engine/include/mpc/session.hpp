@@ -2,6 +2,23 @@
 // Session files (YAML): everything needed to reproduce a tuning run. See README "Session
 // files" for the schema. Unknown keys, wrong sizes and bad values are InputErrors that name
 // the key path ("controller.Q: expected 4 entries, got 3").
+//
+// Errors (InputError):
+//   - where() is the session key path: "controller.Q", "controller.R[0]",
+//     "controller.bounds.state_min[1]", "model.parameters.cart_mass",
+//     "controller.solver.settings.rho". Messages say what was expected and how to fix it.
+//   - parse_session appends the file and position to the message:
+//       controller.Q: expected 4 entries (one per state: ...) or a 4x4 matrix, got 3
+//       (sessions/x.yaml, line 12, column 6)
+//     load_session passes the path as `source`, so its messages name the file.
+//   - Errors about the whole text (YAML syntax, empty file, not a mapping) have
+//     where() = source and the line and column in the message.
+//   - validate_session (for sessions built in code) throws the same errors without a position.
+// Numbers: YAML's .inf, -.inf, .nan (any case) are read as ±infinity and NaN; NaN is always an
+// error, infinities are allowed only in bounds. Integers (horizon, max_iter, seed, ...) must be
+// written as decimal integers ("20", not "20.0" or "2e1").
+// The reference kind and its parameters are checked by make_reference (build_scenario); here
+// only reference.state (a state name), reference.base (nx) and finiteness are checked.
 #include <Eigen/Dense>
 #include <map>
 #include <string>
@@ -52,7 +69,9 @@ Session parse_session(const std::string& yaml_text, const std::string& source = 
 Session load_session(const std::string& path);
 /// Checks values and sizes against the model; throws InputError naming the key path.
 void validate_session(const Session& s);
-/// YAML text that parse_session reads back to an equal Session.
+/// YAML text that parse_session reads back to an equal Session: the canonical layout, every
+/// solver setting written, diagonal weights as lists, full matrices as rows, ±.inf in bounds,
+/// numbers in their shortest exact form.
 std::string session_to_yaml(const Session& s);
 /// Writes atomically (temporary file + rename).
 void save_session(const Session& s, const std::string& path);

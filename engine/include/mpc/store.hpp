@@ -3,6 +3,16 @@
 // row linked to its parent, so a tuning history can be walked and diffed) and runs (metrics
 // and trace) tied to a revision. The schema is versioned and migrated; every write is a
 // transaction; a corrupt or foreign file is refused with an InputError and left untouched.
+//
+// Schema version 1 (engine/src/store.cpp holds the migration steps, one per version):
+//   meta(key TEXT PRIMARY KEY, value TEXT)   'application' = 'mpcstudio', 'schema_version'
+//   sessions(id INTEGER PRIMARY KEY, name TEXT UNIQUE, created TEXT)
+//   revisions(id INTEGER PRIMARY KEY, session_id -> sessions, parent_id NULL -> revisions,
+//             created TEXT, note TEXT, yaml TEXT)
+//   runs(id INTEGER PRIMARY KEY, revision_id -> revisions, created TEXT, metrics_json TEXT,
+//        trace_csv TEXT)
+// PRAGMA application_id = 0x4D504353 ("MPCS") and PRAGMA user_version = schema version mark the
+// file; foreign keys are on; a busy database is waited for (5 s) before an error.
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -39,14 +49,16 @@ class SessionStore {
   SessionStore(const SessionStore&) = delete;
   SessionStore& operator=(const SessionStore&) = delete;
 
-  /// New revision of `session` (created if new). parent defaults to the latest revision.
+  /// New revision of `session` (created if new). parent defaults to the latest revision; an
+  /// explicit parent must be a revision of the same session (else InputError("parent")).
   std::int64_t save_revision(const std::string& session, const std::string& yaml, const std::string& note = "",
                              std::optional<std::int64_t> parent = std::nullopt);
   std::optional<std::int64_t> latest_revision(const std::string& session) const;
-  std::vector<std::string> sessions() const;
+  std::vector<std::string> sessions() const;  ///< names, sorted
   std::vector<RevisionInfo> revisions(const std::string& session) const;  ///< oldest first
   /// Throws InputError if the id does not exist.
   RevisionInfo revision(std::int64_t id) const;
+  /// Throws InputError("revision") if the revision does not exist.
   std::int64_t record_run(std::int64_t revision, const std::string& metrics_json, const std::string& trace_csv);
   std::vector<RunInfo> runs(std::int64_t revision) const;
   int schema_version() const;

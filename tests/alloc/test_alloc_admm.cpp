@@ -1,0 +1,142 @@
+// The ADMM hot path allocates nothing after setup: vector updates, solves (cold, warm, with ρ
+// updates and refactorizations), matrix value updates, and the LDLᵀ refactor/solve beneath.
+#include <catch2/catch.hpp>
+
+#include <random>
+
+#include "alloc_counter.hpp"
+#include "mpc/admm.hpp"
+#include "mpc/ldl.hpp"
+
+namespace {
+
+/// A small box- and equality-constrained QP, built here (this binary has no test helpers).
+mpc::Qp small_qp(int n, int m, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  Eigen::MatrixXd M(n, n);
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < n; ++j) M(i, j) = unit(rng) < 0.3 ? normal(rng) : 0.0;
+  }
+  const Eigen::MatrixXd P = M.transpose() * M + 0.1 * Eigen::MatrixXd::Identity(n, n);
+  const Eigen::MatrixXd P_upper = P.triangularView<Eigen::Upper>();
+  Eigen::MatrixXd A(m, n);
+  for (int i = 0; i < m; ++i) {
+    for (int j = 0; j < n; ++j) A(i, j) = (unit(rng) < 0.3 || j == i % n) ? normal(rng) : 0.0;
+  }
+  mpc::Qp qp;
+  qp.P = P_upper.sparseView();
+  qp.A = A.sparseView();
+  qp.P.makeCompressed();
+  qp.A.makeCompressed();
+  qp.q = Eigen::VectorXd(n);
+  for (int j = 0; j < n; ++j) qp.q[j] = normal(rng);
+  Eigen::VectorXd x_f(n);
+  for (int j = 0; j < n; ++j) x_f[j] = normal(rng);
+  const Eigen::VectorXd Ax = A * x_f;
+  qp.l = Ax.array() - 0.5;
+  qp.u = Ax.array() + 0.5;
+  qp.l[0] = qp.u[0] = Ax[0];
+  qp.u[1] = mpc::kInfinity;
+  return qp;
+}
+
+}  // namespace
+
+TEST_CASE("ADMM update_q, update_bounds, warm_start and solve allocate nothing", "[alloc][admm]") {
+  const mpc::Qp qp = small_qp(20, 15, 1);
+  mpc::AdmmSettings s;
+  s.eps_abs = s.eps_rel = 1e-6;
+  s.rho = 1e4;  // far from a good value: adaptive ρ refactors during the first solve
+  auto solver = mpc::make_admm_solver(s);
+  REQUIRE(solver->setup(qp) == mpc::SolveStatus::unsolved);
+
+  Eigen::VectorXd q2 = qp.q * 0.5;
+  Eigen::VectorXd l2 = qp.l;
+  Eigen::VectorXd u2 = qp.u;
+  l2[3] = u2[3];  // row 3 becomes an equality: ρ_i changes, KKT refactored
+  mpc::SparseMatrix P2 = qp.P;
+  P2.coeffs() *= 1.5;
+  const Eigen::VectorXd x0 = Eigen::VectorXd::Zero(qp.n());
+  const Eigen::VectorXd y0 = Eigen::VectorXd::Zero(qp.m());
+
+  mpc::SolveStatus st1, st2, st3, st4, st5;
+  int rho_updates = 0;
+  bool matrices_ok = false;
+  std::size_t allocations = 0;
+  {
+    mpc::test::AllocationCounter c;
+    const mpc::QpResult& r1 = solver->solve();
+    st1 = r1.status;
+    rho_updates = r1.rho_updates;
+    st2 = solver->solve().status;  // warm
+    solver->update_q(q2);
+    solver->update_bounds(l2, u2);
+    st3 = solver->solve().status;
+    solver->warm_start(x0, y0);
+    st4 = solver->solve().status;
+    matrices_ok = solver->update_matrices(P2, qp.A);
+    solver->update_bounds(qp.l, qp.u);
+    st5 = solver->solve().status;
+    allocations = c.count();
+  }
+  CHECK(allocations == 0);
+  CHECK(rho_updates >= 1);
+  CHECK(matrices_ok);
+  CHECK(st1 == mpc::SolveStatus::solved);
+  CHECK(st2 == mpc::SolveStatus::solved);
+  CHECK(st3 == mpc::SolveStatus::solved);
+  CHECK(st4 == mpc::SolveStatus::solved);
+  CHECK(st5 == mpc::SolveStatus::solved);
+}
+
+TEST_CASE("ADMM infeasibility and iteration-limit exits allocate nothing", "[alloc][admm]") {
+  mpc::Qp qp;
+  Eigen::MatrixXd one = Eigen::MatrixXd::Ones(1, 1);
+  qp.P = one.sparseView();
+  Eigen::MatrixXd A = Eigen::MatrixXd::Ones(2, 1);
+  qp.A = A.sparseView();
+  qp.q = Eigen::VectorXd::Zero(1);
+  qp.l = Eigen::Vector2d(1.0, -mpc::kInfinity);
+  qp.u = Eigen::Vector2d(mpc::kInfinity, 0.0);
+  mpc::AdmmSettings s;
+  auto solver = mpc::make_admm_solver(s);
+  REQUIRE(solver->setup(qp) == mpc::SolveStatus::unsolved);
+  mpc::SolveStatus st;
+  std::size_t allocations = 0;
+  {
+    mpc::test::AllocationCounter c;
+    st = solver->solve().status;
+    allocations = c.count();
+  }
+  CHECK(allocations == 0);
+  CHECK(st == mpc::SolveStatus::primal_infeasible);
+}
+
+TEST_CASE("LDL refactor and solve allocate nothing", "[alloc][ldl]") {
+  Eigen::MatrixXd K = Eigen::MatrixXd::Zero(6, 6);
+  K.topLeftCorner(3, 3) << 4, 1, 0, 1, 3, 1, 0, 1, 2;
+  K.bottomRightCorner(3, 3) = -Eigen::MatrixXd::Identity(3, 3);
+  K(0, 3) = K(3, 0) = 1.0;
+  K(2, 5) = K(5, 2) = 0.5;
+  const Eigen::MatrixXd U = K.triangularView<Eigen::Upper>();
+  mpc::SparseMatrix S = U.sparseView();
+  S.makeCompressed();
+  mpc::SparseLdl ldl;
+  ldl.analyze(S);
+  Eigen::VectorXd b = Eigen::VectorXd::Ones(6);
+  bool ok = false;
+  std::size_t allocations = 0;
+  {
+    mpc::test::AllocationCounter c;
+    ok = ldl.factor(S);
+    S.coeffs() *= 2.0;
+    ok = ok && ldl.factor(S);
+    ldl.solve_in_place(b);
+    allocations = c.count();
+  }
+  CHECK(allocations == 0);
+  REQUIRE(ok);
+  CHECK((2.0 * K * b - Eigen::VectorXd::Ones(6)).lpNorm<Eigen::Infinity>() < 1e-12);
+}
