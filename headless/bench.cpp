@@ -14,49 +14,79 @@ namespace {
 
 constexpr double kFrameBudgetMs = 16.0;  // re-simulation must fit in one GUI frame
 
-std::string default_session() {
-  const std::string local = "sessions/tumbller_sine.yaml";
-  if (std::filesystem::exists(local)) return local;
-  return std::string(MPCSTUDIO_SOURCE_DIR) + "/" + local;
+std::string shipped(const std::string& rel) {
+  if (std::filesystem::exists(rel)) return rel;
+  return std::string(MPCSTUDIO_SOURCE_DIR) + "/" + rel;
+}
+
+struct Row {
+  double solve_med, solve_p99, iter_med, iter_max, run_med, rebuild_med;
+  int steps, failed;
+};
+
+Row measure(const Session& s, int repeats) {
+  std::vector<double> solve_us, iters, run_ms, rebuild_ms;
+  Row row{};
+  for (int r = 0; r <= repeats; ++r) {
+    const auto t0 = std::chrono::steady_clock::now();
+    const Scenario sc = build_scenario(s);
+    Simulator sim(sc);
+    const auto t1 = std::chrono::steady_clock::now();
+    const Trace& tr = sim.run();
+    const auto t2 = std::chrono::steady_clock::now();
+    if (r == 0) continue;  // warm-up: caches, page faults
+    row.steps = tr.steps();
+    for (int k = 0; k < tr.steps(); ++k) {
+      solve_us.push_back(tr.solve_us(k));
+      iters.push_back(tr.iterations(k));
+      if (!is_success(tr.status[k])) ++row.failed;
+    }
+    run_ms.push_back(std::chrono::duration<double, std::milli>(t2 - t1).count());
+    rebuild_ms.push_back(std::chrono::duration<double, std::milli>(t2 - t0).count());
+  }
+  row.solve_med = percentile(solve_us, 0.5);
+  row.solve_p99 = percentile(solve_us, 0.99);
+  row.iter_med = percentile(iters, 0.5);
+  row.iter_max = percentile(iters, 1.0);
+  row.run_med = percentile(run_ms, 0.5);
+  row.rebuild_med = percentile(rebuild_ms, 0.5);
+  row.failed /= repeats;
+  return row;
 }
 
 }  // namespace
 
 int cmd_bench(const BenchArgs& a) {
-  const std::string path = a.session.empty() ? default_session() : a.session;
-  const Session base = load_session(path);
-  std::printf("bench: %s (%s), %.1f s closed loop, dt %.3g s, solver %s, %d repeats (plus one warm-up)\n",
-              base.name.c_str(), path.c_str(), base.simulation.duration, base.controller.dt,
-              base.controller.solver.name.c_str(), a.repeats);
-  std::printf("%5s %7s %14s %14s %9s %9s %16s %16s %12s\n", "N", "steps", "solve med[us]", "solve p99[us]",
-              "iter med", "iter max", "run med [ms]", "rebuild+run[ms]", "/ 16 ms");
-  double first_rebuild = 0;
-  for (const int N : a.horizons) {
-    Session s = base;
-    s.controller.horizon = N;
-    std::vector<double> solve_us, iters, run_ms, rebuild_ms;
-    for (int r = 0; r <= a.repeats; ++r) {
-      const auto t0 = std::chrono::steady_clock::now();
-      const Scenario sc = build_scenario(s);
-      Simulator sim(sc);
-      const auto t1 = std::chrono::steady_clock::now();
-      const Trace& tr = sim.run();
-      const auto t2 = std::chrono::steady_clock::now();
-      if (r == 0) continue;  // warm-up
-      for (int k = 0; k < tr.steps(); ++k) {
-        solve_us.push_back(tr.solve_us(k));
-        iters.push_back(tr.iterations(k));
+  std::vector<std::string> paths = a.sessions;
+  if (paths.empty()) paths = {shipped("sessions/tumbller_sine.yaml"), shipped("sessions/drone_step.yaml")};
+  std::printf("bench: closed-loop replays, %d timed repeats each (plus one warm-up); times are update+solve per "
+              "step and whole re-simulation\n",
+              a.repeats);
+  for (const auto& path : paths) {
+    const Session base = load_session(path);
+    std::vector<std::string> solvers = a.solvers;
+    if (solvers.empty()) solvers = {base.controller.solver.name};
+    std::printf("\n%s (%s): %.1f s at dt %.3g s, %s plant\n", base.name.c_str(), path.c_str(),
+                base.simulation.duration, base.controller.dt, base.simulation.plant.c_str());
+    std::printf("%-11s %4s %6s %13s %13s %9s %9s %6s %13s %16s %9s %9s\n", "solver", "N", "steps", "solve med[us]",
+                "solve p99[us]", "iter med", "iter max", "failed", "run med [ms]", "rebuild+run[ms]", "/ 16 ms",
+                "/ first");
+    for (const int N : a.horizons) {
+      double first = 0;
+      for (const auto& solver : solvers) {
+        Session s = base;
+        s.controller.horizon = N;
+        s.controller.solver.name = solver;
+        const Row r = measure(s, a.repeats);
+        if (first == 0) first = r.solve_med;
+        std::printf("%-11s %4d %6d %13.1f %13.1f %9.0f %9.0f %6d %13.2f %16.2f %9.2f %9.2f\n", solver.c_str(), N,
+                    r.steps, r.solve_med, r.solve_p99, r.iter_med, r.iter_max, r.failed, r.run_med, r.rebuild_med,
+                    r.rebuild_med / kFrameBudgetMs, r.solve_med / first);
       }
-      run_ms.push_back(std::chrono::duration<double, std::milli>(t2 - t1).count());
-      rebuild_ms.push_back(std::chrono::duration<double, std::milli>(t2 - t0).count());
     }
-    const double rebuild = percentile(rebuild_ms, 0.5);
-    if (first_rebuild == 0) first_rebuild = rebuild;
-    std::printf("%5d %7zu %14.1f %14.1f %9.0f %9.0f %16.2f %16.2f %12.2f\n", N, solve_us.size() / a.repeats,
-                percentile(solve_us, 0.5), percentile(solve_us, 0.99), percentile(iters, 0.5),
-                percentile(iters, 1.0), percentile(run_ms, 0.5), rebuild, rebuild / kFrameBudgetMs);
   }
-  std::printf("'/ 16 ms' is the median rebuild+run time over the one-frame budget for live tuning (< 1 is live).\n");
+  std::printf("\n'/ 16 ms': median rebuild+run over the one-frame budget for live tuning (< 1 is live). "
+              "'/ first': median solve time over the first solver's at the same N.\n");
   return 0;
 }
 

@@ -25,7 +25,8 @@ struct RenderArgs {
 int cmd_render(const RenderArgs& a);
 
 struct BenchArgs {
-  std::string session;  ///< default: sessions/tumbller_sine.yaml next to the executable's source tree
+  std::vector<std::string> sessions;  ///< default: the Tumbller sine and drone step sessions
+  std::vector<std::string> solvers;   ///< default: each session's own solver
   std::vector<int> horizons{10, 20, 40};
   int repeats = 7;
 };

@@ -39,7 +39,8 @@ int main(int argc, char** argv) {
 
   BenchArgs bn;
   auto* c_bn = app.add_subcommand("bench", "Benchmark closed-loop solve and re-simulation times");
-  c_bn->add_option("--session", bn.session, "Session to benchmark (default: the Tumbller sine session)");
+  c_bn->add_option("--session", bn.sessions, "Sessions to benchmark (default: Tumbller sine and drone step)");
+  c_bn->add_option("--solver", bn.solvers, "Solvers to compare (default: each session's own)");
   c_bn->add_option("--horizons", bn.horizons, "Horizons N to run")->capture_default_str();
   c_bn->add_option("--repeats", bn.repeats, "Whole-run repetitions per horizon")->capture_default_str();
 

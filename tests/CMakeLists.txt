@@ -19,3 +19,25 @@ target_link_libraries(mpcstudio_alloc_tests PRIVATE mpc_engine Catch2::Catch2)
 target_compile_definitions(mpcstudio_alloc_tests PRIVATE MPC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 mpcstudio_warnings(mpcstudio_alloc_tests)
 catch_discover_tests(mpcstudio_alloc_tests WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+
+# The command line as a user runs it.
+add_test(NAME cli.run_default_session
+  COMMAND mpcstudio-headless run sessions/tumbller_sine.yaml --json ${CMAKE_CURRENT_BINARY_DIR}/cli_metrics.json
+          --csv ${CMAKE_CURRENT_BINARY_DIR}/cli_trace.csv
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli.run_default_session PROPERTIES PASS_REGULAR_EXPRESSION "fallbacks 0 \\| failed solves 0")
+add_test(NAME cli.bad_session_is_refused
+  COMMAND mpcstudio-headless run ${CMAKE_CURRENT_SOURCE_DIR}/data/bad_horizon.yaml
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli.bad_session_is_refused PROPERTIES WILL_FAIL TRUE)
+add_test(NAME cli.bad_session_names_the_key
+  COMMAND mpcstudio-headless run ${CMAKE_CURRENT_SOURCE_DIR}/data/bad_horizon.yaml
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli.bad_session_names_the_key PROPERTIES PASS_REGULAR_EXPRESSION "controller.horizon")
+add_test(NAME cli.export_c_header
+  COMMAND mpcstudio-headless export sessions/tumbller_sine.yaml --format c-header -o ${CMAKE_CURRENT_BINARY_DIR}/tumbller.h
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+add_test(NAME cli.bench_runs
+  COMMAND mpcstudio-headless bench --horizons 10 --repeats 1
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli.bench_runs PROPERTIES PASS_REGULAR_EXPRESSION "solve med")

@@ -22,6 +22,8 @@ TEST_CASE("every model's linearization matches finite differences", "[models]") 
     const double scale = 1.0 + lin.A.cwiseAbs().maxCoeff() + lin.B.cwiseAbs().maxCoeff();
     CHECK((lin.A - num.A).cwiseAbs().maxCoeff() < 1e-6 * scale);
     CHECK((lin.B - num.B).cwiseAbs().maxCoeff() < 1e-6 * scale);
+    const Eigen::VectorXd c_lin = lin.c.size() ? lin.c : Eigen::VectorXd::Zero(model.nx());
+    CHECK((c_lin - num.c).cwiseAbs().maxCoeff() < 1e-6 * scale);  // affine term at the operating point
     // The operating point is an equilibrium of the nonlinear dynamics.
     Eigen::VectorXd f(model.nx());
     plant->dynamics(0.0, plant->operating_state(), plant->operating_input(), f);

@@ -89,6 +89,7 @@ Simulator::Simulator(const Scenario& scenario)
   x_next_.resize(nx);
   u_.resize(nu);
   for (auto* v : {&k1_, &k2_, &k3_, &k4_, &tmp_}) v->resize(nx);
+  u_op_ = scenario_.plant->operating_input();
 }
 
 const Trace& Simulator::run() {
@@ -103,6 +104,7 @@ const Trace& Simulator::run() {
   for (int k = 0; k < trace_.steps(); ++k) {
     const double t = k * dt;
     sample_window(*reference_, t, dt, x_ref_win_, u_ref_win_);
+    u_ref_win_.colwise() += u_op_;  // input reference relative to the operating point (hover thrust)
     const StepInfo& info = controller_.step(x_, x_ref_win_, u_ref_win_);
     // Actuator saturation: the plant never sees an input beyond its bounds.
     u_ = controller_.u0().cwiseMax(p.u_min).cwiseMin(p.u_max);

@@ -49,6 +49,7 @@ class Simulator {
   Trace trace_;
   Eigen::MatrixXd x_ref_win_, u_ref_win_;
   Eigen::VectorXd x_, x_next_, u_, k1_, k2_, k3_, k4_, tmp_;
+  Eigen::VectorXd u_op_;  ///< nu, the plant's operating input (added to the input reference)
 };
 
 /// build_scenario + Simulator::run + compute_metrics in one call.

@@ -1,0 +1,39 @@
+# Tumbller tracking a sine in cart position (DESIGN.md §4; the authors' simulation setup).
+# The paper's eq. 40-41 print Q and QN swapped (QN < Q); with that terminal weight the N = 20
+# loop diverges, so this session uses QN = 10 Q as the authors' script does.
+version: 1
+name: Tumbller sine tracking
+description: Cart position follows x = 0.3 sin(0.8 t) while balancing; 100 Hz, N = 20.
+model:
+  name: tumbller
+controller:
+  dt: 0.01
+  horizon: 0
+  Q: [1000, 0.1, 3, 0.1]
+  QN: [10000, 1, 30, 1]
+  R: [0.1]
+  bounds:
+    state_min: [-.inf, -1, -1.5707963267948966, -.inf]
+    state_max: [.inf, 1, 1.5707963267948966, .inf]
+    input_min: [-1]
+    input_max: [1]
+  solver:
+    name: admm
+    # At 1e-4 the inexact solves make the loop chatter (x RMSE 0.047 m against 0.011 m for
+    # an exact solve); at 1e-5 it matches the exact loop at the same median iteration count.
+    settings:
+      eps_abs: 1.0e-5
+      eps_rel: 1.0e-5
+      max_iter: 4000
+reference:
+  kind: sine
+  state: x
+  amplitude: 0.3
+  omega: 0.8
+estimator:
+  kind: none
+simulation:
+  duration: 10
+  plant: linear
+  initial_state: [0, 0, 0, 0]
+  seed: 1
