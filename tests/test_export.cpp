@@ -73,7 +73,7 @@ mpc::Scenario odd_scenario(const mpc::RobotModel* robot) {
   m.dt = 1.0 / 3.0;
   m.A.resize(3, 3);
   m.A << 1.0 / 3.0, 0.1 + 0.2, -2.5e10,  //
-      1e-300, 1.0, 2.0 / 7.0,             //
+      1e-300, 1.0, 2.0 / 7.0,            //
       -0.0, 123456789.123456789, 5e-324;
   m.B.resize(3, 2);
   m.B << 0.1, -0.7, std::sqrt(2.0), 1e22, 0.0, -1.0 / 9.0;
@@ -341,8 +341,8 @@ std::string c_program(const std::string& p, const std::string& P, const std::str
     << "  printf(\"DT %.17g\\nINF %.17g\\n\", " << P << "_DT, " << P << "_INF);\n"
     << "  printf(\"VERSION %s\\nMODEL %s\\nSOLVER %s\\n\", " << P << "_VERSION, " << P << "_MODEL, " << P
     << "_SOLVER);\n"
-    << "  printf(\"RHO %.17g\\nMAX_ITER %d\\nWARM_START %d\\n\", " << P << "_ADMM_RHO, " << P
-    << "_ADMM_MAX_ITER, " << P << "_ADMM_WARM_START);\n"
+    << "  printf(\"RHO %.17g\\nMAX_ITER %d\\nWARM_START %d\\n\", " << P << "_ADMM_RHO, " << P << "_ADMM_MAX_ITER, " << P
+    << "_ADMM_WARM_START);\n"
     << "  printf(\"RHO_TOL %.17g\\n\", " << P << "_ADMM_ADAPTIVE_RHO_TOLERANCE);\n";
   auto mat = [&](const std::string& name, const std::string& rows, const std::string& cols) {
     c << "  sum = 0.0;\n"
@@ -380,8 +380,8 @@ std::map<std::string, std::string> compile_and_run(const std::string& header, co
   write_file(dir.path / "controller.h", header);
   write_file(dir.path / "main.c", program);
   const std::string q = "'" + dir.path.string() + "'";
-  const std::string compile = "cc -std=c99 -Wall -Wextra -Werror -pedantic -o " + q + "/prog " + q + "/main.c > " +
-                              q + "/cc.log 2>&1";
+  const std::string compile =
+      "cc -std=c99 -Wall -Wextra -Werror -pedantic -o " + q + "/prog " + q + "/main.c > " + q + "/cc.log 2>&1";
   const int rc = std::system(compile.c_str());
   INFO("header:\n" << header);
   INFO("compiler output:\n" << read_file(dir.path / "cc.log"));
@@ -473,9 +473,7 @@ TEST_CASE("parse_export_format rejects an unknown name, listing the valid ones",
 }
 
 TEST_CASE("JSON export reads back exactly", "[export]") {
-  SECTION("toy model without a robot") {
-    check_json(toy_scenario(), {"p", "v"}, {"", ""}, "toy");
-  }
+  SECTION("toy model without a robot") { check_json(toy_scenario(), {"p", "v"}, {"", ""}, "toy"); }
   SECTION("awkward values, names and units from the robot") {
     const auto robot = odd_robot();
     check_json(odd_scenario(robot.get()), robot->state_names, robot->state_units, "odd-bot");

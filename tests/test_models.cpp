@@ -14,7 +14,8 @@ TEST_CASE("every model's linearization matches finite differences", "[models]") 
     const RobotModel& model = reg.get(name);
     REQUIRE(static_cast<int>(model.state_units.size()) == model.nx());
     REQUIRE(static_cast<int>(model.input_units.size()) == model.nu());
-    for (const auto& p : model.default_parameters().items()) CHECK(!p.source.empty());
+    const ModelParameters params = model.default_parameters();
+    for (const auto& p : params.items()) CHECK(!p.source.empty());
     const auto plant = model.make_plant(model.default_parameters());
     REQUIRE(plant->nx() == model.nx());
     const ContinuousModel lin = plant->linearize();
@@ -24,10 +25,10 @@ TEST_CASE("every model's linearization matches finite differences", "[models]") 
     CHECK((lin.B - num.B).cwiseAbs().maxCoeff() < 1e-6 * scale);
     const Eigen::VectorXd c_lin = lin.c.size() ? lin.c : Eigen::VectorXd::Zero(model.nx());
     CHECK((c_lin - num.c).cwiseAbs().maxCoeff() < 1e-6 * scale);  // affine term at the operating point
-    // The operating point is an equilibrium of the nonlinear dynamics.
+    // The operating point is an equilibrium of the nonlinear dynamics where the model says so.
     Eigen::VectorXd f(model.nx());
     plant->dynamics(0.0, plant->operating_state(), plant->operating_input(), f);
-    CHECK(f.cwiseAbs().maxCoeff() < 1e-9);
+    if (plant->operating_point_is_equilibrium()) CHECK(f.cwiseAbs().maxCoeff() < 1e-9);
   }
 }
 

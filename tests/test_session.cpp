@@ -12,6 +12,7 @@
 #include "mpc/io.hpp"
 #include "mpc/session.hpp"
 #include "session_fixtures.hpp"
+#include "test_helpers.hpp"
 
 using namespace mpc;
 using Catch::Matchers::Contains;
@@ -263,7 +264,8 @@ TEST_CASE("duplicate keys are refused", "[session]") {
 
 TEST_CASE("missing required keys are named", "[session]") {
   check_error(edit("  name: tumbller\n", "  parameters: {}\n"), "model.name",
-              "missing; expected a robot name, one of tumbller");
+              "missing; expected a robot name, one of ");
+  check_error(edit("  name: tumbller\n", "  parameters: {}\n"), "model.name", "tumbller");
   check_error(edit("  dt: 0.01\n", ""), "controller.dt", "missing; expected the control period");
   check_error(edit("  horizon: 20\n", ""), "controller.horizon", "missing");
   check_error(edit("  Q: [1000, 0.1, 3, 0.1]\n", ""), "controller.Q", "missing; expected the state weight");
@@ -318,8 +320,8 @@ TEST_CASE("full weight matrices must be symmetric and positive semidefinite", "[
   check_error(edit("Q: [1000, 0.1, 3, 0.1]", "Q: [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, .nan, 0], [0, 0, 0, 1]]"),
               "controller.Q[2]", "finite");
   // Singular but PSD is fine.
-  CHECK_NOTHROW(parse_session(
-      edit("Q: [1000, 0.1, 3, 0.1]", "Q: [[1, 1, 0, 0], [1, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]")));
+  CHECK_NOTHROW(
+      parse_session(edit("Q: [1000, 0.1, 3, 0.1]", "Q: [[1, 1, 0, 0], [1, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1]]")));
 }
 
 TEST_CASE("the horizon must be an integer >= 1", "[session]") {
@@ -358,8 +360,8 @@ TEST_CASE("an unknown model is refused with the registry's list", "[session]") {
 TEST_CASE("model parameter overrides are checked", "[session]") {
   const Session s = parse_session(edit("  name: tumbller", "  name: tumbller\n  parameters: {cart_mass: 0.5}"));
   CHECK(s.parameters.at("cart_mass") == 0.5);
-  check_error(edit("  name: tumbller", "  name: tumbller\n  parameters: {cart_mas: 0.5}"),
-              "model.parameters.cart_mas", "unknown key; expected one of cart_mass, pendulum_mass");
+  check_error(edit("  name: tumbller", "  name: tumbller\n  parameters: {cart_mas: 0.5}"), "model.parameters.cart_mas",
+              "unknown key; expected one of cart_mass, pendulum_mass");
   check_error(edit("  name: tumbller", "  name: tumbller\n  parameters: {cart_mass: heavy}"),
               "model.parameters.cart_mass", "expected a number, got 'heavy'");
   check_error(edit("  name: tumbller", "  name: tumbller\n  parameters: {cart_mass: .nan}"),
@@ -394,11 +396,44 @@ TEST_CASE("solver names and settings are checked by the solver's own validation"
   CHECK(s.controller.solver.admm.sigma == 1e-5);
 }
 
-TEST_CASE("sessions carry every AdmmSettings field", "[session]") {
-  // Fails when a field is added to AdmmSettings: add it to kAdmmKeys, read_solver and
-  // session_to_yaml in engine/src/session.cpp, and to check_equal here.
-  INFO("AdmmSettings changed size: update engine/src/session.cpp to read and write the new field");
-  CHECK(sizeof(AdmmSettings) == 96);
+TEST_CASE("sessions carry every setting of every solver", "[session]") {
+  // Each setting of each solver's table is changed, written and read back.
+  for (const std::string& name : solver_names()) {
+    INFO("solver " << name);
+    Session s = test::tumbller_sine_session();
+    s.controller.solver.name = name;
+    const auto defaults = solver_settings(s.controller.solver);
+    REQUIRE(!defaults.empty());
+    for (const auto& info : defaults) {
+      const double changed = info.type == SettingType::boolean ? (info.value != 0 ? 0.0 : 1.0)
+                             : info.type == SettingType::integer ? info.value + 3
+                                                                 : (info.value != 0 ? info.value * 0.9 : 0.25);
+      set_solver_setting(s.controller.solver, info.name, changed);
+    }
+    const Session back = parse_session(session_to_yaml(s), "roundtrip.yaml");
+    const auto want = solver_settings(s.controller.solver);
+    const auto got = solver_settings(back.controller.solver);
+    REQUIRE(got.size() == want.size());
+    for (std::size_t i = 0; i < want.size(); ++i) {
+      INFO("setting " << want[i].name);
+      CHECK(got[i].value == want[i].value);
+      CHECK(got[i].value != defaults[i].value);
+    }
+  }
+}
+
+TEST_CASE("a setting of another solver is refused", "[session][bad-input]") {
+  std::string text = read_file(test::source_path("sessions/tumbller_sine.yaml"));
+  const auto pos = text.find("eps_abs");
+  REQUIRE(pos != std::string::npos);
+  text.replace(pos, 7, "hot_start");  // an active-set setting under admm
+  try {
+    parse_session(text, "x.yaml");
+    FAIL("expected an InputError");
+  } catch (const InputError& e) {
+    CHECK(e.where() == "controller.solver.settings.hot_start");
+    CHECK_THAT(std::string(e.what()), Catch::Contains("eps_abs"));
+  }
 }
 
 TEST_CASE("YAML syntax errors report line and column", "[session]") {
@@ -418,12 +453,14 @@ TEST_CASE("YAML syntax errors report line and column", "[session]") {
 
 TEST_CASE("wrong types say what was expected and what was found", "[session]") {
   check_error(edit("dt: 0.01", "dt: fast"), "controller.dt", "controller.dt: expected a number, got 'fast'");
-  check_error(edit("R: [0.1]", "R: 0.1"), "controller.R", "expected 1 entries (one per input: F) or a 1x1 matrix, got '0.1'");
+  check_error(edit("R: [0.1]", "R: 0.1"), "controller.R",
+              "expected 1 entries (one per input: F) or a 1x1 matrix, got '0.1'");
   check_error(edit("R: [0.1]", "R: [abc]"), "controller.R[0]", "expected a number, got 'abc'");
   check_error(edit("  name: tumbller", "  name: [tumbller]"), "model.name", "expected a text value, got a list");
-  check_error("model: {name: tumbller}\ncontroller: {dt: 0.01, horizon: 5, Q: [1, 1, 1, 1], QN: [1, 1, 1, 1], "
-              "R: [1], bounds: [1, 2]}\n",
-              "controller.bounds", "expected a mapping");
+  check_error(
+      "model: {name: tumbller}\ncontroller: {dt: 0.01, horizon: 5, Q: [1, 1, 1, 1], QN: [1, 1, 1, 1], "
+      "R: [1], bounds: [1, 2]}\n",
+      "controller.bounds", "expected a mapping");
   check_error(edit("  seed: 1", "  seed: -1"), "simulation.seed", "expected an integer from 0 to");
   check_error(edit("  amplitude: 0.3", "  amplitude: [0.3]"), "reference.amplitude", "expected a number");
   check_error(edit("  plant: linear", "  plant: rk45"), "simulation.plant", "expected one of linear, nonlinear");

@@ -29,8 +29,8 @@ struct TempDir {
   fs::path path;
   TempDir() {
     std::random_device rd;
-    path = fs::temp_directory_path() /
-           ("mpcstudio-store-test-" + std::to_string(::getpid()) + "-" + std::to_string(rd()));
+    path =
+        fs::temp_directory_path() / ("mpcstudio-store-test-" + std::to_string(::getpid()) + "-" + std::to_string(rd()));
     fs::create_directories(path);
   }
   ~TempDir() {
@@ -276,9 +276,7 @@ TEST_CASE("a store with a newer schema is refused and left untouched", "[store]"
 
   // Header and meta table disagreeing is damage, not a version to guess at.
   const std::string odd = dir.file("odd.db");
-  {
-    SessionStore store(odd);
-  }
+  { SessionStore store(odd); }
   {
     RawDb raw(odd);
     raw.exec("UPDATE meta SET value = '7' WHERE key = 'schema_version'");
@@ -384,7 +382,7 @@ TEST_CASE("a write that fails half-way keeps the old file and removes the tempor
   write_file_atomic(path, "old content");
 
   // Limit the file size so write() fails with EFBIG part-way through the new content.
-  rlimit old_limit {};
+  rlimit old_limit{};
   REQUIRE(::getrlimit(RLIMIT_FSIZE, &old_limit) == 0);
   const auto old_handler = ::signal(SIGXFSZ, SIG_IGN);
   rlimit small = old_limit;

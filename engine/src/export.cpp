@@ -54,8 +54,7 @@ void check_matrix(const Eigen::MatrixXd& m, Eigen::Index rows, Eigen::Index cols
 Eigen::VectorXd resolve_bound(const Eigen::VectorXd& v, int n, double unbounded, const std::string& name) {
   if (v.size() == 0) return Eigen::VectorXd::Constant(n, unbounded);
   if (v.size() != n)
-    throw InputError("export." + name,
-                     "expected " + std::to_string(n) + " entries, got " + std::to_string(v.size()));
+    throw InputError("export." + name, "expected " + std::to_string(n) + " entries, got " + std::to_string(v.size()));
   for (Eigen::Index i = 0; i < v.size(); ++i)
     if (std::isnan(v(i))) throw InputError("export." + name, "entry " + std::to_string(i) + " is NaN");
   return v;
@@ -188,8 +187,8 @@ std::string yaml_node_name(const std::string& name) {
   if (name == "/**") return "\"/**\"";
   std::string out;
   for (char ch : name) {
-    const bool ok = (ch >= 'a' && ch <= 'z') || (ch >= 'A' && ch <= 'Z') || (ch >= '0' && ch <= '9') ||
-                    ch == '_' || ch == '/';
+    const bool ok =
+        (ch >= 'a' && ch <= 'z') || (ch >= 'A' && ch <= 'Z') || (ch >= '0' && ch <= '9') || ch == '_' || ch == '/';
     out += ok ? ch : '_';
   }
   return out.empty() ? "mpc_controller" : out;
@@ -324,18 +323,24 @@ std::vector<std::string> export_format_names() { return {"ros-yaml", "c-header",
 
 std::string export_format_name(ExportFormat f) {
   switch (f) {
-    case ExportFormat::ros_yaml: return "ros-yaml";
-    case ExportFormat::c_header: return "c-header";
-    case ExportFormat::json: return "json";
+    case ExportFormat::ros_yaml:
+      return "ros-yaml";
+    case ExportFormat::c_header:
+      return "c-header";
+    case ExportFormat::json:
+      return "json";
   }
   return "json";
 }
 
 std::string export_file_extension(ExportFormat f) {
   switch (f) {
-    case ExportFormat::ros_yaml: return ".yaml";
-    case ExportFormat::c_header: return ".h";
-    case ExportFormat::json: return ".json";
+    case ExportFormat::ros_yaml:
+      return ".yaml";
+    case ExportFormat::c_header:
+      return ".h";
+    case ExportFormat::json:
+      return ".json";
   }
   return ".json";
 }
@@ -415,8 +420,7 @@ std::string export_c_header(const Scenario& s, const ExportOptions& options) {
   if (!d.model_title.empty()) o << " (" << c_comment(d.model_title) << ")";
   o << "\n";
   if (!d.session_name.empty()) o << " * Session: " << c_comment(d.session_name) << "\n";
-  o << " * Discrete model x[k+1] = A x[k] + B u[k] + c, sample time " << P << "_DT [s], horizon " << P
-    << "_N steps.\n";
+  o << " * Discrete model x[k+1] = A x[k] + B u[k] + c, sample time " << P << "_DT [s], horizon " << P << "_N steps.\n";
   o << " * Arrays are row-major; infinite bounds are +/-" << INF << ".\n";
   o << " *\n * States:\n";
   for (int i = 0; i < d.nx; ++i)
@@ -567,9 +571,12 @@ std::string export_json(const Scenario& s, const ExportOptions& options) {
 
 std::string export_controller(const Scenario& s, ExportFormat f, const ExportOptions& options) {
   switch (f) {
-    case ExportFormat::ros_yaml: return export_ros_yaml(s, options);
-    case ExportFormat::c_header: return export_c_header(s, options);
-    case ExportFormat::json: return export_json(s, options);
+    case ExportFormat::ros_yaml:
+      return export_ros_yaml(s, options);
+    case ExportFormat::c_header:
+      return export_c_header(s, options);
+    case ExportFormat::json:
+      return export_json(s, options);
   }
   throw InputError("--format", "unknown export format");
 }

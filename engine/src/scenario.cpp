@@ -74,7 +74,7 @@ Scenario build_scenario(const Session& session) {
 
 Simulator::Simulator(const Scenario& scenario)
     : scenario_(scenario),
-      controller_(scenario.problem, make_solver(scenario.session.controller.solver)),
+      controller_(scenario.problem, make_solver(scenario.session.controller.solver, &scenario.problem)),
       reference_(make_reference(scenario.session.reference, scenario.robot->state_names, scenario.robot->nu())) {
   const int nx = scenario_.problem.nx(), nu = scenario_.problem.nu(), N = scenario_.problem.horizon;
   const double dt = scenario_.problem.model.dt;

@@ -134,8 +134,7 @@ YAML::Node require_map(const YAML::Node& node, const std::string& path, const st
   return node;
 }
 
-YAML::Node required(const YAML::Node& map, const std::string& key, const std::string& path,
-                    const std::string& hint) {
+YAML::Node required(const YAML::Node& map, const std::string& key, const std::string& path, const std::string& hint) {
   const YAML::Node node = map[key];
   if (!present(node)) throw InputError(child_path(path, key), "missing; expected " + hint);
   return node;
@@ -248,22 +247,6 @@ const std::vector<std::string> kModelKeys = {"name", "parameters"};
 const std::vector<std::string> kControllerKeys = {"dt", "horizon", "Q", "QN", "R", "bounds", "solver"};
 const std::vector<std::string> kBoundsKeys = {"state_min", "state_max", "input_min", "input_max"};
 const std::vector<std::string> kSolverKeys = {"name", "settings"};
-/// Every AdmmSettings field, in declaration order.
-const std::vector<std::string> kAdmmKeys = {"rho",
-                                            "sigma",
-                                            "alpha",
-                                            "eps_abs",
-                                            "eps_rel",
-                                            "eps_prim_inf",
-                                            "eps_dual_inf",
-                                            "max_iter",
-                                            "check_interval",
-                                            "time_limit",
-                                            "warm_start",
-                                            "adaptive_rho",
-                                            "scaling_iterations",
-                                            "adaptive_rho_interval",
-                                            "adaptive_rho_tolerance"};
 const std::vector<std::string> kReferenceFixedKeys = {"kind", "state", "base"};
 const std::vector<std::string> kEstimatorKeys = {"kind"};
 const std::vector<std::string> kSimulationKeys = {"duration", "plant", "initial_state", "seed"};
@@ -290,13 +273,12 @@ void read_version(const YAML::Node& root, Session& s) {
 }
 
 const RobotModel& read_model(const YAML::Node& root, Session& s) {
-  const YAML::Node model =
-      require_map(required(root, "model", "", "model: {name: <robot>}; known robots: " +
-                                                  join(ModelRegistry::builtin().names())),
-                  "model", "name and optional parameters");
+  const YAML::Node model = require_map(
+      required(root, "model", "", "model: {name: <robot>}; known robots: " + join(ModelRegistry::builtin().names())),
+      "model", "name and optional parameters");
   check_keys(model, "model", kModelKeys);
-  s.model = to_string(required(model, "name", "model", "a robot name, one of " + join(ModelRegistry::builtin().names())),
-                      "model.name");
+  s.model = to_string(
+      required(model, "name", "model", "a robot name, one of " + join(ModelRegistry::builtin().names())), "model.name");
   const RobotModel& robot = ModelRegistry::builtin().get(s.model, "model.name");
   const YAML::Node params = model["parameters"];
   if (present(params)) {
@@ -320,32 +302,23 @@ void read_solver(const YAML::Node& node, SolverConfig& solver) {
   if (!present(settings)) return;
   const std::string spath = path + ".settings";
   require_map(settings, spath, "setting: value pairs");
-  check_keys(settings, spath, kAdmmKeys);
-  AdmmSettings& a = solver.admm;
-  const auto number = [&](const char* key, double& field) {
-    if (present(settings[key])) field = to_double(settings[key], spath + "." + key);
-  };
-  const auto integer = [&](const char* key, int& field) {
-    if (present(settings[key])) field = to_int(settings[key], spath + "." + key);
-  };
-  number("rho", a.rho);
-  number("sigma", a.sigma);
-  number("alpha", a.alpha);
-  number("eps_abs", a.eps_abs);
-  number("eps_rel", a.eps_rel);
-  number("eps_prim_inf", a.eps_prim_inf);
-  number("eps_dual_inf", a.eps_dual_inf);
-  integer("max_iter", a.max_iter);
-  integer("check_interval", a.check_interval);
-  number("time_limit", a.time_limit);
-  const auto boolean = [&](const char* key, bool& field) {
-    if (present(settings[key])) field = to_bool(settings[key], spath + "." + key);
-  };
-  boolean("warm_start", a.warm_start);
-  boolean("adaptive_rho", a.adaptive_rho);
-  integer("scaling_iterations", a.scaling_iterations);
-  integer("adaptive_rho_interval", a.adaptive_rho_interval);
-  number("adaptive_rho_tolerance", a.adaptive_rho_tolerance);
+  // The selected solver's settings table decides which keys exist and their types.
+  std::vector<std::string> keys;
+  for (const auto& info : solver_settings(solver)) keys.push_back(info.name);
+  if (keys.empty()) return;  // unknown solver name: reported by validate_solver with the known names
+  check_keys(settings, spath, keys);
+  for (const auto& info : solver_settings(solver)) {
+    const YAML::Node v = settings[info.name];
+    if (!present(v)) continue;
+    const std::string key = spath + "." + info.name;
+    double value = 0;
+    switch (info.type) {
+      case SettingType::real: value = to_double(v, key); break;
+      case SettingType::integer: value = to_int(v, key); break;
+      case SettingType::boolean: value = to_bool(v, key) ? 1.0 : 0.0; break;
+    }
+    set_solver_setting(solver, info.name, value);
+  }
 }
 
 void read_controller(const YAML::Node& root, const RobotModel& robot, ControllerConfig& c) {
@@ -467,9 +440,9 @@ void check_weight(const Eigen::MatrixXd& w, const std::string& path, const std::
     for (Eigen::Index i = 0; i < n; ++i) {
       const double v = w(i, i);
       if (!std::isfinite(v) || v < 0.0) {
-        throw InputError(index_path(path, static_cast<std::size_t>(i)),
-                         "weights must be finite and >= 0, got " + format_number(v) + " (" + what + " " +
-                             names[static_cast<std::size_t>(i)] + ")");
+        throw InputError(index_path(path, static_cast<std::size_t>(i)), "weights must be finite and >= 0, got " +
+                                                                            format_number(v) + " (" + what + " " +
+                                                                            names[static_cast<std::size_t>(i)] + ")");
       }
     }
     return;
@@ -509,8 +482,9 @@ void check_vector(const std::vector<double>& v, const std::string& path, const s
   }
   for (std::size_t i = 0; i < v.size(); ++i) {
     if (std::isnan(v[i]) || (!allow_inf && std::isinf(v[i]))) {
-      throw InputError(index_path(path, i), std::string("expected a ") + (allow_inf ? "number or ±.inf" : "finite number") +
-                                                ", got " + format_number(v[i]) + " (" + what + " " + names[i] + ")");
+      throw InputError(index_path(path, i), std::string("expected a ") +
+                                                (allow_inf ? "number or ±.inf" : "finite number") + ", got " +
+                                                format_number(v[i]) + " (" + what + " " + names[i] + ")");
     }
   }
 }
@@ -523,22 +497,22 @@ void check_bounds(const std::vector<double>& lo, const std::vector<double>& hi, 
   for (std::size_t i = 0; i < lo.size(); ++i) {
     if (lo[i] == kInf) {
       throw InputError(index_path(base + lo_key, i), "a lower bound of .inf leaves no feasible value (" + what + " " +
-                                                          names[i] + "); use -.inf for no lower bound");
+                                                         names[i] + "); use -.inf for no lower bound");
     }
   }
   for (std::size_t i = 0; i < hi.size(); ++i) {
     if (hi[i] == -kInf) {
       throw InputError(index_path(base + hi_key, i), "an upper bound of -.inf leaves no feasible value (" + what + " " +
-                                                          names[i] + "); use .inf for no upper bound");
+                                                         names[i] + "); use .inf for no upper bound");
     }
   }
   if (lo.empty() || hi.empty()) return;
   for (std::size_t i = 0; i < lo.size(); ++i) {
     if (lo[i] > hi[i]) {
       throw InputError(index_path(base + lo_key, i), lo_key + "[" + std::to_string(i) + "] = " + format_number(lo[i]) +
-                                                          " is greater than " + hi_key + "[" + std::to_string(i) +
-                                                          "] = " + format_number(hi[i]) + " (" + what + " " + names[i] +
-                                                          "); swap them or widen the bound");
+                                                         " is greater than " + hi_key + "[" + std::to_string(i) +
+                                                         "] = " + format_number(hi[i]) + " (" + what + " " + names[i] +
+                                                         "); swap them or widen the bound");
     }
   }
 }
@@ -576,7 +550,8 @@ void validate_solver(const SolverConfig& solver) {
   if (problems.size() == 1) throw first;
   std::vector<std::string> rest(problems.begin() + 1, problems.end());
   const std::string prefix = first.where() + ": ";
-  throw InputError(first.where(), std::string(first.what()).substr(prefix.size()) + " (also: " + join(rest, "; ") + ")");
+  throw InputError(first.where(),
+                   std::string(first.what()).substr(prefix.size()) + " (also: " + join(rest, "; ") + ")");
 }
 
 }  // namespace
@@ -630,7 +605,8 @@ void validate_session(const Session& s) {
       throw InputError("reference." + key, "is a reserved key, not a parameter; rename the parameter");
     }
     if (key.empty()) throw InputError("reference", "a parameter has an empty name");
-    if (!std::isfinite(value)) throw InputError("reference." + key, "expected a finite number, got " + format_number(value));
+    if (!std::isfinite(value))
+      throw InputError("reference." + key, "expected a finite number, got " + format_number(value));
   }
 
   if (s.estimator.kind.empty()) throw InputError("estimator.kind", "missing; expected an estimator kind such as none");
@@ -719,8 +695,8 @@ bool is_reserved_word(std::string s) {
 
 /// A text value as a plain scalar when that reads back unchanged, else double-quoted.
 std::string format_string(const std::string& s) {
-  bool plain = !s.empty() && std::isalpha(static_cast<unsigned char>(s.front())) && s.back() != ' ' &&
-               !is_reserved_word(s);
+  bool plain =
+      !s.empty() && std::isalpha(static_cast<unsigned char>(s.front())) && s.back() != ' ' && !is_reserved_word(s);
   for (std::size_t i = 0; plain && i < s.size(); ++i) {
     const unsigned char ch = static_cast<unsigned char>(s[i]);
     plain = std::isalnum(ch) || ch == ' ' || ch == '_' || ch == '-' || ch == '.' || ch == ',' || ch == '/' ||
@@ -731,11 +707,21 @@ std::string format_string(const std::string& s) {
   for (const char c : s) {
     const unsigned char ch = static_cast<unsigned char>(c);
     switch (c) {
-      case '"': out += "\\\""; break;
-      case '\\': out += "\\\\"; break;
-      case '\n': out += "\\n"; break;
-      case '\t': out += "\\t"; break;
-      case '\r': out += "\\r"; break;
+      case '"':
+        out += "\\\"";
+        break;
+      case '\\':
+        out += "\\\\";
+        break;
+      case '\n':
+        out += "\\n";
+        break;
+      case '\t':
+        out += "\\t";
+        break;
+      case '\r':
+        out += "\\r";
+        break;
       default:
         if (ch < 0x20 || ch == 0x7f) {
           char buf[8];
@@ -794,8 +780,8 @@ Session parse_session(const std::string& yaml_text, const std::string& source) {
     throw InputError(source, "the session is empty; expected at least model: and controller: sections");
   }
   if (!root.IsMap()) {
-    throw InputError(source, "expected key: value pairs at the top level (" + join(kTopKeys) + "), got " +
-                                 describe(root));
+    throw InputError(source,
+                     "expected key: value pairs at the top level (" + join(kTopKeys) + "), got " + describe(root));
   }
   try {
     Session s = read_tree(root);
@@ -841,25 +827,19 @@ std::string session_to_yaml(const Session& s) {
     bound("input_min", c.input_min);
     bound("input_max", c.input_max);
   }
-  const AdmmSettings& a = c.solver.admm;
   out << "  solver:\n";
   out << "    name: " << format_string(c.solver.name) << "\n";
-  out << "    settings:\n";
-  out << "      rho: " << format_number(a.rho) << "\n";
-  out << "      sigma: " << format_number(a.sigma) << "\n";
-  out << "      alpha: " << format_number(a.alpha) << "\n";
-  out << "      eps_abs: " << format_number(a.eps_abs) << "\n";
-  out << "      eps_rel: " << format_number(a.eps_rel) << "\n";
-  out << "      eps_prim_inf: " << format_number(a.eps_prim_inf) << "\n";
-  out << "      eps_dual_inf: " << format_number(a.eps_dual_inf) << "\n";
-  out << "      max_iter: " << a.max_iter << "\n";
-  out << "      check_interval: " << a.check_interval << "\n";
-  out << "      time_limit: " << format_number(a.time_limit) << "\n";
-  out << "      warm_start: " << (a.warm_start ? "true" : "false") << "\n";
-  out << "      adaptive_rho: " << (a.adaptive_rho ? "true" : "false") << "\n";
-  out << "      scaling_iterations: " << a.scaling_iterations << "\n";
-  out << "      adaptive_rho_interval: " << a.adaptive_rho_interval << "\n";
-  out << "      adaptive_rho_tolerance: " << format_number(a.adaptive_rho_tolerance) << "\n";
+  const std::vector<SettingInfo> settings = solver_settings(c.solver);
+  if (!settings.empty()) out << "    settings:\n";
+  for (const auto& info : settings) {
+    out << "      " << info.name << ": ";
+    switch (info.type) {
+      case SettingType::real: out << format_number(info.value); break;
+      case SettingType::integer: out << static_cast<long long>(info.value); break;
+      case SettingType::boolean: out << (info.value != 0 ? "true" : "false"); break;
+    }
+    out << "\n";
+  }
 
   const ReferenceConfig& r = s.reference;
   out << "reference:\n";

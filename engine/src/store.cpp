@@ -160,10 +160,10 @@ std::int64_t pragma_int(sqlite3* db, const std::string& where, const char* sql) 
 
 /// What is in a file, read without writing to it.
 struct FileState {
-  bool empty = false;                   ///< no schema objects, no application id, no user version
-  bool ours = false;                    ///< application id and meta marker match
-  std::int64_t version = 0;             ///< PRAGMA user_version
-  std::string meta_version;             ///< meta 'schema_version' ("" if missing)
+  bool empty = false;        ///< no schema objects, no application id, no user version
+  bool ours = false;         ///< application id and meta marker match
+  std::int64_t version = 0;  ///< PRAGMA user_version
+  std::string meta_version;  ///< meta 'schema_version' ("" if missing)
 };
 
 FileState inspect(sqlite3* db, const std::string& where) {
@@ -294,8 +294,8 @@ std::int64_t SessionStore::save_revision(const std::string& session, const std::
   if (session.empty()) throw InputError("session", "the session name must not be empty");
   Transaction tx(db_, where);
   {
-    const std::string sql = std::string("INSERT INTO sessions(name, created) VALUES(?1, ") + kNow +
-                            ") ON CONFLICT(name) DO NOTHING";
+    const std::string sql =
+        std::string("INSERT INTO sessions(name, created) VALUES(?1, ") + kNow + ") ON CONFLICT(name) DO NOTHING";
     Statement st(db_, where, sql.c_str());
     st.bind(1, session).run();
   }
@@ -310,8 +310,10 @@ std::int64_t SessionStore::save_revision(const std::string& session, const std::
     Statement st(db_, where, "SELECT session_id FROM revisions WHERE id = ?1");
     st.bind(1, *parent);
     if (!st.step()) {
-      throw InputError("parent", "revision " + std::to_string(*parent) + " does not exist; pick one of the revisions "
-                                                                          "of session '" + session + "'");
+      throw InputError("parent", "revision " + std::to_string(*parent) +
+                                     " does not exist; pick one of the revisions "
+                                     "of session '" +
+                                     session + "'");
     }
     if (st.integer(0) != session_id) {
       throw InputError("parent", "revision " + std::to_string(*parent) + " belongs to another session, not '" +
@@ -324,8 +326,9 @@ std::int64_t SessionStore::save_revision(const std::string& session, const std::
   }
   std::int64_t id = 0;
   {
-    const std::string sql = std::string("INSERT INTO revisions(session_id, parent_id, created, note, yaml) VALUES(?1, "
-                                        "?2, ") +
+    const std::string sql = std::string(
+                                "INSERT INTO revisions(session_id, parent_id, created, note, yaml) VALUES(?1, "
+                                "?2, ") +
                             kNow + ", ?3, ?4)";
     Statement st(db_, where, sql.c_str());
     st.bind(1, session_id).bind(2, parent).bind(3, note).bind(4, yaml).run();

@@ -48,3 +48,22 @@ TEST_CASE("Simulator::run with the nonlinear plant allocates nothing", "[alloc][
   sim.run();
   CHECK(c.count() == 0);
 }
+
+#include "mpc/integrator.hpp"
+
+TEST_CASE("integrators allocate nothing per call", "[alloc][integrator]") {
+  const double w = 3.0;
+  const OdeRhs f = [&](double, const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> d) {
+    d(0) = x(1);
+    d(1) = -w * w * x(0);
+  };
+  Rk4 rk4(2);
+  Rk45 rk45(2);
+  Eigen::VectorXd x(2);
+  x << 1, 0;
+  rk45.integrate(f, 0, 0.1, x);
+  test::AllocationCounter c;
+  rk4.integrate(f, 0, 0.1, x, 10);
+  for (int k = 1; k < 20; ++k) rk45.integrate(f, 0.1 * k, 0.1 * (k + 1), x);
+  CHECK(c.count() == 0);
+}

@@ -49,6 +49,9 @@ class Plant {
   virtual ContinuousModel linearize() const = 0;
   virtual Eigen::VectorXd operating_state() const { return Eigen::VectorXd::Zero(nx()); }
   virtual Eigen::VectorXd operating_input() const { return Eigen::VectorXd::Zero(nu()); }
+  /// False when the operating point is a nominal motion rather than a rest point (a moving
+  /// differential drive): f(x_op, u_op) ≠ 0 and linearize() carries it in c.
+  virtual bool operating_point_is_equilibrium() const { return true; }
 };
 
 /// Central finite-difference Jacobians of plant.dynamics at (x, u): for checking linearize().

@@ -1,0 +1,62 @@
+#pragma once
+// Riccati-structured primal-dual interior-point solver for the stage-wise MPC QP (the HPIPM
+// class of method). It takes the sparse QP that QpBuilder makes from an MpcProblem
+// (mpc_problem.hpp, SparseLayout x = [q_0..q_N, u_0..u_{N-1}]) and never forms a sparse
+// matrix: per stage k it keeps dense blocks Q_k, R_k, A_k, B_k, c_k and box bounds, and each
+// Mehrotra predictor-corrector iteration solves the Newton system by one backward Riccati
+// factorization, O(N (nx + nu)^3), followed by two cheap backward/forward vector sweeps.
+//
+// Results are in the sparse QP's terms, so they compare directly with the ADMM solver:
+// x in the sparse layout and y for every row of the sparse A with P x + q + Aᵀ y = 0
+// (y > 0 on active upper bounds, y < 0 on active lower bounds).
+//
+// What a change invalidates: new x̂, reference or bounds → update_q / update_bounds (no
+// refactorization, there is none to keep: the Riccati factorization is redone every
+// iteration); new Q, QN, R or A, B values → update_matrices; new N, nx, nu → a new solver.
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "mpc/mpc_problem.hpp"
+#include "mpc/qp.hpp"
+
+namespace mpc {
+
+struct RiccatiSettings {
+  /// Termination: ‖P x + q + Aᵀ y‖∞ ≤ eps_abs (stationarity), ‖dynamics residual‖∞ ≤ eps_abs and
+  /// ‖box residual‖∞ ≤ eps_abs (feasibility), complementarity max_i λ_i t_i ≤ eps_abs over the
+  /// finite box sides (slack t, multiplier λ) (> 0) ...
+  double eps_abs = 1e-8;
+  /// ... and the duality gap t_lᵀλ_l + t_uᵀλ_u ≤ eps_gap · max(1, |½ xᵀPx + qᵀx|) (> 0): at a
+  /// feasible point it bounds how far the objective is above the optimum, so this is the
+  /// relative objective accuracy.
+  double eps_gap = 1e-9;
+  int max_iter = 50;             ///< iteration limit (≥ 1)
+  double time_limit = 0.0;       ///< [s], 0 = none
+  /// Start from the previous solution shifted by one stage (q_k ← q_{k+1}, u_k ← u_{k+1}, last
+  /// stage repeated), with slacks and multipliers pushed into the interior.
+  bool warm_start = true;
+  double step_fraction = 0.995;  ///< fraction of the step to the boundary taken, in (0, 1)
+  double mu0 = 1.0;              ///< complementarity of the cold starting point (> 0)
+  /// Smallest slack and multiplier of a warm starting point, relative to max(1, bound width
+  /// scale) (> 0): how far the previous active set is pushed back into the interior.
+  double warm_push = 1e-3;
+  /// Primal infeasibility test on the dual iterate, δy = y / ‖y‖∞ once ‖y‖∞ is large:
+  /// ‖Aᵀ δy‖∞ ≤ eps_prim_inf and uᵀ max(δy, 0) + lᵀ min(δy, 0) ≤ −eps_prim_inf (> 0).
+  double eps_prim_inf = 1e-6;
+  /// One message per bad field, naming it ("riccati.max_iter: must be >= 1, got 0"); empty if valid.
+  std::vector<std::string> validate() const;
+};
+
+/// A QpSolver for QPs built by QpBuilder from `problem` (only its sizes nx, nu, N are used;
+/// weights, dynamics and bounds are read from the Qp given to setup() / the updates).
+/// setup() returns invalid_input if the Qp does not have the SparseLayout structure of the
+/// problem (sizes, block-diagonal P, the dynamics/bound row pattern of A) and non_convex if a
+/// weight block is not positive semidefinite. solve() statuses: solved, max_iterations,
+/// time_limit (last iterate returned), invalid_input (non-finite data, dynamics or initial rows
+/// with l ≠ u), non_convex (a Riccati factorization failed), primal_infeasible (the box
+/// constraints cannot be met from x̂; the result carries a Farkas certificate).
+/// Throws InputError("riccati.<field>") if the settings are invalid.
+std::unique_ptr<QpSolver> make_riccati_solver(const MpcProblem& problem, const RiccatiSettings& settings = {});
+
+}  // namespace mpc

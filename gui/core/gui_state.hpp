@@ -1,0 +1,115 @@
+#pragma once
+// Everything the studio shows or edits between frames: the edited session, the last good
+// closed-loop run, the time cursor, panel visibility, file paths and the message log.
+// A plain struct with in-class defaults, so a test can drive it frame by frame and the
+// panels keep no state of their own.
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "mpc/log.hpp"
+#include "mpc/metrics.hpp"
+#include "mpc/scenario.hpp"
+#include "mpc/session.hpp"
+#include "mpc/trace.hpp"
+#include "plot.hpp"
+
+namespace mpc::gui {
+
+/// One line of the log panel.
+struct LogEntry {
+  LogLevel level = LogLevel::info;
+  std::string text;
+  double time = 0.0;  ///< [s] since the studio started
+};
+
+/// The last closed-loop run that succeeded, and what it was built from.
+struct StudioRun {
+  Scenario scenario;              ///< resolved session (problem, model, parameters)
+  Trace trace;                    ///< the run, one column per control step
+  Metrics metrics;                ///< compute_metrics(trace, scenario.problem)
+  double spectral_radius = -1.0;  ///< unconstrained closed loop; ≥ 1 diverges, < 0 unknown
+  double simulate_ms = 0.0;       ///< wall time of build_scenario + run + metrics [ms]
+};
+
+/// Which panels and overlays are visible.
+struct ViewFlags {
+  bool tuning = true;
+  bool plots = true;
+  bool metrics = true;
+  bool robot = true;
+  bool log = true;
+  bool prediction = true;  ///< predicted horizon at the cursor
+  bool reference = true;
+  bool bounds = true;
+  bool estimate = false;   ///< x̂ next to x
+};
+
+struct GuiState {
+  // Session being tuned.
+  Session session;         ///< edited by the tuning panel
+  Session loaded;          ///< as loaded from disk (for "Revert")
+  std::string session_path;
+
+  // Closed-loop run, refreshed whenever `session` differs from the one last simulated.
+  std::shared_ptr<const StudioRun> run;  ///< last good run (null until one succeeds)
+  std::string simulated_yaml;            ///< session_to_yaml of the last attempted session
+  std::string run_error;                 ///< message of the last failed attempt, "" when good
+  int revision = 0;                      ///< +1 per successful re-simulation
+  int attempts = 0;                      ///< +1 per attempt (good or not)
+
+  // Time cursor.
+  double cursor_time = -1.0;  ///< [s]; < 0: middle of the run (resolved on the next frame)
+  bool playing = false;       ///< advance the cursor in real time
+  double play_speed = 1.0;    ///< playback rate (1 = real time)
+  double time_window = 0.0;   ///< [s] visible span centred on the cursor; 0 = the whole run
+
+  ViewFlags view;
+
+  // Files.
+  std::string store_path = "studio.db";
+  std::string store_note;
+  std::string save_path = "session_tuned.yaml";
+  int export_format = 0;  ///< index into export_format_names()
+  std::string export_path = "controller_ros.yaml";
+
+  // Tuning helpers: the value a weight or bound had before it was switched off, keyed by
+  // the widget's key path ("Q.2", "state_max.1"), restored when it is switched on again.
+  std::map<std::string, double> parked;
+
+  // Messages.
+  std::vector<LogEntry> log;
+  std::size_t log_seen = 0;  ///< entries already scrolled to in the log panel
+  std::string status;        ///< last action's result, shown under the buttons
+  bool status_error = false;
+
+  double time = 0.0;  ///< [s] since the first frame
+  int frame = 0;
+  bool quit_requested = false;
+
+  PlotScratch scratch;  ///< per-frame buffers reused by the plots
+};
+
+/// Format names accepted by mpc::parse_export_format, in the combo's order.
+const std::vector<std::string>& export_format_names();
+
+/// Fresh state for a loaded session (`path` is shown and used for the default save path).
+void init_gui_state(GuiState& state, const Session& session, const std::string& path = "");
+
+/// Appends to the log panel.
+void add_log(GuiState& state, LogLevel level, const std::string& text);
+
+/// Routes mpc::log messages into `state.log` until remove_log_sink() (or another sink).
+void install_log_sink(GuiState& state);
+void remove_log_sink();
+
+/// Re-simulates if the edited session differs from the last attempted one. Returns true if
+/// a new run was produced. A failure keeps the previous run and sets `run_error`.
+bool refresh_run(GuiState& state);
+
+/// Step index nearest to the cursor time (0 when there is no run).
+int cursor_step(const GuiState& state, const Trace& trace);
+
+}  // namespace mpc::gui

@@ -1,0 +1,150 @@
+// Metrics panel: the run's numbers from mpc::Metrics, and the control step at the cursor.
+#include <imgui.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "panels.hpp"
+
+namespace mpc::gui {
+
+namespace {
+
+const ImVec4 kGood(0.45f, 0.85f, 0.55f, 1.0f);
+const ImVec4 kBad(0.98f, 0.45f, 0.45f, 1.0f);
+constexpr ImGuiTableFlags kTableFlags =
+    ImGuiTableFlags_RowBg | ImGuiTableFlags_BordersInnerH | ImGuiTableFlags_SizingStretchProp;
+
+void value_cell(const char* format, double v) {
+  ImGui::TableNextColumn();
+  char buf[64];
+  std::snprintf(buf, sizeof buf, format, v);
+  // Right-aligned numbers.
+  const float w = ImGui::CalcTextSize(buf).x;
+  ImGui::SetCursorPosX(ImGui::GetCursorPosX() + ImGui::GetContentRegionAvail().x - w);
+  ImGui::TextUnformatted(buf);
+}
+
+void count_row(const char* label, int count, const char* detail) {
+  ImGui::TableNextRow();
+  ImGui::TableNextColumn();
+  ImGui::TextUnformatted(label);
+  ImGui::TableNextColumn();
+  ImGui::TextColored(count > 0 ? kBad : kGood, "%d", count);
+  ImGui::TableNextColumn();
+  ImGui::TextDisabled("%s", detail);
+}
+
+}  // namespace
+
+void draw_metrics_panel(GuiState& state, const StudioRun* run, const PanelRect& rect) {
+  place_panel(rect);
+  if (!ImGui::Begin("Metrics", nullptr, kPanelFlags)) {
+    ImGui::End();
+    return;
+  }
+  if (run == nullptr) {
+    ImGui::TextDisabled("No run yet.");
+    ImGui::End();
+    return;
+  }
+  const Metrics& m = run->metrics;
+  const Trace& tr = run->trace;
+
+  ImGui::TextDisabled("Tracking (%d steps)", m.steps);
+  if (ImGui::BeginTable("tracking", 3, kTableFlags)) {
+    ImGui::TableSetupColumn("state", ImGuiTableColumnFlags_WidthStretch, 1.2f);
+    ImGui::TableSetupColumn("RMSE", ImGuiTableColumnFlags_WidthStretch, 1.0f);
+    ImGui::TableSetupColumn("max |e|", ImGuiTableColumnFlags_WidthStretch, 1.0f);
+    ImGui::TableHeadersRow();
+    for (Eigen::Index i = 0; i < m.rmse.size(); ++i) {
+      ImGui::TableNextRow();
+      ImGui::TableNextColumn();
+      const auto ii = static_cast<std::size_t>(i);
+      ImGui::TextUnformatted(ii < m.state_names.size() ? m.state_names[ii].c_str() : "?");
+      value_cell("%.4g", m.rmse(i));
+      value_cell("%.4g", i < m.max_abs_error.size() ? m.max_abs_error(i) : 0.0);
+    }
+    ImGui::EndTable();
+  }
+  ImGui::Spacing();
+  if (ImGui::BeginTable("inputs", 3, kTableFlags)) {
+    ImGui::TableSetupColumn("input", ImGuiTableColumnFlags_WidthStretch, 1.2f);
+    ImGui::TableSetupColumn("max |u|", ImGuiTableColumnFlags_WidthStretch, 1.0f);
+    ImGui::TableSetupColumn("bound", ImGuiTableColumnFlags_WidthStretch, 1.0f);
+    ImGui::TableHeadersRow();
+    const MpcProblem& p = run->scenario.problem;
+    for (Eigen::Index j = 0; j < m.max_abs_u.size(); ++j) {
+      ImGui::TableNextRow();
+      ImGui::TableNextColumn();
+      const auto jj = static_cast<std::size_t>(j);
+      ImGui::TextUnformatted(jj < m.input_names.size() ? m.input_names[jj].c_str() : "?");
+      value_cell("%.4g", m.max_abs_u(j));
+      const double b = j < p.u_max.size() && j < p.u_min.size() ? std::max(std::abs(p.u_min(j)), std::abs(p.u_max(j)))
+                                                                 : INFINITY;
+      if (b < 1e19)
+        value_cell("%.4g", b);
+      else {
+        ImGui::TableNextColumn();
+        ImGui::TextDisabled("none");
+      }
+    }
+    ImGui::EndTable();
+  }
+
+  ImGui::Spacing();
+  ImGui::TextDisabled("Constraints and failures");
+  if (ImGui::BeginTable("violations", 3, kTableFlags)) {
+    ImGui::TableSetupColumn("what", ImGuiTableColumnFlags_WidthStretch, 1.6f);
+    ImGui::TableSetupColumn("steps", ImGuiTableColumnFlags_WidthStretch, 0.6f);
+    ImGui::TableSetupColumn("detail", ImGuiTableColumnFlags_WidthStretch, 1.2f);
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "max %.3g", m.max_state_violation);
+    count_row("state violations", m.state_violations, m.state_violations > 0 ? buf : "");
+    std::snprintf(buf, sizeof buf, "max %.3g", m.max_input_violation);
+    count_row("input violations", m.input_violations, m.input_violations > 0 ? buf : "");
+    count_row("fallback steps", m.fallbacks, "");
+    count_row("failed solves", m.failed_solves, "");
+    ImGui::EndTable();
+  }
+
+  ImGui::Spacing();
+  ImGui::TextDisabled("Solver (%s)", run->scenario.session.controller.solver.name.c_str());
+  if (ImGui::BeginTable("solver", 4, kTableFlags)) {
+    ImGui::TableSetupColumn("", ImGuiTableColumnFlags_WidthStretch, 1.3f);
+    ImGui::TableSetupColumn("median", ImGuiTableColumnFlags_WidthStretch, 1.0f);
+    ImGui::TableSetupColumn("p99", ImGuiTableColumnFlags_WidthStretch, 1.0f);
+    ImGui::TableSetupColumn("max", ImGuiTableColumnFlags_WidthStretch, 1.0f);
+    ImGui::TableHeadersRow();
+    ImGui::TableNextRow();
+    ImGui::TableNextColumn();
+    ImGui::TextUnformatted("solve [\xc2\xb5s]");
+    value_cell("%.1f", m.solve_us_median);
+    value_cell("%.1f", m.solve_us_p99);
+    value_cell("%.1f", m.solve_us_max);
+    ImGui::TableNextRow();
+    ImGui::TableNextColumn();
+    ImGui::TextUnformatted("iterations");
+    value_cell("%.0f", m.iterations_median);
+    ImGui::TableNextColumn();
+    ImGui::TextDisabled("-");
+    value_cell("%.0f", static_cast<double>(m.iterations_max));
+    ImGui::EndTable();
+  }
+
+  if (tr.steps() > 0) {
+    const int k = cursor_step(state, tr);
+    ImGui::Spacing();
+    ImGui::TextDisabled("At the cursor: step %d, t = %.2f s", k, tr.t(k));
+    const auto kk = static_cast<std::size_t>(k);
+    const SolveStatus st = kk < tr.status.size() ? tr.status[kk] : SolveStatus::unsolved;
+    ImGui::TextColored(is_success(st) ? kGood : kBad, "%s", to_string(st));
+    ImGui::SameLine();
+    ImGui::Text("%d it, %.1f \xc2\xb5s%s", k < tr.iterations.size() ? tr.iterations(k) : 0,
+                k < tr.solve_us.size() ? tr.solve_us(k) : 0.0,
+                kk < tr.fallback.size() && tr.fallback[kk] != 0 ? ", fallback" : "");
+  }
+  ImGui::End();
+}
+
+}  // namespace mpc::gui

@@ -1,0 +1,120 @@
+// The interior-point hot path allocates nothing after setup: vector updates, cold and warm
+// solves, explicit warm starts, matrix value updates, infeasible and iteration-limit exits.
+#include <catch2/catch.hpp>
+
+#include <random>
+
+#include "alloc_counter.hpp"
+#include "mpc/ipm.hpp"
+
+namespace {
+
+/// A box-, inequality- and equality-constrained QP with a free row, built here (this binary has
+/// no test helpers).
+mpc::Qp small_qp(int n, int m, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  Eigen::MatrixXd M(n, n);
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < n; ++j) M(i, j) = unit(rng) < 0.3 ? normal(rng) : 0.0;
+  }
+  const Eigen::MatrixXd P = M.transpose() * M + 0.1 * Eigen::MatrixXd::Identity(n, n);
+  const Eigen::MatrixXd P_upper = P.triangularView<Eigen::Upper>();
+  Eigen::MatrixXd A(m, n);
+  for (int i = 0; i < m; ++i) {
+    for (int j = 0; j < n; ++j) A(i, j) = (unit(rng) < 0.3 || j == i % n) ? normal(rng) : 0.0;
+  }
+  mpc::Qp qp;
+  qp.P = P_upper.sparseView();
+  qp.A = A.sparseView();
+  qp.P.makeCompressed();
+  qp.A.makeCompressed();
+  qp.q = Eigen::VectorXd(n);
+  for (int j = 0; j < n; ++j) qp.q[j] = normal(rng);
+  Eigen::VectorXd x_f(n);
+  for (int j = 0; j < n; ++j) x_f[j] = normal(rng);
+  const Eigen::VectorXd Ax = A * x_f;
+  qp.l = Ax.array() - 0.5;
+  qp.u = Ax.array() + 0.5;
+  qp.l[0] = qp.u[0] = Ax[0];
+  qp.u[1] = mpc::kInfinity;
+  qp.l[2] = -mpc::kInfinity;
+  qp.u[2] = mpc::kInfinity;
+  return qp;
+}
+
+}  // namespace
+
+TEST_CASE("IPM update_q, update_bounds, warm_start and solve allocate nothing", "[alloc][ipm]") {
+  const mpc::Qp qp = small_qp(20, 15, 1);
+  mpc::IpmSettings s;
+  s.eps_abs = 1e-9;
+  s.eps_rel = 0.0;
+  auto cold = mpc::make_ipm_solver(s);
+  s.warm_start = true;
+  auto warm = mpc::make_ipm_solver(s);
+  REQUIRE(cold->setup(qp) == mpc::SolveStatus::unsolved);
+  REQUIRE(warm->setup(qp) == mpc::SolveStatus::unsolved);
+
+  const Eigen::VectorXd q2 = qp.q * 0.5;
+  Eigen::VectorXd l2 = qp.l;
+  Eigen::VectorXd u2 = qp.u;
+  l2[3] = u2[3];  // row 3 becomes an equality
+  mpc::SparseMatrix P2 = qp.P;
+  P2.coeffs() *= 1.5;
+  const Eigen::VectorXd x0 = Eigen::VectorXd::Zero(qp.n());
+  const Eigen::VectorXd y0 = Eigen::VectorXd::Zero(qp.m());
+
+  mpc::SolveStatus st[8];
+  bool matrices_ok = false;
+  std::size_t allocations = 0;
+  {
+    mpc::test::AllocationCounter c;
+    int k = 0;
+    for (mpc::QpSolver* solver : {cold.get(), warm.get()}) {
+      st[k++] = solver->solve().status;
+      solver->update_q(q2);
+      solver->update_bounds(l2, u2);
+      st[k++] = solver->solve().status;
+      solver->warm_start(x0, y0);
+      st[k++] = solver->solve().status;
+      matrices_ok = solver->update_matrices(P2, qp.A);
+      solver->update_bounds(qp.l, qp.u);
+      st[k++] = solver->solve().status;
+    }
+    allocations = c.count();
+  }
+  CHECK(allocations == 0);
+  CHECK(matrices_ok);
+  for (auto status : st) CHECK(status == mpc::SolveStatus::solved);
+}
+
+TEST_CASE("IPM infeasibility and iteration-limit exits allocate nothing", "[alloc][ipm]") {
+  mpc::Qp qp;
+  Eigen::MatrixXd one = Eigen::MatrixXd::Ones(1, 1);
+  qp.P = one.sparseView();
+  Eigen::MatrixXd A = Eigen::MatrixXd::Ones(2, 1);
+  qp.A = A.sparseView();
+  qp.q = Eigen::VectorXd::Zero(1);
+  qp.l = Eigen::Vector2d(1.0, -mpc::kInfinity);
+  qp.u = Eigen::Vector2d(mpc::kInfinity, 0.0);
+  auto solver = mpc::make_ipm_solver();
+  REQUIRE(solver->setup(qp) == mpc::SolveStatus::unsolved);
+  mpc::IpmSettings s;
+  s.max_iter = 2;
+  auto limited = mpc::make_ipm_solver(s);
+  const mpc::Qp feasible = small_qp(10, 8, 2);
+  REQUIRE(limited->setup(feasible) == mpc::SolveStatus::unsolved);
+  mpc::SolveStatus st1, st2;
+  std::size_t allocations = 0;
+  {
+    mpc::test::AllocationCounter c;
+    st1 = solver->solve().status;
+    st2 = limited->solve().status;
+    allocations = c.count();
+  }
+  CHECK(allocations == 0);
+  CHECK(st1 == mpc::SolveStatus::primal_infeasible);
+  CHECK(st2 == mpc::SolveStatus::max_iterations);
+}
