@@ -1,13 +1,16 @@
 // `bench`: closed-loop solve times and whole-run re-simulation times, as medians and ratios.
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
 
 #include "commands.hpp"
+#include "mpc/log.hpp"
 #include "mpc/metrics.hpp"
 #include "mpc/scenario.hpp"
 #include "mpc/session.hpp"
+#include "mpc/solver_factory.hpp"
 
 namespace mpc::cli {
 namespace {
@@ -57,6 +60,13 @@ Row measure(const Session& s, int repeats) {
 }  // namespace
 
 int cmd_bench(const BenchArgs& a) {
+  // Scenario warnings repeat for every rebuild: show each distinct one once.
+  std::vector<std::string> seen;
+  set_log_sink([&seen](LogLevel, const std::string& msg) {
+    if (std::find(seen.begin(), seen.end(), msg) != seen.end()) return;
+    seen.push_back(msg);
+    std::fprintf(stderr, "warning: %s\n", msg.c_str());
+  });
   std::vector<std::string> paths = a.sessions;
   if (paths.empty()) paths = {shipped("sessions/tumbller_sine.yaml"), shipped("sessions/drone_step.yaml")};
   std::printf("bench: closed-loop replays, %d timed repeats each (plus one warm-up); times are update+solve per "
@@ -65,7 +75,7 @@ int cmd_bench(const BenchArgs& a) {
   for (const auto& path : paths) {
     const Session base = load_session(path);
     std::vector<std::string> solvers = a.solvers;
-    if (solvers.empty()) solvers = {base.controller.solver.name};
+    if (solvers.empty()) solvers = solver_names();
     std::printf("\n%s (%s): %.1f s at dt %.3g s, %s plant\n", base.name.c_str(), path.c_str(),
                 base.simulation.duration, base.controller.dt, base.simulation.plant.c_str());
     std::printf("%-11s %4s %6s %13s %13s %9s %9s %6s %13s %16s %9s %9s\n", "solver", "N", "steps", "solve med[us]",

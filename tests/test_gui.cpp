@@ -15,7 +15,9 @@
 #include "mpc/error.hpp"
 #include "mpc/scenario.hpp"
 #include "mpc/session.hpp"
+#include "mpc/store.hpp"
 #include "offscreen.hpp"
+#include "panels.hpp"
 #include "plot.hpp"
 #include "test_helpers.hpp"
 
@@ -42,6 +44,14 @@ std::size_t distinct_colors(const Png& png) {
     colors.insert(static_cast<unsigned>(png.rgba[i]) << 16 | static_cast<unsigned>(png.rgba[i + 1]) << 8 |
                   png.rgba[i + 2]);
   return colors.size();
+}
+
+/// Strongly red pixels (the dashed bound lines).
+std::size_t reddish_pixels(const Png& png) {
+  std::size_t n = 0;
+  for (std::size_t i = 0; i + 3 < png.rgba.size(); i += 4)
+    if (png.rgba[i] > 150 && png.rgba[i + 1] < 110 && png.rgba[i + 2] < 110 && png.rgba[i] > 2 * png.rgba[i + 1]) ++n;
+  return n;
 }
 
 /// Pixels within `tol` (per channel) of an ImGui color.
@@ -145,7 +155,7 @@ TEST_CASE("render_plots_png draws the plots of a finished run", "[gui]") {
   CHECK(png.height == 700);
   CHECK(distinct_colors(png) > 100);
   for (int i = 0; i < trace.nx + trace.nu; ++i) CHECK(pixels_near(png, mpc::gui::colors::series(i)) > 100);
-  CHECK(pixels_near(png, mpc::gui::colors::kBound) > 100);  // dashed input bounds
+  CHECK(reddish_pixels(png) > 300);  // dashed bounds of x_dot and F
 }
 
 TEST_CASE("offscreen renders report bad input", "[gui]") {
@@ -212,4 +222,51 @@ TEST_CASE("draw_studio re-simulates when a weight changes and keeps the last goo
   backend->shutdown();
   CHECK(max_vertices > 0);
   CHECK(max_vertices < 40000);  // far below the 65,536 a 16-bit-index draw list can address
+}
+
+TEST_CASE("studio actions save to the store, save the session and export", "[gui]") {
+  const auto dir = std::filesystem::temp_directory_path() / "mpcstudio_gui_actions";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  mpc::gui::GuiState state;
+  mpc::gui::init_gui_state(state, default_session(), "sessions/tumbller_sine.yaml");
+  CHECK(state.save_path == "tumbller_sine_tuned.yaml");
+  state.store_path = (dir / "studio.db").string();
+  state.save_path = (dir / "tuned.yaml").string();
+  state.session.controller.R(0, 0) = 0.5;
+  mpc::gui::install_log_sink(state);
+
+  mpc::gui::action_save_to_store(state);
+  CHECK_FALSE(state.status_error);
+  {
+    mpc::SessionStore store(state.store_path);
+    const auto revs = store.revisions(state.session.name);
+    REQUIRE(revs.size() == 1);
+    CHECK(store.runs(revs[0].id).size() == 1);
+    CHECK(mpc::parse_session(revs[0].yaml).controller.R(0, 0) == Approx(0.5));
+  }
+
+  mpc::gui::action_save_session(state);
+  CHECK_FALSE(state.status_error);
+  CHECK(mpc::load_session(state.save_path).controller.R(0, 0) == Approx(0.5));
+
+  for (int f = 0; f < 3; ++f) {
+    state.export_format = f;
+    state.export_path = (dir / ("controller" + std::to_string(f))).string();
+    mpc::gui::action_export(state);
+    CHECK_FALSE(state.status_error);
+    CHECK(std::filesystem::file_size(state.export_path) > 100);
+  }
+
+  // Failures are reported, not thrown, and the run stays.
+  state.export_path = (dir / "missing-folder" / "x.h").string();
+  mpc::gui::action_export(state);
+  CHECK(state.status_error);
+  state.session.controller.R = Eigen::MatrixXd::Identity(2, 2);  // wrong size
+  mpc::gui::action_save_to_store(state);
+  CHECK(state.status_error);
+  CHECK(state.run != nullptr);
+  mpc::gui::remove_log_sink();
+  CHECK(state.log.size() >= 6);
+  std::filesystem::remove_all(dir);
 }

@@ -62,3 +62,33 @@ TEST_CASE("reference errors name the key", "[reference][bad-input]") {
   c.params["omega"] = std::nan("");
   CHECK_THROWS_AS(make_reference(c, kStates, 1), InputError);
 }
+
+TEST_CASE("ramp, square and sawtooth references", "[reference]") {
+  Eigen::VectorXd r(4);
+  ReferenceConfig c;
+  c.state = "x";
+  c.kind = "ramp";
+  c.params = {{"slope", 0.1}, {"time", 1.0}, {"final", 0.25}};
+  auto ref = make_reference(c, kStates, 1);
+  ref->state(0.5, r);
+  CHECK(r(0) == 0.0);
+  ref->state(2.0, r);
+  CHECK(r(0) == Approx(0.1));
+  ref->state(10.0, r);
+  CHECK(r(0) == Approx(0.25));  // held at final
+  c.kind = "square";
+  c.params = {{"amplitude", 2}, {"period", 4}};
+  ref = make_reference(c, kStates, 1);
+  ref->state(1.0, r);
+  CHECK(r(0) == 2);
+  ref->state(3.0, r);
+  CHECK(r(0) == -2);
+  c.kind = "sawtooth";
+  ref = make_reference(c, kStates, 1);
+  ref->state(0.0, r);
+  CHECK(r(0) == Approx(-2));
+  ref->state(3.0, r);
+  CHECK(r(0) == Approx(1));
+  c.params["period"] = 0;
+  CHECK_THROWS_WITH(make_reference(c, kStates, 1), Catch::Contains("reference.period"));
+}

@@ -1,6 +1,8 @@
 #include "mpc/reference.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <set>
 
 #include "mpc/error.hpp"
@@ -19,6 +21,9 @@ const std::vector<KindSpec>& specs() {
       {"constant", {}, {}},
       {"sine", {"amplitude", "omega"}, {"phase", "offset"}},
       {"step", {"size"}, {"time", "initial"}},
+      {"ramp", {"slope"}, {"time", "initial", "final"}},
+      {"square", {"amplitude", "period"}, {"offset", "time"}},
+      {"sawtooth", {"amplitude", "period"}, {"offset", "time"}},
   };
   return s;
 }
@@ -74,6 +79,51 @@ class StepReference final : public ScalarReference {
  private:
   double signal(double t) const override { return t < time_ ? initial_ : initial_ + size_; }
   double size_, time_, initial_;
+};
+
+/// r(t) = initial until `time`, then rising at `slope` [unit/s], held once it reaches `final`.
+class RampReference final : public ScalarReference {
+ public:
+  RampReference(Eigen::VectorXd base, int index, double slope, double time, double initial, double final_value)
+      : ScalarReference(std::move(base), index), slope_(slope), time_(time), initial_(initial), final_(final_value) {}
+
+ private:
+  double signal(double t) const override {
+    if (t < time_) return initial_;
+    const double r = initial_ + slope_ * (t - time_);
+    return slope_ >= 0 ? std::min(r, final_) : std::max(r, final_);
+  }
+  double slope_, time_, initial_, final_;
+};
+
+/// Square wave offset ± amplitude with the given period, starting high at `time`; offset before.
+class SquareReference final : public ScalarReference {
+ public:
+  SquareReference(Eigen::VectorXd base, int index, double a, double period, double off, double time)
+      : ScalarReference(std::move(base), index), a_(a), period_(period), off_(off), time_(time) {}
+
+ private:
+  double signal(double t) const override {
+    if (t < time_) return off_;
+    const double phase = std::fmod(t - time_, period_) / period_;
+    return off_ + (phase < 0.5 ? a_ : -a_);
+  }
+  double a_, period_, off_, time_;
+};
+
+/// Sawtooth rising from offset − amplitude to offset + amplitude each period, then jumping back.
+class SawtoothReference final : public ScalarReference {
+ public:
+  SawtoothReference(Eigen::VectorXd base, int index, double a, double period, double off, double time)
+      : ScalarReference(std::move(base), index), a_(a), period_(period), off_(off), time_(time) {}
+
+ private:
+  double signal(double t) const override {
+    if (t < time_) return off_;
+    const double phase = std::fmod(t - time_, period_) / period_;
+    return off_ + a_ * (2.0 * phase - 1.0);
+  }
+  double a_, period_, off_, time_;
 };
 
 }  // namespace
@@ -135,6 +185,22 @@ std::unique_ptr<Reference> make_reference(const ReferenceConfig& c, const std::v
   if (c.kind == "step")
     return std::make_unique<StepReference>(base, index, get("size", 0), get("time", 0),
                                            get("initial", index >= 0 ? base(index) : 0.0));
+  const double here = index >= 0 ? base(index) : 0.0;
+  if (c.kind == "ramp") {
+    const double slope = get("slope", 0);
+    const double inf = std::numeric_limits<double>::infinity();
+    return std::make_unique<RampReference>(base, index, slope, get("time", 0), get("initial", here),
+                                           get("final", slope >= 0 ? inf : -inf));
+  }
+  if (c.kind == "square" || c.kind == "sawtooth") {
+    const double period = get("period", 0);
+    if (!(period > 0)) throw InputError("reference.period", "must be > 0");
+    if (c.kind == "square")
+      return std::make_unique<SquareReference>(base, index, get("amplitude", 0), period, get("offset", here),
+                                               get("time", 0));
+    return std::make_unique<SawtoothReference>(base, index, get("amplitude", 0), period, get("offset", here),
+                                               get("time", 0));
+  }
   return std::make_unique<ConstantReference>(base, -1);
 }
 
