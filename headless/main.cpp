@@ -4,6 +4,7 @@
 #include <iostream>
 
 #include "commands.hpp"
+#include "qp_commands.hpp"
 #include "mpc/error.hpp"
 #include "mpc/log.hpp"
 #include "mpc/version.hpp"
@@ -42,7 +43,31 @@ int main(int argc, char** argv) {
   c_bn->add_option("--session", bn.sessions, "Sessions to benchmark (default: Tumbller sine and drone step)");
   c_bn->add_option("--solver", bn.solvers, "Solvers to compare (default: each session's own)");
   c_bn->add_option("--horizons", bn.horizons, "Horizons N to run")->capture_default_str();
-  c_bn->add_option("--repeats", bn.repeats, "Whole-run repetitions per horizon")->capture_default_str();
+  c_bn->add_option("--repeats", bn.repeats, "Whole-run repetitions per horizon (or passes over --qp-dir)")
+      ->capture_default_str();
+  QpBenchArgs qb;
+  c_bn->add_option("--qp-dir", qb.dir, "Replay this QP sequence folder instead of sessions (see qp-dump)");
+  c_bn->add_option("--solutions", qb.solutions, "With --qp-dir: write every step's solution to this CSV");
+  c_bn->add_option("--eps", qb.eps, "With --qp-dir: solver tolerance (abs = rel; 0 = solver default)");
+
+  QpDumpArgs qd;
+  auto* c_qd = app.add_subcommand("qp-dump", "Record the QP of every control step of a session to a folder");
+  c_qd->add_option("session", qd.session, "Session YAML file")->required();
+  c_qd->add_option("dir", qd.dir, "Output folder (P.mtx, A.mtx, q.mtx, l.mtx, u.mtx, README.txt)")->required();
+  c_qd->add_option("--steps", qd.steps, "Control steps to record (0 = the whole run)")->capture_default_str();
+
+  TestsetArgs ts;
+  auto* c_ts = app.add_subcommand("testset", "Solve a folder of QPs (e.g. Maros-Meszaros) and report success rates");
+  c_ts->add_option("dir", ts.dir, "Folder with one sub-folder per problem")->required();
+  c_ts->add_option("--solver", ts.solvers, "Solvers to run")->capture_default_str();
+  c_ts->add_option("--time-limit", ts.time_limit, "Time limit per solve [s]")->capture_default_str();
+  c_ts->add_option("--eps", ts.eps, "Tolerances (absolute): one solve per problem and tolerance")->capture_default_str();
+  c_ts->add_option("--filter", ts.filter, "Only problems whose name matches this regex");
+  c_ts->add_option("--max-size", ts.max_size, "Skip problems with n + m above this (0 = no limit)");
+  c_ts->add_option("--tolerance", ts.tolerance, "How eps reaches the solver: absolute | osqp-baseline")
+      ->check(CLI::IsMember({"absolute", "osqp-baseline"}))
+      ->capture_default_str();
+  c_ts->add_flag("--verbose", ts.verbose, "One row per problem and tolerance");
 
   SessionsArgs ss;
   auto* c_ss = app.add_subcommand("sessions", "Inspect the session store: list | show NAME | diff REV REV");
@@ -62,7 +87,14 @@ int main(int argc, char** argv) {
     if (*c_run) return cmd_run(run);
     if (*c_ex) return cmd_export(ex);
     if (*c_rd) return cmd_render(rd);
-    if (*c_bn) return cmd_bench(bn);
+    if (*c_bn) {
+      if (qb.dir.empty()) return cmd_bench(bn);
+      qb.repeats = bn.repeats;
+      if (!bn.solvers.empty()) qb.solvers = bn.solvers;
+      return cmd_qp_bench(qb);
+    }
+    if (*c_qd) return cmd_qp_dump(qd);
+    if (*c_ts) return cmd_testset(ts);
     if (*c_ss) return cmd_sessions(ss);
   } catch (const mpc::InputError& e) {
     std::cerr << "error: " << e.what() << "\n";

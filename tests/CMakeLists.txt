@@ -41,3 +41,14 @@ add_test(NAME cli.bench_runs
   COMMAND mpcstudio-headless bench --horizons 10 --repeats 1
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(cli.bench_runs PROPERTIES PASS_REGULAR_EXPRESSION "solve med")
+add_test(NAME cli.bench_qp_dir
+  COMMAND mpcstudio-headless bench --qp-dir tests/data/qp_small --repeats 1 --solver admm ipm
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli.bench_qp_dir PROPERTIES PASS_REGULAR_EXPRESSION "failures")
+add_test(NAME cli.qp_dump
+  COMMAND mpcstudio-headless qp-dump sessions/tumbller_sine.yaml ${CMAKE_CURRENT_BINARY_DIR}/qp_dump_tumbller --steps 20
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+add_test(NAME cli.testset_small
+  COMMAND mpcstudio-headless testset ${PROJECT_SOURCE_DIR}/../shared/qp-testsets/maros_meszaros --filter "^HS(21|35|51|76)$" --solver ipm --eps 1e-6
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli.testset_small PROPERTIES PASS_REGULAR_EXPRESSION "4/4")
