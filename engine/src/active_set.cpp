@@ -1,0 +1,679 @@
+#include "mpc/active_set.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+#include "mpc/error.hpp"
+#include "mpc/qp_builder.hpp"
+
+namespace mpc {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+std::string num(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kDependency = 1e-12;  ///< ‖d₂‖² ≤ this · ‖d‖²: normal in the span of W
+
+bool finite_lower(double v) { return v > -kInfinity; }
+bool finite_upper(double v) { return v < kInfinity; }
+
+/// y_i = Mt.col(i) · x for i < Mt.cols(), i.e. y = Mtᵀ x with Mt column-major: each output is
+/// one register accumulation and one store (plain loops: no dispatch overhead at MPC sizes).
+inline void dot_mv(const Eigen::MatrixXd& Mt, const double* __restrict x, double* __restrict y) {
+  const Eigen::Index r = Mt.rows(), c = Mt.cols();
+  const double* a = Mt.data();
+  for (Eigen::Index i = 0; i < c; ++i) {
+    const double* col = a + i * r;
+    double s = 0.0;
+    for (Eigen::Index j = 0; j < r; ++j) s += col[j] * x[j];
+    y[i] = s;
+  }
+}
+
+/// Givens rotation [c s; −s c] with [c s; −s c] [a; b] = [ρ; 0], ρ = hypot(a, b) ≥ 0.
+void givens(double a, double b, double& c, double& s, double& rho) {
+  if (b == 0.0) {
+    c = a >= 0.0 ? 1.0 : -1.0;
+    s = 0.0;
+    rho = std::abs(a);
+    return;
+  }
+  rho = std::hypot(a, b);
+  c = a / rho;
+  s = b / rho;
+}
+
+/// Same values and pattern (up to explicit zeros) within a relative tolerance.
+bool same_matrix(const SparseMatrix& X, const SparseMatrix& Y) {
+  if (X.rows() != Y.rows() || X.cols() != Y.cols()) return false;
+  const SparseMatrix D = X - Y;
+  double scale = 1.0;
+  for (int k = 0; k < Y.nonZeros(); ++k) scale = std::max(scale, std::abs(Y.valuePtr()[k]));
+  for (int k = 0; k < D.nonZeros(); ++k)
+    if (!(std::abs(D.valuePtr()[k]) <= 1e-12 * scale)) return false;
+  return true;
+}
+
+class ActiveSetSolver final : public QpSolver {
+ public:
+  ActiveSetSolver(const MpcProblem& problem, const ActiveSetSettings& settings)
+      : settings_(settings), cqp_(problem) {
+    const QpBuilder builder(cqp_.problem());
+    expected_P_ = builder.qp().P;
+    expected_A_ = builder.qp().A;
+    allocate();
+  }
+
+  const char* name() const override { return "active-set"; }
+  SolveStatus setup(const Qp& qp) override;
+  void update_q(const Eigen::Ref<const Eigen::VectorXd>& q) override {
+    q_valid_ = cqp_.update_linear(q);
+    if (q_valid_) qs_ = q;
+  }
+  void update_bounds(const Eigen::Ref<const Eigen::VectorXd>& l, const Eigen::Ref<const Eigen::VectorXd>& u) override {
+    bounds_valid_ = cqp_.update_bounds_from_sparse(l, u);
+    if (bounds_valid_) {
+      ls_ = l;
+      us_ = u;
+    }
+  }
+  bool update_matrices(const SparseMatrix& P_upper, const SparseMatrix& A) override;
+  void warm_start(const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& y) override;
+  const QpResult& solve() override;
+  const QpResult& result() const override { return result_; }
+  const ActiveSetInfo& info() const { return info_; }
+
+ private:
+  void allocate();
+  bool factor();  // Cholesky of H, J0 = L⁻ᵀ; false if H is indefinite
+  void reset_working_set();
+  double lower(int c) const { return c < n_ ? cqp_.lbU()(c) : cqp_.lbA()(c - n_); }
+  double upper(int c) const { return c < n_ ? cqp_.ubU()(c) : cqp_.ubA()(c - n_); }
+  double value(int c) const { return c < n_ ? x_(c) : Gx_(c - n_); }
+  bool is_equality(int c) const { return lower(c) == upper(c); }
+  /// b of the one-sided form n = σ a: σ lb for the lower side (σ = +1), −ub for the upper.
+  double rhs(int c, int side) const { return side > 0 ? lower(c) : -upper(c); }
+  void compute_d(int c, int side);           // d = Jᵀ n
+  void add_constraint(int c, int side, double multiplier);  // uses d_
+  void drop_constraint(int pos);
+  void compute_eqp();                        // x, u from (J, R, W)
+  int most_violated(int& side, double& violation);  // −1 if none beyond tolerance
+  SolveStatus iterate(int& changes, Clock::time_point t0);
+  void finish(SolveStatus status, int changes, Clock::time_point t0);
+  void recover_dual(bool homogeneous);       // sparse y (or certificate) from condensed u
+
+  ActiveSetSettings settings_;
+  CondensedQp cqp_;
+  SparseMatrix expected_P_, expected_A_;
+  int n_ = 0, mg_ = 0;
+  SolveStatus setup_status_ = SolveStatus::unsolved;
+  bool ready_ = false, q_valid_ = true, bounds_valid_ = true;
+  bool have_set_ = false;  // W and (J, R) are valid to hot start from
+  bool warm_pending_ = false;  // warm_start() set W: start from it even without hot_start
+
+  Eigen::MatrixXd Gt_;       // n x mg, Gᵀ (columns are the general normals)
+  Eigen::VectorXd g_norm_;   // mg, ‖G_i‖₂
+  Eigen::MatrixXd J0_;       // n x n, L⁻ᵀ (upper triangular)
+  Eigen::MatrixXd J_;        // n x n
+  Eigen::MatrixXd R_;        // n x n, leading q x q upper triangle used
+  std::vector<int> active_;  // n, constraint id per position
+  std::vector<signed char> side_;  // n, +1 lower side, −1 upper side
+  std::vector<signed char> in_set_;  // n + mg, side if in W, else 0
+  int nact_ = 0;
+  Eigen::VectorXd u_;        // n, multipliers of W (≥ 0 on inequalities)
+  Eigen::VectorXd x_, w_, t_, d_, z_, r_, Gx_;  // n, n, n, n, n, n, mg
+  Eigen::VectorXd qs_;       // n_sparse, sparse linear cost (for y and the objective)
+  Eigen::VectorXd ls_, us_;  // m_sparse, the last valid sparse bounds
+  Eigen::VectorXd lam_, wq_, tmp_, res_;  // nx, nx, max(nx, nu), nu
+  bool gx_current_ = false;      // Gx_ = G x_ for the current x_
+  bool certificate_set_ = true;  // the certificate vector holds nonzeros
+  // Certificate data of the last infeasibility: p, its side, r (dual step).
+  int infeasible_p_ = -1, infeasible_side_ = 0;
+  bool infeasible_alone_ = false;  // p's normal is zero: the certificate is p's row alone
+  QpResult result_;
+  ActiveSetInfo info_;
+};
+
+void ActiveSetSolver::allocate() {
+  n_ = cqp_.num_variables();
+  mg_ = cqp_.num_general();
+  const SparseLayout& L = cqp_.layout();
+  Gt_ = cqp_.G().transpose();
+  g_norm_.resize(mg_);
+  for (int i = 0; i < mg_; ++i) g_norm_(i) = Gt_.col(i).norm();
+  J0_.resize(n_, n_);
+  J_.resize(n_, n_);
+  R_ = Eigen::MatrixXd::Zero(n_, n_);
+  active_.assign(static_cast<std::size_t>(n_), -1);
+  side_.assign(static_cast<std::size_t>(n_), 0);
+  in_set_.assign(static_cast<std::size_t>(n_ + mg_), 0);
+  nact_ = 0;
+  u_ = Eigen::VectorXd::Zero(n_);
+  x_ = Eigen::VectorXd::Zero(n_);
+  w_.resize(n_);
+  t_.resize(n_);
+  d_.resize(n_);
+  z_.resize(n_);
+  r_.resize(n_);
+  Gx_ = Eigen::VectorXd::Zero(mg_);
+  qs_ = Eigen::VectorXd::Zero(L.n());
+  ls_ = Eigen::VectorXd::Zero(L.m());
+  us_ = Eigen::VectorXd::Zero(L.m());
+  lam_.resize(L.nx);
+  wq_.resize(L.nx);
+  tmp_.resize(std::max(L.nx, L.nu));
+  res_.resize(L.nu);
+  result_.x = Eigen::VectorXd::Zero(L.n());
+  result_.y = Eigen::VectorXd::Zero(L.m());
+  result_.primal_infeasibility_certificate = Eigen::VectorXd::Zero(L.m());
+  result_.dual_infeasibility_certificate = Eigen::VectorXd::Zero(L.n());
+}
+
+bool ActiveSetSolver::factor() {
+  Eigen::MatrixXd H = cqp_.H();
+  info_.regularization = 0.0;
+  Eigen::LLT<Eigen::MatrixXd> llt(H);
+  bool ok = llt.info() == Eigen::Success;
+  if (ok) {
+    const Eigen::MatrixXd& Lm = llt.matrixLLT();
+    const double max_h = H.diagonal().maxCoeff();
+    for (int i = 0; i < n_; ++i) ok = ok && Lm(i, i) * Lm(i, i) > 1e-12 * max_h;
+  }
+  if (!ok) {
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(H, Eigen::EigenvaluesOnly);
+    const double lmin = eig.eigenvalues().minCoeff(), lmax = std::max(1.0, eig.eigenvalues().maxCoeff());
+    if (lmin < -1e-9 * lmax) return false;
+    info_.regularization = 1e-10 * lmax;
+    H.diagonal().array() += info_.regularization;
+    llt.compute(H);
+    if (llt.info() != Eigen::Success) return false;
+  }
+  const Eigen::MatrixXd Linv = llt.matrixL().solve(Eigen::MatrixXd::Identity(n_, n_));
+  J0_ = Linv.transpose();
+  return true;
+}
+
+SolveStatus ActiveSetSolver::setup(const Qp& qp) {
+  const auto t0 = Clock::now();
+  ready_ = false;
+  have_set_ = false;
+  warm_pending_ = false;
+  const SparseLayout& L = cqp_.layout();
+  setup_status_ = SolveStatus::invalid_input;
+  bool ok = qp.n() == L.n() && qp.m() == L.m() && qp.q.size() == L.n() && qp.l.size() == L.m() &&
+            qp.u.size() == L.m() && settings_.validate().empty();
+  if (ok) {
+    try {
+      qp.validate();
+    } catch (const InputError&) {
+      ok = false;
+    }
+  }
+  ok = ok && same_matrix(qp.P, expected_P_) && same_matrix(qp.A, expected_A_);
+  if (ok) {
+    if (!factor()) {
+      setup_status_ = SolveStatus::non_convex;
+    } else {
+      update_q(qp.q);
+      update_bounds(qp.l, qp.u);
+      setup_status_ = SolveStatus::unsolved;
+      ready_ = true;
+      reset_working_set();
+    }
+  }
+  result_.status = setup_status_;
+  result_.setup_time = seconds_since(t0);
+  return setup_status_;
+}
+
+bool ActiveSetSolver::update_matrices(const SparseMatrix& P_upper, const SparseMatrix& A) {
+  // Read Q, QN, R and the model's A, B back from the sparse-layout matrices; accept them only
+  // if the QP they make is exactly the one given (same layout, stage-invariant blocks).
+  const SparseLayout& L = cqp_.layout();
+  if (P_upper.rows() != L.n() || P_upper.cols() != L.n() || A.rows() != L.m() || A.cols() != L.n()) return false;
+  const Eigen::MatrixXd Pu = Eigen::MatrixXd(P_upper);
+  const Eigen::MatrixXd P = Pu.selfadjointView<Eigen::Upper>();
+  const Eigen::MatrixXd Ad = Eigen::MatrixXd(A);
+  MpcProblem p = cqp_.problem();
+  p.Q = P.block(L.state(0), L.state(0), L.nx, L.nx);
+  p.QN = P.block(L.state(L.N), L.state(L.N), L.nx, L.nx);
+  p.R = P.block(L.input(0), L.input(0), L.nu, L.nu);
+  p.model.A = -Ad.block(L.nx, L.state(0), L.nx, L.nx);
+  p.model.B = -Ad.block(L.nx, L.input(0), L.nx, L.nu);
+  try {
+    const QpBuilder builder(p);
+    if (!same_matrix(P_upper, builder.qp().P) || !same_matrix(A, builder.qp().A)) return false;
+    CondensedQp fresh(p);
+    // Keep the current step data (linear cost, x̂, offsets and bounds).
+    fresh.update_linear(qs_);
+    fresh.update_bounds_from_sparse(ls_, us_);
+    cqp_ = std::move(fresh);
+  } catch (const InputError&) {
+    return false;
+  }
+  expected_P_ = P_upper;
+  expected_A_ = A;
+  const Eigen::VectorXd qs = qs_, ls = ls_, us = us_;
+  allocate();
+  qs_ = qs;
+  ls_ = ls;
+  us_ = us;
+  ready_ = factor();
+  setup_status_ = ready_ ? SolveStatus::unsolved : SolveStatus::non_convex;
+  have_set_ = false;
+  reset_working_set();
+  return true;
+}
+
+void ActiveSetSolver::reset_working_set() {
+  for (int j = 0; j < nact_; ++j) in_set_[static_cast<std::size_t>(active_[static_cast<std::size_t>(j)])] = 0;
+  nact_ = 0;
+  J_ = J0_;
+  have_set_ = true;
+}
+
+void ActiveSetSolver::warm_start(const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& y) {
+  // The working set is guessed from the signs of y on the bound rows (x is implied by it);
+  // constraints whose normals depend on earlier ones are skipped.
+  (void)x;
+  if (!ready_ || y.size() != cqp_.layout().m()) return;
+  reset_working_set();
+  const SparseLayout& L = cqp_.layout();
+  for (int c = 0; c < n_ + mg_ && nact_ < n_; ++c) {
+    const int row = c < n_ ? L.input_bound_row(0) + c : cqp_.general_rows()[static_cast<std::size_t>(c - n_)];
+    const double yi = y(row);
+    if (yi == 0.0) continue;
+    const int side = yi > 0 ? -1 : +1;
+    if (side > 0 ? !finite_lower(lower(c)) : !finite_upper(upper(c))) continue;
+    compute_d(c, side);
+    const double zn = d_.tail(n_ - nact_).squaredNorm();
+    if (zn <= kDependency * d_.squaredNorm()) continue;
+    add_constraint(c, side, 0.0);
+  }
+  warm_pending_ = true;
+}
+
+void ActiveSetSolver::compute_d(int c, int side) {
+  if (c < n_) {
+    d_ = J_.row(c).transpose();
+  } else {
+    d_.noalias() = J_.transpose() * Gt_.col(c - n_);
+  }
+  if (side < 0) d_ = -d_;
+}
+
+void ActiveSetSolver::add_constraint(int c, int side, double multiplier) {
+  // Rotate d(q..n−1) onto d(q) from the bottom, applying each rotation to J's columns.
+  const int q = nact_;
+  for (int i = n_ - 1; i > q; --i) {
+    if (d_(i) == 0.0) continue;
+    double cs, sn, rho;
+    givens(d_(i - 1), d_(i), cs, sn, rho);
+    d_(i - 1) = rho;
+    d_(i) = 0.0;
+    for (int k = 0; k < n_; ++k) {
+      const double a = J_(k, i - 1), b = J_(k, i);
+      J_(k, i - 1) = cs * a + sn * b;
+      J_(k, i) = -sn * a + cs * b;
+    }
+  }
+  if (d_(q) < 0.0) {  // keep R's diagonal positive
+    d_(q) = -d_(q);
+    J_.col(q) = -J_.col(q);
+  }
+  R_.col(q).head(q + 1) = d_.head(q + 1);
+  active_[static_cast<std::size_t>(q)] = c;
+  side_[static_cast<std::size_t>(q)] = static_cast<signed char>(side);
+  in_set_[static_cast<std::size_t>(c)] = static_cast<signed char>(side);
+  u_(q) = multiplier;
+  nact_ = q + 1;
+}
+
+void ActiveSetSolver::drop_constraint(int pos) {
+  // Remove column pos of R, then zero the subdiagonal left behind with rotations of rows
+  // (j, j+1), applied to J's columns j, j+1.
+  const int q = nact_;
+  in_set_[static_cast<std::size_t>(active_[static_cast<std::size_t>(pos)])] = 0;
+  for (int j = pos; j + 1 < q; ++j) {
+    R_.col(j).head(j + 2) = R_.col(j + 1).head(j + 2);
+    active_[static_cast<std::size_t>(j)] = active_[static_cast<std::size_t>(j + 1)];
+    side_[static_cast<std::size_t>(j)] = side_[static_cast<std::size_t>(j + 1)];
+    u_(j) = u_(j + 1);
+  }
+  for (int j = pos; j + 1 < q; ++j) {
+    double cs, sn, rho;
+    givens(R_(j, j), R_(j + 1, j), cs, sn, rho);
+    R_(j, j) = rho;
+    R_(j + 1, j) = 0.0;
+    for (int k = j + 1; k + 1 < q; ++k) {
+      const double a = R_(j, k), b = R_(j + 1, k);
+      R_(j, k) = cs * a + sn * b;
+      R_(j + 1, k) = -sn * a + cs * b;
+    }
+    for (int k = 0; k < n_; ++k) {
+      const double a = J_(k, j), b = J_(k, j + 1);
+      J_(k, j) = cs * a + sn * b;
+      J_(k, j + 1) = -sn * a + cs * b;
+    }
+  }
+  R_.col(q - 1).setZero();
+  nact_ = q - 1;
+}
+
+void ActiveSetSolver::compute_eqp() {
+  // (EQP): w = Jᵀ g, v = R⁻ᵀ b_W, U = J [v; −w₂], u = R⁻¹ (v + w₁).
+  const int q = nact_;
+  w_.noalias() = J_.transpose() * cqp_.g();
+  for (int j = 0; j < q; ++j)
+    t_(j) = rhs(active_[static_cast<std::size_t>(j)], side_[static_cast<std::size_t>(j)]);
+  if (q > 0) R_.topLeftCorner(q, q).triangularView<Eigen::Upper>().transpose().solveInPlace(t_.head(q));
+  u_.head(q) = t_.head(q) + w_.head(q);
+  if (q > 0) R_.topLeftCorner(q, q).triangularView<Eigen::Upper>().solveInPlace(u_.head(q));
+  t_.tail(n_ - q) = -w_.tail(n_ - q);
+  x_.noalias() = J_ * t_;
+  gx_current_ = false;
+}
+
+int ActiveSetSolver::most_violated(int& side, double& violation) {
+  if (mg_ > 0) Gx_.noalias() = Gt_.transpose() * x_;
+  gx_current_ = true;
+  const double tol = settings_.tolerance;
+  int best = -1;
+  double best_scaled = 0.0;
+  violation = 0.0;
+  for (int c = 0; c < n_ + mg_; ++c) {
+    if (in_set_[static_cast<std::size_t>(c)] != 0) continue;
+    const double v = value(c), lo = lower(c), hi = upper(c);
+    double viol = 0.0;
+    int s = 0;
+    if (finite_lower(lo) && lo - v > tol) {
+      viol = lo - v;
+      s = +1;
+    } else if (finite_upper(hi) && v - hi > tol) {
+      viol = v - hi;
+      s = -1;
+    }
+    if (s == 0) continue;
+    const double scale = c < n_ ? 1.0 : g_norm_(c - n_);
+    if (scale == 0.0) {  // 0 ∈ [lo, hi] fails for a row with no dependence on U
+      side = s;
+      violation = kInf;
+      return c;
+    }
+    const double scaled = viol / scale;
+    if (scaled > best_scaled) {
+      best_scaled = scaled;
+      best = c;
+      side = s;
+      violation = viol;
+    }
+  }
+  return best;
+}
+
+SolveStatus ActiveSetSolver::iterate(int& changes, Clock::time_point t0) {
+  bool refined = true;  // x_, u_ come from compute_eqp for the current W
+  for (;;) {
+    int p_side = 0;
+    double viol = 0.0;
+    const int p = most_violated(p_side, viol);
+    if (p < 0) {
+      if (!refined) {  // recompute the point from the factorization, then check once more
+        compute_eqp();
+        refined = true;
+        continue;
+      }
+      return SolveStatus::solved;
+    }
+    if (viol == kInf) {
+      infeasible_p_ = p;
+      infeasible_side_ = p_side;
+      infeasible_alone_ = true;
+      return SolveStatus::primal_infeasible;
+    }
+    refined = false;
+    if (changes >= settings_.max_iter) return SolveStatus::max_iterations;
+    if (settings_.time_limit > 0.0 && seconds_since(t0) > settings_.time_limit) return SolveStatus::time_limit;
+
+    // s_p = n_pᵀ U − b_p < 0; u_plus is the multiplier p accumulates before it is added.
+    double s_p = p_side > 0 ? value(p) - lower(p) : upper(p) - value(p);
+    double u_plus = 0.0;
+    for (;;) {
+      compute_d(p, p_side);
+      const int q = nact_;
+      const double zn = d_.tail(n_ - q).squaredNorm();
+      const bool dependent = zn <= kDependency * d_.squaredNorm();
+      if (!dependent) z_.noalias() = J_.rightCols(n_ - q) * d_.tail(n_ - q);
+      r_.head(q) = d_.head(q);
+      if (q > 0) R_.topLeftCorner(q, q).triangularView<Eigen::Upper>().solveInPlace(r_.head(q));
+      // Partial step t1 (drop), full step t2 (add).
+      double t1 = kInf;
+      int drop = -1;
+      for (int j = 0; j < q; ++j) {
+        const int c = active_[static_cast<std::size_t>(j)];
+        if (r_(j) <= 0.0 || is_equality(c)) continue;
+        const double ratio = u_(j) / r_(j);
+        if (ratio < t1 || (ratio == t1 && c < active_[static_cast<std::size_t>(drop)])) {
+          t1 = ratio;
+          drop = j;
+        }
+      }
+      const double t2 = dependent ? kInf : -s_p / zn;
+      if (t1 == kInf && t2 == kInf) {
+        infeasible_p_ = p;
+        infeasible_side_ = p_side;
+        return SolveStatus::primal_infeasible;
+      }
+      const double t = std::min(t1, t2);
+      u_.head(q) -= t * r_.head(q);
+      u_plus += t;
+      if (t2 < kInf) {
+        x_ += t * z_;
+        gx_current_ = false;
+        s_p += t * zn;
+      }
+      ++changes;
+      if (t2 <= t1) {
+        add_constraint(p, p_side, u_plus);
+        ++info_.adds;
+        break;
+      }
+      u_(drop) = 0.0;
+      drop_constraint(drop);
+      ++info_.drops;
+      if (changes >= settings_.max_iter) return SolveStatus::max_iterations;
+    }
+  }
+}
+
+const QpResult& ActiveSetSolver::solve() {
+  const auto t0 = Clock::now();
+  info_.adds = info_.drops = 0;
+  info_.hot_started = false;
+  infeasible_p_ = -1;
+  infeasible_alone_ = false;
+  if (!ready_) {
+    result_.status = setup_status_ == SolveStatus::unsolved ? SolveStatus::invalid_input : setup_status_;
+    result_.iterations = 0;
+    result_.solve_time = seconds_since(t0);
+    return result_;
+  }
+  if (!q_valid_ || !bounds_valid_) {
+    result_.status = SolveStatus::invalid_input;
+    result_.iterations = 0;
+    result_.solve_time = seconds_since(t0);
+    return result_;
+  }
+  int changes = 0;
+  const bool warm = warm_pending_;
+  warm_pending_ = false;
+  if ((!settings_.hot_start && !warm) || !have_set_) {
+    reset_working_set();
+  } else {
+    info_.hot_started = nact_ > 0;
+    // Drop constraints whose active side became infinite, then those with negative multipliers.
+    for (int j = nact_ - 1; j >= 0; --j) {
+      const int c = active_[static_cast<std::size_t>(j)];
+      if (side_[static_cast<std::size_t>(j)] > 0 ? !finite_lower(lower(c)) : !finite_upper(upper(c))) {
+        drop_constraint(j);
+        ++changes;
+        ++info_.drops;
+      }
+    }
+  }
+  compute_eqp();
+  for (bool dropped = true; dropped && changes < settings_.max_iter;) {
+    dropped = false;
+    for (int j = nact_ - 1; j >= 0; --j) {
+      if (u_(j) < -settings_.tolerance && !is_equality(active_[static_cast<std::size_t>(j)])) {
+        drop_constraint(j);
+        ++changes;
+        ++info_.drops;
+        dropped = true;
+      }
+    }
+    if (dropped) compute_eqp();
+  }
+  const SolveStatus status = iterate(changes, t0);
+  finish(status, changes, t0);
+  return result_;
+}
+
+void ActiveSetSolver::finish(SolveStatus status, int changes, Clock::time_point t0) {
+  result_.status = status;
+  result_.iterations = changes;
+  info_.working_set_size = nact_;
+  cqp_.expand(x_, result_.x);
+  // Primal residual: violation of the boxes and general rows (the equality rows hold by
+  // construction of the expanded states).
+  if (!gx_current_ && mg_ > 0) Gx_.noalias() = Gt_.transpose() * x_;
+  double prim = 0.0;
+  for (int c = 0; c < n_ + mg_; ++c) {
+    const double v = value(c);
+    prim = std::max(prim, std::max(lower(c) - v, v - upper(c)));
+  }
+  result_.primal_residual = prim;
+  recover_dual(false);
+  if (certificate_set_) result_.primal_infeasibility_certificate.setZero();
+  certificate_set_ = false;
+  if (status == SolveStatus::primal_infeasible && infeasible_p_ >= 0) {
+    recover_dual(true);
+    const double norm = result_.primal_infeasibility_certificate.lpNorm<Eigen::Infinity>();
+    if (norm > 0.0) result_.primal_infeasibility_certificate /= norm;
+    certificate_set_ = true;
+  }
+  have_set_ = true;
+  result_.solve_time = seconds_since(t0);
+}
+
+void ActiveSetSolver::recover_dual(bool homogeneous) {
+  // Bound rows: y = −σ u for W (OSQP signs), zero elsewhere. Then
+  //   y_N = −(QN q_N + q_N + z_N),  y_k = Aᵀ y_{k+1} − (Q q_k + q_k + z_k),  z_0 = 0,
+  // and the input rows R u_k + q_u,k − Bᵀ y_{k+1} + w_k are the remaining dual residual.
+  // homogeneous = true writes the infeasibility certificate instead: P = 0, q = 0 and the bound
+  // rows Σ μ_i n_i = 0 with μ_p = 1, μ_W = −r (δy_i = −σ_i μ_i).
+  const SparseLayout& L = cqp_.layout();
+  const int nx = L.nx, nu = L.nu, N = L.N;
+  const MpcProblem& pb = cqp_.problem();
+  Eigen::VectorXd& yv = homogeneous ? result_.primal_infeasibility_certificate : result_.y;
+  double* y = yv.data();
+  const double* x = result_.x.data();
+  const double* qs = qs_.data();
+  yv.segment(L.state_bound_row(1), N * nx + n_).setZero();
+  auto row_of = [&](int c) {
+    return c < n_ ? L.input_bound_row(0) + c : cqp_.general_rows()[static_cast<std::size_t>(c - n_)];
+  };
+  if (!homogeneous) {
+    for (int j = 0; j < nact_; ++j)
+      y[row_of(active_[static_cast<std::size_t>(j)])] = -side_[static_cast<std::size_t>(j)] * u_(j);
+  } else {
+    y[row_of(infeasible_p_)] = -infeasible_side_;
+    for (int j = 0; j < nact_ && !infeasible_alone_; ++j)
+      y[row_of(active_[static_cast<std::size_t>(j)])] = side_[static_cast<std::size_t>(j)] * r_(j);
+  }
+  double* lam = lam_.data();
+  double* wq = wq_.data();
+  double* tmp = tmp_.data();
+  double* res = res_.data();
+  double obj = 0.0, dual = 0.0;
+  for (int k = N; k >= 0; --k) {
+    const double* xk = x + L.state(k);
+    const double* qk = qs + L.state(k);
+    if (homogeneous) {
+      for (int i = 0; i < nx; ++i) lam[i] = 0.0;
+    } else {
+      dot_mv(k < N ? pb.Q : pb.QN, xk, wq);  // symmetric
+      for (int i = 0; i < nx; ++i) {
+        obj += xk[i] * (0.5 * wq[i] + qk[i]);
+        lam[i] = -wq[i] - qk[i];
+      }
+    }
+    if (k >= 1) {
+      const double* zk = y + L.state_bound_row(k);
+      for (int i = 0; i < nx; ++i) lam[i] -= zk[i];
+    }
+    if (k < N) {
+      const double* y_next = y + (k + 1) * nx;
+      dot_mv(pb.model.A, y_next, tmp);  // Aᵀ y_{k+1}
+      for (int i = 0; i < nx; ++i) lam[i] += tmp[i];
+      if (!homogeneous) {
+        const double* uk = x + L.input(k);
+        const double* quk = qs + L.input(k);
+        const double* wk = y + L.input_bound_row(k);
+        dot_mv(pb.R, uk, res);  // symmetric
+        for (int i = 0; i < nu; ++i) {
+          obj += uk[i] * (0.5 * res[i] + quk[i]);
+          res[i] += quk[i] + wk[i];
+        }
+        dot_mv(pb.model.B, y_next, tmp);  // Bᵀ y_{k+1}
+        for (int i = 0; i < nu; ++i) dual = std::max(dual, std::abs(res[i] - tmp[i]));
+      }
+    }
+    for (int i = 0; i < nx; ++i) y[k * nx + i] = lam[i];
+  }
+  if (!homogeneous) {
+    result_.objective = obj;
+    result_.dual_residual = dual;
+  }
+}
+
+}  // namespace
+
+std::vector<std::string> ActiveSetSettings::validate() const {
+  std::vector<std::string> out;
+  auto bad = [&](const char* field, const std::string& rule, double got) {
+    out.push_back(std::string("active_set.") + field + ": " + rule + ", got " + num(got));
+  };
+  if (max_iter < 1) bad("max_iter", "must be >= 1", max_iter);
+  if (!(tolerance > 0.0) || !std::isfinite(tolerance)) bad("tolerance", "must be > 0", tolerance);
+  if (!(time_limit >= 0.0)) bad("time_limit", "must be >= 0 (0 = none)", time_limit);
+  return out;
+}
+
+std::unique_ptr<QpSolver> make_active_set_solver(const MpcProblem& problem, const ActiveSetSettings& settings) {
+  const auto problems = settings.validate();
+  if (!problems.empty()) {
+    const std::string& first = problems.front();
+    const auto colon = first.find(": ");
+    std::string what = first.substr(colon + 2);
+    for (std::size_t i = 1; i < problems.size(); ++i) what += "; " + problems[i];
+    throw InputError(first.substr(0, colon), what);
+  }
+  return std::make_unique<ActiveSetSolver>(problem, settings);
+}
+
+const ActiveSetInfo* active_set_info(const QpSolver& solver) {
+  const auto* s = dynamic_cast<const ActiveSetSolver*>(&solver);
+  return s ? &s->info() : nullptr;
+}
+
+}  // namespace mpc

@@ -1,0 +1,910 @@
+// Riccati-structured Mehrotra predictor-corrector interior-point method for the stage-wise QP
+//   min Σ_{k=0}^{N} ½ q_kᵀ Q_k q_k + f_kᵀ q_k + Σ_{k=0}^{N-1} ½ u_kᵀ R_k u_k + g_kᵀ u_k
+//   s.t. q_0 = x̂,  q_{k+1} = A_k q_k + B_k u_k + c_k,  lb ≤ z ≤ ub  (boxes on q_1..q_N, u_0..u_{N-1})
+// with z = [q_0..q_N, u_0..u_{N-1}] (the sparse layout; Q_N is the terminal weight QN).
+//
+// Each finite box side gets a slack and a multiplier: z − lb − t_l = 0, ub − z − t_u = 0,
+// t, λ ≥ 0, λ ∘ t = σμ. With π the multipliers of the equality rows in the sparse QP's sign
+// (rows q_0 and q_{k+1} − A_k q_k − B_k u_k), the residuals are
+//   r_d  = H z + h + Eᵀ π − λ_l + λ_u          (stationarity, = P x + q + Aᵀ y of the sparse QP)
+//   r_e  = E z − b                             (initial state and dynamics)
+//   r_pl = z − lb − t_l,  r_pu = ub − z − t_u,  r_cl = λ_l ∘ t_l − σμ,  r_cu = λ_u ∘ t_u − σμ.
+// Eliminating dt and dλ from the Newton system leaves the equality-constrained LQ problem
+//   (H + D) dz + Eᵀ dπ = −(r_d + (r_cl + λ_l ∘ r_pl) / t_l − (r_cu + λ_u ∘ r_pu) / t_u),  E dz = −r_e,
+// D = λ_l / t_l + λ_u / t_u, which one backward Riccati recursion factors:
+//   P_N = Q̃_N;  H_k = R̃_k + B_kᵀ P_{k+1} B_k,  K_k = H_k⁻¹ B_kᵀ P_{k+1} A_k,
+//   P_k = Q̃_k + A_kᵀ P_{k+1} A_k − (B_kᵀ P_{k+1} A_k)ᵀ K_k,
+// and two vector sweeps (backward for the affine terms p_k, forward for dz) solve, with
+// dπ_k = −(P_k dq_k + p_k). Then dt_l = dz + r_pl, dt_u = r_pu − dz, dλ = −(r_c + λ ∘ dt) / t.
+// Mehrotra: an affine step (σ = 0) gives μ_aff, σ = (μ_aff / μ)³, and the corrector uses
+// r_c = λ ∘ t + dλ_aff ∘ dt_aff − σμ with the same factorization.
+#include "mpc/riccati.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <sstream>
+
+#include "mpc/error.hpp"
+
+namespace mpc {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+std::string num(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
+
+constexpr double kUnitTolerance = 1e-12;         ///< identity entries of A must be 1 within this
+constexpr double kEqualityRowTolerance = 1e-9;   ///< |l − u| ≤ this · max(1, |l|) on equality rows
+/// A weight block W counts as positive semidefinite if W + kConvexityTolerance · max(1, max |W_ii|) I
+/// has a Cholesky factor.
+constexpr double kConvexityTolerance = 1e-9;
+constexpr double kColdSlackFloor = 1.0;          ///< smallest cold-start slack
+constexpr double kDivergence = 1e30;             ///< iterates beyond this are a breakdown
+constexpr double kMinBoundaryGap = 1e-5;         ///< 1 − the largest fraction to the boundary
+constexpr int kMaxStageSize = 16;                ///< nx, nu up to this use stack-sized blocks
+
+bool all_finite(const Eigen::Ref<const Eigen::VectorXd>& v) {
+  for (Eigen::Index i = 0; i < v.size(); ++i) {
+    if (!std::isfinite(v[i])) return false;
+  }
+  return true;
+}
+
+/// Solver for stage blocks of NX states and NU inputs, each a compile-time size or
+/// Eigen::Dynamic with at most MaxX / MaxU (Eigen::Dynamic: any size).
+template <int NX, int NU, int MaxX, int MaxU>
+class RiccatiSolver final : public QpSolver {
+ public:
+  using MatXX = Eigen::Matrix<double, NX, NX, Eigen::ColMajor, MaxX, MaxX>;
+  using MatXU = Eigen::Matrix<double, NX, NU, Eigen::ColMajor, MaxX, MaxU>;
+  using MatUX = Eigen::Matrix<double, NU, NX, (NU == 1 && NX != 1) ? Eigen::RowMajor : Eigen::ColMajor, MaxU, MaxX>;
+  using MatUU = Eigen::Matrix<double, NU, NU, Eigen::ColMajor, MaxU, MaxU>;
+  using VecX = Eigen::Matrix<double, NX, 1, Eigen::ColMajor, MaxX, 1>;
+  using VecU = Eigen::Matrix<double, NU, 1, Eigen::ColMajor, MaxU, 1>;
+  /// Bounded sizes: coefficient-based products beat the blocked GEMM/GEMV kernels.
+  static constexpr bool kBounded = MaxX != Eigen::Dynamic && MaxU != Eigen::Dynamic;
+
+  RiccatiSolver(const SparseLayout& layout, const RiccatiSettings& settings);
+
+  const char* name() const override { return "riccati"; }
+  SolveStatus setup(const Qp& qp) override;
+  void update_q(const Eigen::Ref<const Eigen::VectorXd>& q) override;
+  void update_bounds(const Eigen::Ref<const Eigen::VectorXd>& l,
+                     const Eigen::Ref<const Eigen::VectorXd>& u) override;
+  bool update_matrices(const SparseMatrix& P_upper, const SparseMatrix& A) override;
+  void warm_start(const Eigen::Ref<const Eigen::VectorXd>& x,
+                  const Eigen::Ref<const Eigen::VectorXd>& y) override;
+  const QpResult& solve() override;
+  const QpResult& result() const override { return result_; }
+
+ private:
+  /// Per-stage data and factorization, k = 0..N (A, B, R, K, H unused at k = N).
+  struct Stage {
+    MatXX A;      ///< nx x nx, dynamics
+    MatXU B;      ///< nx x nu
+    MatXX Q;      ///< nx x nx, state weight (QN at k = N)
+    MatUU R;      ///< nu x nu, input weight
+    MatXX P;      ///< nx x nx, cost-to-go Hessian of the Newton system
+    MatUX K;      ///< nu x nx, H_k⁻¹ B_kᵀ P_{k+1} A_k (the input step is −K dq − H⁻¹ h)
+    Eigen::LLT<MatUU> H;  ///< Cholesky of R̃_k + B_kᵀ P_{k+1} B_k
+    Eigen::LLT<MatXX> q_check;  ///< convexity check of Q_k
+    Eigen::LLT<MatUU> r_check;  ///< convexity check of R_k
+  };
+
+  Eigen::Index xi(int k) const { return static_cast<Eigen::Index>(k) * nx_; }                  ///< q_k in z
+  Eigen::Index ui(int k) const { return static_cast<Eigen::Index>(N_ + 1) * nx_ + k * nu_; }  ///< u_k in z
+  /// The stage-k state (xs) or input (us) segment of a per-variable or per-equality vector.
+  template <class V>
+  auto xs(V& v, int k) const {
+    return v.template segment<NX>(xi(k), nx_);
+  }
+  template <class V>
+  auto us(V& v, int k) const {
+    return v.template segment<NU>(ui(k), nu_);
+  }
+  /// a b, coefficient-based for bounded sizes.
+  template <class L, class R>
+  static auto mul(const L& a, const R& b) {
+    if constexpr (kBounded) {
+      return a.lazyProduct(b);
+    } else {
+      return a * b;
+    }
+  }
+
+  /// Stage blocks from P (upper, block-diagonal) and A (the SparseLayout row pattern). False if
+  /// the structure differs. No allocation.
+  bool extract_matrices(const SparseMatrix& P_upper, const SparseMatrix& A);
+  /// Every Q_k and R_k positive semidefinite (within kConvexityTolerance). No allocation.
+  bool check_convexity();
+  /// x̂, c_k and the box bounds from l, u; validity flag. No allocation.
+  void load_bounds(const Eigen::Ref<const Eigen::VectorXd>& l, const Eigen::Ref<const Eigen::VectorXd>& u);
+  /// Starting point: explicit warm start, shifted previous solution, or cold. No allocation.
+  void initialize();
+  /// Aᵀy, H z, r_d, r_e, r_pl, r_pu and μ with their norms. No allocation.
+  void compute_residuals();
+  bool converged() const;
+  /// The dual iterate as a Farkas certificate of box infeasibility (see RiccatiSettings).
+  bool primal_infeasible() const;
+  /// Backward Riccati recursion on H + D. False if some H_k is not positive definite.
+  bool factor();
+  /// Newton step for the complementarity residuals rc_l_, rc_u_ (dz, dπ, dt, dλ).
+  void newton_step();
+  /// Largest α ≤ cap keeping t + α dt ≥ 0 and λ + α dλ ≥ 0.
+  double max_step(double cap) const;
+  /// (λ + α dλ)ᵀ(t + α dt) over the finite sides.
+  double complementarity_at(double alpha) const;
+  void finish(SolveStatus status, int iterations, Clock::time_point t0);
+
+  RiccatiSettings settings_;
+  SparseLayout layout_;
+  int nx_, nu_, N_, n_, m_, ne_;
+  SolveStatus setup_status_ = SolveStatus::invalid_input;  ///< unsolved once setup succeeded
+  bool convex_ = false;
+  bool bounds_valid_ = true;
+  bool q_valid_ = true;
+  bool warm_valid_ = true;
+  QpResult result_;
+
+  std::vector<Stage> stage_;  ///< N + 1
+  // Factorization scratch.
+  MatXU PB_;   ///< nx x nu
+  MatXX PA_;   ///< nx x nx, P_{k+1} (A − B K)
+  MatXX Acl_;  ///< nx x nx, A − B K
+  MatUU Huu_;  ///< nu x nu, R̃ + Bᵀ P B
+  MatUU Rt_;   ///< nu x nu, R̃ = R + D_u
+  MatUX Hux_;  ///< nu x nx, R̃ K
+  MatXX Psym_; ///< nx x nx
+  VecX w_;     ///< nx
+  VecU hu_;    ///< nu
+  VecX vx_;    ///< nx
+  VecU vu_;    ///< nu
+
+  // Problem vectors.
+  Eigen::VectorXd h_;      ///< n, linear cost (the sparse q)
+  Eigen::VectorXd b_;      ///< ne = (N+1) nx, right-hand side of the equality rows (x̂, c_0..c_{N-1})
+  Eigen::VectorXd lb_, ub_;        ///< n, box bounds (0 where absent; entries of q_0 always absent)
+  Eigen::VectorXd has_l_, has_u_;  ///< n, 1 where the side is a constraint, else 0
+  int n_constraints_ = 0;          ///< finite box sides
+
+  // Iterates (sized n for every per-variable quantity, the q_0 entries unused).
+  Eigen::VectorXd z_, pi_;                      ///< n, ne
+  Eigen::VectorXd t_l_, t_u_, lam_l_, lam_u_;   ///< n
+  // Residuals.
+  Eigen::VectorXd hz_, aty_, r_d_, r_e_, r_pl_, r_pu_;  ///< n, n, n, ne, n, n
+  double mu_ = 0.0;         ///< mean complementarity
+  double gap_ = 0.0;        ///< t_lᵀλ_l + t_uᵀλ_u
+  double comp_max_ = 0.0;   ///< max_i λ_i t_i
+  double objective_ = 0.0;  ///< ½ zᵀ H z + hᵀ z
+  double norm_d_ = 0.0, norm_e_ = 0.0, norm_p_ = 0.0, norm_y_ = 0.0, norm_aty_ = 0.0;
+  // Newton step.
+  Eigen::VectorXd grad_, p_;                    ///< n, ne: LQ gradient and affine cost-to-go terms
+  Eigen::VectorXd dz_, dpi_;                    ///< n, ne
+  Eigen::VectorXd dt_l_, dt_u_, dlam_l_, dlam_u_;  ///< n
+  Eigen::VectorXd rc_l_, rc_u_;                 ///< n, complementarity residuals of this step
+  Eigen::VectorXd dt_l_aff_, dt_u_aff_, dlam_l_aff_, dlam_u_aff_;  ///< n, predictor step
+
+  // Warm start.
+  Eigen::VectorXd warm_x_, warm_y_;  ///< n, m
+  bool warm_pending_ = false;
+  bool have_solution_ = false;
+};
+
+template <int NX, int NU, int MaxX, int MaxU>
+RiccatiSolver<NX, NU, MaxX, MaxU>::RiccatiSolver(const SparseLayout& layout, const RiccatiSettings& settings)
+    : settings_(settings),
+      layout_(layout),
+      nx_(layout.nx),
+      nu_(layout.nu),
+      N_(layout.N),
+      n_(layout.n()),
+      m_(layout.m()),
+      ne_((layout.N + 1) * layout.nx) {
+  stage_.resize(static_cast<std::size_t>(N_) + 1);
+  for (Stage& s : stage_) {
+    s.A = MatXX::Zero(nx_, nx_);
+    s.B = MatXU::Zero(nx_, nu_);
+    s.Q = MatXX::Zero(nx_, nx_);
+    s.R = MatUU::Zero(nu_, nu_);
+    s.P = MatXX::Zero(nx_, nx_);
+    s.K = MatUX::Zero(nu_, nx_);
+    // Computing once on an identity sizes each factor's storage; later compute() reuses it.
+    s.H.compute(MatUU::Identity(nu_, nu_));
+    s.q_check.compute(MatXX::Identity(nx_, nx_));
+    s.r_check.compute(MatUU::Identity(nu_, nu_));
+  }
+  PB_ = MatXU::Zero(nx_, nu_);
+  PA_ = MatXX::Zero(nx_, nx_);
+  Acl_ = MatXX::Zero(nx_, nx_);
+  Rt_ = MatUU::Zero(nu_, nu_);
+  Huu_ = MatUU::Zero(nu_, nu_);
+  Hux_ = MatUX::Zero(nu_, nx_);
+  Psym_ = MatXX::Zero(nx_, nx_);
+  w_ = VecX::Zero(nx_);
+  vx_ = VecX::Zero(nx_);
+  hu_ = VecU::Zero(nu_);
+  vu_ = VecU::Zero(nu_);
+  for (Eigen::VectorXd* v : {&h_, &lb_, &ub_, &has_l_, &has_u_, &z_, &t_l_, &t_u_, &lam_l_, &lam_u_, &hz_, &aty_,
+                             &r_d_, &r_pl_, &r_pu_, &grad_, &dz_, &dt_l_, &dt_u_, &dlam_l_, &dlam_u_, &rc_l_, &rc_u_,
+                             &dt_l_aff_, &dt_u_aff_, &dlam_l_aff_, &dlam_u_aff_, &warm_x_}) {
+    *v = Eigen::VectorXd::Zero(n_);
+  }
+  for (Eigen::VectorXd* v : {&b_, &pi_, &r_e_, &p_, &dpi_}) *v = Eigen::VectorXd::Zero(ne_);
+  warm_y_ = Eigen::VectorXd::Zero(m_);
+  result_.x = Eigen::VectorXd::Zero(n_);
+  result_.y = Eigen::VectorXd::Zero(m_);
+  result_.primal_infeasibility_certificate = Eigen::VectorXd::Zero(m_);
+  result_.dual_infeasibility_certificate = Eigen::VectorXd::Zero(n_);
+}
+
+template <int NX, int NU, int MaxX, int MaxU>
+bool RiccatiSolver<NX, NU, MaxX, MaxU>::extract_matrices(const SparseMatrix& P_upper, const SparseMatrix& A) {
+  if (P_upper.rows() != n_ || P_upper.cols() != n_ || A.rows() != m_ || A.cols() != n_) return false;
+  if (!P_upper.isCompressed() || !A.isCompressed()) return false;
+  for (Stage& s : stage_) {
+    s.A.setZero();
+    s.B.setZero();
+    s.Q.setZero();
+    s.R.setZero();
+  }
+  const int nx = nx_, nu = nu_, N = N_;
+  const int n_states = (N + 1) * nx;
+  // Stage of a variable: states 0..N, inputs N+1..2N; offset inside its block.
+  auto block_of = [&](int j, int& off) {
+    if (j < n_states) {
+      off = j % nx;
+      return j / nx;
+    }
+    off = (j - n_states) % nu;
+    return N + 1 + (j - n_states) / nu;
+  };
+
+  // P = blkdiag(Q_0, ..., Q_N, R_0, ..., R_{N-1}), upper triangle.
+  {
+    const int* outer = P_upper.outerIndexPtr();
+    const int* inner = P_upper.innerIndexPtr();
+    const double* val = P_upper.valuePtr();
+    for (int j = 0; j < n_; ++j) {
+      int oj = 0;
+      const int bj = block_of(j, oj);
+      for (int p = outer[j]; p < outer[j + 1]; ++p) {
+        const int i = inner[p];
+        if (i > j) return false;
+        int oi = 0;
+        const int bi = block_of(i, oi);
+        if (bi != bj) {
+          if (val[p] != 0.0) return false;  // coupling between stages: not this structure
+          continue;
+        }
+        if (bj <= N) {
+          stage_[bj].Q(oi, oj) = val[p];
+          stage_[bj].Q(oj, oi) = val[p];
+        } else {
+          stage_[bj - N - 1].R(oi, oj) = val[p];
+          stage_[bj - N - 1].R(oj, oi) = val[p];
+        }
+      }
+    }
+  }
+
+  // A: rows 0..nx-1 select q_0; rows (k+1) nx + i are q_{k+1,i} − A_k(i,:) q_k − B_k(i,:) u_k;
+  // bound row (N+1) nx + r selects z_{nx + r}.
+  {
+    const int* outer = A.outerIndexPtr();
+    const int* inner = A.innerIndexPtr();
+    const double* val = A.valuePtr();
+    int units = 0;
+    for (int j = 0; j < n_; ++j) {
+      int oj = 0;
+      const int bj = block_of(j, oj);
+      for (int p = outer[j]; p < outer[j + 1]; ++p) {
+        const int r = inner[p];
+        const double v = val[p];
+        if (r < n_states) {
+          const int row_block = r / nx;  // 0: initial state, k + 1: dynamics of stage k
+          const int i = r % nx;
+          if (bj == row_block && oj == i) {  // coefficient of q_{k+1,i} (or q_{0,i})
+            if (std::abs(v - 1.0) > kUnitTolerance) return false;
+            ++units;
+          } else if (row_block >= 1 && bj == row_block - 1) {
+            stage_[bj].A(i, oj) = -v;
+          } else if (row_block >= 1 && bj == N + 1 + row_block - 1) {
+            stage_[row_block - 1].B(i, oj) = -v;
+          } else if (v != 0.0) {
+            return false;
+          }
+        } else {
+          if (j == nx + (r - n_states)) {
+            if (std::abs(v - 1.0) > kUnitTolerance) return false;
+            ++units;
+          } else if (v != 0.0) {
+            return false;
+          }
+        }
+      }
+    }
+    if (units != n_states + (n_ - nx)) return false;
+  }
+  return true;
+}
+
+template <int NX, int NU, int MaxX, int MaxU>
+bool RiccatiSolver<NX, NU, MaxX, MaxU>::check_convexity() {
+  for (int k = 0; k <= N_; ++k) {
+    Stage& s = stage_[k];
+    const double sx = kConvexityTolerance * std::max(1.0, s.Q.diagonal().cwiseAbs().maxCoeff());
+    PA_ = s.Q;
+    PA_.diagonal().array() += sx;
+    s.q_check.compute(PA_);
+    if (s.q_check.info() != Eigen::Success) return false;
+    if (k == N_) break;
+    const double su = kConvexityTolerance * std::max(1.0, s.R.diagonal().cwiseAbs().maxCoeff());
+    Huu_ = s.R;
+    Huu_.diagonal().array() += su;
+    s.r_check.compute(Huu_);
+    if (s.r_check.info() != Eigen::Success) return false;
+  }
+  return true;
+}
+
+template <int NX, int NU, int MaxX, int MaxU>
+SolveStatus RiccatiSolver<NX, NU, MaxX, MaxU>::setup(const Qp& qp) {
+  const auto t0 = Clock::now();
+  have_solution_ = false;
+  warm_pending_ = false;
+  result_.status = SolveStatus::invalid_input;
+  result_.iterations = 0;
+  result_.x.setZero();
+  result_.y.setZero();
+  setup_status_ = SolveStatus::invalid_input;
+  bool ok = qp.n() == n_ && qp.m() == m_;
+  if (ok) {
+    try {
+      qp.validate();
+    } catch (const InputError&) {
+      ok = false;
+    }
+  }
+  ok = ok && extract_matrices(qp.P, qp.A);
+  if (ok) {
+    convex_ = check_convexity();
+    h_ = qp.q;
+    q_valid_ = true;
+    load_bounds(qp.l, qp.u);
+    setup_status_ = convex_ ? SolveStatus::unsolved : SolveStatus::non_convex;
+  }
+  result_.status = setup_status_;
+  result_.setup_time = seconds_since(t0);
+  return setup_status_;
+}
+
+template <int NX, int NU, int MaxX, int MaxU>
+void RiccatiSolver<NX, NU, MaxX, MaxU>::update_q(const Eigen::Ref<const Eigen::VectorXd>& q) {
+  if (setup_status_ == SolveStatus::invalid_input) return;
+  if (q.size() != n_) {
+    throw InputError("qp.q", "expected " + std::to_string(n_) + " entries, got " + std::to_string(q.size()));
+  }
+  h_ = q;
+  q_valid_ = all_finite(h_);
+}
+
+template <int NX, int NU, int MaxX, int MaxU>
+void RiccatiSolver<NX, NU, MaxX, MaxU>::update_bounds(const Eigen::Ref<const Eigen::VectorXd>& l,
+                                              const Eigen::Ref<const Eigen::VectorXd>& u) {
+  if (setup_status_ == SolveStatus::invalid_input) return;
+  if (l.size() != m_) throw InputError("qp.l", "expected " + std::to_string(m_) + " entries, got " + std::to_string(l.size()));
+  if (u.size() != m_) throw InputError("qp.u", "expected " + std::to_string(m_) + " entries, got " + std::to_string(u.size()));
+  load_bounds(l, u);
+}
+
+template <int NX, int NU, int MaxX, int MaxU>
+void RiccatiSolver<NX, NU, MaxX, MaxU>::load_bounds(const Eigen::Ref<const Eigen::VectorXd>& l,
+                                            const Eigen::Ref<const Eigen::VectorXd>& u) {
+  bounds_valid_ = true;
+  // Equality rows: x̂ and c_k, l = u required.
+  for (int i = 0; i < ne_; ++i) {
+    const double li = l[i], ui = u[i];
+    if (!std::isfinite(li) || !std::isfinite(ui) || std::abs(li) >= kInfinity ||
+        std::abs(ui - li) > kEqualityRowTolerance * std::max(1.0, std::abs(li))) {
+      bounds_valid_ = false;
+      b_[i] = 0.0;
+      continue;
+    }
+    b_[i] = li;
+  }
+  // Box rows: bound row ne + r constrains z_{nx + r}.
+  n_constraints_ = 0;
+  for (int j = 0; j < nx_; ++j) {
+    lb_[j] = ub_[j] = has_l_[j] = has_u_[j] = 0.0;
+  }
+  for (int j = nx_; j < n_; ++j) {
+    const int row = ne_ + (j - nx_);
+    const double li = l[row], ui = u[row];
+    if (std::isnan(li) || std::isnan(ui) || li > ui || li >= kInfinity || ui <= -kInfinity) bounds_valid_ = false;
+    const bool fl = li > -kInfinity && li < kInfinity;
+    const bool fu = ui < kInfinity && ui > -kInfinity;
+    has_l_[j] = fl ? 1.0 : 0.0;
+    has_u_[j] = fu ? 1.0 : 0.0;
+    lb_[j] = fl ? li : 0.0;
+    ub_[j] = fu ? ui : 0.0;
+    n_constraints_ += (fl ? 1 : 0) + (fu ? 1 : 0);
+  }
+}
+
+template <int NX, int NU, int MaxX, int MaxU>
+bool RiccatiSolver<NX, NU, MaxX, MaxU>::update_matrices(const SparseMatrix& P_upper, const SparseMatrix& A) {
+  if (setup_status_ == SolveStatus::invalid_input) return false;
+  for (Eigen::Index p = 0; p < P_upper.nonZeros(); ++p) {
+    if (!std::isfinite(P_upper.valuePtr()[p])) return false;
+  }
+  for (Eigen::Index p = 0; p < A.nonZeros(); ++p) {
+    if (!std::isfinite(A.valuePtr()[p])) return false;
+  }
+  if (!extract_matrices(P_upper, A)) {
+    setup_status_ = SolveStatus::invalid_input;  // stage data now inconsistent: a new setup is needed
+    return false;
+  }
+  convex_ = check_convexity();
+  setup_status_ = convex_ ? SolveStatus::unsolved : SolveStatus::non_convex;
+  return true;
+}
+
+template <int NX, int NU, int MaxX, int MaxU>
+void RiccatiSolver<NX, NU, MaxX, MaxU>::warm_start(const Eigen::Ref<const Eigen::VectorXd>& x,
+                                           const Eigen::Ref<const Eigen::VectorXd>& y) {
+  if (x.size() != n_) {
+    throw InputError("riccati.warm_start.x", "expected " + std::to_string(n_) + " entries, got " + std::to_string(x.size()));
+  }
+  if (y.size() != m_) {
+    throw InputError("riccati.warm_start.y", "expected " + std::to_string(m_) + " entries, got " + std::to_string(y.size()));
+  }
+  warm_x_ = x;
+  warm_y_ = y;
+  warm_valid_ = all_finite(warm_x_) && all_finite(warm_y_);
+  warm_pending_ = true;
+}
+
+template <int NX, int NU, int MaxX, int MaxU>
+void RiccatiSolver<NX, NU, MaxX, MaxU>::initialize() {
+  const int nx = nx_, N = N_;
+  bool warm = false;
+  if (warm_pending_) {
+    z_ = warm_x_;
+    pi_ = warm_y_.head(ne_);
+    for (int j = nx; j < n_; ++j) {
+      const double y = warm_y_[ne_ + (j - nx)];
+      lam_l_[j] = std::max(-y, 0.0);
+      lam_u_[j] = std::max(y, 0.0);
+    }
+    warm_pending_ = false;
+    warm = true;
+  } else if (settings_.warm_start && have_solution_) {
+    // Shift by one stage in place: q_k ← q_{k+1}, u_k ← u_{k+1}, last stage repeated.
+    for (int k = 0; k < N; ++k) {
+      xs(z_, k) = xs(z_, k + 1);
+      xs(pi_, k) = xs(pi_, k + 1);
+      if (k >= 1) {
+        xs(lam_l_, k) = xs(lam_l_, k + 1);
+        xs(lam_u_, k) = xs(lam_u_, k + 1);
+      }
+    }
+    for (int k = 0; k + 1 < N; ++k) {
+      us(z_, k) = us(z_, k + 1);
+      us(lam_l_, k) = us(lam_l_, k + 1);
+      us(lam_u_, k) = us(lam_u_, k + 1);
+    }
+    warm = true;
+  } else {
+    z_.setZero();
+    pi_.setZero();
+  }
+  xs(z_, 0) = xs(b_, 0);  // q_0 = x̂
+  lam_l_.head(nx).setZero();
+  lam_u_.head(nx).setZero();
+
+  // Slacks from the box residuals, floored; multipliers of absent sides zero.
+  const double floor_t = warm ? settings_.warm_push : kColdSlackFloor;
+  for (int j = nx; j < n_; ++j) {
+    const double zj = z_[j];
+    if (has_l_[j] != 0.0) {
+      t_l_[j] = std::max(zj - lb_[j], floor_t);
+      lam_l_[j] = warm ? std::max(lam_l_[j], settings_.warm_push) : settings_.mu0 / t_l_[j];
+    } else {
+      t_l_[j] = 1.0;
+      lam_l_[j] = 0.0;
+    }
+    if (has_u_[j] != 0.0) {
+      t_u_[j] = std::max(ub_[j] - zj, floor_t);
+      lam_u_[j] = warm ? std::max(lam_u_[j], settings_.warm_push) : settings_.mu0 / t_u_[j];
+    } else {
+      t_u_[j] = 1.0;
+      lam_u_[j] = 0.0;
+    }
+  }
+  for (int j = 0; j < nx; ++j) t_l_[j] = t_u_[j] = 1.0;
+}
+
+template <int NX, int NU, int MaxX, int MaxU>
+void RiccatiSolver<NX, NU, MaxX, MaxU>::compute_residuals() {
+  const int nx = nx_, N = N_;
+  // H z and the equality part of Aᵀ y: rows q_0 and q_{k+1} − A_k q_k − B_k u_k with multipliers π.
+  for (int k = 0; k <= N; ++k) {
+    const Stage& s = stage_[k];
+    xs(hz_, k).noalias() = mul(s.Q, xs(z_, k));
+    xs(aty_, k) = xs(pi_, k);
+    if (k < N) {
+      xs(aty_, k).noalias() -= mul(s.A.transpose(), xs(pi_, k + 1));
+      us(hz_, k).noalias() = mul(s.R, us(z_, k));
+      us(aty_, k).setZero();
+      us(aty_, k).noalias() -= mul(s.B.transpose(), xs(pi_, k + 1));
+    }
+  }
+  // r_e = E z − b.
+  r_e_.head(nx) = z_.head(nx) - b_.head(nx);
+  for (int k = 0; k < N; ++k) {
+    const Stage& s = stage_[k];
+    auto r = xs(r_e_, k + 1);
+    r = xs(z_, k + 1) - xs(b_, k + 1);
+    r.noalias() -= mul(s.A, xs(z_, k));
+    r.noalias() -= mul(s.B, us(z_, k));
+  }
+  // Box part of Aᵀ y (y = λ_u − λ_l), r_d, box residuals and μ.
+  double comp = 0.0, cmax = 0.0, nd = 0.0, np = 0.0, ny = 0.0, naty = 0.0;
+  for (int j = 0; j < nx; ++j) {
+    r_d_[j] = hz_[j] + h_[j] + aty_[j];
+    nd = std::max(nd, std::abs(r_d_[j]));
+    naty = std::max(naty, std::abs(aty_[j]));
+    r_pl_[j] = r_pu_[j] = 0.0;
+  }
+  for (int j = nx; j < n_; ++j) {
+    const double y = lam_u_[j] - lam_l_[j];
+    aty_[j] += y;
+    r_d_[j] = hz_[j] + h_[j] + aty_[j];
+    r_pl_[j] = has_l_[j] * (z_[j] - lb_[j] - t_l_[j]);
+    r_pu_[j] = has_u_[j] * (ub_[j] - z_[j] - t_u_[j]);
+    const double cl = lam_l_[j] * t_l_[j], cu = lam_u_[j] * t_u_[j];
+    comp += cl + cu;
+    cmax = std::max({cmax, cl, cu});
+    nd = std::max(nd, std::abs(r_d_[j]));
+    np = std::max({np, std::abs(r_pl_[j]), std::abs(r_pu_[j])});
+    ny = std::max(ny, std::abs(y));
+    naty = std::max(naty, std::abs(aty_[j]));
+  }
+  mu_ = n_constraints_ > 0 ? comp / n_constraints_ : 0.0;
+  gap_ = comp;
+  comp_max_ = cmax;
+  double obj = 0.0;
+  for (int j = 0; j < n_; ++j) obj += z_[j] * (0.5 * hz_[j] + h_[j]);
+  objective_ = obj;
+  norm_d_ = nd;
+  norm_p_ = np;
+  norm_e_ = r_e_.lpNorm<Eigen::Infinity>();
+  norm_y_ = std::max(ny, pi_.lpNorm<Eigen::Infinity>());
+  norm_aty_ = naty;
+}
+
+template <int NX, int NU, int MaxX, int MaxU>
+bool RiccatiSolver<NX, NU, MaxX, MaxU>::converged() const {
+  const double eps = settings_.eps_abs;
+  return norm_d_ <= eps && norm_e_ <= eps && norm_p_ <= eps && comp_max_ <= eps &&
+         gap_ <= settings_.eps_gap * std::max(1.0, std::abs(objective_));
+}
+
+template <int NX, int NU, int MaxX, int MaxU>
+bool RiccatiSolver<NX, NU, MaxX, MaxU>::primal_infeasible() const {
+  const double eps = settings_.eps_prim_inf;
+  if (!(norm_y_ > 0.0) || norm_aty_ > eps * norm_y_) return false;
+  // Support function of [l, u] at y: bᵀπ on the equality rows, ub max(y, 0) + lb min(y, 0) on the
+  // boxes (a side without bound has zero multiplier, so the sum stays finite).
+  double support = b_.dot(pi_);
+  for (int j = nx_; j < n_; ++j) support += ub_[j] * lam_u_[j] - lb_[j] * lam_l_[j];
+  return support <= -eps * norm_y_;
+}
+
+template <int NX, int NU, int MaxX, int MaxU>
+bool RiccatiSolver<NX, NU, MaxX, MaxU>::factor() {
+  const int N = N_;
+  // D = λ_l / t_l + λ_u / t_u, stored in dt_l_ as scratch (the Newton step overwrites it).
+  auto& D = dt_l_;
+  for (int j = 0; j < n_; ++j) D[j] = lam_l_[j] / t_l_[j] + lam_u_[j] / t_u_[j];
+  {
+    Stage& s = stage_[N];
+    s.P = s.Q;
+    s.P.diagonal() += xs(D, N);
+  }
+  for (int k = N - 1; k >= 0; --k) {
+    Stage& s = stage_[k];
+    const MatXX& Pn = stage_[k + 1].P;
+    PB_.noalias() = mul(Pn, s.B);
+    Rt_ = s.R;
+    Rt_.diagonal() += us(D, k);
+    Huu_ = Rt_;
+    Huu_.noalias() += mul(s.B.transpose(), PB_);
+    s.H.compute(Huu_);
+    if (s.H.info() != Eigen::Success) return false;
+    s.K.noalias() = mul(PB_.transpose(), s.A);
+    s.H.solveInPlace(s.K);
+    // Joseph form P_k = Q̃_k + (A − B K)ᵀ P_{k+1} (A − B K) + Kᵀ R̃_k K: equal to
+    // Q̃ + AᵀPA − (BᵀPA)ᵀK, but a sum of PSD terms, so P stays PSD when D grows huge.
+    Acl_ = s.A;
+    Acl_.noalias() -= mul(s.B, s.K);
+    PA_.noalias() = mul(Pn, Acl_);
+    Psym_ = s.Q;
+    if (k >= 1) Psym_.diagonal() += xs(D, k);
+    Psym_.noalias() += mul(Acl_.transpose(), PA_);
+    Hux_.noalias() = mul(Rt_, s.K);
+    Psym_.noalias() += mul(s.K.transpose(), Hux_);
+    s.P = 0.5 * (Psym_ + Psym_.transpose());
+  }
+  return true;
+}
+
+template <int NX, int NU, int MaxX, int MaxU>
+void RiccatiSolver<NX, NU, MaxX, MaxU>::newton_step() {
+  const int nx = nx_, N = N_;
+  // LQ gradient: r_d + (r_cl + λ_l r_pl) / t_l − (r_cu + λ_u r_pu) / t_u.
+  for (int j = 0; j < nx; ++j) grad_[j] = r_d_[j];
+  for (int j = nx; j < n_; ++j) {
+    grad_[j] = r_d_[j] + (rc_l_[j] + lam_l_[j] * r_pl_[j]) / t_l_[j] - (rc_u_[j] + lam_u_[j] * r_pu_[j]) / t_u_[j];
+  }
+  // Backward sweep: p_N = g_N; w = P_{k+1} b_k + p_{k+1} with b_k = −r_e,k+1;
+  // h_u = g_u + B_kᵀ w; p_k = g_x + A_kᵀ w − K_kᵀ h_u; the input feedforward H_k⁻¹ h_u goes to dz.
+  xs(p_, N) = xs(grad_, N);
+  for (int k = N - 1; k >= 0; --k) {
+    const Stage& s = stage_[k];
+    w_ = xs(p_, k + 1);
+    w_.noalias() -= mul(stage_[k + 1].P, xs(r_e_, k + 1));
+    hu_ = us(grad_, k);
+    hu_.noalias() += mul(s.B.transpose(), w_);
+    auto p = xs(p_, k);
+    p = xs(grad_, k);
+    p.noalias() += mul(s.A.transpose(), w_);
+    p.noalias() -= mul(s.K.transpose(), hu_);
+    s.H.solveInPlace(hu_);
+    us(dz_, k) = hu_;
+  }
+  // Forward sweep: dq_0 = −r_e,0; du_k = −K_k dq_k − H_k⁻¹ h_u; dq_{k+1} = A_k dq_k + B_k du_k − r_e,k+1.
+  dz_.head(nx) = -r_e_.head(nx);
+  for (int k = 0; k < N; ++k) {
+    const Stage& s = stage_[k];
+    auto du = us(dz_, k);
+    vu_ = -du;
+    vu_.noalias() -= mul(s.K, xs(dz_, k));
+    du = vu_;
+    auto dq = xs(dz_, k + 1);
+    dq = -xs(r_e_, k + 1);
+    dq.noalias() += mul(s.A, xs(dz_, k));
+    dq.noalias() += mul(s.B, du);
+  }
+  // dπ_k = −(P_k dq_k + p_k).
+  for (int k = 0; k <= N; ++k) {
+    auto d = xs(dpi_, k);
+    d = -xs(p_, k);
+    d.noalias() -= mul(stage_[k].P, xs(dz_, k));
+  }
+  // Slack and multiplier steps.
+  for (int j = 0; j < nx; ++j) dt_l_[j] = dt_u_[j] = dlam_l_[j] = dlam_u_[j] = 0.0;
+  for (int j = nx; j < n_; ++j) {
+    dt_l_[j] = has_l_[j] * (dz_[j] + r_pl_[j]);
+    dt_u_[j] = has_u_[j] * (r_pu_[j] - dz_[j]);
+    dlam_l_[j] = -(rc_l_[j] + lam_l_[j] * dt_l_[j]) / t_l_[j];
+    dlam_u_[j] = -(rc_u_[j] + lam_u_[j] * dt_u_[j]) / t_u_[j];
+  }
+}
+
+template <int NX, int NU, int MaxX, int MaxU>
+double RiccatiSolver<NX, NU, MaxX, MaxU>::max_step(double cap) const {
+  double a = cap;
+  for (int j = nx_; j < n_; ++j) {
+    if (dt_l_[j] < 0.0) a = std::min(a, -t_l_[j] / dt_l_[j]);
+    if (dt_u_[j] < 0.0) a = std::min(a, -t_u_[j] / dt_u_[j]);
+    if (dlam_l_[j] < 0.0) a = std::min(a, -lam_l_[j] / dlam_l_[j]);
+    if (dlam_u_[j] < 0.0) a = std::min(a, -lam_u_[j] / dlam_u_[j]);
+  }
+  return a;
+}
+
+template <int NX, int NU, int MaxX, int MaxU>
+double RiccatiSolver<NX, NU, MaxX, MaxU>::complementarity_at(double alpha) const {
+  double c = 0.0;
+  for (int j = nx_; j < n_; ++j) {
+    c += (lam_l_[j] + alpha * dlam_l_[j]) * (t_l_[j] + alpha * dt_l_[j]) +
+         (lam_u_[j] + alpha * dlam_u_[j]) * (t_u_[j] + alpha * dt_u_[j]);
+  }
+  return c;
+}
+
+template <int NX, int NU, int MaxX, int MaxU>
+void RiccatiSolver<NX, NU, MaxX, MaxU>::finish(SolveStatus status, int iterations, Clock::time_point t0) {
+  result_.status = status;
+  result_.iterations = iterations;
+  result_.x = z_;
+  result_.y.head(ne_) = pi_;
+  for (int j = nx_; j < n_; ++j) result_.y[ne_ + (j - nx_)] = lam_u_[j] - lam_l_[j];
+  result_.objective = objective_;
+  // ‖A x − Π_[l,u](A x)‖∞: dynamics residual and box violation.
+  double viol = norm_e_;
+  for (int j = nx_; j < n_; ++j) {
+    if (has_l_[j] != 0.0) viol = std::max(viol, lb_[j] - z_[j]);
+    if (has_u_[j] != 0.0) viol = std::max(viol, z_[j] - ub_[j]);
+  }
+  result_.primal_residual = viol;
+  result_.dual_residual = norm_d_;
+  result_.rho_updates = 0;
+  result_.primal_infeasibility_certificate.setZero();
+  result_.dual_infeasibility_certificate.setZero();
+  if (status == SolveStatus::primal_infeasible && norm_y_ > 0.0) {
+    result_.primal_infeasibility_certificate = result_.y / norm_y_;
+  }
+  have_solution_ = status == SolveStatus::solved || status == SolveStatus::max_iterations ||
+                   status == SolveStatus::time_limit;
+  result_.solve_time = seconds_since(t0);
+}
+
+template <int NX, int NU, int MaxX, int MaxU>
+const QpResult& RiccatiSolver<NX, NU, MaxX, MaxU>::solve() {
+  const auto t0 = Clock::now();
+  result_.iterations = 0;
+  if (setup_status_ == SolveStatus::invalid_input) {
+    result_.status = SolveStatus::invalid_input;
+    result_.solve_time = seconds_since(t0);
+    return result_;
+  }
+  if (!q_valid_ || !bounds_valid_ || !warm_valid_) {
+    result_.status = SolveStatus::invalid_input;
+    warm_pending_ = false;
+    warm_valid_ = true;
+    result_.solve_time = seconds_since(t0);
+    return result_;
+  }
+  if (!convex_) {
+    result_.status = SolveStatus::non_convex;
+    result_.solve_time = seconds_since(t0);
+    return result_;
+  }
+
+  initialize();
+  const double tau0 = settings_.step_fraction;
+  SolveStatus status = SolveStatus::unsolved;
+  int iter = 0;
+  for (;;) {
+    compute_residuals();
+    if (converged()) {
+      status = SolveStatus::solved;
+      break;
+    }
+    if (!std::isfinite(norm_d_ + norm_e_ + norm_p_ + mu_) || norm_y_ > kDivergence ||
+        z_.lpNorm<Eigen::Infinity>() > kDivergence) {
+      // Numerical breakdown: the iterate is not trustworthy.
+      status = primal_infeasible() ? SolveStatus::primal_infeasible : SolveStatus::max_iterations;
+      have_solution_ = false;
+      break;
+    }
+    if (primal_infeasible()) {
+      status = SolveStatus::primal_infeasible;
+      break;
+    }
+    if (iter >= settings_.max_iter) {
+      status = SolveStatus::max_iterations;
+      break;
+    }
+    if (settings_.time_limit > 0.0 && seconds_since(t0) > settings_.time_limit) {
+      status = SolveStatus::time_limit;
+      break;
+    }
+    if (!factor()) {
+      // The weights were checked positive semidefinite at setup, so a failed first
+      // factorization means the reduced Hessian is singular (PSD weights without enough
+      // curvature); later it is a numerical breakdown near the boundary: keep that iterate.
+      status = iter == 0 ? SolveStatus::non_convex : SolveStatus::max_iterations;
+      break;
+    }
+    double alpha = 1.0;
+    // Fraction to the boundary, tending to 1 as μ → 0 for fast final convergence, but never
+    // closer than kMinBoundaryGap (slacks must not collapse to zero).
+    const double tau = std::min(std::max(tau0, 1.0 - mu_), 1.0 - kMinBoundaryGap);
+    if (n_constraints_ > 0) {
+      // Predictor (affine scaling, σ = 0).
+      for (int j = 0; j < n_; ++j) {
+        rc_l_[j] = lam_l_[j] * t_l_[j];
+        rc_u_[j] = lam_u_[j] * t_u_[j];
+      }
+      newton_step();
+      const double a_aff = max_step(1.0);
+      const double mu_aff = std::max(complementarity_at(a_aff) / n_constraints_, 0.0);
+      const double ratio = mu_ > 0.0 ? std::min(mu_aff / mu_, 1.0) : 0.0;
+      // Centring target σμ, σ = (μ_aff / μ)³, but not below a tenth of the complementarity
+      // the termination test asks for: overshooting to μ ≈ 1e-14 only collapses the active
+      // slacks and makes D = λ / t too large for the factorization.
+      const double mu_floor = 0.1 * std::min(settings_.eps_abs, settings_.eps_gap * std::max(1.0, std::abs(objective_)) /
+                                                                    n_constraints_);
+      const double sigma_mu = std::max(ratio * ratio * ratio * mu_, std::min(mu_floor, mu_));
+      dt_l_aff_.swap(dt_l_);
+      dt_u_aff_.swap(dt_u_);
+      dlam_l_aff_.swap(dlam_l_);
+      dlam_u_aff_.swap(dlam_u_);
+      // Corrector: r_c = λ t + dλ_aff dt_aff − σμ on the finite sides.
+      for (int j = 0; j < n_; ++j) {
+        rc_l_[j] = lam_l_[j] * t_l_[j] + dlam_l_aff_[j] * dt_l_aff_[j] - has_l_[j] * sigma_mu;
+        rc_u_[j] = lam_u_[j] * t_u_[j] + dlam_u_aff_[j] * dt_u_aff_[j] - has_u_[j] * sigma_mu;
+      }
+      newton_step();
+      alpha = std::min(1.0, tau * max_step(std::numeric_limits<double>::infinity()));
+      // Safeguard: when the second-order term spoils the corrector (complementarity does not
+      // fall along it), take the plain centred step r_c = λ t − σμ instead.
+      if (complementarity_at(alpha) >= gap_) {
+        for (int j = 0; j < n_; ++j) {
+          rc_l_[j] = lam_l_[j] * t_l_[j] - has_l_[j] * sigma_mu;
+          rc_u_[j] = lam_u_[j] * t_u_[j] - has_u_[j] * sigma_mu;
+        }
+        newton_step();
+        alpha = std::min(1.0, tau * max_step(std::numeric_limits<double>::infinity()));
+      }
+    } else {
+      rc_l_.setZero();
+      rc_u_.setZero();
+      newton_step();
+    }
+    z_ += alpha * dz_;
+    pi_ += alpha * dpi_;
+    t_l_ += alpha * dt_l_;
+    t_u_ += alpha * dt_u_;
+    lam_l_ += alpha * dlam_l_;
+    lam_u_ += alpha * dlam_u_;
+    ++iter;
+  }
+  finish(status, iter, t0);
+  return result_;
+}
+
+}  // namespace
+
+std::vector<std::string> RiccatiSettings::validate() const {
+  std::vector<std::string> out;
+  auto bad = [&](const char* field, const std::string& rule, double got) {
+    out.push_back(std::string("riccati.") + field + ": " + rule + ", got " + num(got));
+  };
+  if (!(eps_abs > 0.0) || !std::isfinite(eps_abs)) bad("eps_abs", "must be > 0", eps_abs);
+  if (!(eps_gap > 0.0) || !std::isfinite(eps_gap)) bad("eps_gap", "must be > 0", eps_gap);
+  if (max_iter < 1) bad("max_iter", "must be >= 1", max_iter);
+  if (!(time_limit >= 0.0) || !std::isfinite(time_limit)) bad("time_limit", "must be >= 0 (0 = none)", time_limit);
+  if (!(step_fraction > 0.0 && step_fraction < 1.0)) bad("step_fraction", "must be in (0, 1)", step_fraction);
+  if (!(mu0 > 0.0) || !std::isfinite(mu0)) bad("mu0", "must be > 0", mu0);
+  if (!(warm_push > 0.0) || !std::isfinite(warm_push)) bad("warm_push", "must be > 0", warm_push);
+  if (!(eps_prim_inf > 0.0) || !std::isfinite(eps_prim_inf)) bad("eps_prim_inf", "must be > 0", eps_prim_inf);
+  return out;
+}
+
+std::unique_ptr<QpSolver> make_riccati_solver(const MpcProblem& problem, const RiccatiSettings& settings) {
+  const auto problems = settings.validate();
+  if (!problems.empty()) {
+    const std::string& first = problems.front();
+    const auto colon = first.find(": ");
+    throw InputError(first.substr(0, colon), colon == std::string::npos ? first : first.substr(colon + 2));
+  }
+  const SparseLayout layout{problem.nx(), problem.nu(), problem.horizon};
+  if (layout.nx < 1) throw InputError("model.A", "need at least one state");
+  if (layout.nu < 1) throw InputError("model.B", "need at least one input");
+  if (layout.N < 1) throw InputError("controller.horizon", "must be >= 1, got " + std::to_string(layout.N));
+  // Compile-time stage sizes of the shipped robots (Tumbller 4/1, quadrotor 8/3) let Eigen unroll
+  // the stage kernels; other sizes up to kMaxStageSize use stack-sized blocks, larger ones heap
+  // blocks sized here.
+  constexpr int D = Eigen::Dynamic;
+  if (layout.nx == 4 && layout.nu == 1) return std::make_unique<RiccatiSolver<4, 1, 4, 1>>(layout, settings);
+  if (layout.nx == 8 && layout.nu == 3) return std::make_unique<RiccatiSolver<8, 3, 8, 3>>(layout, settings);
+  if (layout.nx <= kMaxStageSize && layout.nu <= kMaxStageSize) {
+    return std::make_unique<RiccatiSolver<D, D, kMaxStageSize, kMaxStageSize>>(layout, settings);
+  }
+  return std::make_unique<RiccatiSolver<D, D, D, D>>(layout, settings);
+}
+
+}  // namespace mpc

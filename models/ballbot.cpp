@@ -1,0 +1,354 @@
+// Planar ballbot (CMU ballbot, paper sec. IV-C) with its inner balancing loop closed.
+//
+// Open-loop model (paper eq. 12-16, Table I): a rigid body (cylinder) on a rigid ball, no slip,
+// motion in one vertical plane. Generalized coordinates q = [θ, φ]: θ the ball angle measured
+// from the body [rad], φ the body lean from the vertical [rad]. The paper's text writes
+// q = [φ, θ], but its M, C, G and the input [τ; 0] only fit q = [θ, φ] (ball angle first):
+//   ball rotation ψ = θ + φ, ball centre x_b = r ψ, body COM (x_b + l sin φ, r + l cos φ),
+//   T = ½ α ψ̇² + β cos φ ψ̇ φ̇ + ½ γ φ̇²,  V = m_body g l cos φ,
+//   α = I_ball + (m_ball + m_body) r²,  β = m_body r l,  γ = I_body + m_body l²,
+// and with ψ̇ = θ̇ + φ̇ the Euler-Lagrange equations are
+//   M(q) q̈ + C(q, q̇) + G(q) + D(q̇) = [τ; 0]                                      (eq. 12)
+//   M = [α, α + β cos φ; α + β cos φ, α + γ + 2β cos φ]                              (eq. 13)
+//   C = [−β sin φ φ̇²; −β sin φ φ̇²]                                                   (eq. 14)
+//   G = [0; −β g sin φ / r]                                                           (eq. 15)
+//   D = [D_c sgn(θ̇) + D_v θ̇; 0]                                                      (eq. 16)
+// The motor torque τ acts between ball and body, so its virtual work is τ δψ − τ δφ = τ δθ:
+// it is the generalized force on θ only. The paper drops D; here D_c and D_v are parameters
+// that default to 0 (Table I lists D_c = 4.39 N m, D_v = 0.17 N m s/rad).
+// The paper (and this model's state) takes the ball position as r θ; with θ measured from the
+// body the ball centre is at r (θ + φ), which differs by r φ and agrees whenever the body is
+// upright (at rest and at constant speed).
+//
+// State x = [theta, phi, theta_dot, phi_dot]. Linearized about upright rest (eq. 18-19):
+//   q̈ ≈ M₀⁻¹ ([τ − D_v θ̇; (β g / r) φ]),  M₀ = M(0);
+// the Coulomb term is not differentiable at θ̇ = 0 and is left out of the linearization.
+//
+// Inner balancing loop (eq. 20-21). The balancing controller τ = K (û − x), saturated at
+// ±torque_limit, takes the setpoints û = [θ_sp, φ_sp, θ̇_sp, φ̇_sp] from the MPC. K is designed
+// here by continuous LQR on (A_bb, B_bb) with the weights given as parameters (the paper's
+// gains are not printed): the CARE is solved by the matrix sign function of the Hamiltonian
+// (its stable invariant subspace gives S) and polished by Newton-Kleinman steps.
+// The Plant of this file is the ballbot with that loop closed: its input is û, its
+// linearization the closed-loop model A_cl = A_bb − B_bb K, B_cl = B_bb K that the MPC plans on.
+//
+// Rates. On the robot the inner loop runs at 500 Hz and holds each 100 Hz MPC command for 5
+// inner steps. The simulator here has one rate: the balancing loop acts continuously inside
+// the plant's dynamics() while the MPC command is held over the control period. A multi-rate
+// simulator samples the loop by calling balancing_torque() at its own rate with the open-loop
+// dynamics (open_loop_dynamics()).
+//
+// Hardware variant (paper sec. VIII-B, Fig. 21; not wired into the plant): only φ_mpc is
+// passed on (select_lean_command), scaled by K_mpc = 0.5 (scale_mpc_command), and low-pass
+// filtered (low_pass_step, eq. 49).
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include "mpc/error.hpp"
+#include "mpc/robot_model.hpp"
+
+namespace mpc {
+namespace ballbot {
+namespace {
+
+/// Physical parameters (Table I) and the balancing-loop design of one ballbot.
+struct Params {
+  double l = 0.5;        ///< body COM height above the ball centre [m]
+  double r = 0.0762;     ///< ball radius [m]
+  double m_ball = 1.3;   ///< [kg]
+  double I_ball = 0.006; ///< [kg m^2]
+  double m_body = 16.0;  ///< [kg]
+  double I_body = 3.0;   ///< body inertia about its COM [kg m^2]
+  double D_c = 0.0;      ///< Coulomb friction torque [N m]
+  double D_v = 0.0;      ///< viscous friction [N m s/rad]
+  double g = 9.81;       ///< [m/s^2]
+  double torque_limit = 20.0;                   ///< |τ| ≤ torque_limit [N m]
+  Eigen::Vector4d lqr_q{1.0, 100.0, 1.0, 1.0};  ///< LQR state weights (diagonal)
+  double lqr_r = 1.0;                           ///< LQR torque weight [1/(N m)^2]
+  double alpha() const { return I_ball + (m_ball + m_body) * r * r; }
+  double beta() const { return m_body * r * l; }
+  double gamma() const { return I_body + m_body * l * l; }
+};
+
+Params params_from(const ModelParameters& p) {
+  Params b;
+  b.l = p.get("com_height");
+  b.r = p.get("ball_radius");
+  b.m_ball = p.get("ball_mass");
+  b.I_ball = p.get("ball_inertia");
+  b.m_body = p.get("body_mass");
+  b.I_body = p.get("body_inertia");
+  b.D_c = p.get("coulomb_friction");
+  b.D_v = p.get("viscous_friction");
+  b.g = p.get("gravity");
+  b.torque_limit = p.get("torque_limit");
+  b.lqr_q = Eigen::Vector4d(p.get("lqr_q_theta"), p.get("lqr_q_phi"), p.get("lqr_q_theta_dot"),
+                            p.get("lqr_q_phi_dot"));
+  b.lqr_r = p.get("lqr_r");
+  return b;
+}
+
+/// Inertia matrix M(q), eq. 13, q = [θ, φ].
+Eigen::Matrix2d mass_matrix(const Params& p, double phi) {
+  const double a = p.alpha(), b = p.beta() * std::cos(phi);
+  Eigen::Matrix2d M;
+  M << a, a + b, a + b, a + p.gamma() + 2 * b;
+  return M;
+}
+
+/// Coriolis and centrifugal vector C(q, q̇), eq. 14.
+Eigen::Vector2d coriolis(const Params& p, double phi, double phi_dot) {
+  const double v = -p.beta() * std::sin(phi) * phi_dot * phi_dot;
+  return {v, v};
+}
+
+/// Gravity vector G(q), eq. 15.
+Eigen::Vector2d gravity_vector(const Params& p, double phi) { return {0.0, -p.beta() * p.g * std::sin(phi) / p.r}; }
+
+/// Friction torques D(q̇), eq. 16.
+Eigen::Vector2d friction(const Params& p, double theta_dot) {
+  const double sgn = static_cast<double>((theta_dot > 0) - (theta_dot < 0));
+  return {p.D_c * sgn + p.D_v * theta_dot, 0.0};
+}
+
+/// Open-loop dynamics ẋ = f(x, τ): q̈ = M(q)⁻¹ ([τ; 0] − C − G − D), eq. 12 / 17.
+Eigen::Vector4d open_loop_dynamics(const Params& p, const Eigen::Vector4d& x, double tau) {
+  const Eigen::Matrix2d M = mass_matrix(p, x(1));
+  const Eigen::Vector2d rhs = Eigen::Vector2d(tau, 0.0) - coriolis(p, x(1), x(3)) - gravity_vector(p, x(1)) -
+                              friction(p, x(2));
+  const double det = M(0, 0) * M(1, 1) - M(0, 1) * M(1, 0);
+  Eigen::Vector4d xdot;
+  xdot(0) = x(2);
+  xdot(1) = x(3);
+  xdot(2) = (M(1, 1) * rhs(0) - M(0, 1) * rhs(1)) / det;
+  xdot(3) = (M(0, 0) * rhs(1) - M(1, 0) * rhs(0)) / det;
+  return xdot;
+}
+
+/// Total mechanical energy T + V [J] (V = m_body g l cos φ); conserved when τ = 0 and D = 0.
+double energy(const Params& p, const Eigen::Vector4d& x) {
+  const Eigen::Vector2d qd = x.tail<2>();
+  return 0.5 * qd.dot(mass_matrix(p, x(1)) * qd) + p.m_body * p.g * p.l * std::cos(x(1));
+}
+
+/// Open-loop linearization about upright rest, eq. 18-19: ẋ ≈ A_bb x + B_bb τ.
+void open_loop_linearization(const Params& p, Eigen::Matrix4d& A, Eigen::Vector4d& B) {
+  const Eigen::Matrix2d Minv = mass_matrix(p, 0.0).inverse();
+  A.setZero();
+  A(0, 2) = 1;
+  A(1, 3) = 1;
+  // q̈ = M₀⁻¹ [−D_v θ̇ + τ; (β g / r) φ]
+  A.block<2, 1>(2, 1) = Minv.col(1) * (p.beta() * p.g / p.r);
+  A.block<2, 1>(2, 2) = Minv.col(0) * (-p.D_v);
+  B.setZero();
+  B.tail<2>() = Minv.col(0);
+}
+
+}  // namespace
+
+/// Residual AᵀS + SA − S B R⁻¹ Bᵀ S + Q of the continuous algebraic Riccati equation.
+Eigen::MatrixXd care_residual(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& Q,
+                              const Eigen::MatrixXd& R, const Eigen::MatrixXd& S) {
+  return A.transpose() * S + S * A - S * B * R.ldlt().solve(B.transpose() * S) + Q;
+}
+
+/// Stabilizing solution S of the CARE AᵀS + SA − S B R⁻¹ Bᵀ S + Q = 0 (Q ⪰ 0, R ≻ 0).
+/// The stable invariant subspace of the Hamiltonian H = [A, −B R⁻¹ Bᵀ; −Q, −Aᵀ] is the null
+/// space of sign(H) + I, so [W12; W22 + I] S = −[W11 + I; W21] with W = sign(H), computed by
+/// the scaled Newton iteration Z ← (Z/c + c Z⁻¹)/2, c = |det Z|^(1/2n). Then Newton-Kleinman
+/// steps (K = R⁻¹BᵀS; solve the Lyapunov equation (A − BK)ᵀS + S(A − BK) + Q + KᵀRK = 0)
+/// remove the rounding of the sign iteration. Throws InputError(where) if (A, B) is not
+/// stabilizable or (A, Q) not detectable (H has eigenvalues on the imaginary axis).
+Eigen::MatrixXd solve_care(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& Q,
+                           const Eigen::MatrixXd& R, const std::string& where = "model.parameters") {
+  const Eigen::Index n = A.rows();
+  const Eigen::MatrixXd G = B * R.ldlt().solve(B.transpose());
+  Eigen::MatrixXd Z(2 * n, 2 * n);
+  Z << A, -G, -Q, -A.transpose();
+  const Eigen::MatrixXd I2 = Eigen::MatrixXd::Identity(2 * n, 2 * n);
+  bool converged = false;
+  for (int it = 0; it < 100 && !converged; ++it) {
+    Eigen::PartialPivLU<Eigen::MatrixXd> lu(Z);
+    const double det = std::abs(lu.determinant());
+    if (!(det > 0) || !std::isfinite(det))
+      throw InputError(where, "LQR design failed: the Hamiltonian is singular (not stabilizable or detectable)");
+    const double c = std::pow(det, 1.0 / static_cast<double>(2 * n));
+    const Eigen::MatrixXd Zn = 0.5 * (Z / c + c * lu.solve(I2));
+    converged = (Zn - Z).lpNorm<1>() <= 1e-13 * Zn.lpNorm<1>();
+    Z = Zn;
+  }
+  if (!converged) throw InputError(where, "LQR design failed: the sign iteration did not converge");
+  Eigen::MatrixXd lhs(2 * n, n), rhs(2 * n, n);
+  lhs << Z.topRightCorner(n, n), Z.bottomRightCorner(n, n) + Eigen::MatrixXd::Identity(n, n);
+  rhs << Z.topLeftCorner(n, n) + Eigen::MatrixXd::Identity(n, n), Z.bottomLeftCorner(n, n);
+  Eigen::MatrixXd S = lhs.colPivHouseholderQr().solve(-rhs);
+  S = 0.5 * (S + S.transpose()).eval();
+  // Newton-Kleinman polish: the Lyapunov equation as an n² linear system (n is small).
+  const Eigen::MatrixXd In = Eigen::MatrixXd::Identity(n, n);
+  for (int it = 0; it < 3; ++it) {
+    const Eigen::MatrixXd K = R.ldlt().solve(B.transpose() * S);
+    const Eigen::MatrixXd Ac = A - B * K;
+    const Eigen::MatrixXd Qk = Q + K.transpose() * R * K;
+    Eigen::MatrixXd L(n * n, n * n);  // vec(Acᵀ S + S Ac) = (I ⊗ Acᵀ + Acᵀ ⊗ I) vec(S)
+    for (Eigen::Index i = 0; i < n; ++i)
+      for (Eigen::Index j = 0; j < n; ++j) L.block(i * n, j * n, n, n) = In(i, j) * Ac.transpose() + Ac(j, i) * In;
+    const Eigen::VectorXd s = L.partialPivLu().solve(-Eigen::Map<const Eigen::VectorXd>(Qk.data(), n * n));
+    Eigen::MatrixXd Sn = Eigen::Map<const Eigen::MatrixXd>(s.data(), n, n);
+    Sn = 0.5 * (Sn + Sn.transpose()).eval();
+    if (!Sn.allFinite()) break;
+    if (care_residual(A, B, Q, R, Sn).norm() < care_residual(A, B, Q, R, S).norm()) S = Sn;
+  }
+  return S;
+}
+
+namespace {
+
+/// LQR gain K = R⁻¹ B_bbᵀ S of the balancing loop for the parameters' weights.
+Eigen::RowVector4d balancing_gain(const Params& p) {
+  Eigen::Matrix4d A;
+  Eigen::Vector4d B;
+  open_loop_linearization(p, A, B);
+  const Eigen::MatrixXd Q = p.lqr_q.asDiagonal();
+  const Eigen::MatrixXd R = Eigen::MatrixXd::Constant(1, 1, p.lqr_r);
+  const Eigen::MatrixXd S = solve_care(A, B, Q, R);
+  return (B.transpose() * S / p.lqr_r).eval();
+}
+
+}  // namespace
+
+// The same functions for a model parameter set (for tests and tools; the plant keeps Params).
+Eigen::Matrix2d mass_matrix(const ModelParameters& p, double phi) { return mass_matrix(params_from(p), phi); }
+Eigen::Vector2d coriolis(const ModelParameters& p, double phi, double phi_dot) {
+  return coriolis(params_from(p), phi, phi_dot);
+}
+Eigen::Vector2d gravity_vector(const ModelParameters& p, double phi) { return gravity_vector(params_from(p), phi); }
+Eigen::Vector2d friction(const ModelParameters& p, double theta_dot) { return friction(params_from(p), theta_dot); }
+Eigen::Vector4d open_loop_dynamics(const ModelParameters& p, const Eigen::Vector4d& x, double tau) {
+  return open_loop_dynamics(params_from(p), x, tau);
+}
+double energy(const ModelParameters& p, const Eigen::Vector4d& x) { return energy(params_from(p), x); }
+void open_loop_linearization(const ModelParameters& p, Eigen::Matrix4d& A, Eigen::Vector4d& B) {
+  open_loop_linearization(params_from(p), A, B);
+}
+Eigen::RowVector4d balancing_gain(const ModelParameters& p) { return balancing_gain(params_from(p)); }
+
+/// Balancing controller τ = sat(K (û − x), ±torque_limit) [N m] (eq. 20-21): the one place the
+/// loop law lives, for the continuous loop below and a sampled inner loop alike.
+double balancing_torque(const Eigen::RowVector4d& K, double torque_limit, const Eigen::Ref<const Eigen::VectorXd>& u_hat,
+                        const Eigen::Ref<const Eigen::VectorXd>& x) {
+  double tau = 0.0;
+  for (int i = 0; i < 4; ++i) tau += K(i) * (u_hat(i) - x(i));
+  return std::clamp(tau, -torque_limit, torque_limit);
+}
+
+// Hardware variant of the MPC → balancing-loop path (paper sec. VIII-B), for a later
+// multi-rate hierarchy; not used by the plant below.
+
+/// Signal selector: only the body lean setpoint φ_mpc goes to the hardware balancing loop.
+double select_lean_command(const Eigen::Ref<const Eigen::VectorXd>& u_hat) { return u_hat(1); }
+
+/// Gain applied to the MPC command before the inner loop (hand-tuned on the robot).
+constexpr double kMpcCommandGain = 0.5;
+double scale_mpc_command(double phi_mpc, double gain = kMpcCommandGain) { return gain * phi_mpc; }
+
+/// First-order low-pass, eq. 49: φ'[t] = β φ_raw[t] + (1 − β) φ'[t − 1], β in (0, 1]
+/// (β = 1 passes the raw command; the paper does not print its β).
+double low_pass_step(double beta, double raw, double previous) { return beta * raw + (1.0 - beta) * previous; }
+
+namespace {
+
+constexpr const char* kTable = "paper Table I";
+constexpr const char* kDesign = "balancing-loop design choice (models/ballbot.cpp)";
+
+class BallbotPlant final : public Plant {
+ public:
+  explicit BallbotPlant(const Params& p) : p_(p) {
+    if (p_.l <= 0 || p_.r <= 0 || p_.m_ball <= 0 || p_.m_body <= 0 || p_.I_ball < 0 || p_.I_body < 0 || p_.g <= 0)
+      throw InputError("model.parameters", "ballbot lengths, masses and gravity must be > 0, inertias >= 0");
+    if (p_.D_c < 0 || p_.D_v < 0) throw InputError("model.parameters", "ballbot friction terms must be >= 0");
+    if (!(p_.torque_limit > 0)) throw InputError("model.parameters.torque_limit", "must be > 0");
+    if (p_.lqr_q.minCoeff() < 0) throw InputError("model.parameters", "LQR state weights must be >= 0");
+    if (!(p_.lqr_r > 0)) throw InputError("model.parameters.lqr_r", "must be > 0");
+    open_loop_linearization(p_, A_bb_, B_bb_);
+    K_ = balancing_gain(p_);
+  }
+  int nx() const override { return 4; }
+  int nu() const override { return 4; }
+
+  /// Closed balancing loop: ẋ = f(x, sat(K (û − x))), û = u.
+  void dynamics(double, const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& u,
+                Eigen::Ref<Eigen::VectorXd> xdot) const override {
+    const double tau = balancing_torque(K_, p_.torque_limit, u, x);
+    xdot = open_loop_dynamics(p_, Eigen::Vector4d(x(0), x(1), x(2), x(3)), tau);
+  }
+
+  /// Eq. 20-21: A_cl = A_bb − B_bb K, B_cl = B_bb K.
+  ContinuousModel linearize() const override {
+    ContinuousModel cm;
+    cm.A = A_bb_ - B_bb_ * K_;
+    cm.B = B_bb_ * K_;
+    cm.c = Eigen::VectorXd::Zero(4);
+    cm.state_names = {"theta", "phi", "theta_dot", "phi_dot"};
+    cm.input_names = {"theta_sp", "phi_sp", "theta_dot_sp", "phi_dot_sp"};
+    return cm;
+  }
+
+ private:
+  Params p_;
+  Eigen::Matrix4d A_bb_;
+  Eigen::Vector4d B_bb_;
+  Eigen::RowVector4d K_;
+};
+
+class BallbotModel final : public RobotModel {
+ public:
+  BallbotModel() {
+    name = "ballbot";
+    title = "Planar ballbot with balancing loop";
+    description =
+        "Planar CMU ballbot (body on a ball, eq. 12-16) with an LQR balancing loop closed inside the plant; "
+        "the MPC sends the loop its setpoints [theta, phi, theta_dot, phi_dot]. Ball position = r * theta. "
+        "Friction is off by default (paper Table I: Coulomb 4.39 N m, viscous 0.17 N m s/rad).";
+    state_names = {"theta", "phi", "theta_dot", "phi_dot"};
+    state_units = {"rad", "rad", "rad/s", "rad/s"};
+    input_names = {"theta_sp", "phi_sp", "theta_dot_sp", "phi_dot_sp"};
+    input_units = {"rad", "rad", "rad/s", "rad/s"};
+    default_session = "ballbot_step.yaml";
+  }
+  ModelParameters default_parameters() const override {
+    const Params d;
+    return ModelParameters({
+        {"com_height", d.l, "m", "body COM height above the ball centre (l)", kTable},
+        {"ball_radius", d.r, "m", "ball radius (r)", kTable},
+        {"ball_mass", d.m_ball, "kg", "ball mass", kTable},
+        {"ball_inertia", d.I_ball, "kg m^2", "ball inertia", kTable},
+        {"body_mass", d.m_body, "kg", "body mass", kTable},
+        {"body_inertia", d.I_body, "kg m^2", "body inertia about its COM", kTable},
+        {"coulomb_friction", d.D_c, "N m",
+         "Coulomb friction torque D_c (eq. 16; Table I: 4.39, dropped in the paper's model; not linearized)",
+         "off by default as in the paper; Table I value 4.39"},
+        {"viscous_friction", d.D_v, "N m s/rad",
+         "viscous friction D_v (eq. 16; Table I: 0.17, dropped in the paper's model)",
+         "off by default as in the paper; Table I value 0.17"},
+        {"gravity", d.g, "m/s^2", "gravitational acceleration", "standard value"},
+        {"torque_limit", d.torque_limit, "N m", "saturation of the ball-body motor torque", kDesign},
+        {"lqr_q_theta", d.lqr_q(0), "1/rad^2", "balancing LQR weight on theta - theta_sp", kDesign},
+        {"lqr_q_phi", d.lqr_q(1), "1/rad^2", "balancing LQR weight on phi - phi_sp", kDesign},
+        {"lqr_q_theta_dot", d.lqr_q(2), "s^2/rad^2", "balancing LQR weight on theta_dot - theta_dot_sp", kDesign},
+        {"lqr_q_phi_dot", d.lqr_q(3), "s^2/rad^2", "balancing LQR weight on phi_dot - phi_dot_sp", kDesign},
+        {"lqr_r", d.lqr_r, "1/(N m)^2", "balancing LQR weight on the torque", kDesign},
+    });
+  }
+  std::unique_ptr<Plant> make_plant(const ModelParameters& p) const override {
+    return std::make_unique<BallbotPlant>(params_from(p));
+  }
+};
+
+}  // namespace
+}  // namespace ballbot
+
+void register_model_ballbot(ModelRegistry& r) { r.add(std::make_unique<ballbot::BallbotModel>()); }
+
+}  // namespace mpc

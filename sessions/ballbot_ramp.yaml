@@ -1,0 +1,36 @@
+# Planar ballbot: ball position ramp at 0.1 m/s (paper sec. VII-C, Fig. 12, and the hardware
+# run of sec. VIII-B). The MPC plans on the balancing-loop closed-loop model (eq. 20-21, ZOH at
+# 100 Hz) and sends the loop its setpoints [theta, phi, theta_dot, phi_dot]; weights of
+# eq. 46-48. Ball position = r theta, so the slope is 0.1 / 0.0762 rad/s. Only theta is
+# referenced (theta_dot's reference stays 0: the reference need not be dynamically feasible).
+version: 1
+name: Ballbot ramp
+description: Planar ballbot, ball position ramp 0.1 m/s from t = 1 s; nonlinear plant, 100 Hz MPC, N = 50.
+model:
+  name: ballbot
+controller:
+  dt: 0.01
+  horizon: 50
+  Q: [100, 10, 10, 1]
+  QN: [1000, 100, 100, 10]
+  R: [1, 1, 1, 1]
+  bounds:
+    state_min: [-.inf, -0.3, -.inf, -.inf]
+    state_max: [.inf, 0.3, .inf, .inf]
+  solver:
+    name: admm
+    settings:
+      eps_abs: 1.0e-5
+      eps_rel: 1.0e-5
+      max_iter: 4000
+reference:
+  kind: ramp
+  state: theta
+  slope: 1.3123359580052494
+  time: 1.0
+estimator:
+  kind: none
+simulation:
+  duration: 10
+  plant: nonlinear
+  seed: 1
