@@ -6,6 +6,7 @@
 #include <iostream>
 
 #include "commands.hpp"
+#include "mpc/estimation_bench.hpp"
 #include "mpc/log.hpp"
 #include "mpc/metrics.hpp"
 #include "mpc/scenario.hpp"
@@ -97,6 +98,11 @@ int cmd_bench(const BenchArgs& a) {
   }
   std::printf("\n'/ 16 ms': median rebuild+run over the one-frame budget for live tuning (< 1 is live). "
               "'/ first': median solve time over the first solver's at the same N.\n");
+  return 0;
+}
+
+int cmd_bench_estimation() {
+  std::printf("%s\n%s", format_tilt_bench(run_tilt_bench()).c_str(), format_table3(run_table3()).c_str());
   return 0;
 }
 

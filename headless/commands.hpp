@@ -31,6 +31,9 @@ struct BenchArgs {
   int repeats = 7;
 };
 int cmd_bench(const BenchArgs& a);
+/// The paper's estimation comparisons: Table III (MHE vs kinematic KF) and Fig. 3 (tilt KF vs
+/// complementary filter).
+int cmd_bench_estimation();
 
 struct SessionsArgs {
   std::string action = "list";  ///< list | show | diff

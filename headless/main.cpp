@@ -40,6 +40,9 @@ int main(int argc, char** argv) {
 
   BenchArgs bn;
   auto* c_bn = app.add_subcommand("bench", "Benchmark closed-loop solve and re-simulation times");
+  std::string bench_suite = "closed-loop";
+  c_bn->add_option("suite", bench_suite, "closed-loop (sessions x solvers x horizons) | estimation (paper Table III, Fig. 3)")
+      ->check(CLI::IsMember({"closed-loop", "estimation"}));
   c_bn->add_option("--session", bn.sessions, "Sessions to benchmark (default: Tumbller sine and drone step)");
   c_bn->add_option("--solver", bn.solvers, "Solvers to compare (default: each session's own)");
   c_bn->add_option("--horizons", bn.horizons, "Horizons N to run")->capture_default_str();
@@ -88,6 +91,7 @@ int main(int argc, char** argv) {
     if (*c_ex) return cmd_export(ex);
     if (*c_rd) return cmd_render(rd);
     if (*c_bn) {
+      if (bench_suite == "estimation") return cmd_bench_estimation();
       if (qb.dir.empty()) return cmd_bench(bn);
       qb.repeats = bn.repeats;
       if (!bn.solvers.empty()) qb.solvers = bn.solvers;

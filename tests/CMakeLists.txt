@@ -52,3 +52,7 @@ add_test(NAME cli.testset_small
   COMMAND mpcstudio-headless testset ${PROJECT_SOURCE_DIR}/../shared/qp-testsets/maros_meszaros --filter "^HS(21|35|51|76)$" --solver ipm --eps 1e-6
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(cli.testset_small PROPERTIES PASS_REGULAR_EXPRESSION "4/4")
+add_test(NAME cli.bench_estimation
+  COMMAND mpcstudio-headless bench estimation
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli.bench_estimation PROPERTIES PASS_REGULAR_EXPRESSION "MHE")
