@@ -17,7 +17,12 @@
 // and two vector sweeps (backward for the affine terms p_k, forward for dz) solve, with
 // dπ_k = −(P_k dq_k + p_k). Then dt_l = dz + r_pl, dt_u = r_pu − dz, dλ = −(r_c + λ ∘ dt) / t.
 // Mehrotra: an affine step (σ = 0) gives μ_aff, σ = (μ_aff / μ)³, and the corrector uses
-// r_c = λ ∘ t + dλ_aff ∘ dt_aff − σμ with the same factorization.
+// r_c = λ ∘ t + dλ_aff ∘ dt_aff − σμ with the same factorization. Safeguards: σμ is floored at
+// a tenth of the complementarity the termination test needs (no collapse of active slacks to
+// 1e-17, which would make D too large to factor and a poor warm start); when the corrector does
+// not reduce tᵀλ the plain centred step (r_c = λ ∘ t − σμ) is taken; the fraction to the
+// boundary is max(step_fraction, 1 − μ), at most 1 − 1e-5; P_k is formed in Joseph form.
+// Termination and the infeasibility test are described at RiccatiSettings.
 #include "mpc/riccati.hpp"
 
 #include <algorithm>
@@ -166,7 +171,6 @@ class RiccatiSolver final : public QpSolver {
   MatXX Psym_; ///< nx x nx
   VecX w_;     ///< nx
   VecU hu_;    ///< nu
-  VecX vx_;    ///< nx
   VecU vu_;    ///< nu
 
   // Problem vectors.
@@ -230,7 +234,6 @@ RiccatiSolver<NX, NU, MaxX, MaxU>::RiccatiSolver(const SparseLayout& layout, con
   Hux_ = MatUX::Zero(nu_, nx_);
   Psym_ = MatXX::Zero(nx_, nx_);
   w_ = VecX::Zero(nx_);
-  vx_ = VecX::Zero(nx_);
   hu_ = VecU::Zero(nu_);
   vu_ = VecU::Zero(nu_);
   for (Eigen::VectorXd* v : {&h_, &lb_, &ub_, &has_l_, &has_u_, &z_, &t_l_, &t_u_, &lam_l_, &lam_u_, &hz_, &aty_,

@@ -55,6 +55,7 @@ const std::vector<Field<RiccatiSettings>>& riccati_fields() {
   using S = RiccatiSettings;
   static const std::vector<Field<S>> f = {
       {"eps_abs", &S::eps_abs},
+      {"eps_gap", &S::eps_gap},
       {"max_iter", &S::max_iter},
       {"time_limit", &S::time_limit},
       {"step_fraction", &S::step_fraction},

@@ -38,11 +38,12 @@ struct RiccatiSettings {
   bool warm_start = true;
   double step_fraction = 0.995;  ///< fraction of the step to the boundary taken, in (0, 1)
   double mu0 = 1.0;              ///< complementarity of the cold starting point (> 0)
-  /// Smallest slack and multiplier of a warm starting point, relative to max(1, bound width
-  /// scale) (> 0): how far the previous active set is pushed back into the interior.
+  /// Smallest slack and multiplier of a warm starting point (> 0, in the units of the bounds
+  /// and multipliers): how far the previous active set is pushed back into the interior.
   double warm_push = 1e-3;
-  /// Primal infeasibility test on the dual iterate, δy = y / ‖y‖∞ once ‖y‖∞ is large:
-  /// ‖Aᵀ δy‖∞ ≤ eps_prim_inf and uᵀ max(δy, 0) + lᵀ min(δy, 0) ≤ −eps_prim_inf (> 0).
+  /// Primal infeasibility test on the dual iterate, every iteration, with δy = y / ‖y‖∞:
+  /// ‖Aᵀ δy‖∞ ≤ eps_prim_inf and uᵀ max(δy, 0) + lᵀ min(δy, 0) ≤ −eps_prim_inf (> 0). When the
+  /// boxes are unreachable the multipliers diverge along such a certificate.
   double eps_prim_inf = 1e-6;
   /// One message per bad field, naming it ("riccati.max_iter: must be >= 1, got 0"); empty if valid.
   std::vector<std::string> validate() const;
@@ -54,8 +55,10 @@ struct RiccatiSettings {
 /// problem (sizes, block-diagonal P, the dynamics/bound row pattern of A) and non_convex if a
 /// weight block is not positive semidefinite. solve() statuses: solved, max_iterations,
 /// time_limit (last iterate returned), invalid_input (non-finite data, dynamics or initial rows
-/// with l ≠ u), non_convex (a Riccati factorization failed), primal_infeasible (the box
-/// constraints cannot be met from x̂; the result carries a Farkas certificate).
+/// with l ≠ u), non_convex (the first Riccati factorization failed: the reduced Hessian is not
+/// positive definite; a failure in a later iteration is a numerical breakdown and returns
+/// max_iterations with that iterate), primal_infeasible (the box constraints cannot be met from
+/// x̂; the result carries the Farkas certificate).
 /// Throws InputError("riccati.<field>") if the settings are invalid.
 std::unique_ptr<QpSolver> make_riccati_solver(const MpcProblem& problem, const RiccatiSettings& settings = {});
 
