@@ -1,15 +1,24 @@
 # Planar ballbot: 2 m step in ball position (paper sec. VII-C, Fig. 13). The MPC plans on the
 # balancing-loop closed-loop model (eq. 20-21, ZOH at 100 Hz) and sends the loop its setpoints
 # [theta, phi, theta_dot, phi_dot]; weights of eq. 46-48. Ball position = r theta, so the
-# 2 m step is 2 / 0.0762 rad. The plant is the nonlinear model with the loop closed inside it.
+# 2 m step is 2 / 0.0762 rad. The plant is the nonlinear model with the loop closed inside it;
+# the balancing torque saturates at 20 N m for the first 0.05 s (commanded up to 137 N m).
+# Horizon. With these weights the unconstrained receding-horizon loop is unstable up to N = 150
+# (spectral radius 1.031 for N = 20 and 50, for every balancing-loop gain tried): the input
+# cost R on the setpoints is cheap next to Q (the loop gain |K| ~ 120 makes torque nearly free),
+# so a short-horizon plan pins theta_dot and leaves the lean on the zero dynamics of that
+# channel, phi'' = 9.4 phi (+3.07 /s). N = 200 (2 s, about the length of the manoeuvre) gives
+# radius 0.977 (N = 150: 1.014, N = 170: 0.996).
+# Solver: active-set (exact, warm-started; the Riccati IPM stalls at max_iter on the
+# larger steps of this model).
 version: 1
 name: Ballbot step
-description: Planar ballbot, 2 m step in ball position at t = 1 s; nonlinear plant, 100 Hz MPC, N = 50.
+description: Planar ballbot, 2 m step in ball position at t = 1 s; nonlinear plant, 100 Hz MPC, N = 200.
 model:
   name: ballbot
 controller:
   dt: 0.01
-  horizon: 50
+  horizon: 200
   Q: [100, 10, 10, 1]
   QN: [1000, 100, 100, 10]
   R: [1, 1, 1, 1]
@@ -17,11 +26,7 @@ controller:
     state_min: [-.inf, -0.3, -.inf, -.inf]
     state_max: [.inf, 0.3, .inf, .inf]
   solver:
-    name: admm
-    settings:
-      eps_abs: 1.0e-5
-      eps_rel: 1.0e-5
-      max_iter: 4000
+    name: active-set
 reference:
   kind: step
   state: theta

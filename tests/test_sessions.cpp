@@ -27,6 +27,20 @@ const std::map<std::string, Expectation>& expectations() {
         {{"x", 0.02}, {"theta", 0.05}},
         0,
         {{"x", 0.02}}}},
+      {"ballbot_ramp.yaml",
+       {"0.1 m/s ball ramp (1.312 rad/s in theta) from t = 1 s, N = 200; theta_dot's reference stays 0 so it is "
+        "not bounded; measured theta RMSE 0.040 rad (3 mm, the approach), 2.9 mm error at the end, phi RMSE "
+        "0.0028 rad, max |u| 0.110 (phi_sp)",
+        {{"theta", 0.06}, {"phi", 0.01}},
+        0.2,
+        {{"theta", 0.1}}}},
+      {"ballbot_step.yaml",
+       {"2 m step (26.25 rad) at t = 1 s previewed over the 2 s horizon: ball backs up, leans 0.275 rad (bound "
+        "0.3), settles by ~2.5 s; theta RMSE is the step itself (measured 2.27 rad), final error 0.4 mm "
+        "(0.0053 rad); max |u| 1.07 (phi_sp at t = 0)",
+        {{"theta", 2.6}, {"phi", 0.11}},
+        1.3,
+        {{"theta", 0.02}}}},
       {"drone_step.yaml",
        {"1 m step in x previewed over the 0.8 s horizon; the tilt limit of 20 deg caps the acceleration, "
         "so the RMSE over 10 s is dominated by the step itself (measured 0.108 m); settles to < 1 mm",
