@@ -16,6 +16,7 @@
 // The iterations run on the Ruiz-equilibrated problem (P̄ = c D P D, q̄ = c D q, Ā = E A D,
 // [l̄, ū] = E [l, u], with x = D x̄, z = E⁻¹ z̄, y = E ȳ / c); residuals, tolerances,
 // infeasibility tests and results use the original units. No solution polishing.
+#include "ruiz.hpp"
 #include "mpc/admm.hpp"
 
 #include <algorithm>
@@ -38,15 +39,7 @@ constexpr double kEqualityTolerance = 1e-4; ///< a row with u_i − l_i ≤ this
 constexpr double kDivisionFloor = 1e-30;    ///< guards the norm ratios of the ρ estimate
 /// P + σI counts as positive semidefinite if its smallest LDLᵀ pivot is ≥ −this · max(1, max |P_jj|).
 constexpr double kConvexityTolerance = 1e-9;
-/// Equilibration: a column norm below kScalingMin leaves the column unscaled, one above
-/// kScalingMax is treated as kScalingMax.
-constexpr double kScalingMin = 1e-4;
-constexpr double kScalingMax = 1e4;
 
-double limit_scaling(double v) {
-  if (v < kScalingMin) return 1.0;
-  return std::min(v, kScalingMax);
-}
 
 using Clock = std::chrono::steady_clock;
 
@@ -327,60 +320,8 @@ void AdmmSolver::set_rho_vector() {
 }
 
 void AdmmSolver::compute_scaling() {
-  // Start from the original values; D = 1, E = 1, c = 1.
-  std::copy(qp_.P.valuePtr(), qp_.P.valuePtr() + qp_.P.nonZeros(), P_scaled_.valuePtr());
-  std::copy(qp_.A.valuePtr(), qp_.A.valuePtr() + qp_.A.nonZeros(), A_scaled_.valuePtr());
-  D_.setOnes();
-  E_.setOnes();
-  c_ = 1.0;
-  const int n = n_;
-  const int* p_outer = P_scaled_.outerIndexPtr();
-  const int* p_inner = P_scaled_.innerIndexPtr();
-  double* p_val = P_scaled_.valuePtr();
-  const int* a_outer = A_scaled_.outerIndexPtr();
-  const int* a_inner = A_scaled_.innerIndexPtr();
-  double* a_val = A_scaled_.valuePtr();
-  for (int pass = 0; pass < settings_.scaling_iterations; ++pass) {
-    // δ_k = 1 / sqrt(‖column k of [P̄ Āᵀ; Ā 0]‖∞), P̄ mirrored from its upper triangle.
-    col_norm_.setZero();
-    for (int j = 0; j < n; ++j) {
-      for (int p = p_outer[j]; p < p_outer[j + 1]; ++p) {
-        const double v = std::abs(p_val[p]);
-        col_norm_[j] = std::max(col_norm_[j], v);
-        col_norm_[p_inner[p]] = std::max(col_norm_[p_inner[p]], v);
-      }
-      for (int p = a_outer[j]; p < a_outer[j + 1]; ++p) {
-        const double v = std::abs(a_val[p]);
-        col_norm_[j] = std::max(col_norm_[j], v);
-        col_norm_[n + a_inner[p]] = std::max(col_norm_[n + a_inner[p]], v);
-      }
-    }
-    for (Eigen::Index k = 0; k < col_norm_.size(); ++k) col_norm_[k] = 1.0 / std::sqrt(limit_scaling(col_norm_[k]));
-    // P̄ ← δ_D P̄ δ_D, Ā ← δ_E Ā δ_D, D ← δ_D D, E ← δ_E E.
-    for (int j = 0; j < n; ++j) {
-      for (int p = p_outer[j]; p < p_outer[j + 1]; ++p) p_val[p] *= col_norm_[p_inner[p]] * col_norm_[j];
-      for (int p = a_outer[j]; p < a_outer[j + 1]; ++p) a_val[p] *= col_norm_[n + a_inner[p]] * col_norm_[j];
-      D_[j] *= col_norm_[j];
-    }
-    for (int i = 0; i < m_; ++i) E_[i] *= col_norm_[n + i];
-    // Cost: c ← c / max(mean_j ‖column j of P̄‖∞, ‖c D q‖∞), a zero q counting as 1.
-    col_norm_.head(n).setZero();
-    for (int j = 0; j < n; ++j) {
-      for (int p = p_outer[j]; p < p_outer[j + 1]; ++p) {
-        const double v = std::abs(p_val[p]);
-        col_norm_[j] = std::max(col_norm_[j], v);
-        col_norm_[p_inner[p]] = std::max(col_norm_[p_inner[p]], v);
-      }
-    }
-    double mean_p = 0.0;
-    for (int j = 0; j < n; ++j) mean_p += col_norm_[j];
-    mean_p = n > 0 ? mean_p / n : 0.0;
-    double norm_q = 0.0;
-    for (int j = 0; j < n; ++j) norm_q = std::max(norm_q, std::abs(c_ * D_[j] * qp_.q[j]));
-    const double gamma = 1.0 / limit_scaling(std::max(mean_p, limit_scaling(norm_q)));
-    for (int p = 0; p < p_outer[n]; ++p) p_val[p] *= gamma;
-    c_ *= gamma;
-  }
+  detail::ruiz_equilibrate(qp_.P, qp_.A, qp_.q, settings_.scaling_iterations, true, P_scaled_, A_scaled_, D_, E_, c_,
+                           col_norm_);
 }
 
 void AdmmSolver::scale_q() {

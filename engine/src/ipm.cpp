@@ -22,6 +22,7 @@
 // iterates away from unmoved centres are tested as infeasibility certificates.
 // The iterations run on the Ruiz-equilibrated problem (P̄ = c D P D, q̄ = c D q, Ā = E A D,
 // [l̄, ū] = E [l, u]; x = D x̄, y = E ȳ / c); termination and results use the original units.
+#include "ruiz.hpp"
 #include "mpc/ipm.hpp"
 
 #include <algorithm>
@@ -46,18 +47,11 @@ constexpr double kFreeRowWeight = 1e20;
 constexpr double kConvexityShift = 1e-4;
 /// Multipliers below this are lifted by it before a factorization (keeps s/z finite).
 constexpr double kMultiplierFloor = 1e-15;
-constexpr double kScalingMin = 1e-4;
-constexpr double kScalingMax = 1e4;
 /// Proximal centres count as unmoved after this many rejected updates (infeasibility tests,
 /// fine-tuned regularization floor).
 constexpr int kStallCount = 5;
 /// Refinement stops once ‖rhs − K d‖∞ ≤ this · (1 + ‖rhs‖∞).
 constexpr double kRefinementTolerance = 1e-14;
-
-double limit_scaling(double v) {
-  if (v < kScalingMin) return 1.0;
-  return std::min(v, kScalingMax);
-}
 
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
@@ -370,59 +364,8 @@ bool IpmSolver::classify_rows() {
 }
 
 void IpmSolver::compute_scaling() {
-  std::copy(qp_.P.valuePtr(), qp_.P.valuePtr() + qp_.P.nonZeros(), P_scaled_.valuePtr());
-  std::copy(qp_.A.valuePtr(), qp_.A.valuePtr() + qp_.A.nonZeros(), A_scaled_.valuePtr());
-  D_.setOnes();
-  E_.setOnes();
-  c_ = 1.0;
-  const int n = n_;
-  const int* p_outer = P_scaled_.outerIndexPtr();
-  const int* p_inner = P_scaled_.innerIndexPtr();
-  double* p_val = P_scaled_.valuePtr();
-  const int* a_outer = A_scaled_.outerIndexPtr();
-  const int* a_inner = A_scaled_.innerIndexPtr();
-  double* a_val = A_scaled_.valuePtr();
-  for (int pass = 0; pass < settings_.scaling_iterations; ++pass) {
-    // δ_k = 1 / sqrt(‖column k of [P̄ Āᵀ; Ā 0]‖∞).
-    col_norm_.setZero();
-    for (int j = 0; j < n; ++j) {
-      for (int p = p_outer[j]; p < p_outer[j + 1]; ++p) {
-        const double v = std::abs(p_val[p]);
-        col_norm_[j] = std::max(col_norm_[j], v);
-        col_norm_[p_inner[p]] = std::max(col_norm_[p_inner[p]], v);
-      }
-      for (int p = a_outer[j]; p < a_outer[j + 1]; ++p) {
-        const double v = std::abs(a_val[p]);
-        col_norm_[j] = std::max(col_norm_[j], v);
-        col_norm_[n + a_inner[p]] = std::max(col_norm_[n + a_inner[p]], v);
-      }
-    }
-    for (Eigen::Index k = 0; k < col_norm_.size(); ++k) col_norm_[k] = 1.0 / std::sqrt(limit_scaling(col_norm_[k]));
-    for (int j = 0; j < n; ++j) {
-      for (int p = p_outer[j]; p < p_outer[j + 1]; ++p) p_val[p] *= col_norm_[p_inner[p]] * col_norm_[j];
-      for (int p = a_outer[j]; p < a_outer[j + 1]; ++p) a_val[p] *= col_norm_[n + a_inner[p]] * col_norm_[j];
-      D_[j] *= col_norm_[j];
-    }
-    for (int i = 0; i < m_; ++i) E_[i] *= col_norm_[n + i];
-    if (!settings_.scale_cost) continue;
-    // c ← c / max(mean_j ‖column j of P̄‖∞, ‖c D q‖∞).
-    col_norm_.head(n).setZero();
-    for (int j = 0; j < n; ++j) {
-      for (int p = p_outer[j]; p < p_outer[j + 1]; ++p) {
-        const double v = std::abs(p_val[p]);
-        col_norm_[j] = std::max(col_norm_[j], v);
-        col_norm_[p_inner[p]] = std::max(col_norm_[p_inner[p]], v);
-      }
-    }
-    double mean_p = 0.0;
-    for (int j = 0; j < n; ++j) mean_p += col_norm_[j];
-    mean_p = n > 0 ? mean_p / n : 0.0;
-    double norm_q = 0.0;
-    for (int j = 0; j < n; ++j) norm_q = std::max(norm_q, std::abs(c_ * D_[j] * qp_.q[j]));
-    const double gamma = 1.0 / limit_scaling(std::max(mean_p, limit_scaling(norm_q)));
-    for (int p = 0; p < p_outer[n]; ++p) p_val[p] *= gamma;
-    c_ *= gamma;
-  }
+  detail::ruiz_equilibrate(qp_.P, qp_.A, qp_.q, settings_.scaling_iterations, settings_.scale_cost, P_scaled_, A_scaled_,
+                           D_, E_, c_, col_norm_);
 }
 
 void IpmSolver::scale_q() {
