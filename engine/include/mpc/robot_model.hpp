@@ -5,6 +5,7 @@
 // One file per robot in models/, registered by name (models/<name>.cpp defines
 // register_model_<name>(ModelRegistry&); the index calling them is generated).
 #include <Eigen/Dense>
+#include <limits>
 #include <memory>
 #include <string>
 #include <string_view>
@@ -52,6 +53,74 @@ class Plant {
   /// False when the operating point is a nominal motion rather than a rest point (a moving
   /// differential drive): f(x_op, u_op) ≠ 0 and linearize() carries it in c.
   virtual bool operating_point_is_equilibrium() const { return true; }
+
+  // ---- Simulation structure (the defaults describe a plain plant) -------------------------
+  // The nonlinear simulation integrates sim_dynamics() on a simulation state xs of sim_nx()
+  // entries whose first nx() entries are the MPC's state (the controller and the estimator see
+  // those; the rest are states the MPC does not model, e.g. the quadrotor's body rates).
+  //
+  // Hierarchical plants (inner_period() > 0: the ballbot's balancing controller, the quadrotor's
+  // attitude loop) run inner_control() every inner_period() seconds with the MPC's command held
+  // (zero-order hold) and its actuator output held until the next inner update; the actuator is
+  // saturated to [actuator_min, actuator_max]. dynamics() stays the model the MPC was derived from
+  // (with the inner loop as an ideal continuous closed loop), used when simulation.inner_loop is
+  // false and by linearize_numeric.
+
+  /// Simulation state dimension ≥ nx().
+  virtual int sim_nx() const { return nx(); }
+  /// Actuator dimension (input of sim_dynamics).
+  virtual int actuator_nu() const { return nu(); }
+  /// [s] period of the inner loop; 0 = none (the MPC's input drives the actuators directly).
+  virtual double inner_period() const { return 0.0; }
+  /// Full simulation state from an MPC state (the extra entries start at their rest value).
+  virtual void sim_state(const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> xs) const {
+    xs.setZero();
+    xs.head(nx()) = x;
+  }
+  /// Inner loop law: actuator command from the simulation state and the held MPC command
+  /// (before saturation). No allocation. Default: the command is the actuator input.
+  virtual void inner_control(double t, const Eigen::Ref<const Eigen::VectorXd>& xs,
+                             const Eigen::Ref<const Eigen::VectorXd>& command,
+                             Eigen::Ref<Eigen::VectorXd> actuator) const {
+    (void)t;
+    (void)xs;
+    actuator = command;
+  }
+  /// Actuator saturation (actuator_nu() each; ±infinity = none).
+  virtual Eigen::VectorXd actuator_min() const {
+    return Eigen::VectorXd::Constant(actuator_nu(), -std::numeric_limits<double>::infinity());
+  }
+  virtual Eigen::VectorXd actuator_max() const {
+    return Eigen::VectorXd::Constant(actuator_nu(), std::numeric_limits<double>::infinity());
+  }
+  /// xs' = f_sim(xs, actuator, t). No allocation. Default: dynamics() (sim state = MPC state).
+  virtual void sim_dynamics(double t, const Eigen::Ref<const Eigen::VectorXd>& xs,
+                            const Eigen::Ref<const Eigen::VectorXd>& actuator,
+                            Eigen::Ref<Eigen::VectorXd> xsdot) const {
+    dynamics(t, xs, actuator, xsdot);
+  }
+
+  /// Derived signals recorded in the trace beside the states (the Tumbller's motor voltage).
+  virtual std::vector<std::string> output_names() const { return {}; }
+  virtual std::vector<std::string> output_units() const { return {}; }
+  /// out: output_names().size() values at (xs, actuator). No allocation.
+  virtual void outputs(double t, const Eigen::Ref<const Eigen::VectorXd>& xs,
+                       const Eigen::Ref<const Eigen::VectorXd>& actuator, Eigen::Ref<Eigen::VectorXd> out) const {
+    (void)t;
+    (void)xs;
+    (void)actuator;
+    (void)out;
+  }
+
+  /// Independent subsystems of the MPC model (state and input indices of each; together a
+  /// partition of both): A and B have no coupling between them, and Q, R, QN are expected block
+  /// diagonal along them. controller.decoupled runs one MPC per subsystem. Empty = not decoupled.
+  struct Subsystem {
+    std::string name;          ///< "x plane"
+    std::vector<int> states;   ///< indices into the MPC state
+    std::vector<int> inputs;   ///< indices into the MPC input
+  };
+  virtual std::vector<Subsystem> subsystems() const { return {}; }
 };
 
 /// Central finite-difference Jacobians of plant.dynamics at (x, u): for checking linearize().
