@@ -1,0 +1,40 @@
+#pragma once
+// The estimator a session puts in the closed loop (session key `estimator:`), built from the
+// scenario: the filter, which states it measures and the simulated sensor noise. Used by the
+// Simulator (closed loop with noise) and by replay-log (recorded data).
+//
+// Measurement model: y = x[measured] (+ noise in simulation), ny = measured.size().
+// Estimator input: the absolute input applied to the plant (what the MPC model's B multiplies;
+// the model's affine term c carries the operating point), one predict per control period.
+#include <Eigen/Dense>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "mpc/estimator.hpp"
+
+namespace mpc {
+
+struct Scenario;
+
+struct LoopEstimator {
+  std::unique_ptr<Estimator> estimator;  ///< nullptr for kind "none" (the controller sees the true state)
+  std::vector<int> measured;             ///< ny indices into the MPC state
+  Eigen::VectorXd noise_std;             ///< ny, simulated sensor noise std [state units]
+  Eigen::VectorXd x0;                    ///< nx, initial estimate (x0 + estimator.initial_error)
+  Eigen::MatrixXd P0;                    ///< nx x nx, initial covariance (diag of initial_std²)
+  int ny() const { return static_cast<int>(measured.size()); }
+};
+
+/// Builds the session's estimator for the scenario's MPC model: "kf" a linear Kalman filter on
+/// (A, B, c) at the control period, "ekf" an extended Kalman filter on the plant's nonlinear
+/// dynamics (RK4 over one period), "mhe" a moving horizon estimator on the MPC model solved with
+/// the session's QP solver. Not reset: call estimator->reset(x0, P0).
+/// Throws InputError naming the field ("estimator.measured[2]: unknown state 'z'; expected one of
+/// x, theta, ...", "estimator.measurement_noise: expected 2 entries (one per measured state), got 3").
+LoopEstimator make_loop_estimator(const Scenario& scenario);
+
+/// Estimator kinds a session may name.
+std::vector<std::string> estimator_kinds();
+
+}  // namespace mpc
