@@ -3,8 +3,11 @@
 #include <exception>
 #include <iostream>
 
+#include "bench.hpp"
 #include "commands.hpp"
 #include "qp_commands.hpp"
+#include "replay_commands.hpp"
+#include "sweep.hpp"
 #include "mpc/error.hpp"
 #include "mpc/log.hpp"
 #include "mpc/version.hpp"
@@ -40,13 +43,26 @@ int main(int argc, char** argv) {
 
   BenchArgs bn;
   auto* c_bn = app.add_subcommand("bench", "Benchmark closed-loop solve and re-simulation times");
-  std::string bench_suite = "closed-loop";
-  c_bn->add_option("suite", bench_suite, "closed-loop (sessions x solvers x horizons) | estimation (paper Table III, Fig. 3)")
-      ->check(CLI::IsMember({"closed-loop", "estimation"}));
-  c_bn->add_option("--session", bn.sessions, "Sessions to benchmark (default: Tumbller sine and drone step)");
-  c_bn->add_option("--solver", bn.solvers, "Solvers to compare (default: each session's own)");
-  c_bn->add_option("--horizons", bn.horizons, "Horizons N to run")->capture_default_str();
-  c_bn->add_option("--repeats", bn.repeats, "Whole-run repetitions per horizon (or passes over --qp-dir)")
+  std::string bench_suite = "all";
+  c_bn->add_option("suite", bench_suite,
+                   "all (table2 + random + sessions) | table2 (drone, Tumbller QP sequences vs reference solvers) | "
+                   "random (random MPC class) | sessions (each shipped session's closed loop) | closed-loop "
+                   "(sessions x solvers x horizons) | estimation (paper Table III, Fig. 3)")
+      ->check(CLI::IsMember({"all", "table2", "random", "sessions", "closed-loop", "estimation"}))
+      ->capture_default_str();
+  c_bn->add_option("--session", bn.sessions,
+                   "Sessions to benchmark (sessions: default every sessions/*.yaml; closed-loop: Tumbller sine and "
+                   "drone step)");
+  c_bn->add_option("--solver", bn.solvers, "Solvers to compare (default: all; sessions: each session's own)");
+  c_bn->add_option("--horizons", bn.horizons, "Horizons N to run (table2, closed-loop)")->capture_default_str();
+  BenchSuiteArgs bs;
+  c_bn->add_option("--random-nx", bs.random_nx, "Random class state sizes (nu = nx / 2)")->capture_default_str();
+  c_bn->add_option("--random-horizon", bs.random_horizon, "Random class horizon N")->capture_default_str();
+  c_bn->add_option("--random-steps", bs.random_steps, "Random class closed-loop steps per problem")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  c_bn->add_option("--seed", bs.seed, "Random class seed")->capture_default_str();
+  c_bn->add_option("--repeats", bn.repeats, "Timed repetitions (whole runs, or passes over a QP sequence / --qp-dir)")
       ->capture_default_str();
   QpBenchArgs qb;
   c_bn->add_option("--qp-dir", qb.dir, "Replay this QP sequence folder instead of sessions (see qp-dump)");
@@ -80,6 +96,29 @@ int main(int argc, char** argv) {
   c_ss->add_option("--a", ss.rev_a, "First revision id (diff)");
   c_ss->add_option("--b", ss.rev_b, "Second revision id (diff)");
 
+  SweepArgs sw;
+  auto* c_sw = app.add_subcommand("sweep", "Run a session once per value of one key and tabulate tracking success");
+  c_sw->add_option("session", sw.session, "Session YAML file")->required();
+  c_sw->add_option("--param", sw.param, "Session key path to sweep: reference.size, controller.horizon, controller.Q[0], "
+                                        "controller.R[0], model.parameters.<name>, simulation.duration, ...")
+      ->required();
+  c_sw->add_option("--from", sw.from, "First value")->required();
+  c_sw->add_option("--to", sw.to, "Last value")->required();
+  c_sw->add_option("--steps", sw.steps, "Number of evenly spaced values (from and to included)")->capture_default_str();
+  c_sw->add_option("--set", sw.set, "KEY=VALUE: override another key first (VALUE is YAML), e.g. simulation.duration=2; "
+                                    "repeat for several")
+      ->allow_extra_args(false);
+  c_sw->add_option("--csv", sw.csv, "Write the table as CSV");
+  c_sw->add_option("--state", sw.state, "State judged for tracking (default: the reference's driven state)");
+  c_sw->add_option("--tolerance", sw.tolerance,
+                   "Final |error| allowed for success, in the state's units (default: 5 % of the reference's range)");
+  c_sw->add_option("--bound-tolerance", sw.bound_tolerance,
+                   "Bound excursion still counted as respected (default 0: any step past a bound by 1e-6 fails)");
+  c_sw->add_option("--scale", sw.scale, "Write scale x value into the session (the table shows value), e.g. 13.1234 "
+                                        "for the ballbot step in metres of ball travel (theta = x / 0.0762 m)");
+
+  const auto replay_cmds = add_replay_commands(app);  // replay-log, make-log
+
   CLI11_PARSE(app, argc, argv);
 
   mpc::set_log_sink([](mpc::LogLevel level, const std::string& msg) {
@@ -87,12 +126,17 @@ int main(int argc, char** argv) {
               << msg << "\n";
   });
   try {
+    if (replay_cmds->selected()) return replay_cmds->run();
     if (*c_run) return cmd_run(run);
     if (*c_ex) return cmd_export(ex);
     if (*c_rd) return cmd_render(rd);
     if (*c_bn) {
       if (bench_suite == "estimation") return cmd_bench_estimation();
-      if (qb.dir.empty()) return cmd_bench(bn);
+      if (qb.dir.empty()) {
+        if (bench_suite == "closed-loop") return cmd_bench(bn);
+        bs.section = bench_suite;
+        return cmd_bench_suite(bn, bs);
+      }
       qb.repeats = bn.repeats;
       if (!bn.solvers.empty()) qb.solvers = bn.solvers;
       return cmd_qp_bench(qb);
@@ -100,6 +144,7 @@ int main(int argc, char** argv) {
     if (*c_qd) return cmd_qp_dump(qd);
     if (*c_ts) return cmd_testset(ts);
     if (*c_ss) return cmd_sessions(ss);
+    if (*c_sw) return cmd_sweep(sw);
   } catch (const mpc::InputError& e) {
     std::cerr << "error: " << e.what() << "\n";
     return 2;

@@ -33,44 +33,36 @@
 // linearization the closed-loop model A_cl = A_bb − B_bb K, B_cl = B_bb K that the MPC plans on.
 //
 // Rates. On the robot the inner loop runs at 500 Hz and holds each 100 Hz MPC command for 5
-// inner steps. The simulator here has one rate: the balancing loop acts continuously inside
-// the plant's dynamics() while the MPC command is held over the control period. A multi-rate
-// simulator samples the loop by calling balancing_torque() at its own rate with the open-loop
-// dynamics (open_loop_dynamics()).
+// inner steps. dynamics() is the ideal continuous loop (the model the MPC is derived from). The
+// simulation structure of the Plant is the real hierarchy: sim_dynamics() is the open-loop
+// eq. 12-16 with the torque as actuator, inner_control() the balancing law τ = K (û − x) run
+// every inner_period (2 ms) with the MPC's û held, the torque saturated at ±torque_limit.
 //
-// Hardware variant (paper sec. VIII-B, Fig. 21; not wired into the plant): only φ_mpc is
-// passed on (select_lean_command), scaled by K_mpc = 0.5 (scale_mpc_command), and low-pass
-// filtered (low_pass_step, eq. 49).
+// Hardware variant (paper sec. VIII-B, Fig. 21; parameter hardware_variant = 1, inner loop
+// only): only φ_mpc is passed on (select_lean_command), scaled by K_mpc = 0.5
+// (scale_mpc_command) and low-pass filtered (low_pass_step, eq. 49) at the inner-loop rate with
+// β = 1 − exp(−2π f_c h). The hardware balancing controller consumes lean and ball-velocity
+// commands only, so its setpoints are [θ (no ball-position feedback), φ', θ̇ = 0, φ̇ = 0]. The
+// filter's memory is a fifth simulation state (sim_nx = 5) driven through a second actuator
+// entry (the filter input), so inner_control() stays a pure function of (xs, û); see Plane.
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numbers>
 #include <string>
 
+#include "ballbot_planar.hpp"
 #include "mpc/error.hpp"
 #include "mpc/robot_model.hpp"
 
 namespace mpc {
 namespace ballbot {
-namespace {
 
-/// Physical parameters (Table I) and the balancing-loop design of one ballbot.
-struct Params {
-  double l = 0.5;        ///< body COM height above the ball centre [m]
-  double r = 0.0762;     ///< ball radius [m]
-  double m_ball = 1.3;   ///< [kg]
-  double I_ball = 0.006; ///< [kg m^2]
-  double m_body = 16.0;  ///< [kg]
-  double I_body = 3.0;   ///< body inertia about its COM [kg m^2]
-  double D_c = 0.0;      ///< Coulomb friction torque [N m]
-  double D_v = 0.0;      ///< viscous friction [N m s/rad]
-  double g = 9.81;       ///< [m/s^2]
-  double torque_limit = 20.0;                   ///< |τ| ≤ torque_limit [N m]
-  Eigen::Vector4d lqr_q{1.0, 100.0, 1.0, 1.0};  ///< LQR state weights (diagonal)
-  double lqr_r = 1.0;                           ///< LQR torque weight [1/(N m)^2]
-  double alpha() const { return I_ball + (m_ball + m_body) * r * r; }
-  double beta() const { return m_body * r * l; }
-  double gamma() const { return I_body + m_body * l * l; }
-};
+namespace {
+constexpr const char* kTable = "paper Table I";
+constexpr const char* kDesign = "balancing-loop design choice (models/ballbot.cpp)";
+constexpr const char* kHardware = "paper sec. VIII-B";
+}  // namespace
 
 Params params_from(const ModelParameters& p) {
   Params b;
@@ -87,7 +79,48 @@ Params params_from(const ModelParameters& p) {
   b.lqr_q = Eigen::Vector4d(p.get("lqr_q_theta"), p.get("lqr_q_phi"), p.get("lqr_q_theta_dot"),
                             p.get("lqr_q_phi_dot"));
   b.lqr_r = p.get("lqr_r");
+  b.inner_period = p.get("balancing_period");
+  const double hw = p.get("hardware_variant");
+  if (hw != 0.0 && hw != 1.0) throw InputError("model.parameters.hardware_variant", "must be 0 or 1");
+  b.hardware_variant = hw == 1.0;
+  b.k_mpc = p.get("k_mpc");
+  b.lowpass_cutoff_hz = p.get("lowpass_cutoff_hz");
   return b;
+}
+
+std::vector<Parameter> default_parameter_list() {
+  const Params d;
+  return {
+      {"com_height", d.l, "m", "body COM height above the ball centre (l)", kTable},
+      {"ball_radius", d.r, "m", "ball radius (r)", kTable},
+      {"ball_mass", d.m_ball, "kg", "ball mass", kTable},
+      {"ball_inertia", d.I_ball, "kg m^2", "ball inertia", kTable},
+      {"body_mass", d.m_body, "kg", "body mass", kTable},
+      {"body_inertia", d.I_body, "kg m^2", "body inertia about its COM", kTable},
+      {"coulomb_friction", d.D_c, "N m",
+       "Coulomb friction torque D_c (eq. 16; Table I: 4.39, dropped in the paper's model; not linearized)",
+       "off by default as in the paper; Table I value 4.39"},
+      {"viscous_friction", d.D_v, "N m s/rad",
+       "viscous friction D_v (eq. 16; Table I: 0.17, dropped in the paper's model)",
+       "off by default as in the paper; Table I value 0.17"},
+      {"gravity", d.g, "m/s^2", "gravitational acceleration", "standard value"},
+      {"torque_limit", d.torque_limit, "N m", "saturation of the ball-body motor torque", kDesign},
+      {"lqr_q_theta", d.lqr_q(0), "1/rad^2", "balancing LQR weight on theta - theta_sp", kDesign},
+      {"lqr_q_phi", d.lqr_q(1), "1/rad^2", "balancing LQR weight on phi - phi_sp", kDesign},
+      {"lqr_q_theta_dot", d.lqr_q(2), "s^2/rad^2", "balancing LQR weight on theta_dot - theta_dot_sp", kDesign},
+      {"lqr_q_phi_dot", d.lqr_q(3), "s^2/rad^2", "balancing LQR weight on phi_dot - phi_dot_sp", kDesign},
+      {"lqr_r", d.lqr_r, "1/(N m)^2", "balancing LQR weight on the torque", kDesign},
+      {"balancing_period", d.inner_period, "s",
+       "period of the discrete balancing loop in the simulation (500 Hz; MPC command held between updates)",
+       "paper sec. VIII-B (balancing controller at 500 Hz)"},
+      {"hardware_variant", 0.0, "",
+       "1: hardware command path (selector passes phi_sp only, gain k_mpc, eq. 49 low pass); 0: full setpoints",
+       kHardware},
+      {"k_mpc", d.k_mpc, "", "hardware path: gain K_mpc on the MPC's lean command", "paper sec. VIII-B (K_mpc = 0.5)"},
+      {"lowpass_cutoff_hz", d.lowpass_cutoff_hz, "Hz",
+       "hardware path: cutoff f_c of the eq. 49 low pass, beta = 1 - exp(-2 pi f_c balancing_period); 0 = off",
+       "assumed (the paper prints no beta)"},
+  };
 }
 
 /// Inertia matrix M(q), eq. 13, q = [θ, φ].
@@ -146,8 +179,6 @@ void open_loop_linearization(const Params& p, Eigen::Matrix4d& A, Eigen::Vector4
   B.tail<2>() = Minv.col(0);
 }
 
-}  // namespace
-
 /// Residual AᵀS + SA − S B R⁻¹ Bᵀ S + Q of the continuous algebraic Riccati equation.
 Eigen::MatrixXd care_residual(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& Q,
                               const Eigen::MatrixXd& R, const Eigen::MatrixXd& S) {
@@ -203,8 +234,6 @@ Eigen::MatrixXd solve_care(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, c
   return S;
 }
 
-namespace {
-
 /// LQR gain K = R⁻¹ B_bbᵀ S of the balancing loop for the parameters' weights.
 Eigen::RowVector4d balancing_gain(const Params& p) {
   Eigen::Matrix4d A;
@@ -215,8 +244,6 @@ Eigen::RowVector4d balancing_gain(const Params& p) {
   const Eigen::MatrixXd S = solve_care(A, B, Q, R);
   return (B.transpose() * S / p.lqr_r).eval();
 }
-
-}  // namespace
 
 // The same functions for a model parameter set (for tests and tools; the plant keeps Params).
 Eigen::Matrix2d mass_matrix(const ModelParameters& p, double phi) { return mass_matrix(params_from(p), phi); }
@@ -235,7 +262,7 @@ void open_loop_linearization(const ModelParameters& p, Eigen::Matrix4d& A, Eigen
 Eigen::RowVector4d balancing_gain(const ModelParameters& p) { return balancing_gain(params_from(p)); }
 
 /// Balancing controller τ = sat(K (û − x), ±torque_limit) [N m] (eq. 20-21): the one place the
-/// loop law lives, for the continuous loop below and a sampled inner loop alike.
+/// loop law lives, for the continuous loop and the sampled inner loop alike.
 double balancing_torque(const Eigen::RowVector4d& K, double torque_limit, const Eigen::Ref<const Eigen::VectorXd>& u_hat,
                         const Eigen::Ref<const Eigen::VectorXd>& x) {
   double tau = 0.0;
@@ -243,63 +270,122 @@ double balancing_torque(const Eigen::RowVector4d& K, double torque_limit, const 
   return std::clamp(tau, -torque_limit, torque_limit);
 }
 
-// Hardware variant of the MPC → balancing-loop path (paper sec. VIII-B), for a later
-// multi-rate hierarchy; not used by the plant below.
+// Hardware variant of the MPC → balancing-loop path (paper sec. VIII-B), used by Plane::inner.
 
 /// Signal selector: only the body lean setpoint φ_mpc goes to the hardware balancing loop.
 double select_lean_command(const Eigen::Ref<const Eigen::VectorXd>& u_hat) { return u_hat(1); }
 
-/// Gain applied to the MPC command before the inner loop (hand-tuned on the robot).
-constexpr double kMpcCommandGain = 0.5;
-double scale_mpc_command(double phi_mpc, double gain = kMpcCommandGain) { return gain * phi_mpc; }
+/// Gain applied to the MPC command before the inner loop (hand-tuned on the robot: K_mpc = 0.5).
+double scale_mpc_command(double phi_mpc, double gain) { return gain * phi_mpc; }
 
 /// First-order low-pass, eq. 49: φ'[t] = β φ_raw[t] + (1 − β) φ'[t − 1], β in (0, 1]
 /// (β = 1 passes the raw command; the paper does not print its β).
 double low_pass_step(double beta, double raw, double previous) { return beta * raw + (1.0 - beta) * previous; }
 
-namespace {
+Plane::Plane(const Params& p) : p_(p) {
+  if (p_.l <= 0 || p_.r <= 0 || p_.m_ball <= 0 || p_.m_body <= 0 || p_.I_ball < 0 || p_.I_body < 0 || p_.g <= 0)
+    throw InputError("model.parameters", "ballbot lengths, masses and gravity must be > 0, inertias >= 0");
+  if (p_.D_c < 0 || p_.D_v < 0) throw InputError("model.parameters", "ballbot friction terms must be >= 0");
+  if (!(p_.torque_limit > 0)) throw InputError("model.parameters.torque_limit", "must be > 0");
+  if (p_.lqr_q.minCoeff() < 0) throw InputError("model.parameters", "LQR state weights must be >= 0");
+  if (!(p_.lqr_r > 0)) throw InputError("model.parameters.lqr_r", "must be > 0");
+  if (!(p_.inner_period > 0)) throw InputError("model.parameters.balancing_period", "must be > 0");
+  if (!(p_.lowpass_cutoff_hz >= 0)) throw InputError("model.parameters.lowpass_cutoff_hz", "must be >= 0");
+  open_loop_linearization(p_, A_bb_, B_bb_);
+  K_ = balancing_gain(p_);
+  if (p_.lowpass_cutoff_hz > 0) {
+    omega_lp_ = 2.0 * std::numbers::pi * p_.lowpass_cutoff_hz;
+    beta_lp_ = -std::expm1(-omega_lp_ * p_.inner_period);
+  }
+}
 
-constexpr const char* kTable = "paper Table I";
-constexpr const char* kDesign = "balancing-loop design choice (models/ballbot.cpp)";
+void Plane::closed_loop(const double* x, const double* u_hat, double* xdot) const {
+  const Eigen::Map<const Eigen::Vector4d> xv(x), uv(u_hat);
+  const double tau = balancing_torque(K_, p_.torque_limit, uv, xv);
+  Eigen::Map<Eigen::Vector4d> out(xdot);
+  out = open_loop_dynamics(p_, xv, tau);
+}
+
+void Plane::inner(const double* x, double filter_state, const double* u_hat, double* tau, double* filter_input) const {
+  const Eigen::Map<const Eigen::Vector4d> xv(x), uv(u_hat);
+  if (!p_.hardware_variant) {
+    *tau = K_.dot(uv - xv);
+    return;
+  }
+  const double raw = scale_mpc_command(select_lean_command(uv), p_.k_mpc);
+  const double lean = low_pass_step(beta_lp_, raw, filter_state);
+  const Eigen::Vector4d sp(xv(0), lean, 0.0, 0.0);
+  *tau = K_.dot(sp - xv);
+  *filter_input = raw;
+}
+
+void Plane::sim(const double* x, double filter_state, double tau, double filter_input, double* xdot,
+                double* filter_dot) const {
+  Eigen::Map<Eigen::Vector4d> out(xdot);
+  out = open_loop_dynamics(p_, Eigen::Map<const Eigen::Vector4d>(x), tau);
+  if (p_.hardware_variant) *filter_dot = omega_lp_ * (filter_input - filter_state);
+}
+
+namespace {
 
 class BallbotPlant final : public Plant {
  public:
-  explicit BallbotPlant(const Params& p) : p_(p) {
-    if (p_.l <= 0 || p_.r <= 0 || p_.m_ball <= 0 || p_.m_body <= 0 || p_.I_ball < 0 || p_.I_body < 0 || p_.g <= 0)
-      throw InputError("model.parameters", "ballbot lengths, masses and gravity must be > 0, inertias >= 0");
-    if (p_.D_c < 0 || p_.D_v < 0) throw InputError("model.parameters", "ballbot friction terms must be >= 0");
-    if (!(p_.torque_limit > 0)) throw InputError("model.parameters.torque_limit", "must be > 0");
-    if (p_.lqr_q.minCoeff() < 0) throw InputError("model.parameters", "LQR state weights must be >= 0");
-    if (!(p_.lqr_r > 0)) throw InputError("model.parameters.lqr_r", "must be > 0");
-    open_loop_linearization(p_, A_bb_, B_bb_);
-    K_ = balancing_gain(p_);
-  }
+  explicit BallbotPlant(const Params& p) : plane_(p) {}
   int nx() const override { return 4; }
   int nu() const override { return 4; }
 
   /// Closed balancing loop: ẋ = f(x, sat(K (û − x))), û = u.
   void dynamics(double, const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& u,
                 Eigen::Ref<Eigen::VectorXd> xdot) const override {
-    const double tau = balancing_torque(K_, p_.torque_limit, u, x);
-    xdot = open_loop_dynamics(p_, Eigen::Vector4d(x(0), x(1), x(2), x(3)), tau);
+    plane_.closed_loop(x.data(), u.data(), xdot.data());
   }
 
   /// Eq. 20-21: A_cl = A_bb − B_bb K, B_cl = B_bb K.
   ContinuousModel linearize() const override {
     ContinuousModel cm;
-    cm.A = A_bb_ - B_bb_ * K_;
-    cm.B = B_bb_ * K_;
+    cm.A = plane_.closed_loop_A();
+    cm.B = plane_.closed_loop_B();
     cm.c = Eigen::VectorXd::Zero(4);
     cm.state_names = {"theta", "phi", "theta_dot", "phi_dot"};
     cm.input_names = {"theta_sp", "phi_sp", "theta_dot_sp", "phi_dot_sp"};
     return cm;
   }
 
+  // Simulation structure: xs = [θ, φ, θ̇, φ̇] (+ filter state y in the hardware variant),
+  // actuator = [τ] (+ filter input K_mpc φ_mpc).
+  int sim_nx() const override { return 4 + plane_.filter_states(); }
+  int actuator_nu() const override { return 1 + plane_.filter_states(); }
+  double inner_period() const override { return plane_.params().inner_period; }
+  void inner_control(double, const Eigen::Ref<const Eigen::VectorXd>& xs, const Eigen::Ref<const Eigen::VectorXd>& command,
+                     Eigen::Ref<Eigen::VectorXd> actuator) const override {
+    const double y = plane_.filter_states() ? xs(4) : 0.0;
+    double unused = 0.0;
+    plane_.inner(xs.data(), y, command.data(), &actuator(0), plane_.filter_states() ? &actuator(1) : &unused);
+  }
+  Eigen::VectorXd actuator_min() const override { return bound(-1.0); }
+  Eigen::VectorXd actuator_max() const override { return bound(1.0); }
+  void sim_dynamics(double, const Eigen::Ref<const Eigen::VectorXd>& xs, const Eigen::Ref<const Eigen::VectorXd>& actuator,
+                    Eigen::Ref<Eigen::VectorXd> xsdot) const override {
+    const bool f = plane_.filter_states() > 0;
+    double unused = 0.0;
+    plane_.sim(xs.data(), f ? xs(4) : 0.0, actuator(0), f ? actuator(1) : 0.0, xsdot.data(), f ? &xsdot(4) : &unused);
+  }
+
+  std::vector<std::string> output_names() const override { return {"ball_position"}; }
+  std::vector<std::string> output_units() const override { return {"m"}; }
+  /// Ball position r θ [m] (the paper's convention; the true ball centre is r (θ + φ)).
+  void outputs(double, const Eigen::Ref<const Eigen::VectorXd>& xs, const Eigen::Ref<const Eigen::VectorXd>&,
+               Eigen::Ref<Eigen::VectorXd> out) const override {
+    out(0) = plane_.params().r * xs(0);
+  }
+
  private:
-  Params p_;
-  Eigen::Matrix4d A_bb_;
-  Eigen::Vector4d B_bb_;
-  Eigen::RowVector4d K_;
+  Eigen::VectorXd bound(double sign) const {
+    Eigen::VectorXd b = Eigen::VectorXd::Constant(actuator_nu(), sign * std::numeric_limits<double>::infinity());
+    b(0) = sign * plane_.params().torque_limit;
+    return b;
+  }
+  Plane plane_;
 };
 
 class BallbotModel final : public RobotModel {
@@ -308,39 +394,17 @@ class BallbotModel final : public RobotModel {
     name = "ballbot";
     title = "Planar ballbot with balancing loop";
     description =
-        "Planar CMU ballbot (body on a ball, eq. 12-16) with an LQR balancing loop closed inside the plant; "
-        "the MPC sends the loop its setpoints [theta, phi, theta_dot, phi_dot]. Ball position = r * theta. "
-        "Friction is off by default (paper Table I: Coulomb 4.39 N m, viscous 0.17 N m s/rad).";
+        "Planar CMU ballbot (body on a ball, eq. 12-16) with an LQR balancing loop; the MPC sends the loop its "
+        "setpoints [theta, phi, theta_dot, phi_dot]. The simulation runs the loop at 500 Hz on the open-loop "
+        "model (torque limit 20 N m). Ball position = r * theta. Friction is off by default (paper Table I: "
+        "Coulomb 4.39 N m, viscous 0.17 N m s/rad).";
     state_names = {"theta", "phi", "theta_dot", "phi_dot"};
     state_units = {"rad", "rad", "rad/s", "rad/s"};
     input_names = {"theta_sp", "phi_sp", "theta_dot_sp", "phi_dot_sp"};
     input_units = {"rad", "rad", "rad/s", "rad/s"};
     default_session = "ballbot_step.yaml";
   }
-  ModelParameters default_parameters() const override {
-    const Params d;
-    return ModelParameters({
-        {"com_height", d.l, "m", "body COM height above the ball centre (l)", kTable},
-        {"ball_radius", d.r, "m", "ball radius (r)", kTable},
-        {"ball_mass", d.m_ball, "kg", "ball mass", kTable},
-        {"ball_inertia", d.I_ball, "kg m^2", "ball inertia", kTable},
-        {"body_mass", d.m_body, "kg", "body mass", kTable},
-        {"body_inertia", d.I_body, "kg m^2", "body inertia about its COM", kTable},
-        {"coulomb_friction", d.D_c, "N m",
-         "Coulomb friction torque D_c (eq. 16; Table I: 4.39, dropped in the paper's model; not linearized)",
-         "off by default as in the paper; Table I value 4.39"},
-        {"viscous_friction", d.D_v, "N m s/rad",
-         "viscous friction D_v (eq. 16; Table I: 0.17, dropped in the paper's model)",
-         "off by default as in the paper; Table I value 0.17"},
-        {"gravity", d.g, "m/s^2", "gravitational acceleration", "standard value"},
-        {"torque_limit", d.torque_limit, "N m", "saturation of the ball-body motor torque", kDesign},
-        {"lqr_q_theta", d.lqr_q(0), "1/rad^2", "balancing LQR weight on theta - theta_sp", kDesign},
-        {"lqr_q_phi", d.lqr_q(1), "1/rad^2", "balancing LQR weight on phi - phi_sp", kDesign},
-        {"lqr_q_theta_dot", d.lqr_q(2), "s^2/rad^2", "balancing LQR weight on theta_dot - theta_dot_sp", kDesign},
-        {"lqr_q_phi_dot", d.lqr_q(3), "s^2/rad^2", "balancing LQR weight on phi_dot - phi_dot_sp", kDesign},
-        {"lqr_r", d.lqr_r, "1/(N m)^2", "balancing LQR weight on the torque", kDesign},
-    });
-  }
+  ModelParameters default_parameters() const override { return ModelParameters(default_parameter_list()); }
   std::unique_ptr<Plant> make_plant(const ModelParameters& p) const override {
     return std::make_unique<BallbotPlant>(params_from(p));
   }

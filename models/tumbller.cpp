@@ -12,7 +12,14 @@
 //   ẍ = [−J b ẋ − m² g l² θ + J F] / p,   θ̈ = [m l b ẋ + (M+m) m g l θ − m l F] / p.
 // The ẍ row's input gain is J / p = (I + m l²) / p (a published script had a precedence
 // slip there).
+//
+// Output motor_voltage (paper sec. IV-A): V = R_r / (2 k_T) · F. Each of the two wheel motors,
+// with armature resistance R_r and back-EMF neglected, draws i = V / R_r and pushes the robot with
+// k_T i (k_T here the force constant at the wheel rim: motor torque constant × gear ratio /
+// wheel radius, [N/A]), so F = 2 k_T V / R_r. Units: Ω · N / (N/A) = V.
 #include <cmath>
+#include <string>
+#include <vector>
 
 #include "mpc/error.hpp"
 #include "mpc/robot_model.hpp"
@@ -21,16 +28,22 @@ namespace mpc {
 namespace {
 
 constexpr const char* kScript = "authors' public Tumbller simulation script (linear_mpc)";
+constexpr const char* kMotor =
+    "assumed (the paper prints V = R_r/(2 k_T) u without values): 370-size brushed gear motor, k_t ~ 0.0085 N m/A, "
+    "1:30 gearbox, 0.034 m wheel radius -> 7.5 N/A; R ~ 4 ohm";
 
 struct TumbllerParams {
   double M, m, I, l, b, g;
+  double R_r, k_T;  ///< motor resistance [Ω], force constant per motor at the wheel [N/A]
   explicit TumbllerParams(const ModelParameters& p)
       : M(p.get("cart_mass")),
         m(p.get("pendulum_mass")),
         I(p.get("pendulum_inertia")),
         l(p.get("com_distance")),
         b(p.get("friction")),
-        g(p.get("gravity")) {}
+        g(p.get("gravity")),
+        R_r(p.get("motor_resistance")),
+        k_T(p.get("motor_force_constant")) {}
 };
 
 class TumbllerPlant final : public Plant {
@@ -39,6 +52,8 @@ class TumbllerPlant final : public Plant {
     if (p_.M <= 0 || p_.m <= 0 || p_.I < 0 || p_.l <= 0 || p_.b < 0 || p_.g <= 0)
       throw InputError("model.parameters", "Tumbller masses, COM distance and gravity must be > 0, "
                                            "inertia and friction >= 0");
+    if (!(p_.R_r > 0) || !(p_.k_T > 0))
+      throw InputError("model.parameters", "Tumbller motor_resistance and motor_force_constant must be > 0");
   }
   int nx() const override { return 4; }
   int nu() const override { return 1; }
@@ -79,6 +94,14 @@ class TumbllerPlant final : public Plant {
     return cm;
   }
 
+  std::vector<std::string> output_names() const override { return {"motor_voltage"}; }
+  std::vector<std::string> output_units() const override { return {"V"}; }
+  /// Motor voltage V = R_r / (2 k_T) F (sec. IV-A) for the applied force F = actuator(0).
+  void outputs(double, const Eigen::Ref<const Eigen::VectorXd>&, const Eigen::Ref<const Eigen::VectorXd>& actuator,
+               Eigen::Ref<Eigen::VectorXd> out) const override {
+    out(0) = p_.R_r / (2.0 * p_.k_T) * actuator(0);
+  }
+
  private:
   TumbllerParams p_;
 };
@@ -103,6 +126,10 @@ class TumbllerModel final : public RobotModel {
         {"com_distance", 0.04, "m", "pivot (axle) to body COM", kScript},
         {"friction", 0.01, "N s/m", "viscous friction on the cart", kScript},
         {"gravity", 9.81, "m/s^2", "gravitational acceleration", "standard value"},
+        {"motor_resistance", 4.0, "ohm", "armature resistance R_r of each wheel motor (motor_voltage = R_r/(2 k_T) F)",
+         kMotor},
+        {"motor_force_constant", 7.5, "N/A",
+         "force per ampere k_T of each motor at the wheel rim (torque constant x gear ratio / wheel radius)", kMotor},
     });
   }
   std::unique_ptr<Plant> make_plant(const ModelParameters& p) const override {

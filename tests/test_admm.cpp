@@ -1,5 +1,6 @@
-// ADMM QP solver: optimality on random QPs, known answers, statuses, updates, warm start; and
-// the Qp type itself (validation, objective, P x from the upper triangle).
+// ADMM QP solver: optimality on random QPs, known answers, statuses, updates, warm start
+// (plain and shifted by one MPC stage), polishing, dropped free rows; and the Qp type itself
+// (validation, objective, P x from the upper triangle).
 #include <catch2/catch.hpp>
 
 #include <cmath>
@@ -9,6 +10,10 @@
 #include "mpc/admm.hpp"
 #include "mpc/error.hpp"
 #include "mpc/qp.hpp"
+#include "mpc/qp_io.hpp"
+#include "mpc/scenario.hpp"
+#include "mpc/solver_factory.hpp"
+#include "session_fixtures.hpp"
 #include "test_helpers.hpp"
 
 namespace {
@@ -562,4 +567,191 @@ TEST_CASE("ADMM solves an MPC-shaped QP and re-solves it warm", "[qp][admm]") {
   const QpResult& r2 = solver->solve();
   REQUIRE(r2.status == SolveStatus::solved);
   CHECK(r2.iterations <= r.iterations);
+}
+
+namespace {
+
+/// Largest KKT violation of (x, y) in the original units: primal infeasibility
+/// max(l − A x, A x − u, 0), stationarity ‖P x + q + Aᵀ y‖∞ and complementarity
+/// min(|y_i|, distance of A_i x to the bound y_i's sign points at).
+double kkt_residual(const Qp& qp, const Eigen::VectorXd& x, const Eigen::VectorXd& y) {
+  const Eigen::VectorXd Ax = qp.A * x;
+  double r = (dense_P_times(qp, x) + qp.q + qp.A.transpose() * y).lpNorm<Eigen::Infinity>();
+  for (int i = 0; i < qp.m(); ++i) {
+    r = std::max({r, qp.l[i] - Ax[i], Ax[i] - qp.u[i]});
+    if (y[i] > 0) r = std::max(r, qp.u[i] >= kInfinity ? y[i] : std::min(y[i], std::abs(qp.u[i] - Ax[i])));
+    if (y[i] < 0) r = std::max(r, qp.l[i] <= -kInfinity ? -y[i] : std::min(-y[i], std::abs(Ax[i] - qp.l[i])));
+  }
+  return r;
+}
+
+}  // namespace
+
+TEST_CASE("AdmmSettings::validate names the polishing fields", "[qp][admm]") {
+  AdmmSettings s;
+  s.polish_delta = 0.0;
+  s.polish_refine_iter = -1;
+  const auto problems = s.validate();
+  REQUIRE(problems.size() == 2);
+  CHECK(problems[0].rfind("admm.polish_delta: must be > 0", 0) == 0);
+  CHECK(problems[1].rfind("admm.polish_refine_iter: must be >= 0", 0) == 0);
+  // The settings table carries them, so sessions can switch them.
+  mpc::SolverConfig c;
+  mpc::set_solver_setting(c, "polish", 1.0);
+  mpc::set_solver_setting(c, "polish_refine_iter", 5.0);
+  mpc::set_solver_setting(c, "shift_warm_start", 0.0);
+  CHECK(c.admm.polish);
+  CHECK(c.admm.polish_refine_iter == 5);
+  CHECK_FALSE(c.admm.shift_warm_start);
+}
+
+TEST_CASE("ADMM polishing reaches KKT residuals of 1e-9 where plain ADMM at 1e-3 does not", "[qp][admm]") {
+  const auto [n, m, seed] = GENERATE(table<int, int, unsigned>({
+      {10, 20, 3u}, {30, 15, 4u}, {50, 80, 5u}, {60, 30, 6u}, {40, 60, 7u}}));
+  const double equality_fraction = GENERATE(0.0, 0.2);
+  CAPTURE(n, m, seed, equality_fraction);
+  const Qp qp = mpc::test::random_qp(n, m, seed, 0.3, equality_fraction);
+  AdmmSettings s;
+  s.eps_abs = s.eps_rel = 1e-3;
+  auto plain = mpc::make_admm_solver(s);
+  REQUIRE(plain->setup(qp) == SolveStatus::unsolved);
+  const QpResult rough = plain->solve();
+  REQUIRE(rough.status == SolveStatus::solved);
+  CHECK_FALSE(mpc::admm_info(*plain)->polish_attempted);
+  const double rough_kkt = kkt_residual(qp, rough.x, rough.y);
+  CAPTURE(rough_kkt);
+  CHECK(rough_kkt > 1e-9);
+
+  s.polish = true;
+  auto polishing = mpc::make_admm_solver(s);
+  REQUIRE(polishing->setup(qp) == SolveStatus::unsolved);
+  const QpResult& r = polishing->solve();
+  REQUIRE(r.status == SolveStatus::solved);
+  const mpc::AdmmInfo* info = mpc::admm_info(*polishing);
+  REQUIRE(info != nullptr);
+  CHECK(info->polish_attempted);
+  REQUIRE(info->polished);
+  CHECK(r.iterations == rough.iterations);  // same ADMM run, then the polishing step
+  CHECK(kkt_residual(qp, r.x, r.y) <= 1e-9);
+  CHECK(r.primal_residual <= 1e-9);
+  CHECK(r.dual_residual <= 1e-9);
+  CHECK(r.objective == Approx(qp.objective(r.x)));
+}
+
+TEST_CASE("ADMM polishing keeps the ADMM point when the guessed active set is wrong", "[qp][admm]") {
+  // min ½(x − 0.5)² s.t. 0 ≤ x ≤ 1: the optimum x = 0.5 is interior. One iteration from a
+  // warm start with a large positive y, "solved" at a loose tolerance, leaves y > δ: the upper
+  // bound is guessed active, and the polished x = 1 has y = −0.5, the wrong sign for an upper
+  // bound. The polished point must be refused and the ADMM iterate returned.
+  const Qp qp = make_qp(Eigen::MatrixXd::Ones(1, 1), vec({-0.5}), Eigen::MatrixXd::Ones(1, 1), vec({0.0}), vec({1.0}));
+  AdmmSettings s;
+  s.polish = true;
+  s.max_iter = 1;
+  s.eps_abs = s.eps_rel = 10.0;
+  s.scaling_iterations = 0;
+  auto solver = mpc::make_admm_solver(s);
+  REQUIRE(solver->setup(qp) == SolveStatus::unsolved);
+  solver->warm_start(vec({0.9}), vec({5.0}));
+  const QpResult& r = solver->solve();
+  REQUIRE(r.status == SolveStatus::solved);
+  REQUIRE(r.y[0] > s.polish_delta);
+  const mpc::AdmmInfo* info = mpc::admm_info(*solver);
+  CHECK(info->polish_attempted);
+  CHECK_FALSE(info->polished);
+  CHECK(std::abs(r.x[0] - 1.0) > 1e-3);
+}
+
+TEST_CASE("ADMM drops rows free on both sides and brings them back when bounded", "[qp][admm]") {
+  Qp qp = mpc::test::random_qp(20, 25, 51, 0.3, 0.1);
+  for (int i : {2, 7, 11}) {
+    qp.l[i] = -kInfinity;
+    qp.u[i] = kInfinity;
+  }
+  const AdmmSettings s = tight(1e-8);
+  auto solver = mpc::make_admm_solver(s);
+  REQUIRE(solver->setup(qp) == SolveStatus::unsolved);
+  const QpResult r = solver->solve();
+  REQUIRE(r.status == SolveStatus::solved);
+  CHECK(mpc::admm_info(*solver)->kept_rows == qp.m() - 3);
+  CHECK(r.y[2] == 0.0);
+  CHECK(r.y[7] == 0.0);
+  CHECK(r.y[11] == 0.0);
+  check_kkt(qp, r, 1e-5);
+
+  // Row 7 gets a bound that cuts the previous solution off: it must be honoured.
+  Qp bounded = qp;
+  const double a7x = (qp.A * r.x)[7];
+  bounded.u[7] = a7x - 0.5;
+  bounded.l[7] = -kInfinity;
+  solver->update_bounds(bounded.l, bounded.u);
+  const QpResult& r2 = solver->solve();
+  REQUIRE(r2.status == SolveStatus::solved);
+  CHECK(mpc::admm_info(*solver)->kept_rows == qp.m() - 2);
+  check_kkt(bounded, r2, 1e-5);
+  CHECK((bounded.A * r2.x)[7] <= bounded.u[7] + 1e-5);
+}
+
+TEST_CASE("ADMM reports solved_inaccurate at max_iter within 10x the tolerance", "[qp][admm]") {
+  const Qp qp = mpc::test::random_qp(30, 20, 9, 0.3, 0.1);
+  AdmmSettings s;
+  s.eps_abs = s.eps_rel = 1e-3;
+  s.check_interval = 1;
+  const QpResult loose = solve(qp, s);
+  REQUIRE(loose.status == SolveStatus::solved);
+  // The same iterates with a 5× tighter tolerance, stopped where the loose run stopped: within
+  // 10× of the new tolerance, but not within it (the loose test was first met there).
+  s.eps_abs = s.eps_rel = 2e-4;
+  s.max_iter = loose.iterations;
+  const QpResult r = solve(qp, s);
+  CHECK(r.iterations == loose.iterations);
+  CHECK(r.status == SolveStatus::solved_inaccurate);
+  CHECK(mpc::is_success(r.status));
+  // Far from the tolerance the limit is reported as such.
+  s.eps_abs = s.eps_rel = 1e-12;
+  CHECK(solve(qp, s).status == SolveStatus::max_iterations);
+}
+
+TEST_CASE("ADMM shifted warm start needs fewer iterations on a closed-loop sequence", "[qp][admm]") {
+  // The QPs of 150 steps of the Tumbller sine loop, replayed warm through the solver made with
+  // the stage layout (shifted start) and without the shift; same tolerance, iterations counted
+  // at every iteration (check_interval 1).
+  mpc::Session session = mpc::test::tumbller_sine_session();
+  session.controller.solver.name = "admm";
+  const mpc::QpSequence seq = mpc::record_qp_sequence(session, 150);
+  const mpc::Scenario sc = mpc::build_scenario(session);
+  AdmmSettings s = session.controller.solver.admm;
+  s.check_interval = 1;
+  auto replay = [&](bool shift, std::vector<Eigen::VectorXd>& xs) {
+    s.shift_warm_start = shift;
+    auto solver = mpc::make_admm_solver(sc.problem, s);
+    REQUIRE(solver->setup(seq.first) == SolveStatus::unsolved);
+    long total = 0;
+    int shifted = 0;
+    for (int k = 0; k < seq.steps(); ++k) {
+      solver->update_q(seq.q.col(k));
+      solver->update_bounds(seq.l.col(k), seq.u.col(k));
+      const QpResult& r = solver->solve();
+      REQUIRE(r.status == SolveStatus::solved);
+      total += r.iterations;
+      shifted += mpc::admm_info(*solver)->shifted_start ? 1 : 0;
+      xs.push_back(r.x);
+    }
+    CHECK(shifted == (shift ? seq.steps() - 1 : 0));  // the first solve starts cold
+    return total;
+  };
+  std::vector<Eigen::VectorXd> x_shift, x_plain;
+  const long with_shift = replay(true, x_shift);
+  const long without = replay(false, x_plain);
+  CAPTURE(with_shift, without);
+  CHECK(with_shift < without);
+  // Same answers to the tolerance.
+  for (std::size_t k = 0; k < x_shift.size(); ++k) CHECK((x_shift[k] - x_plain[k]).lpNorm<Eigen::Infinity>() < 1e-2);
+
+  // Without the layout (plain make_admm_solver) nothing is shifted.
+  auto no_layout = mpc::make_admm_solver(s);
+  REQUIRE(no_layout->setup(seq.first) == SolveStatus::unsolved);
+  no_layout->solve();
+  no_layout->update_q(seq.q.col(1));
+  no_layout->solve();
+  CHECK_FALSE(mpc::admm_info(*no_layout)->shifted_start);
 }

@@ -1,5 +1,6 @@
-// GUI: min/max decimation, offscreen (OSMesa) renders of the studio and of the plots, and
-// the studio frame re-simulating when the edited session changes.
+// GUI: min/max decimation, offscreen (OSMesa) renders of the studio and of the plots, the
+// studio frame re-simulating when the edited session changes (also on a worker thread), the
+// session catalog behind the pickers, reference-kind probing, and the per-model robot views.
 #include <imgui.h>
 #include <stb_image.h>
 
@@ -7,6 +8,7 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <filesystem>
+#include <map>
 #include <set>
 
 #include "app.hpp"
@@ -19,6 +21,9 @@
 #include "offscreen.hpp"
 #include "panels.hpp"
 #include "plot.hpp"
+#include "reference_edit.hpp"
+#include "robot_view.hpp"
+#include "session_catalog.hpp"
 #include "test_helpers.hpp"
 
 namespace {
@@ -254,6 +259,7 @@ TEST_CASE("studio actions save to the store, save the session and export", "[gui
     state.export_format = f;
     state.export_path = (dir / ("controller" + std::to_string(f))).string();
     mpc::gui::action_export(state);
+    INFO(state.status);
     CHECK_FALSE(state.status_error);
     CHECK(std::filesystem::file_size(state.export_path) > 100);
   }
@@ -269,4 +275,333 @@ TEST_CASE("studio actions save to the store, save the session and export", "[gui
   mpc::gui::remove_log_sink();
   CHECK(state.log.size() >= 6);
   std::filesystem::remove_all(dir);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Model and session pickers, per-model tuning, robot views
+// ---------------------------------------------------------------------------------------------
+
+namespace {
+
+/// Every registered model whose default session is shipped in sessions/.
+std::vector<std::pair<std::string, std::string>> shipped_default_sessions() {
+  std::vector<std::pair<std::string, std::string>> out;
+  const mpc::ModelRegistry& reg = mpc::ModelRegistry::builtin();
+  for (const std::string& name : reg.names()) {
+    const mpc::RobotModel* m = reg.find(name);
+    const std::string path = mpc::test::source_path("sessions/" + m->default_session);
+    if (!m->default_session.empty() && std::filesystem::exists(path)) out.emplace_back(name, path);
+  }
+  return out;
+}
+
+/// Pixels inside [x0, x1) x [y0, y1) that differ from both the panel background and the plot
+/// background by more than `tol` per channel.
+std::size_t drawn_pixels(const Png& png, int x0, int y0, int x1, int y1, int tol = 18) {
+  std::size_t n = 0;
+  const ImU32 bg = mpc::gui::colors::kPlotBg;
+  const int br = static_cast<int>((bg >> IM_COL32_R_SHIFT) & 0xFF), bgc = static_cast<int>((bg >> IM_COL32_G_SHIFT) & 0xFF),
+            bb = static_cast<int>((bg >> IM_COL32_B_SHIFT) & 0xFF);
+  const auto at = [&](int x, int y) { return &png.rgba[(static_cast<std::size_t>(y) * png.width + x) * 4]; };
+  // The window background: sampled at the robot panel's left edge, below its title.
+  const unsigned char* wb = at(x0 + 2, y0 + 1);
+  for (int y = std::max(y0, 0); y < std::min(y1, png.height); ++y)
+    for (int x = std::max(x0, 0); x < std::min(x1, png.width); ++x) {
+      const unsigned char* p = at(x, y);
+      const bool is_plot_bg = std::abs(p[0] - br) <= tol && std::abs(p[1] - bgc) <= tol && std::abs(p[2] - bb) <= tol;
+      const bool is_win_bg = std::abs(p[0] - wb[0]) <= tol && std::abs(p[1] - wb[1]) <= tol && std::abs(p[2] - wb[2]) <= tol;
+      if (!is_plot_bg && !is_win_bg) ++n;
+    }
+  return n;
+}
+
+}  // namespace
+
+TEST_CASE("shipped sessions are grouped by the model they run, with each model's default", "[gui][catalog]") {
+  const std::string dir = mpc::test::source_path("sessions");
+  const std::vector<mpc::gui::SessionEntry> entries = mpc::gui::scan_sessions(dir);
+  REQUIRE(entries.size() >= 4);
+  const std::vector<std::string> models = mpc::ModelRegistry::builtin().names();
+  const std::vector<mpc::gui::ModelGroup> groups = mpc::gui::group_sessions(entries, models);
+  REQUIRE(groups.size() >= models.size());
+  for (std::size_t i = 0; i < models.size(); ++i) CHECK(groups[i].model == models[i]);  // registry order
+
+  std::size_t listed = 0;
+  for (const auto& g : groups) {
+    listed += g.sessions.size();
+    CHECK(std::is_sorted(g.sessions.begin(), g.sessions.end(),
+                         [](const auto& a, const auto& b) { return a.file < b.file; }));
+    for (const auto& e : g.sessions) {
+      if (!g.model.empty()) CHECK(e.model == g.model);
+      if (e.error.empty()) CHECK(mpc::load_session(e.path).model == g.model);
+    }
+    if (g.default_index >= 0) CHECK(g.sessions[static_cast<std::size_t>(g.default_index)].file == g.default_file);
+  }
+  CHECK(listed == entries.size());  // every file in exactly one group
+  const auto group = [&](const std::string& m) -> const mpc::gui::ModelGroup& {
+    const auto it = std::find_if(groups.begin(), groups.end(), [&](const auto& g) { return g.model == m; });
+    REQUIRE(it != groups.end());
+    return *it;
+  };
+  const auto files = [](const mpc::gui::ModelGroup& g) {
+    std::set<std::string> f;
+    for (const auto& e : g.sessions) f.insert(e.file);
+    return f;
+  };
+  CHECK(files(group("tumbller")).count("tumbller_sine.yaml") == 1);
+  CHECK(files(group("quadrotor")).count("drone_step.yaml") == 1);
+  CHECK(files(group("ballbot")).count("ballbot_ramp.yaml") == 1);
+  CHECK(files(group("ballbot")).count("ballbot_step.yaml") == 1);
+  CHECK(group("tumbller").default_index >= 0);
+  CHECK(group("ballbot").sessions[static_cast<std::size_t>(group("ballbot").default_index)].file == "ballbot_step.yaml");
+
+  // Sessions of a model nobody registered go to one trailing "other" group.
+  std::vector<mpc::gui::SessionEntry> fake = {{"a/z.yaml", "z.yaml", "Z", "tumbller", "", ""},
+                                              {"a/w.yaml", "w.yaml", "W", "hovercraft", "", "unknown model"},
+                                              {"a/b.yaml", "b.yaml", "B", "tumbller", "", ""}};
+  const auto g2 = mpc::gui::group_sessions(fake, {"tumbller", "quadrotor"});
+  REQUIRE(g2.size() == 3);
+  CHECK(g2[0].sessions.size() == 2);
+  CHECK(g2[0].sessions[0].file == "b.yaml");
+  CHECK(g2[1].sessions.empty());
+  CHECK(g2[2].model.empty());
+  REQUIRE(g2[2].sessions.size() == 1);
+  CHECK(g2[2].sessions[0].model == "hovercraft");
+  int index = -1;
+  CHECK(mpc::gui::find_group_of(groups, dir + "/drone_step.yaml", &index) >= 0);
+  CHECK(index >= 0);
+  CHECK(mpc::gui::find_group_of(groups, "/nowhere/x.yaml") == -1);
+
+  // The sessions folder is found from an executable inside the build tree.
+  const std::string exe = std::string(MPC_BINARY_DIR) + "/gui/mpcstudio";
+  const std::string found = mpc::gui::find_sessions_dir(exe);
+  REQUIRE_FALSE(found.empty());
+  CHECK(std::filesystem::exists(std::filesystem::path(found) / "tumbller_sine.yaml"));
+  CHECK(std::filesystem::exists(mpc::gui::resolve_session_path("sessions/drone_step.yaml", exe)));
+  CHECK(mpc::gui::scan_sessions("/nonexistent-folder").empty());
+}
+
+TEST_CASE("loading a session from the picker resets the run; a bad file keeps the current one", "[gui][catalog]") {
+  mpc::gui::GuiState state;
+  mpc::gui::init_gui_state(state, default_session(), "sessions/tumbller_sine.yaml");
+  mpc::gui::refresh_run(state);
+  REQUIRE(state.run != nullptr);
+  const int epoch = state.epoch;
+  REQUIRE(mpc::gui::load_session_file(state, mpc::test::source_path("sessions/drone_step.yaml")));
+  CHECK(state.session.model == "quadrotor");
+  CHECK(state.loaded.model == "quadrotor");
+  CHECK(state.run == nullptr);
+  CHECK(state.epoch == epoch + 1);
+  CHECK(mpc::gui::refresh_run(state));
+  REQUIRE(state.run != nullptr);
+  CHECK(state.run->trace.nx == 8);
+  CHECK_FALSE(mpc::gui::load_session_file(state, "/nonexistent/session.yaml"));
+  CHECK(state.status_error);
+  CHECK(state.session.model == "quadrotor");
+  CHECK(state.run != nullptr);
+}
+
+TEST_CASE("re-simulation on a worker thread shows the last good run until the new one is ready", "[gui][async]") {
+  mpc::gui::GuiState state;
+  mpc::gui::init_gui_state(state, default_session());
+  state.async_runs = true;
+  mpc::gui::install_log_sink(state);
+  CHECK_FALSE(mpc::gui::refresh_run(state));  // started, not finished
+  CHECK(mpc::gui::run_pending(state));
+  mpc::gui::finish_pending_run(state);
+  CHECK_FALSE(mpc::gui::run_pending(state));
+  REQUIRE(state.run != nullptr);
+  CHECK(state.revision == 1);
+  const auto first = state.run;
+  state.session.controller.R(0, 0) = 0.5;
+  mpc::gui::refresh_run(state);
+  CHECK(state.run == first);  // still shown while the worker runs
+  state.session.controller.R(0, 0) = 0.7;  // edited again meanwhile: runs after the current one
+  mpc::gui::refresh_run(state);
+  mpc::gui::finish_pending_run(state);
+  mpc::gui::refresh_run(state);
+  mpc::gui::finish_pending_run(state);
+  CHECK(state.run->scenario.problem.R(0, 0) == Approx(0.7));
+  CHECK(state.revision == 3);
+  // A session loaded while a run is in progress discards that run.
+  state.session.controller.R(0, 0) = 0.9;
+  mpc::gui::refresh_run(state);
+  REQUIRE(mpc::gui::run_pending(state));
+  REQUIRE(mpc::gui::load_session_file(state, mpc::test::source_path("sessions/drone_step.yaml")));
+  mpc::gui::finish_pending_run(state);
+  CHECK(state.run == nullptr);
+  mpc::gui::refresh_run(state);
+  mpc::gui::finish_pending_run(state);
+  REQUIRE(state.run != nullptr);
+  CHECK(state.run->scenario.session.model == "quadrotor");
+  mpc::gui::remove_log_sink();
+}
+
+TEST_CASE("the robot view is chosen by model name, else by state names", "[gui][robot]") {
+  using mpc::gui::RobotViewKind;
+  using mpc::gui::select_robot_view;
+  const mpc::ModelRegistry& reg = mpc::ModelRegistry::builtin();
+  const std::map<std::string, RobotViewKind> expected = {{"tumbller", RobotViewKind::cart_pole},
+                                                         {"ballbot", RobotViewKind::ballbot},
+                                                         {"ballbot3d", RobotViewKind::ballbot3d},
+                                                         {"quadrotor", RobotViewKind::aerial},
+                                                         {"diffdrive", RobotViewKind::ground}};
+  for (const std::string& name : reg.names()) {
+    const mpc::RobotModel* m = reg.find(name);
+    const RobotViewKind by_name = select_robot_view(name, m->state_names);
+    const RobotViewKind by_states = select_robot_view("renamed", m->state_names);
+    INFO(name);
+    CHECK(by_name == by_states);  // the state names alone pick the same drawing
+    const auto it = expected.find(name);
+    if (it != expected.end()) CHECK(by_name == it->second);
+  }
+  CHECK(select_robot_view("x", {"x", "y"}) == RobotViewKind::path2d);
+  CHECK(select_robot_view("x", {"a", "b", "c"}) == RobotViewKind::state_bars);
+  CHECK(select_robot_view("tumbller", {"a", "b"}) == RobotViewKind::state_bars);  // name but not its states
+  CHECK(std::string(mpc::gui::to_string(RobotViewKind::aerial)).find("top") != std::string::npos);
+}
+
+TEST_CASE("world-to-screen fit keeps the run and reference paths inside the view, equal aspect", "[gui][robot]") {
+  const mpc::Session session = mpc::load_session(mpc::test::source_path("sessions/drone_step.yaml"));
+  mpc::Simulator sim(mpc::build_scenario(session));
+  const mpc::Trace& tr = sim.run();
+  const int ix = mpc::gui::index_of(tr.state_names, "x"), iy = mpc::gui::index_of(tr.state_names, "y"),
+            iz = mpc::gui::index_of(tr.state_names, "z");
+  REQUIRE(ix >= 0);
+  REQUIRE(iz >= 0);
+  const float margin = 18.0f;
+  for (const auto& [a, b] : {std::pair{ix, iy}, std::pair{ix, iz}}) {
+    mpc::gui::WorldBox box;
+    for (int k = 0; k < tr.steps(); ++k) {
+      box.add(tr.x(a, k), tr.x(b, k));
+      box.add(tr.x_ref(a, k), tr.x_ref(b, k));
+    }
+    for (const ImVec2 p0 : {ImVec2(1200, 500), ImVec2(0, 0)})
+      for (const ImVec2 size : {ImVec2(390, 140), ImVec2(190, 300), ImVec2(60, 60)}) {
+        const ImVec2 p1(p0.x + size.x, p0.y + size.y);
+        const mpc::gui::WorldToScreen v = mpc::gui::fit_world(box, p0, p1, margin, 0.4);
+        for (int k = 0; k < tr.steps(); ++k)
+          for (const auto& m : {&tr.x, &tr.x_ref}) {
+            const ImVec2 s = v.at((*m)(a, k), (*m)(b, k));
+            CHECK(s.x >= p0.x + margin - 0.5f);
+            CHECK(s.x <= p1.x - margin + 0.5f);
+            CHECK(s.y >= p0.y + margin - 0.5f);
+            CHECK(s.y <= p1.y - margin + 0.5f);
+          }
+        // Equal aspect, y up, and the inverse map.
+        const ImVec2 o = v.at(0.0, 0.0), ex = v.at(1.0, 0.0), ey = v.at(0.0, 1.0);
+        CHECK(ex.x - o.x == Approx(o.y - ey.y));
+        CHECK(v.world_x(ex.x) == Approx(1.0));
+        CHECK(v.world_y(ey.y) == Approx(1.0).margin(1e-6));
+      }
+  }
+  // A degenerate box (the drone never leaves y = 0) still gives a finite scale.
+  mpc::gui::WorldBox flat;
+  flat.add(0.0, 0.0);
+  flat.add(1.0, 0.0);
+  const auto v = mpc::gui::fit_world(flat, ImVec2(0, 0), ImVec2(400, 200), 10.0f, 0.4);
+  CHECK(std::isfinite(v.scale));
+  CHECK(v.scale == Approx(380.0));  // x span 1 m across 380 px
+  CHECK(v.at(0.5, 0.0).y == Approx(100.0f));
+  const auto split = mpc::gui::split_canvas(ImVec2(0, 0), ImVec2(400, 300), 6.0f);
+  CHECK(split.a1.y < split.b0.y);  // stacked when not wide
+  const auto wide = mpc::gui::split_canvas(ImVec2(0, 0), ImVec2(800, 300), 6.0f);
+  CHECK(wide.a1.x < wide.b0.x);
+}
+
+TEST_CASE("ballbot pose: the ball rolls by r (theta + phi) and the body leans by phi", "[gui][robot]") {
+  const double r = 0.0762, L = 1.0;
+  const auto rest = mpc::gui::ballbot_pose(0.0, 0.0, r, L);
+  CHECK(rest.ball_x == 0.0);
+  CHECK(rest.ball_y == Approx(r));
+  CHECK(rest.top_x == Approx(0.0));
+  CHECK(rest.top_y == Approx(r + L));
+  const auto moved = mpc::gui::ballbot_pose(2.0 / r, 0.0, r, L);  // the 2 m step's final state
+  CHECK(moved.ball_x == Approx(2.0));
+  CHECK(moved.top_x == Approx(2.0));
+  const auto lean = mpc::gui::ballbot_pose(1.0, 0.1, r, L);
+  CHECK(lean.ball_x == Approx(r * 1.1));
+  CHECK(lean.rotation == Approx(1.1));
+  CHECK(lean.top_x - lean.ball_x == Approx(L * std::sin(0.1)));
+  CHECK(lean.top_y - lean.ball_y == Approx(L * std::cos(0.1)));
+  CHECK(std::hypot(lean.top_x - lean.ball_x, lean.top_y - lean.ball_y) == Approx(L));
+}
+
+TEST_CASE("reference kinds come from the engine and switching kind gives a valid reference", "[gui][reference]") {
+  const mpc::RobotModel& tumbller = mpc::ModelRegistry::builtin().get("tumbller");
+  const auto sine = mpc::gui::reference_kind_ui("sine");
+  CHECK(sine.known);
+  CHECK(sine.uses_state);
+  CHECK_FALSE(sine.uses_states);
+  std::set<std::string> params;
+  for (const auto& p : sine.params) params.insert(p.name);
+  CHECK(params.count("amplitude") == 1);
+  CHECK(params.count("omega") == 1);
+  CHECK(params.count("phase") == 1);
+  const std::vector<std::string> req = sine.required();
+  const std::set<std::string> required(req.begin(), req.end());
+  CHECK(required.count("amplitude") == 1);
+  CHECK(required.count("omega") == 1);
+  CHECK(required.count("phase") == 0);
+  CHECK_FALSE(mpc::gui::reference_kind_ui("no_such_kind").known);
+  CHECK(mpc::gui::reference_kind_ui("csv").uses_file);
+
+  // From every model's default session to every kind: the switch keeps what fits and, except
+  // for a file-based kind without its file or a path kind the model has no states for,
+  // make_reference accepts it.
+  for (const auto& [model, path] : shipped_default_sessions()) {
+    const mpc::Session s = mpc::load_session(path);
+    const mpc::RobotModel& m = mpc::ModelRegistry::builtin().get(model);
+    for (const std::string& kind : mpc::reference_kinds()) {
+      INFO(model << " -> " << kind);
+      const mpc::ReferenceConfig c = mpc::gui::switch_reference_kind(s.reference, kind, m.state_names, m.nu(), s.source_dir);
+      CHECK(c.kind == kind);
+      const auto info = mpc::gui::reference_kind_ui(kind);
+      std::string error;
+      if (!info.uses_file && !info.uses_states)
+        CHECK(mpc::gui::reference_accepted(c, m.state_names, m.nu(), s.source_dir, &error));
+      for (const std::string& r : info.required()) CHECK(c.params.count(r) == 1);
+    }
+  }
+  // A path kind on the quadrotor picks its position states.
+  const mpc::RobotModel& quad = mpc::ModelRegistry::builtin().get("quadrotor");
+  const mpc::Session drone = mpc::load_session(mpc::test::source_path("sessions/drone_step.yaml"));
+  for (const char* kind : {"circle", "spiral"}) {
+    if (!mpc::gui::reference_kind_ui(kind).known) continue;
+    const mpc::ReferenceConfig c = mpc::gui::switch_reference_kind(drone.reference, kind, quad.state_names, quad.nu());
+    INFO(kind);
+    CHECK(mpc::gui::reference_accepted(c, quad.state_names, quad.nu(), ""));
+    REQUIRE(c.states.size() >= 2);
+    CHECK(c.states[0] == "x");
+    CHECK(c.states[1] == "y");
+  }
+  // Sine -> step keeps the driven state.
+  const mpc::Session s = default_session();
+  const mpc::ReferenceConfig step = mpc::gui::switch_reference_kind(s.reference, "step", tumbller.state_names, 1);
+  CHECK(step.state == s.reference.state);
+  CHECK(mpc::gui::reference_accepted(step, tumbller.state_names, 1, ""));
+}
+
+TEST_CASE("the studio runs every model's default session: tuning panel, plots and robot view", "[gui][robot]") {
+  const auto sessions = shipped_default_sessions();
+  REQUIRE(sessions.size() >= 3);
+  for (const auto& [model, path] : sessions) {
+    INFO(model << ": " << path);
+    const mpc::Session session = mpc::load_session(path);
+    const std::string png_path = temp_png(("mpcstudio_test_" + model + ".png").c_str());
+    mpc::gui::RenderOptions opt;
+    opt.width = 1400;
+    opt.height = 900;
+    opt.frames = 2;
+    mpc::gui::render_session_png(session, png_path, opt);
+    const Png png = load_png(png_path);
+    CHECK(png.width == 1400);
+    CHECK(png.height == 900);
+    CHECK(distinct_colors(png) > 200);
+    // The robot panel: below the metrics, right column (menu bar height ≈ one text line).
+    const mpc::gui::StudioLayout l = mpc::gui::studio_layout(ImVec2(1400, 900), 20.0f, mpc::gui::ViewFlags{});
+    const int x0 = static_cast<int>(l.robot.pos.x) + 10, x1 = static_cast<int>(l.robot.pos.x + l.robot.size.x) - 10;
+    const int y0 = static_cast<int>(l.robot.pos.y) + 40, y1 = static_cast<int>(l.robot.pos.y + l.robot.size.y) - 10;
+    CHECK(drawn_pixels(png, x0, y0, x1, y1) > 1500);
+  }
 }

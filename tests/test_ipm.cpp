@@ -1,11 +1,13 @@
 // Interior-point QP solver: optimality on random QPs, known answers, degenerate structure
-// (duplicated equality rows, free variables), statuses, updates, an MPC QP against ADMM and
-// small Maros–Meszaros problems against their published optima.
+// (duplicated equality rows, free variables, degenerate LPs), statuses, updates, an MPC QP against
+// ADMM and small Maros–Meszaros problems against their published optima and the absolute criterion.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <map>
+#include <random>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -594,4 +596,79 @@ TEST_CASE("IPM solves small Maros-Meszaros problems to their optima", "[ipm]") {
   CHECK(r.dual_residual <= 1e-6);
   CHECK(duality_gap(qp, r) <= 1e-6);
   CHECK(r.objective + r_const == Approx(opt).epsilon(1e-6).margin(1e-6));
+}
+
+namespace {
+
+/// qpbenchmark's success at tolerance eps (absolute): solved, and ‖A x − Π_[l,u](A x)‖∞,
+/// ‖P x + q + Aᵀ y‖∞ and the duality gap all ≤ eps.
+void check_benchmark_success(const Qp& qp, const QpResult& r, double eps) {
+  REQUIRE(r.status == SolveStatus::solved);
+  const Eigen::VectorXd Ax = qp.A * r.x;
+  double rp = 0.0;
+  for (int i = 0; i < qp.m(); ++i) rp = std::max({rp, Ax[i] - qp.u[i], qp.l[i] - Ax[i]});
+  const Eigen::VectorXd rd = P_times(qp, r.x) + qp.q + qp.A.transpose() * r.y;
+  CHECK(rp <= eps);
+  CHECK(rd.lpNorm<Eigen::Infinity>() <= eps);
+  CHECK(duality_gap(qp, r) <= eps);
+}
+
+/// A degenerate LP (P = 0): min cᵀx s.t. E x = b with row 0 of E duplicated (rank-deficient),
+/// a free variable x_{n−1} in every equality row, and 0 ≤ x_j ≤ 1 on the others, b from a point
+/// with a third of the coordinates at each bound, so many bounds are active at the optimum.
+Qp degenerate_lp(unsigned seed, int n, int me) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> sym(-1.0, 1.0), unit(0.0, 1.0);
+  Eigen::MatrixXd E = Eigen::MatrixXd::Zero(me + 1, n);
+  for (int i = 0; i < me; ++i) {
+    for (int j = 0; j < n; ++j) {
+      if (unit(rng) < 0.3) E(i, j) = sym(rng);
+    }
+    E(i, n - 1) = 1.0;
+  }
+  E.row(me) = E.row(0);
+  Eigen::VectorXd x0(n);
+  for (int j = 0; j < n; ++j) x0[j] = j % 3 == 0 ? 0.0 : (j % 3 == 1 ? 1.0 : unit(rng));
+  Eigen::VectorXd c(n);
+  for (int j = 0; j < n; ++j) c[j] = sym(rng);
+  c[n - 1] = 0.0;
+  const int m = me + 1 + n - 1;
+  Eigen::MatrixXd A = Eigen::MatrixXd::Zero(m, n);
+  A.topRows(me + 1) = E;
+  Eigen::VectorXd l(m), u(m);
+  l.head(me + 1) = u.head(me + 1) = E * x0;
+  for (int j = 0; j + 1 < n; ++j) {
+    A(me + 1 + j, j) = 1.0;
+    l[me + 1 + j] = 0.0;
+    u[me + 1 + j] = 1.0;
+  }
+  return make_qp(Eigen::MatrixXd::Zero(n, n), c, A, l, u);
+}
+
+}  // namespace
+
+TEST_CASE("IPM solves degenerate LPs with duplicated equalities and a free variable to 1e-9", "[ipm]") {
+  // With P = 0 and active bounds, W ≈ δ ≈ 1e-10 on the active rows: a multiplier recovered from
+  // Ā dx would carry the solve's row residual times 1/δ into the dual residual.
+  const unsigned seed = GENERATE(range(1u, 21u));
+  CAPTURE(seed);
+  const Qp qp = degenerate_lp(seed, 60, 20);
+  IpmSettings s = tight(1e-9);
+  s.max_iter = 100;
+  const QpResult r = solve(qp, s);
+  check_benchmark_success(qp, r, 1e-9);
+  check_kkt(qp, r, 1e-7);
+}
+
+TEST_CASE("IPM meets the absolute 1e-6 criterion on degenerate Maros-Meszaros problems", "[ipm]") {
+  // LPs and near-LPs where the dual residual used to blow up once μ fell below 1e-8 (QADLITTL,
+  // QSCAGR7) or that stalled at max_iter (PRIMALC1, PRIMALC8).
+  const std::string root = std::string(MPC_SHARED_DIR) + "/qp-testsets/maros_meszaros";
+  const std::string name = GENERATE(as<std::string>{}, "QADLITTL", "QSCAGR7", "PRIMALC1", "PRIMALC8");
+  CAPTURE(name);
+  double r_const = 0.0;
+  const Qp qp = load_maros_meszaros(root + "/" + name, r_const);
+  const QpResult r = solve(qp, tight(1e-6));
+  WARN(name << ": " << r.iterations << " iterations, objective " << r.objective + r_const);
+  check_benchmark_success(qp, r, 1e-6);
 }

@@ -1,5 +1,7 @@
 // Every registered model: analytic linearization against central finite differences.
 #include <catch2/catch.hpp>
+#include <string>
+#include <vector>
 
 #include "mpc/error.hpp"
 #include "mpc/robot_model.hpp"
@@ -55,4 +57,57 @@ TEST_CASE("model registry and parameters report bad names", "[models][bad-input]
   CHECK_THROWS_AS(P.set("cart_mass", std::nan("")), InputError);
   P.set("cart_mass", 0.6);
   CHECK(P.get("cart_mass") == 0.6);
+}
+
+TEST_CASE("every model's simulation structure is consistent", "[models]") {
+  const auto& reg = ModelRegistry::builtin();
+  for (const auto& name : reg.names()) {
+    INFO("model " << name);
+    const RobotModel& model = reg.get(name);
+    const auto plant = model.make_plant(model.default_parameters());
+    REQUIRE(plant->sim_nx() >= plant->nx());
+    REQUIRE(plant->actuator_min().size() == plant->actuator_nu());
+    REQUIRE(plant->actuator_max().size() == plant->actuator_nu());
+    CHECK((plant->actuator_min().array() < plant->actuator_max().array()).all());
+    CHECK(plant->inner_period() >= 0);
+    REQUIRE(plant->output_names().size() == plant->output_units().size());
+    // The MPC state comes first in the simulation state.
+    const Eigen::VectorXd x = Eigen::VectorXd::LinSpaced(plant->nx(), 0.01, 0.02 * plant->nx());
+    Eigen::VectorXd xs(plant->sim_nx());
+    plant->sim_state(x, xs);
+    CHECK(xs.head(plant->nx()) == x);
+    // Where the operating point is a rest point, the simulation plant rests there under its
+    // inner loop at the operating input.
+    if (!plant->operating_point_is_equilibrium()) continue;
+    plant->sim_state(plant->operating_state(), xs);
+    Eigen::VectorXd a(plant->actuator_nu()), f(plant->sim_nx());
+    plant->inner_control(0.0, xs, plant->operating_input(), a);
+    a = a.cwiseMax(plant->actuator_min()).cwiseMin(plant->actuator_max());
+    plant->sim_dynamics(0.0, xs, a, f);
+    CHECK(f.cwiseAbs().maxCoeff() < 1e-9);
+    Eigen::VectorXd out(static_cast<int>(plant->output_names().size()));
+    plant->outputs(0.0, xs, a, out);
+    CHECK(out.allFinite());
+  }
+}
+
+TEST_CASE("Tumbller motor voltage output V = R_r / (2 k_T) u", "[models][tumbller]") {
+  const RobotModel& model = ModelRegistry::builtin().get("tumbller");
+  auto P = model.default_parameters();
+  const auto plant = model.make_plant(P);
+  REQUIRE(plant->output_names() == std::vector<std::string>{"motor_voltage"});
+  REQUIRE(plant->output_units() == std::vector<std::string>{"V"});
+  Eigen::VectorXd out(1);
+  const Eigen::VectorXd xs = Eigen::Vector4d(0.1, 0.2, 0.05, -0.3);
+  plant->outputs(0.0, xs, Eigen::VectorXd::Constant(1, 1.0), out);
+  const double per_newton = P.get("motor_resistance") / (2.0 * P.get("motor_force_constant"));
+  CHECK(out(0) == Approx(per_newton));
+  CHECK(out(0) == Approx(4.0 / 15.0));  // defaults R_r = 4 Ω, k_T = 7.5 N/A
+  plant->outputs(0.0, xs, Eigen::VectorXd::Constant(1, -0.6), out);
+  CHECK(out(0) == Approx(-0.6 * per_newton));  // linear, sign follows the force
+  // Dimensional check: doubling the resistance doubles the voltage, doubling k_T halves it.
+  P.set("motor_resistance", 8.0);
+  P.set("motor_force_constant", 15.0);
+  model.make_plant(P)->outputs(0.0, xs, Eigen::VectorXd::Constant(1, 1.0), out);
+  CHECK(out(0) == Approx(per_newton));
 }

@@ -1,7 +1,8 @@
 // Riccati interior-point solver: the unconstrained case against the closed-form LQR gains,
 // KKT conditions of the sparse QP and agreement with ADMM on random constrained MPC problems,
 // the Tumbller closed loop against ADMM, and the statuses (infeasible, non-convex, bad input,
-// iteration limit), warm start and matrix updates.
+// iteration limit), warm start and matrix updates, and the ballbot 5 m step (a long horizon with
+// large cost gradients) against the sparse IPM.
 #include <catch2/catch.hpp>
 
 #include <cmath>
@@ -12,11 +13,15 @@
 #include "mpc/admm.hpp"
 #include "mpc/controller.hpp"
 #include "mpc/error.hpp"
+#include "mpc/ipm.hpp"
 #include "mpc/qp_builder.hpp"
+#include "mpc/qp_io.hpp"
 #include "mpc/reference.hpp"
 #include "mpc/riccati.hpp"
 #include "mpc/scenario.hpp"
+#include "mpc/session.hpp"
 #include "session_fixtures.hpp"
+#include "test_helpers.hpp"
 
 namespace {
 
@@ -366,4 +371,42 @@ TEST_CASE("Riccati solver handles stage sizes beyond the stack-sized blocks", "[
   const QpResult& r = solver->solve();
   REQUIRE(r.status == SolveStatus::solved);
   CHECK(check_kkt(qp, r, 1e-7) > 0);
+}
+
+TEST_CASE("Riccati solver solves the ballbot 5 m step QP and agrees with the sparse IPM", "[riccati]") {
+  // N = 200 with a 65.6 rad reference step: cost gradients of 6.6e4 and box multipliers of 7e5
+  // on the lean bounds. A cold start at μ₀ = 1 stalled at steps of 1e-3 and the absolute
+  // 1e-8 tests on stationarity and complementarity were beyond double precision.
+  mpc::Session s = mpc::load_session(mpc::test::source_path("sessions/ballbot_step.yaml"));
+  s.reference.params["size"] = 5.0 / 0.0762;
+  const mpc::QpSequence seq = mpc::record_qp_sequence(s, 3);
+  const mpc::Scenario sc = mpc::build_scenario(s);
+  REQUIRE(sc.problem.horizon == 200);
+  auto ric = mpc::make_riccati_solver(sc.problem);
+  REQUIRE(ric->setup(seq.first) == SolveStatus::unsolved);
+  auto ipm = mpc::make_ipm_solver();
+  REQUIRE(ipm->setup(seq.first) == SolveStatus::unsolved);
+  for (int k = 0; k < seq.steps(); ++k) {
+    CAPTURE(k);
+    Qp qp = seq.first;
+    qp.q = seq.q.col(k);
+    qp.l = seq.l.col(k).cwiseMax(-kInfinity);
+    qp.u = seq.u.col(k).cwiseMin(kInfinity);
+    ric->update_q(qp.q);
+    ric->update_bounds(qp.l, qp.u);
+    const QpResult r = ric->solve();  // step 0 cold, then shifted warm starts
+    REQUIRE(r.status == SolveStatus::solved);
+    ipm->update_q(qp.q);
+    ipm->update_bounds(qp.l, qp.u);
+    const QpResult ri = ipm->solve();
+    REQUIRE(ri.status == SolveStatus::solved);
+    WARN("ballbot 5 m step, step " << k << ": riccati " << r.iterations << " iterations, objective "
+                                    << r.objective << "; ipm " << ri.iterations << ", " << ri.objective);
+    CHECK(r.objective == Approx(ri.objective).epsilon(1e-6));
+    CHECK(r.objective == Approx(qp.objective(r.x)).epsilon(1e-12));
+    // Feasible, and stationary relative to the size of the cost gradient.
+    CHECK(r.primal_residual <= 1e-8);
+    CHECK(r.dual_residual <= 1e-9 * qp.q.lpNorm<Eigen::Infinity>());
+    CHECK(check_kkt(qp, r, 1e-4) > 0);
+  }
 }

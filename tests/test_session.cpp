@@ -610,3 +610,233 @@ TEST_CASE("validate_session accepts the code-built fixture", "[session]") {
   s.parameters["cart_mass"] = -1.0;  // the model's own range check (make_plant)
   CHECK_THROWS_AS(validate_session(s), InputError);
 }
+
+// [SECTION] Closed-loop keys: fallback, decoupled, estimator, disturbances, multi-state references
+
+namespace {
+
+/// kBase with its estimator and simulation sections replaced by the given text.
+std::string with_sections(const std::string& estimator, const std::string& simulation) {
+  const std::size_t e = kBase.find("estimator:\n");
+  REQUIRE(e != std::string::npos);
+  return kBase.substr(0, e) + estimator + simulation;
+}
+
+const std::string kEstimatorText = R"(estimator:
+  kind: kf
+  measured: [x, theta]
+  measurement_noise: [0.01, 0.02]
+  process_noise: [0.001, 0.01, 0.001, 0.01]
+  initial_std: [0.1, 0.1, 0.05, 0.05]
+  initial_error: [0.05, 0, -0.01, 0]
+  horizon: 8
+  gate_probability: 0.999
+  log: {time: time_s, measurement: [enc_x, imu_theta], input: [force]}
+)";
+
+const std::string kSimulationText = R"(simulation:
+  duration: 5
+  plant: nonlinear
+  seed: 7
+  substeps: 20
+  inner_loop: false
+  disturbance: {input_offset: [0.05], input_std: [0.01], state_std: [0, 0.001, 0, 0.002]}
+)";
+
+void check_closed_loop_equal(const Session& a, const Session& b) {
+  CHECK(a.controller.fallback.kind == b.controller.fallback.kind);
+  CHECK(a.controller.fallback.gain.rows() == b.controller.fallback.gain.rows());
+  CHECK(a.controller.fallback.gain.cols() == b.controller.fallback.gain.cols());
+  if (a.controller.fallback.gain.size() == b.controller.fallback.gain.size())
+    CHECK(a.controller.fallback.gain == b.controller.fallback.gain);
+  CHECK(a.controller.decoupled == b.controller.decoupled);
+  CHECK(a.reference.states == b.reference.states);
+  CHECK(a.reference.file == b.reference.file);
+  const EstimatorConfig& ea = a.estimator;
+  const EstimatorConfig& eb = b.estimator;
+  CHECK(ea.kind == eb.kind);
+  CHECK(ea.measured == eb.measured);
+  CHECK(ea.measurement_noise == eb.measurement_noise);
+  CHECK(ea.process_noise == eb.process_noise);
+  CHECK(ea.initial_std == eb.initial_std);
+  CHECK(ea.initial_error == eb.initial_error);
+  CHECK(ea.horizon == eb.horizon);
+  CHECK(ea.gate_probability == eb.gate_probability);
+  CHECK(ea.log.time == eb.log.time);
+  CHECK(ea.log.measurement == eb.log.measurement);
+  CHECK(ea.log.input == eb.log.input);
+  const SimulationConfig& sa = a.simulation;
+  const SimulationConfig& sb = b.simulation;
+  CHECK(sa.substeps == sb.substeps);
+  CHECK(sa.inner_loop == sb.inner_loop);
+  CHECK(sa.disturbance.input_offset == sb.disturbance.input_offset);
+  CHECK(sa.disturbance.input_std == sb.disturbance.input_std);
+  CHECK(sa.disturbance.state_std == sb.disturbance.state_std);
+}
+
+}  // namespace
+
+TEST_CASE("closed-loop keys are read from the file", "[session][closed-loop]") {
+  std::string full = with_sections(kEstimatorText, kSimulationText);
+  const std::string solver_line = "    settings: {rho: 0.1, eps_abs: 1e-4, max_iter: 4000, warm_start: true}\n";
+  REQUIRE(full.find(solver_line) != std::string::npos);
+  full.replace(full.find(solver_line), solver_line.size(),
+               solver_line + "  fallback:\n    kind: pd\n    gain:\n      - [1, 2.5, -30, -4]\n  decoupled: true\n");
+  const Session s = parse_session(full, "closed_loop.yaml");
+  CHECK(s.controller.fallback.kind == "pd");
+  REQUIRE(s.controller.fallback.gain.rows() == 1);
+  REQUIRE(s.controller.fallback.gain.cols() == 4);
+  CHECK(s.controller.fallback.gain(0, 2) == -30);
+  CHECK(s.controller.decoupled);
+  CHECK(s.estimator.kind == "kf");
+  CHECK(s.estimator.measured == std::vector<std::string>{"x", "theta"});
+  CHECK(s.estimator.measurement_noise == std::vector<double>{0.01, 0.02});
+  CHECK(s.estimator.initial_error[2] == -0.01);
+  CHECK(s.estimator.horizon == 8);
+  CHECK(s.estimator.gate_probability == 0.999);
+  CHECK(s.estimator.log.time == "time_s");
+  CHECK(s.estimator.log.measurement == std::vector<std::string>{"enc_x", "imu_theta"});
+  CHECK(s.estimator.log.input == std::vector<std::string>{"force"});
+  CHECK(s.simulation.substeps == 20);
+  CHECK_FALSE(s.simulation.inner_loop);
+  CHECK(s.simulation.disturbance.input_offset == std::vector<double>{0.05});
+  CHECK(s.simulation.disturbance.state_std[3] == 0.002);
+
+  const std::string back = session_to_yaml(s);
+  INFO(back);
+  const Session again = parse_session(back);
+  check_equal(again, s);
+  check_closed_loop_equal(again, s);
+  CHECK(session_to_yaml(again) == back);  // a fixed point
+}
+
+TEST_CASE("session_to_yaml round-trips every closed-loop field", "[session][closed-loop]") {
+  Session s = test::tumbller_sine_session();
+  s.controller.fallback.kind = "pd";
+  s.controller.fallback.gain.resize(1, 4);
+  s.controller.fallback.gain << -1.0 / 3.0, 2e-7, 31.25, -4;
+  s.controller.decoupled = true;
+  s.reference.states = {"theta", "x"};
+  s.reference.file = "logs/path with spaces: a.csv";
+  s.estimator.kind = "mhe";
+  s.estimator.measured = {"theta_dot"};
+  s.estimator.measurement_noise = {0.1 + 0.2};
+  s.estimator.process_noise = {0, 1e-9, 0.5, 1};
+  s.estimator.initial_std = {1, 2, 3, 4};
+  s.estimator.initial_error = {-0.5, 0, 0, 1e-12};
+  s.estimator.horizon = 12;
+  s.estimator.gate_probability = 0.95;
+  s.estimator.log.time = "true";  // a YAML word: quoted to stay a text
+  s.estimator.log.measurement = {"gyro y"};
+  s.estimator.log.input = {"u0"};
+  s.simulation.substeps = 3;
+  s.simulation.inner_loop = false;
+  s.simulation.disturbance.input_offset = {-0.125};
+  s.simulation.disturbance.input_std = {0.3};
+  s.simulation.disturbance.state_std = {1e-3, 0, 0, 2e-3};
+  const std::string yaml = session_to_yaml(s);
+  INFO(yaml);
+  const Session back = parse_session(yaml);
+  check_equal(back, s);
+  check_closed_loop_equal(back, s);
+  CHECK(session_to_yaml(back) == yaml);
+  CHECK_THAT(yaml, Contains("log:\n    time: \"true\"\n"));
+
+  SECTION("defaults are not written, so older files keep their text") {
+    const std::string plain = session_to_yaml(test::tumbller_sine_session());
+    for (const char* key : {"fallback", "decoupled", "measured", "substeps", "inner_loop", "disturbance", "states:",
+                            "file:", "log:", "gate_probability"})
+      CHECK_THAT(plain, !Contains(key));
+    for (const auto& entry : fs::directory_iterator(test::source_path("sessions"))) {
+      if (entry.path().extension() != ".yaml") continue;
+      INFO(entry.path().string());
+      const Session shipped = load_session(entry.path().string());
+      const std::string text = session_to_yaml(shipped);
+      check_closed_loop_equal(parse_session(text), shipped);
+      CHECK_THAT(text, !Contains("fallback") && !Contains("disturbance"));
+    }
+  }
+  SECTION("hold with a gain keeps the gain") {
+    s.controller.fallback.kind = "hold";
+    const Session hold = parse_session(session_to_yaml(s));
+    CHECK(hold.controller.fallback.kind == "hold");
+    CHECK(hold.controller.fallback.gain == s.controller.fallback.gain);
+  }
+}
+
+TEST_CASE("load_session records the file's directory for relative paths", "[session][closed-loop]") {
+  const std::string path = test::source_path("sessions/tumbller_sine.yaml");
+  const Session s = load_session(path);
+  CHECK(fs::equivalent(fs::path(s.source_dir), fs::path(test::source_path("sessions"))));
+  CHECK(parse_session(kBase).source_dir.empty());
+  CHECK_THAT(session_to_yaml(s), !Contains(s.source_dir));
+}
+
+TEST_CASE("bad closed-loop values are refused at their key path", "[session][closed-loop][bad-input]") {
+  const std::string solver_line = "    settings: {rho: 0.1, eps_abs: 1e-4, max_iter: 4000, warm_start: true}\n";
+  const auto controller = [&](const std::string& extra) { return edit(solver_line, solver_line + extra); };
+  check_error(controller("  fallback:\n    kind: pd\n    gain: [[1, 2, 3, 4], [5, 6, 7, 8]]\n"),
+              "controller.fallback.gain",
+              "controller.fallback.gain: expected a 1x4 matrix (one row per input), got 2 rows");
+  check_error(controller("  fallback:\n    kind: pd\n    gain: [[1, 2, 3]]\n"), "controller.fallback.gain[0]",
+              "expected 4 entries (one per state: x, x_dot, theta, theta_dot), got 3");
+  check_error(controller("  fallback:\n    kind: pd\n    gain: [1, 2, 3, 4]\n"), "controller.fallback.gain[0]",
+              "expected a row of 4 entries");
+  check_error(controller("  fallback:\n    kind: pd\n    gain: [[1, .nan, 3, 4]]\n"),
+              "controller.fallback.gain[0][1]", "finite");
+  check_error(controller("  fallback: {kind: lqr}\n"), "controller.fallback.kind",
+              "unknown fallback 'lqr'; expected one of hold, pd");
+  check_error(controller("  fallback: {kind: pd, gains: [[1, 2, 3, 4]]}\n"), "controller.fallback.gains",
+              "unknown key; expected one of kind, gain");
+  check_error(controller("  fallback: pd\n"), "controller.fallback", "expected a mapping");
+  check_error(controller("  decoupled: sometimes\n"), "controller.decoupled", "expected true or false");
+
+  const auto estimator = [&](const std::string& body) { return edit("  kind: none\n", body); };
+  check_error(estimator("  kind: ukf\n"), "estimator.kind", "unknown estimator 'ukf'; expected one of none, kf, ekf, mhe");
+  check_error(estimator("  kind: kf\n  measured: [x, z]\n"), "estimator.measured[1]",
+              "unknown state 'z'; expected one of x, x_dot, theta, theta_dot");
+  check_error(estimator("  kind: kf\n  measured: [x, x]\n"), "estimator.measured[1]", "listed twice");
+  check_error(estimator("  kind: kf\n  measured: x\n"), "estimator.measured", "expected a list of state names");
+  check_error(estimator("  kind: kf\n  measured: [x, theta]\n  measurement_noise: [0.1, 0.1, 0.1]\n"),
+              "estimator.measurement_noise", "expected 2 entries (one per measured state: x, theta), got 3");
+  check_error(estimator("  kind: kf\n  measurement_noise: [0.1, 0.1, 0.1]\n"), "estimator.measurement_noise",
+              "expected 4 entries (one per measured state: x, x_dot, theta, theta_dot), got 3");
+  check_error(estimator("  kind: kf\n  measured: [x]\n  measurement_noise: [0]\n"),
+              "estimator.measurement_noise[0]", "must be > 0, got 0 (measured state x)");
+  check_error(estimator("  kind: kf\n  process_noise: [0, 0, -1, 0]\n"), "estimator.process_noise[2]", ">= 0");
+  check_error(estimator("  kind: kf\n  initial_std: [1, 1]\n"), "estimator.initial_std", "got 2");
+  check_error(estimator("  kind: kf\n  initial_error: [0, .inf, 0, 0]\n"), "estimator.initial_error[1]", "finite");
+  check_error(estimator("  kind: mhe\n  horizon: 0\n"), "estimator.horizon", ">= 1");
+  check_error(estimator("  kind: kf\n  gate_probability: 1.5\n"), "estimator.gate_probability", "[0, 1)");
+  check_error(estimator("  kind: kf\n  measured: [x]\n  log: {measurement: [a, b]}\n"), "estimator.log.measurement",
+              "expected 1 entries (one per measured state: x), got 2");
+  check_error(estimator("  kind: kf\n  log: {input: [a, b]}\n"), "estimator.log.input", "one per input: F");
+  check_error(estimator("  kind: kf\n  log: {colums: [a]}\n"), "estimator.log.colums",
+              "unknown key; expected one of time, measurement, input");
+  check_error(estimator("  kind: kf\n  noise: 1\n"), "estimator.noise", "unknown key; expected one of kind, measured");
+
+  const auto simulation = [&](const std::string& extra) { return edit("  seed: 1\n", "  seed: 1\n" + extra); };
+  check_error(simulation("  substeps: 0\n"), "simulation.substeps", "expected an integer >= 1");
+  check_error(simulation("  substeps: 2.5\n"), "simulation.substeps", "expected an integer, got '2.5'");
+  check_error(simulation("  inner_loop: 3\n"), "simulation.inner_loop", "expected true or false, got '3'");
+  check_error(simulation("  disturbance: {input_offset: [1, 2]}\n"), "simulation.disturbance.input_offset",
+              "expected 1 entries (one per input: F), got 2");
+  check_error(simulation("  disturbance: {state_std: [0, -1, 0, 0]}\n"), "simulation.disturbance.state_std[1]",
+              "must be >= 0, got -1 (state x_dot)");
+  check_error(simulation("  disturbance: {input_std: [.nan]}\n"), "simulation.disturbance.input_std[0]", "finite");
+  check_error(simulation("  disturbance: {offset: [1]}\n"), "simulation.disturbance.offset",
+              "expected one of input_offset, input_std, state_std");
+
+  check_error(edit("  state: x\n", "  state: x\n  states: [x, y]\n"), "reference.states[1]", "unknown state 'y'");
+  check_error(edit("  state: x\n", "  state: x\n  states: [x, x]\n"), "reference.states[1]", "listed twice");
+  check_error(edit("  state: x\n", "  state: x\n  file: [a.csv]\n"), "reference.file", "expected a text value");
+
+  // validate_session checks sessions built in code the same way.
+  Session s = test::tumbller_sine_session();
+  s.controller.fallback.kind = "pd";
+  s.controller.fallback.gain = Eigen::MatrixXd::Zero(4, 1);
+  CHECK_THROWS_WITH(validate_session(s), Contains("controller.fallback.gain: expected a 1x4 matrix (one row per input), got a 4x1 matrix"));
+  s = test::tumbller_sine_session();
+  s.simulation.disturbance.state_std = {1};
+  CHECK_THROWS_WITH(validate_session(s), Contains("simulation.disturbance.state_std: expected 4 entries"));
+}

@@ -1,5 +1,7 @@
 // ADMM QP solver, the OSQP algorithm (Stellato, Banjac, Goulart, Bemporad, Boyd 2020):
 //   minimize ½ xᵀ P x + qᵀ x  subject to  A x = z,  l ≤ z ≤ u
+// Rows with both bounds infinite constrain nothing: they are dropped at setup and the
+// iteration runs on the m_k kept rows (their y is 0 in the result).
 // One iteration, with per-row step sizes ρ_i (R = diag(ρ)), σ > 0 and relaxation α ∈ (0, 2):
 //   [P + σI   Aᵀ  ] [x̃ₖ₊₁]   [σ xₖ − q       ]
 //   [A      −R⁻¹  ] [νₖ₊₁] = [zₖ − R⁻¹ yₖ    ]          (one LDLᵀ solve)
@@ -7,7 +9,8 @@
 //   xₖ₊₁ = α x̃ₖ₊₁ + (1 − α) xₖ
 //   zₖ₊₁ = Π_[l,u](α z̃ₖ₊₁ + (1 − α) zₖ + R⁻¹ yₖ)
 //   yₖ₊₁ = yₖ + R (α z̃ₖ₊₁ + (1 − α) zₖ − zₖ₊₁)
-// Termination (every check_interval iterations), with ‖·‖ = ‖·‖∞:
+// Termination (every check_interval iterations, and after the first one of a warm start),
+// with ‖·‖ = ‖·‖∞:
 //   ‖A x − z‖ ≤ ε_abs + ε_rel max(‖A x‖, ‖z‖)
 //   ‖P x + q + Aᵀ y‖ ≤ ε_abs + ε_rel max(‖P x‖, ‖Aᵀ y‖, ‖q‖)
 // Infeasibility from the successive differences δy = yₖ₊₁ − yₖ, δx = xₖ₊₁ − xₖ:
@@ -15,7 +18,27 @@
 //   dual:   ‖P δx‖ ≤ ε_dinf ‖δx‖, qᵀ δx ≤ −ε_dinf ‖δx‖, (A δx)_i within ±ε_dinf ‖δx‖ on finite sides
 // The iterations run on the Ruiz-equilibrated problem (P̄ = c D P D, q̄ = c D q, Ā = E A D,
 // [l̄, ū] = E [l, u], with x = D x̄, z = E⁻¹ z̄, y = E ȳ / c); residuals, tolerances,
-// infeasibility tests and results use the original units. No solution polishing.
+// infeasibility tests and results use the original units.
+//
+// Polishing (settings.polish), on a solved result: the active set is guessed from ȳ
+// (lower-active ȳ_i < −δ, upper-active ȳ_i > δ, equality rows always), and
+//   [P̄ + δI   Ā_actᵀ] [x̄]   [−q̄   ]
+//   [Ā_act    −δI   ] [ȳ_act] = [b_act]     (b = l̄ or ū of the active side; inactive ȳ_i = 0)
+// is solved with polish_refine_iter steps of iterative refinement against the unregularised
+// matrix. It uses the pattern of the ADMM KKT matrix (inactive rows decoupled with zero
+// entries and a −1 pivot), so it allocates nothing. The polished point is taken only if its
+// residuals are no larger than ADMM's (or below 1e-10) and its y has the active sides' signs.
+//
+// Statuses at the iteration or time limit: solved_inaccurate if both residuals are within
+// 10× their tolerances, else max_iterations / time_limit.
+//
+// Shifted warm start (made with the MPC stage layout, settings.shift_warm_start): when the
+// previous solution is reused after update_q/update_bounds, it is also moved one stage
+// earlier (q_k ← q_{k+1}, u_k ← u_{k+1}, each row block's y ← the next block's; the last
+// input and multipliers kept, q_N ← A q_N + B u_{N−1} + c), the previous plan seen from the
+// next sampling instant. That fits a plan moving in absolute time (a tracked reference); a
+// loop at rest keeps a plan shaped by the time to go, which the unshifted point fits. The solve starts from whichever of the two has
+// the smaller scaled residual max(‖Ā x̄ − Π(Ā x̄)‖∞, ‖P̄ x̄ + q̄ + Āᵀ ȳ‖∞).
 #include "ruiz.hpp"
 #include "mpc/admm.hpp"
 
@@ -39,6 +62,9 @@ constexpr double kEqualityTolerance = 1e-4; ///< a row with u_i − l_i ≤ this
 constexpr double kDivisionFloor = 1e-30;    ///< guards the norm ratios of the ρ estimate
 /// P + σI counts as positive semidefinite if its smallest LDLᵀ pivot is ≥ −this · max(1, max |P_jj|).
 constexpr double kConvexityTolerance = 1e-9;
+constexpr double kInaccurateFactor = 10.0;  ///< solved_inaccurate: residuals within this × tolerance
+constexpr double kPolishAcceptFloor = 1e-10;  ///< polished residuals below this are always good enough
+constexpr double kPolishSignTolerance = 1e-9; ///< wrong-sign y allowed, relative to max(1, ‖y‖∞)
 
 
 using Clock = std::chrono::steady_clock;
@@ -77,9 +103,34 @@ bool same_pattern(const SparseMatrix& a, const SparseMatrix& b) {
          std::equal(a.innerIndexPtr(), a.innerIndexPtr() + a.nonZeros(), b.innerIndexPtr());
 }
 
+/// y = M x and w = Mᵀ v for a CSC M in one pass over its entries. No allocation.
+void multiply_both(const SparseMatrix& M, const Eigen::VectorXd& x, const Eigen::VectorXd& v, Eigen::VectorXd& y,
+                   Eigen::VectorXd& w) {
+  const int* outer = M.outerIndexPtr();
+  const int* inner = M.innerIndexPtr();
+  const double* val = M.valuePtr();
+  y.setZero();
+  for (Eigen::Index j = 0; j < M.cols(); ++j) {
+    const double xj = x[j];
+    double s = 0.0;
+    for (int p = outer[j]; p < outer[j + 1]; ++p) {
+      y[inner[p]] += val[p] * xj;
+      s += val[p] * v[inner[p]];
+    }
+    w[j] = s;
+  }
+}
+
 class AdmmSolver final : public QpSolver {
  public:
-  explicit AdmmSolver(const AdmmSettings& settings) : settings_(settings) {}
+  AdmmSolver(const AdmmSettings& settings, const MpcProblem* problem) : settings_(settings) {
+    if (problem) {
+      layout_ = SparseLayout{problem->nx(), problem->nu(), problem->horizon};
+      model_ = problem->model;
+      if (model_.c.size() != layout_.nx) model_.c = Eigen::VectorXd::Zero(layout_.nx);
+      has_layout_ = true;
+    }
+  }
 
   const char* name() const override { return "admm"; }
   SolveStatus setup(const Qp& qp) override;
@@ -91,52 +142,78 @@ class AdmmSolver final : public QpSolver {
                   const Eigen::Ref<const Eigen::VectorXd>& y) override;
   const QpResult& solve() override;
   const QpResult& result() const override { return result_; }
+  const AdmmInfo& info() const { return info_; }
 
  private:
   bool ready() const { return setup_status_ == SolveStatus::unsolved; }
+  /// Kept rows (not free on both sides) of qp_, A_k, equilibration, KKT pattern, analyses and
+  /// workspace. Allocates: called by setup() and when a free row gets a finite bound.
+  void build_structure();
   /// ρ_i from the row types and ρ_; writes −1/ρ_i into K. No allocation.
   void set_rho_vector();
-  /// Ruiz equilibration of qp_'s matrices into P̄, Ā (D_, E_, c_) and q̄. No allocation.
+  /// Ruiz equilibration of P and A_k into P̄, Ā (D_, E_, c_) and q̄. No allocation.
   void compute_scaling();
-  /// q̄ = c D q. No allocation.
+  /// q̄ = c D q, and ‖q‖∞. No allocation.
   void scale_q();
-  /// [l̄, ū] = E [l, u], infinite bounds kept at ±kInfinity. No allocation.
+  /// [l_k, u_k] gathered from qp_, [l̄, ū] = E [l_k, u_k], infinite bounds kept at ±kInfinity.
   void scale_bounds();
   /// P block (P̄ + σI) and A blocks of K from P̄ and Ā. No allocation.
   void fill_kkt_values();
   /// Convexity check of P + σI and LDLᵀ of K; sets factor_ok_. No allocation.
   void factor();
-  /// A x, P x, Aᵀ y, the residuals and the norms entering the tolerances. No allocation.
+  /// Original-unit iterates from the scaled ones, A x, P x, Aᵀ y, the residuals and the norms
+  /// entering the tolerances. No allocation.
   void compute_residuals();
-  bool converged() const;
+  /// Residuals within `factor` × their tolerances.
+  bool converged(double factor = 1.0) const;
   bool primal_infeasible();
   bool dual_infeasible();
   /// OSQP's ρ estimate; refactors if it moved by more than the tolerance. True if it did.
   bool adapt_rho();
+  /// x̄, ȳ from the previous result moved one stage earlier (see the file comment).
+  void shifted_start();
+  /// z̄ = Π(Ā x̄) for the current x̄, and max(‖Ā x̄ − z̄‖∞, ‖P̄ x̄ + q̄ + Āᵀ ȳ‖∞), the scaled
+  /// residual a start point begins with. No allocation.
+  double start_residual();
+  /// The polishing step of the file comment; true if the polished point was taken.
+  bool polish();
   void finish(SolveStatus status, int iterations, Clock::time_point t0);
 
   AdmmSettings settings_;
+  SparseLayout layout_;
+  LinearModel model_;  ///< the MPC model q_{k+1} = A q_k + B u_k + c (with the layout)
+  bool has_layout_ = false;
   SolveStatus setup_status_ = SolveStatus::invalid_input;  ///< unsolved once setup succeeded
   QpResult result_;
+  AdmmInfo info_;
   Qp qp_;
   int n_ = 0;
-  int m_ = 0;
+  int m_ = 0;   ///< rows of the QP
+  int mk_ = 0;  ///< kept rows
 
-  // KKT matrix K = [P + σI, Aᵀ; A, −R⁻¹], upper triangle, (n + m) x (n + m), and where its
-  // values come from.
+  // Kept rows.
+  std::vector<int> kept_;          ///< mk: row of A of kept row i
+  std::vector<int> row_slot_;      ///< m: kept index of a row of A, −1 if dropped
+  std::vector<int> a_to_ak_;       ///< nnz(A): value index in A_k, −1 if the row is dropped
+  SparseMatrix Ak_;                ///< mk x n, kept rows of A (original units)
+  Eigen::VectorXd lk_, uk_;        ///< mk, their bounds
+
+  // KKT matrix K = [P + σI, Aᵀ; A, −R⁻¹] on the kept rows, upper triangle, (n + mk) x (n + mk),
+  // and where its values come from.
   SparseMatrix K_;
   SparseMatrix P_sigma_;           ///< n x n, the leading block of K (same value prefix)
   std::vector<int> p_to_k_;        ///< nnz(P): value index in K
   std::vector<char> p_is_diag_;    ///< nnz(P): entry is on the diagonal (gets + σ)
-  std::vector<int> a_to_k_;        ///< nnz(A): value index in K
-  std::vector<int> rho_diag_k_;    ///< m: value index in K of −1/ρ_i
+  std::vector<int> a_to_k_;        ///< nnz(A_k): value index in K
+  std::vector<int> rho_diag_k_;    ///< mk: value index in K of −1/ρ_i
   SparseMatrix P_scaled_;          ///< n x n, P̄ = c D P D (upper, pattern of P)
-  SparseMatrix A_scaled_;          ///< m x n, Ā = E A D (pattern of A)
-  Eigen::VectorXd q_scaled_, l_scaled_, u_scaled_;  ///< n, m, m
+  SparseMatrix A_scaled_;          ///< mk x n, Ā = E A_k D (pattern of A_k)
+  Eigen::VectorXd q_scaled_, l_scaled_, u_scaled_;  ///< n, mk, mk
   Eigen::VectorXd D_;              ///< n, variable scaling
-  Eigen::VectorXd E_;              ///< m, constraint scaling
+  Eigen::VectorXd E_;              ///< mk, constraint scaling
+  Eigen::VectorXd D_inv_, E_inv_;  ///< n, mk
   double c_ = 1.0;                 ///< cost scaling
-  Eigen::VectorXd col_norm_;       ///< n + m, equilibration workspace
+  Eigen::VectorXd col_norm_;       ///< n + mk, equilibration workspace
   SparseLdl kkt_;
   SparseLdl p_check_;
   bool factor_ok_ = false;
@@ -144,27 +221,39 @@ class AdmmSolver final : public QpSolver {
 
   // Step sizes.
   double rho_ = 0.1;
-  std::vector<RowType> row_type_;  ///< m
-  Eigen::VectorXd rho_vec_;        ///< m, ρ_i
-  Eigen::VectorXd rho_inv_;        ///< m, 1/ρ_i
+  std::vector<RowType> row_type_;  ///< mk
+  Eigen::VectorXd rho_vec_;        ///< mk, ρ_i
+  Eigen::VectorXd rho_inv_;        ///< mk, 1/ρ_i
 
   // Validity of the data changed since setup (checked at the update, reported by solve()).
   bool q_valid_ = true;
   bool bounds_valid_ = true;
   bool matrices_valid_ = true;
   bool warm_valid_ = true;
+  bool data_updated_ = false;      ///< update_q / update_bounds since the last solve
 
   // Iterates and workspace, all sized at setup.
-  Eigen::VectorXd x_, z_, y_;                 ///< n, m, m (scaled: x̄, z̄, ȳ)
-  Eigen::VectorXd x_prev_, z_prev_, y_prev_;  ///< n, m, m (scaled)
-  Eigen::VectorXd xu_, zu_, yu_;              ///< n, m, m: x, z, y in the original units
-  Eigen::VectorXd rhs_;                       ///< n + m, KKT right-hand side / solution
-  Eigen::VectorXd Ax_, Px_, Aty_;             ///< m, n, n (original units)
-  Eigen::VectorXd dx_, dy_;                   ///< n, m: δx, δy (original units)
-  Eigen::VectorXd Pdx_, Adx_, Atdy_;          ///< n, m, n
+  Eigen::VectorXd x_, z_, y_;                 ///< n, mk, mk (scaled: x̄, z̄, ȳ)
+  Eigen::VectorXd x_prev_, z_prev_, y_prev_;  ///< n, mk, mk (scaled)
+  Eigen::VectorXd xu_, zu_, yu_;              ///< n, mk, mk: x, z, y in the original units
+  Eigen::VectorXd rhs_;                       ///< n + mk, KKT right-hand side / solution
+  Eigen::VectorXd Ax_, Px_, Aty_;             ///< mk, n, n (original units)
+  Eigen::VectorXd dx_, dy_;                   ///< n, mk: δx, δy (original units)
+  Eigen::VectorXd Pdx_, Adx_, Atdy_;          ///< n, mk, n
   Eigen::VectorXd warm_x_, warm_y_;           ///< n, m (original units)
+  Eigen::VectorXd shift_x_, shift_y_;         ///< n, m: shifted previous solution (original units)
   bool warm_pending_ = false;
   bool have_solution_ = false;
+
+  // Polishing workspace (sized at setup when polish is on).
+  SparseLdl polish_ldl_;
+  std::vector<double> polish_values_;         ///< nnz(K)
+  std::vector<signed char> active_;           ///< mk: −1 lower, +1 upper, 0 inactive
+  Eigen::VectorXd pol_b_;                     ///< mk, b_act (0 on inactive rows)
+  Eigen::VectorXd pol_sol_, pol_res_;         ///< n + mk
+  Eigen::VectorXd pol_xs_, pol_ys_;           ///< n, mk: polished x̄, ȳ
+  Eigen::VectorXd pol_Px_, pol_Aty_, pol_Ax_; ///< n, n, mk
+  Eigen::VectorXd pol_x_, pol_y_, pol_z_;     ///< n, mk, mk (original units)
 
   // Residuals and norms of the last compute_residuals().
   double prim_res_ = 0.0, dual_res_ = 0.0;
@@ -177,6 +266,7 @@ SolveStatus AdmmSolver::setup(const Qp& qp) {
   factor_ok_ = false;
   have_solution_ = false;
   warm_pending_ = false;
+  data_updated_ = false;
   result_ = QpResult{};
   result_.x = Eigen::VectorXd::Zero(qp.P.cols());
   result_.y = Eigen::VectorXd::Zero(qp.A.rows());
@@ -191,29 +281,80 @@ SolveStatus AdmmSolver::setup(const Qp& qp) {
   qp_ = qp;
   n_ = qp.n();
   m_ = qp.m();
+  rho_ = settings_.rho;
+  warm_x_ = Eigen::VectorXd::Zero(n_);
+  warm_y_ = Eigen::VectorXd::Zero(m_);
+  shift_x_ = Eigen::VectorXd::Zero(n_);
+  shift_y_ = Eigen::VectorXd::Zero(m_);
+  result_.primal_infeasibility_certificate = Eigen::VectorXd::Zero(m_);
+  result_.dual_infeasibility_certificate = Eigen::VectorXd::Zero(n_);
+  q_valid_ = bounds_valid_ = matrices_valid_ = warm_valid_ = true;
+  build_structure();
+  setup_status_ = factor_ok_ ? SolveStatus::unsolved : SolveStatus::non_convex;
+  result_.status = setup_status_;
+  result_.setup_time = seconds_since(t0);
+  return setup_status_;
+}
+
+void AdmmSolver::build_structure() {
   const int n = n_;
-  const int m = m_;
+  // Kept rows and A_k (rows of a CSC column stay sorted: row_slot_ is increasing).
+  kept_.clear();
+  row_slot_.assign(static_cast<std::size_t>(m_), -1);
+  for (int i = 0; i < m_; ++i) {
+    if (classify(qp_.l[i], qp_.u[i]) == RowType::free_row) continue;
+    row_slot_[i] = static_cast<int>(kept_.size());
+    kept_.push_back(i);
+  }
+  mk_ = static_cast<int>(kept_.size());
+  const int m = mk_;
   const int nk = n + m;
+  {
+    const int* ao = qp_.A.outerIndexPtr();
+    const int* ai = qp_.A.innerIndexPtr();
+    const double* av = qp_.A.valuePtr();
+    std::vector<int> outer(static_cast<std::size_t>(n) + 1, 0);
+    std::vector<int> inner;
+    std::vector<double> values;
+    a_to_ak_.assign(static_cast<std::size_t>(ao[n]), -1);
+    for (int j = 0; j < n; ++j) {
+      outer[j] = static_cast<int>(inner.size());
+      for (int p = ao[j]; p < ao[j + 1]; ++p) {
+        const int s = row_slot_[ai[p]];
+        if (s < 0) continue;
+        a_to_ak_[p] = static_cast<int>(inner.size());
+        inner.push_back(s);
+        values.push_back(av[p]);
+      }
+    }
+    outer[n] = static_cast<int>(inner.size());
+    Ak_ = Eigen::Map<const SparseMatrix>(m, n, outer[n], outer.data(), inner.data(), values.data());
+    Ak_.makeCompressed();
+  }
+  lk_ = Eigen::VectorXd::Zero(m);
+  uk_ = Eigen::VectorXd::Zero(m);
 
   // Equilibration.
   P_scaled_ = qp_.P;
-  A_scaled_ = qp_.A;
+  A_scaled_ = Ak_;
   q_scaled_ = Eigen::VectorXd::Zero(n);
   l_scaled_ = Eigen::VectorXd::Zero(m);
   u_scaled_ = Eigen::VectorXd::Zero(m);
   D_ = Eigen::VectorXd::Ones(n);
   E_ = Eigen::VectorXd::Ones(m);
+  D_inv_ = Eigen::VectorXd::Ones(n);
+  E_inv_ = Eigen::VectorXd::Ones(m);
   col_norm_ = Eigen::VectorXd::Zero(nk);
   compute_scaling();
   scale_q();
   scale_bounds();
 
-  // Column counts of K: strictly-upper entries of P plus a diagonal; row i of A plus −1/ρ_i.
+  // Column counts of K: strictly-upper entries of P plus a diagonal; row i of A_k plus −1/ρ_i.
   std::vector<int> outer(static_cast<std::size_t>(nk) + 1, 0);
   const int* p_outer = qp_.P.outerIndexPtr();
   const int* p_inner = qp_.P.innerIndexPtr();
-  const int* a_outer = qp_.A.outerIndexPtr();
-  const int* a_inner = qp_.A.innerIndexPtr();
+  const int* a_outer = Ak_.outerIndexPtr();
+  const int* a_inner = Ak_.innerIndexPtr();
   for (int j = 0; j < n; ++j) {
     int c = 1;
     for (int p = p_outer[j]; p < p_outer[j + 1]; ++p) c += p_inner[p] < j ? 1 : 0;
@@ -245,7 +386,7 @@ SolveStatus AdmmSolver::setup(const Qp& qp) {
     }
   }
   {
-    std::vector<int> next(outer.begin() + n, outer.end() - 1);  // column n + i of K = row i of A
+    std::vector<int> next(outer.begin() + n, outer.end() - 1);  // column n + i of K = row i of A_k
     for (int j = 0; j < n; ++j) {
       for (int p = a_outer[j]; p < a_outer[j + 1]; ++p) {
         const int slot = next[a_inner[p]]++;
@@ -268,9 +409,8 @@ SolveStatus AdmmSolver::setup(const Qp& qp) {
   p_check_.analyze(P_sigma_);
 
   // Step sizes from the row types.
-  rho_ = settings_.rho;
   row_type_.assign(static_cast<std::size_t>(m), RowType::inequality);
-  for (int i = 0; i < m; ++i) row_type_[i] = classify(qp_.l[i], qp_.u[i]);
+  for (int i = 0; i < m; ++i) row_type_[i] = classify(lk_[i], uk_[i]);
   rho_vec_.resize(m);
   rho_inv_.resize(m);
   set_rho_vector();
@@ -294,22 +434,30 @@ SolveStatus AdmmSolver::setup(const Qp& qp) {
   Pdx_ = Eigen::VectorXd::Zero(n);
   Adx_ = Eigen::VectorXd::Zero(m);
   Atdy_ = Eigen::VectorXd::Zero(n);
-  warm_x_ = Eigen::VectorXd::Zero(n);
-  warm_y_ = Eigen::VectorXd::Zero(m);
-  result_.primal_infeasibility_certificate = Eigen::VectorXd::Zero(m);
-  result_.dual_infeasibility_certificate = Eigen::VectorXd::Zero(n);
-  q_valid_ = bounds_valid_ = matrices_valid_ = warm_valid_ = true;
+  have_solution_ = false;
 
+  if (settings_.polish) {
+    polish_ldl_.analyze(K_);
+    polish_values_.assign(static_cast<std::size_t>(nnz_k), 0.0);
+    active_.assign(static_cast<std::size_t>(m), 0);
+    pol_b_ = Eigen::VectorXd::Zero(m);
+    pol_sol_ = Eigen::VectorXd::Zero(nk);
+    pol_res_ = Eigen::VectorXd::Zero(nk);
+    pol_xs_ = Eigen::VectorXd::Zero(n);
+    pol_ys_ = Eigen::VectorXd::Zero(m);
+    pol_Px_ = Eigen::VectorXd::Zero(n);
+    pol_Aty_ = Eigen::VectorXd::Zero(n);
+    pol_Ax_ = Eigen::VectorXd::Zero(m);
+    pol_x_ = Eigen::VectorXd::Zero(n);
+    pol_y_ = Eigen::VectorXd::Zero(m);
+    pol_z_ = Eigen::VectorXd::Zero(m);
+  }
   factor();
-  setup_status_ = factor_ok_ ? SolveStatus::unsolved : SolveStatus::non_convex;
-  result_.status = setup_status_;
-  result_.setup_time = seconds_since(t0);
-  return setup_status_;
 }
 
 void AdmmSolver::set_rho_vector() {
   double* k_values = K_.valuePtr();
-  for (int i = 0; i < m_; ++i) {
+  for (int i = 0; i < mk_; ++i) {
     double r = rho_;
     if (row_type_[i] == RowType::free_row) r = kRhoMin;
     if (row_type_[i] == RowType::equality) r = kRhoEqualityFactor * rho_;
@@ -320,18 +468,25 @@ void AdmmSolver::set_rho_vector() {
 }
 
 void AdmmSolver::compute_scaling() {
-  detail::ruiz_equilibrate(qp_.P, qp_.A, qp_.q, settings_.scaling_iterations, true, P_scaled_, A_scaled_, D_, E_, c_,
+  detail::ruiz_equilibrate(qp_.P, Ak_, qp_.q, settings_.scaling_iterations, true, P_scaled_, A_scaled_, D_, E_, c_,
                            col_norm_);
+  D_inv_ = D_.cwiseInverse();
+  E_inv_ = E_.cwiseInverse();
 }
 
 void AdmmSolver::scale_q() {
-  for (int j = 0; j < n_; ++j) q_scaled_[j] = c_ * D_[j] * qp_.q[j];
+  q_scaled_ = c_ * D_.cwiseProduct(qp_.q);
+  norm_q_ = inf_norm(qp_.q);
 }
 
 void AdmmSolver::scale_bounds() {
-  for (int i = 0; i < m_; ++i) {
-    l_scaled_[i] = qp_.l[i] <= -kInfinity ? -kInfinity : E_[i] * qp_.l[i];
-    u_scaled_[i] = qp_.u[i] >= kInfinity ? kInfinity : E_[i] * qp_.u[i];
+  for (int i = 0; i < mk_; ++i) {
+    const double li = qp_.l[kept_[i]];
+    const double ui = qp_.u[kept_[i]];
+    lk_[i] = li;
+    uk_[i] = ui;
+    l_scaled_[i] = li <= -kInfinity ? -kInfinity : E_[i] * li;
+    u_scaled_[i] = ui >= kInfinity ? kInfinity : E_[i] * ui;
   }
 }
 
@@ -356,14 +511,14 @@ void AdmmSolver::fill_kkt_values() {
 
 void AdmmSolver::factor() {
   // P + σI must be positive (semi)definite up to rounding; the KKT matrix must then have
-  // exactly n positive and m negative pivots (quasi-definite).
+  // exactly n positive and mk negative pivots (quasi-definite).
   factor_ok_ = false;
   if (!p_check_.factor(K_.valuePtr())) return;  // leading block: same value prefix as K
   for (double d : p_check_.d()) {
     if (d < convexity_floor_) return;
   }
   if (!kkt_.factor(K_.valuePtr())) return;
-  factor_ok_ = kkt_.positive_pivots() == n_ && kkt_.negative_pivots() == m_;
+  factor_ok_ = kkt_.positive_pivots() == n_ && kkt_.negative_pivots() == mk_;
 }
 
 void AdmmSolver::update_q(const Eigen::Ref<const Eigen::VectorXd>& q) {
@@ -374,6 +529,7 @@ void AdmmSolver::update_q(const Eigen::Ref<const Eigen::VectorXd>& q) {
   qp_.q = q;
   q_valid_ = all_finite(qp_.q);
   scale_q();
+  data_updated_ = true;
 }
 
 void AdmmSolver::update_bounds(const Eigen::Ref<const Eigen::VectorXd>& l,
@@ -383,8 +539,9 @@ void AdmmSolver::update_bounds(const Eigen::Ref<const Eigen::VectorXd>& l,
   if (u.size() != m_) throw InputError("qp.u", "expected " + std::to_string(m_) + " entries, got " + std::to_string(u.size()));
   qp_.l = l;
   qp_.u = u;
+  data_updated_ = true;
   bounds_valid_ = true;
-  bool types_changed = false;
+  bool dropped_row_bounded = false;
   for (int i = 0; i < m_; ++i) {
     const double li = qp_.l[i];
     const double ui = qp_.u[i];
@@ -392,13 +549,24 @@ void AdmmSolver::update_bounds(const Eigen::Ref<const Eigen::VectorXd>& l,
       bounds_valid_ = false;
       continue;
     }
-    const RowType t = classify(li, ui);
+    if (row_slot_[i] < 0 && classify(li, ui) != RowType::free_row) dropped_row_bounded = true;
+  }
+  if (!bounds_valid_) return;
+  if (dropped_row_bounded) {
+    // A row dropped at setup is now constrained: new structure (allocates), cold start.
+    build_structure();
+    setup_status_ = factor_ok_ ? SolveStatus::unsolved : SolveStatus::non_convex;
+    return;
+  }
+  scale_bounds();
+  bool types_changed = false;
+  for (int i = 0; i < mk_; ++i) {
+    const RowType t = classify(lk_[i], uk_[i]);
     if (t != row_type_[i]) {
       row_type_[i] = t;
       types_changed = true;
     }
   }
-  scale_bounds();
   if (types_changed) {
     set_rho_vector();
     factor();
@@ -415,13 +583,16 @@ bool AdmmSolver::update_matrices(const SparseMatrix& P_upper, const SparseMatrix
   for (Eigen::Index p = 0; p < qp_.P.nonZeros(); ++p) matrices_valid_ = matrices_valid_ && std::isfinite(qp_.P.valuePtr()[p]);
   for (Eigen::Index p = 0; p < qp_.A.nonZeros(); ++p) matrices_valid_ = matrices_valid_ && std::isfinite(qp_.A.valuePtr()[p]);
   if (!matrices_valid_) return true;
+  for (std::size_t p = 0; p < a_to_ak_.size(); ++p) {
+    if (a_to_ak_[p] >= 0) Ak_.valuePtr()[a_to_ak_[p]] = qp_.A.valuePtr()[p];
+  }
   compute_scaling();
   scale_q();
   scale_bounds();
   fill_kkt_values();
   // The previous solution, kept as a warm start, in the new scaled units.
-  for (int j = 0; j < n_; ++j) x_[j] = xu_[j] / D_[j];
-  for (int i = 0; i < m_; ++i) y_[i] = c_ * yu_[i] / E_[i];
+  x_ = xu_.cwiseProduct(D_inv_);
+  y_ = c_ * yu_.cwiseProduct(E_inv_);
   factor();
   setup_status_ = factor_ok_ ? SolveStatus::unsolved : SolveStatus::non_convex;
   return true;
@@ -443,66 +614,48 @@ void AdmmSolver::warm_start(const Eigen::Ref<const Eigen::VectorXd>& x, const Ei
 
 void AdmmSolver::compute_residuals() {
   // Iterates in the original units: x = D x̄, z = E⁻¹ z̄, y = E ȳ / c.
-  for (int j = 0; j < n_; ++j) xu_[j] = D_[j] * x_[j];
-  for (int i = 0; i < m_; ++i) {
-    zu_[i] = z_[i] / E_[i];
-    yu_[i] = E_[i] * y_[i] / c_;
-  }
-  const int* a_outer = qp_.A.outerIndexPtr();
-  const int* a_inner = qp_.A.innerIndexPtr();
-  const double* a_val = qp_.A.valuePtr();
-  // A x (scatter over columns) and Aᵀ y (column dot products).
-  Ax_.setZero();
-  for (int j = 0; j < n_; ++j) {
-    const double xj = xu_[j];
-    double aty = 0.0;
-    for (int p = a_outer[j]; p < a_outer[j + 1]; ++p) {
-      Ax_[a_inner[p]] += a_val[p] * xj;
-      aty += a_val[p] * yu_[a_inner[p]];
-    }
-    Aty_[j] = aty;
-  }
+  xu_ = D_.cwiseProduct(x_);
+  zu_ = E_inv_.cwiseProduct(z_);
+  yu_ = (1.0 / c_) * E_.cwiseProduct(y_);
+  multiply_both(Ak_, xu_, yu_, Ax_, Aty_);
   symmetric_upper_multiply(qp_.P, xu_, Px_);
-  prim_res_ = 0.0;
-  for (int i = 0; i < m_; ++i) prim_res_ = std::max(prim_res_, std::abs(Ax_[i] - zu_[i]));
-  dual_res_ = 0.0;
-  for (int j = 0; j < n_; ++j) dual_res_ = std::max(dual_res_, std::abs(Px_[j] + qp_.q[j] + Aty_[j]));
+  prim_res_ = mk_ == 0 ? 0.0 : (Ax_ - zu_).lpNorm<Eigen::Infinity>();
+  dual_res_ = n_ == 0 ? 0.0 : (Px_ + qp_.q + Aty_).lpNorm<Eigen::Infinity>();
   norm_Ax_ = inf_norm(Ax_);
   norm_z_ = inf_norm(zu_);
   norm_Px_ = inf_norm(Px_);
   norm_Aty_ = inf_norm(Aty_);
-  norm_q_ = inf_norm(qp_.q);
 }
 
-bool AdmmSolver::converged() const {
+bool AdmmSolver::converged(double factor) const {
   const double eps_prim = settings_.eps_abs + settings_.eps_rel * std::max(norm_Ax_, norm_z_);
   const double eps_dual = settings_.eps_abs + settings_.eps_rel * std::max({norm_Px_, norm_Aty_, norm_q_});
-  return prim_res_ <= eps_prim && dual_res_ <= eps_dual;
+  return prim_res_ <= factor * eps_prim && dual_res_ <= factor * eps_dual;
 }
 
 bool AdmmSolver::primal_infeasible() {
-  if (m_ == 0) return false;
+  if (mk_ == 0) return false;
   // δy projected onto the polar of the recession cone of [l, u]: no positive part where u is
   // infinite, no negative part where l is infinite.
   double norm_dy = 0.0;
   double support = 0.0;  // uᵀ max(δy, 0) + lᵀ min(δy, 0)
-  for (int i = 0; i < m_; ++i) {
+  for (int i = 0; i < mk_; ++i) {
     double d = E_[i] * (y_[i] - y_prev_[i]) / c_;
-    const bool u_inf = qp_.u[i] >= kInfinity;
-    const bool l_inf = qp_.l[i] <= -kInfinity;
+    const bool u_inf = uk_[i] >= kInfinity;
+    const bool l_inf = lk_[i] <= -kInfinity;
     if (u_inf) d = std::min(d, 0.0);
     if (l_inf) d = std::max(d, 0.0);
     dy_[i] = d;
     norm_dy = std::max(norm_dy, std::abs(d));
-    if (d > 0.0) support += qp_.u[i] * d;
-    if (d < 0.0) support += qp_.l[i] * d;
+    if (d > 0.0) support += uk_[i] * d;
+    if (d < 0.0) support += lk_[i] * d;
   }
   if (!(norm_dy > kDivisionFloor)) return false;
   const double eps = settings_.eps_prim_inf * norm_dy;
   if (!(support < -eps)) return false;
-  const int* a_outer = qp_.A.outerIndexPtr();
-  const int* a_inner = qp_.A.innerIndexPtr();
-  const double* a_val = qp_.A.valuePtr();
+  const int* a_outer = Ak_.outerIndexPtr();
+  const int* a_inner = Ak_.innerIndexPtr();
+  const double* a_val = Ak_.valuePtr();
   for (int j = 0; j < n_; ++j) {
     double s = 0.0;
     for (int p = a_outer[j]; p < a_outer[j + 1]; ++p) s += a_val[p] * dy_[a_inner[p]];
@@ -527,27 +680,27 @@ bool AdmmSolver::dual_infeasible() {
   for (int j = 0; j < n_; ++j) {
     if (std::abs(Pdx_[j]) > eps) return false;
   }
-  const int* a_outer = qp_.A.outerIndexPtr();
-  const int* a_inner = qp_.A.innerIndexPtr();
-  const double* a_val = qp_.A.valuePtr();
+  const int* a_outer = Ak_.outerIndexPtr();
+  const int* a_inner = Ak_.innerIndexPtr();
+  const double* a_val = Ak_.valuePtr();
   Adx_.setZero();
   for (int j = 0; j < n_; ++j) {
     for (int p = a_outer[j]; p < a_outer[j + 1]; ++p) Adx_[a_inner[p]] += a_val[p] * dx_[j];
   }
   // A δx in the recession cone of [l, u]: ≥ 0 where l is finite, ≤ 0 where u is finite.
-  for (int i = 0; i < m_; ++i) {
-    if (qp_.u[i] < kInfinity && Adx_[i] > eps) return false;
-    if (qp_.l[i] > -kInfinity && Adx_[i] < -eps) return false;
+  for (int i = 0; i < mk_; ++i) {
+    if (uk_[i] < kInfinity && Adx_[i] > eps) return false;
+    if (lk_[i] > -kInfinity && Adx_[i] < -eps) return false;
   }
   return true;
 }
 
 bool AdmmSolver::adapt_rho() {
-  if (m_ == 0) return false;
+  if (mk_ == 0) return false;
   // Residuals and norms of the scaled problem, where ρ acts: Ā x̄ = E A x, z̄,
   // P̄ x̄ = c D P x, Āᵀ ȳ = c D Aᵀ y, q̄.
   double prim = 0.0, norm_Ax = 0.0, norm_z = 0.0;
-  for (int i = 0; i < m_; ++i) {
+  for (int i = 0; i < mk_; ++i) {
     const double ax = E_[i] * Ax_[i];
     prim = std::max(prim, std::abs(ax - z_[i]));
     norm_Ax = std::max(norm_Ax, std::abs(ax));
@@ -585,11 +738,132 @@ bool AdmmSolver::adapt_rho() {
   return true;
 }
 
+void AdmmSolver::shifted_start() {
+  // Previous result (original units, all rows) moved one stage earlier; the last input and
+  // multipliers stay, the last state follows the model: q_N ← A q_N + B u_{N−1} + c.
+  const SparseLayout& L = layout_;
+  const int nx = L.nx, nu = L.nu, N = L.N;
+  const Eigen::VectorXd& xp = result_.x;
+  const Eigen::VectorXd& yp = result_.y;
+  shift_x_ = xp;
+  shift_y_ = yp;
+  for (int k = 0; k < N; ++k) shift_x_.segment(L.state(k), nx) = xp.segment(L.state(k + 1), nx);
+  for (int k = 0; k + 1 < N; ++k) shift_x_.segment(L.input(k), nu) = xp.segment(L.input(k + 1), nu);
+  for (int i = 0; i < nx; ++i) {
+    double v = model_.c[i];
+    for (int j = 0; j < nx; ++j) v += model_.A(i, j) * xp[L.state(N) + j];
+    for (int j = 0; j < nu; ++j) v += model_.B(i, j) * xp[L.input(N - 1) + j];
+    shift_x_[L.state(N) + i] = v;
+  }
+  // Row block b (b = 0: q_0 = x̂; b = k + 1: dynamics of step k) takes block b + 1's y.
+  for (int b = 0; b < N; ++b) shift_y_.segment(b * nx, nx) = yp.segment((b + 1) * nx, nx);
+  for (int k = 1; k < N; ++k) {
+    shift_y_.segment(L.state_bound_row(k), nx) = yp.segment(L.state_bound_row(k + 1), nx);
+  }
+  for (int k = 0; k + 1 < N; ++k) {
+    shift_y_.segment(L.input_bound_row(k), nu) = yp.segment(L.input_bound_row(k + 1), nu);
+  }
+  x_ = shift_x_.cwiseProduct(D_inv_);
+  for (int i = 0; i < mk_; ++i) y_[i] = c_ * shift_y_[kept_[i]] * E_inv_[i];
+}
+
+double AdmmSolver::start_residual() {
+  multiply_both(A_scaled_, x_, y_, Adx_, Atdy_);
+  z_ = Adx_.cwiseMax(l_scaled_).cwiseMin(u_scaled_);
+  symmetric_upper_multiply(P_scaled_, x_, Pdx_);
+  const double prim = mk_ == 0 ? 0.0 : (Adx_ - z_).lpNorm<Eigen::Infinity>();
+  const double dual = n_ == 0 ? 0.0 : (Pdx_ + q_scaled_ + Atdy_).lpNorm<Eigen::Infinity>();
+  return std::max(prim, dual);
+}
+
+bool AdmmSolver::polish() {
+  const int n = n_;
+  const int m = mk_;
+  const double delta = settings_.polish_delta;
+  // Active set from ȳ; b of the active side.
+  for (int i = 0; i < m; ++i) {
+    signed char a = 0;
+    if (row_type_[i] == RowType::equality) {
+      a = y_[i] >= 0.0 ? 1 : -1;
+    } else if (y_[i] < -delta && l_scaled_[i] > -kInfinity) {
+      a = -1;
+    } else if (y_[i] > delta && u_scaled_[i] < kInfinity) {
+      a = 1;
+    }
+    active_[i] = a;
+    pol_b_[i] = a < 0 ? l_scaled_[i] : (a > 0 ? u_scaled_[i] : 0.0);
+  }
+  // K̂ = [P̄ + δI, Ā_actᵀ; Ā_act, −δI] on K's pattern; inactive rows: zero entries, −1 pivot.
+  const double* k_values = K_.valuePtr();
+  std::copy(k_values, k_values + K_.nonZeros(), polish_values_.begin());
+  for (int j = 0; j < n; ++j) polish_values_[K_.outerIndexPtr()[j + 1] - 1] += delta - settings_.sigma;
+  const int* a_outer = A_scaled_.outerIndexPtr();
+  const int* a_inner = A_scaled_.innerIndexPtr();
+  for (int j = 0; j < n; ++j) {
+    for (int p = a_outer[j]; p < a_outer[j + 1]; ++p) {
+      if (active_[a_inner[p]] == 0) polish_values_[a_to_k_[p]] = 0.0;
+    }
+  }
+  for (int i = 0; i < m; ++i) polish_values_[rho_diag_k_[i]] = active_[i] != 0 ? -delta : -1.0;
+  if (!polish_ldl_.factor(polish_values_.data())) return false;
+  if (polish_ldl_.positive_pivots() != n || polish_ldl_.negative_pivots() != m) return false;
+
+  // Solve, then refine against K = [P̄, Ā_actᵀ; Ā_act, 0] (inactive rows: −ȳ_i = 0):
+  //   sol ← sol + K̂⁻¹ (rhs − K sol).
+  pol_sol_.head(n) = -q_scaled_;
+  pol_sol_.tail(m) = pol_b_;
+  polish_ldl_.solve_in_place(pol_sol_);
+  for (int it = 0; it < settings_.polish_refine_iter; ++it) {
+    pol_xs_ = pol_sol_.head(n);
+    for (int i = 0; i < m; ++i) pol_ys_[i] = active_[i] != 0 ? pol_sol_[n + i] : 0.0;
+    symmetric_upper_multiply(P_scaled_, pol_xs_, pol_Px_);
+    multiply_both(A_scaled_, pol_xs_, pol_ys_, pol_Ax_, pol_Aty_);
+    pol_res_.head(n) = -q_scaled_ - pol_Px_ - pol_Aty_;
+    for (int i = 0; i < m; ++i) pol_res_[n + i] = active_[i] != 0 ? pol_b_[i] - pol_Ax_[i] : pol_sol_[n + i];
+    polish_ldl_.solve_in_place(pol_res_);
+    pol_sol_ += pol_res_;
+  }
+  pol_xs_ = pol_sol_.head(n);
+  for (int i = 0; i < m; ++i) pol_ys_[i] = active_[i] != 0 ? pol_sol_[n + i] : 0.0;
+
+  // Residuals in the original units: r_p = ‖A x − Π(A x)‖∞, r_d = ‖P x + q + Aᵀ y‖∞.
+  pol_x_ = D_.cwiseProduct(pol_xs_);
+  pol_y_ = (1.0 / c_) * E_.cwiseProduct(pol_ys_);
+  multiply_both(Ak_, pol_x_, pol_y_, pol_Ax_, pol_Aty_);
+  pol_z_ = pol_Ax_.cwiseMax(lk_).cwiseMin(uk_);
+  const double prim = m == 0 ? 0.0 : (pol_Ax_ - pol_z_).lpNorm<Eigen::Infinity>();
+  symmetric_upper_multiply(qp_.P, pol_x_, pol_Px_);
+  const double dual = n == 0 ? 0.0 : (pol_Px_ + qp_.q + pol_Aty_).lpNorm<Eigen::Infinity>();
+  if (!std::isfinite(prim) || !std::isfinite(dual)) return false;
+  if (prim > std::max(prim_res_, kPolishAcceptFloor) || dual > std::max(dual_res_, kPolishAcceptFloor)) return false;
+  // y must have the sign of its active side (rows with l < u).
+  const double sign_tol = kPolishSignTolerance * std::max(1.0, inf_norm(pol_y_));
+  for (int i = 0; i < m; ++i) {
+    if (lk_[i] == uk_[i]) continue;
+    if (active_[i] < 0 && pol_y_[i] > sign_tol) return false;
+    if (active_[i] > 0 && pol_y_[i] < -sign_tol) return false;
+  }
+  // Accepted: it becomes the solution and the iterate the next solve starts from.
+  xu_ = pol_x_;
+  yu_ = pol_y_;
+  zu_ = pol_z_;
+  Ax_ = pol_Ax_;
+  Px_ = pol_Px_;
+  Aty_ = pol_Aty_;
+  prim_res_ = prim;
+  dual_res_ = dual;
+  x_ = pol_xs_;
+  y_ = pol_ys_;
+  z_ = E_.cwiseProduct(pol_z_);
+  return true;
+}
+
 void AdmmSolver::finish(SolveStatus status, int iterations, Clock::time_point t0) {
   result_.status = status;
   result_.iterations = iterations;
   result_.x = xu_;
-  result_.y = yu_;
+  result_.y.setZero();
+  for (int i = 0; i < mk_; ++i) result_.y[kept_[i]] = yu_[i];
   result_.objective = qp_.objective(xu_);
   result_.primal_residual = prim_res_;
   result_.dual_residual = dual_res_;
@@ -597,7 +871,8 @@ void AdmmSolver::finish(SolveStatus status, int iterations, Clock::time_point t0
   result_.primal_infeasibility_certificate.setZero();
   result_.dual_infeasibility_certificate.setZero();
   if (status == SolveStatus::primal_infeasible) {
-    result_.primal_infeasibility_certificate = dy_ / dy_.lpNorm<Eigen::Infinity>();
+    const double s = 1.0 / dy_.lpNorm<Eigen::Infinity>();
+    for (int i = 0; i < mk_; ++i) result_.primal_infeasibility_certificate[kept_[i]] = s * dy_[i];
   }
   if (status == SolveStatus::dual_infeasible) {
     result_.dual_infeasibility_certificate = dx_ / dx_.lpNorm<Eigen::Infinity>();
@@ -613,6 +888,10 @@ const QpResult& AdmmSolver::solve() {
   rho_updates_ = 0;
   result_.iterations = 0;
   result_.rho_updates = 0;
+  info_ = AdmmInfo{};
+  info_.kept_rows = mk_;
+  const bool updated = data_updated_;
+  data_updated_ = false;
   if (!ready()) {
     result_.status = setup_status_;
     result_.solve_time = seconds_since(t0);
@@ -631,24 +910,42 @@ const QpResult& AdmmSolver::solve() {
     return result_;
   }
 
-  // Starting point: an explicit warm start, else the previous solution, else zero; z = A x.
+  // Starting point: an explicit warm start, else the previous solution (or, for a new MPC step,
+  // that solution shifted one stage, if it starts with a smaller residual), else zero;
+  // z = Π(A x).
   const bool warm = warm_pending_ || (settings_.warm_start && have_solution_);
   if (warm_pending_) {
-    for (int j = 0; j < n_; ++j) x_[j] = warm_x_[j] / D_[j];
-    for (int i = 0; i < m_; ++i) y_[i] = c_ * warm_y_[i] / E_[i];
+    x_ = warm_x_.cwiseProduct(D_inv_);
+    for (int i = 0; i < mk_; ++i) y_[i] = c_ * warm_y_[kept_[i]] * E_inv_[i];
     warm_pending_ = false;
+    start_residual();
+  } else if (warm) {
+    const double r_plain = start_residual();
+    if (updated && settings_.shift_warm_start && has_layout_ && layout_.n() == n_ && layout_.m() == m_ &&
+        layout_.N >= 1) {
+      // The shifted plan fits a reference moving in absolute time; the plan as it is fits a
+      // loop at rest (its shape follows the time to go). Take the one that starts closer.
+      x_prev_ = x_;
+      y_prev_ = y_;
+      z_prev_ = z_;
+      shifted_start();
+      if (start_residual() < r_plain) {
+        info_.shifted_start = true;
+      } else {
+        x_.swap(x_prev_);
+        y_.swap(y_prev_);
+        z_.swap(z_prev_);
+      }
+    }
   }
-  if (warm) {
-    compute_residuals();
-    for (int i = 0; i < m_; ++i) z_[i] = E_[i] * Ax_[i];  // z̄ = Ā x̄
-  } else {
+  if (!warm) {
     x_.setZero();
     z_.setZero();
     y_.setZero();
   }
 
   const int n = n_;
-  const int m = m_;
+  const int m = mk_;
   const double sigma = settings_.sigma;
   const double alpha = settings_.alpha;
   const int max_iter = settings_.max_iter;
@@ -657,35 +954,42 @@ const QpResult& AdmmSolver::solve() {
   const double* q = q_scaled_.data();
   const double* l = l_scaled_.data();
   const double* u = u_scaled_.data();
+  double* x = x_.data();
+  double* z = z_.data();
+  double* y = y_.data();
+  double* rhs = rhs_.data();
 
   SolveStatus status = SolveStatus::unsolved;
   bool residuals_current = false;
   int iter = 0;
   while (iter < max_iter) {
     ++iter;
-    x_.swap(x_prev_);
-    z_.swap(z_prev_);
-    y_prev_ = y_;
     const double* rho = rho_vec_.data();
     const double* rho_inv = rho_inv_.data();
+    // A warm start is often already converged: its first iteration is checked too.
+    const bool check = iter % check_interval == 0 || iter == max_iter || (warm && iter == 1);
+    const bool adapt = settings_.adaptive_rho && iter % rho_interval == 0;
+    // Previous iterates are needed only by the infeasibility tests at a check.
+    if (check) {
+      x_prev_ = x_;
+      y_prev_ = y_;
+    }
 
     // Right-hand side [σ xₖ − q; zₖ − R⁻¹ yₖ], then [x̃; ν] = K⁻¹ rhs.
-    for (int j = 0; j < n; ++j) rhs_[j] = sigma * x_prev_[j] - q[j];
-    for (int i = 0; i < m; ++i) rhs_[n + i] = z_prev_[i] - rho_inv[i] * y_[i];
+    for (int j = 0; j < n; ++j) rhs[j] = sigma * x[j] - q[j];
+    for (int i = 0; i < m; ++i) rhs[n + i] = z[i] - rho_inv[i] * y[i];
     kkt_.solve_in_place(rhs_);
 
-    for (int j = 0; j < n; ++j) x_[j] = alpha * rhs_[j] + (1.0 - alpha) * x_prev_[j];
+    for (int j = 0; j < n; ++j) x[j] = alpha * rhs[j] + (1.0 - alpha) * x[j];
     for (int i = 0; i < m; ++i) {
-      const double z_tilde = z_prev_[i] + rho_inv[i] * (rhs_[n + i] - y_[i]);
-      const double z_relaxed = alpha * z_tilde + (1.0 - alpha) * z_prev_[i];
-      const double zi = std::clamp(z_relaxed + rho_inv[i] * y_[i], l[i], u[i]);
-      z_[i] = zi;
-      y_[i] += rho[i] * (z_relaxed - zi);
+      const double z_tilde = z[i] + rho_inv[i] * (rhs[n + i] - y[i]);
+      const double z_relaxed = alpha * z_tilde + (1.0 - alpha) * z[i];
+      const double zi = std::clamp(z_relaxed + rho_inv[i] * y[i], l[i], u[i]);
+      y[i] += rho[i] * (z_relaxed - zi);
+      z[i] = zi;
     }
     residuals_current = false;
 
-    const bool check = iter % check_interval == 0 || iter == max_iter;
-    const bool adapt = settings_.adaptive_rho && iter % rho_interval == 0;
     if (check || adapt) {
       compute_residuals();
       residuals_current = true;
@@ -712,6 +1016,15 @@ const QpResult& AdmmSolver::solve() {
   }
   if (status == SolveStatus::unsolved) status = SolveStatus::max_iterations;
   if (!residuals_current) compute_residuals();
+  if ((status == SolveStatus::max_iterations || status == SolveStatus::time_limit) && converged(kInaccurateFactor)) {
+    status = SolveStatus::solved_inaccurate;
+  }
+  if (settings_.polish && (status == SolveStatus::solved || status == SolveStatus::solved_inaccurate)) {
+    info_.polish_attempted = true;
+    info_.polished = polish();
+    if (info_.polished) status = SolveStatus::solved;
+  }
+  info_.rho = rho_;
   finish(status, iter, t0);
   return result_;
 }
@@ -741,19 +1054,38 @@ std::vector<std::string> AdmmSettings::validate() const {
   if (!(adaptive_rho_tolerance > 1.0) || !std::isfinite(adaptive_rho_tolerance)) {
     bad("adaptive_rho_tolerance", "must be > 1", adaptive_rho_tolerance);
   }
+  if (!(polish_delta > 0.0) || !std::isfinite(polish_delta)) bad("polish_delta", "must be > 0", polish_delta);
+  if (polish_refine_iter < 0) bad("polish_refine_iter", "must be >= 0", polish_refine_iter);
   return out;
 }
 
-std::unique_ptr<QpSolver> make_admm_solver(const AdmmSettings& settings) {
+namespace {
+
+void check_settings(const AdmmSettings& settings) {
   const auto problems = settings.validate();
-  if (!problems.empty()) {
-    const std::string& first = problems.front();
-    const auto colon = first.find(": ");
-    std::string what = first.substr(colon + 2);
-    for (std::size_t i = 1; i < problems.size(); ++i) what += "; " + problems[i];
-    throw InputError(first.substr(0, colon), what);
-  }
-  return std::make_unique<AdmmSolver>(settings);
+  if (problems.empty()) return;
+  const std::string& first = problems.front();
+  const auto colon = first.find(": ");
+  std::string what = first.substr(colon + 2);
+  for (std::size_t i = 1; i < problems.size(); ++i) what += "; " + problems[i];
+  throw InputError(first.substr(0, colon), what);
+}
+
+}  // namespace
+
+std::unique_ptr<QpSolver> make_admm_solver(const AdmmSettings& settings) {
+  check_settings(settings);
+  return std::make_unique<AdmmSolver>(settings, nullptr);
+}
+
+std::unique_ptr<QpSolver> make_admm_solver(const MpcProblem& problem, const AdmmSettings& settings) {
+  check_settings(settings);
+  return std::make_unique<AdmmSolver>(settings, &problem);
+}
+
+const AdmmInfo* admm_info(const QpSolver& solver) {
+  const auto* s = dynamic_cast<const AdmmSolver*>(&solver);
+  return s ? &s->info() : nullptr;
 }
 
 }  // namespace mpc

@@ -16,7 +16,9 @@
 //   [P + ρI   Aᵀ] [dx]   [−F1]
 //   [A       −W ] [dy] = [ r ],  r_i = −W_i (g_u/w_u − g_l/w_l),  g = F3|F4 − F5/z,
 // factored once per iteration and solved twice (Mehrotra predictor, then corrector with
-// σ = (μ_aff/μ)³), with iterative refinement against the same matrix. Primal and dual
+// σ = (μ_aff/μ)³), with iterative refinement against the same matrix. The side multipliers are
+// recovered from the row solution dy (dz_u − dz_l = dy exactly), not from Ā dx, whose use would
+// multiply the solve's row residual by 1/W ≈ 1/δ on active rows. Primal and dual
 // variables take separate fraction-to-the-boundary steps. The centres move to the iterate
 // when the primal (dual) residual fell by 5 %; ρ and δ shrink with μ to a floor. Diverging
 // iterates away from unmoved centres are tested as infeasibility certificates.
@@ -188,7 +190,7 @@ class IpmSolver final : public QpSolver {
   Eigen::VectorXd F1_, F2_, F3_, F4_;  ///< n, m, m, m
   Eigen::VectorXd gl_, gu_;           ///< m
   Eigen::VectorXd rhs_, sol_, kres_, kd_;  ///< n + m
-  Eigen::VectorXd Ax_, Px_, Aty_, rd_, Adx_;  ///< m, n, n, n, m (scaled)
+  Eigen::VectorXd Ax_, Px_, Aty_, rd_;  ///< m, n, n, n (scaled)
   double prim_nr_ = 0.0, dual_nr_ = 0.0;
 
   // Original units.
@@ -314,7 +316,7 @@ SolveStatus IpmSolver::setup(const Qp& qp) {
   lam_ = zm(); nul_ = zm(); nuu_ = zm();
   dy_ = zm(); dzl_ = zm(); dzu_ = zm(); dsl_ = zm(); dsu_ = zm(); corr_l_ = zm(); corr_u_ = zm();
   wl_ = zm(); wu_ = zm(); W_ = zm(); F2_ = zm(); F3_ = zm(); F4_ = zm(); gl_ = zm(); gu_ = zm();
-  Ax_ = zm(); Adx_ = zm();
+  Ax_ = zm();
   rhs_ = Eigen::VectorXd::Zero(nk);
   sol_ = Eigen::VectorXd::Zero(nk);
   kres_ = Eigen::VectorXd::Zero(nk);
@@ -586,33 +588,40 @@ void IpmSolver::newton_direction(double target, bool corrector) {
   }
   solve_kkt();
   dx_ = sol_.head(n);
-  // Ā dx, then the side variables.
-  const int* a_outer = A_scaled_.outerIndexPtr();
-  const int* a_inner = A_scaled_.innerIndexPtr();
-  const double* a_val = A_scaled_.valuePtr();
-  Adx_.setZero();
-  for (int j = 0; j < n; ++j) {
-    const double dxj = dx_[j];
-    for (int p = a_outer[j]; p < a_outer[j + 1]; ++p) Adx_[a_inner[p]] += a_val[p] * dxj;
-  }
+  // Side variables from the row solution dy. Recovering dz from Ā dx would amplify the solve's
+  // row residual by 1/W (up to 1/δ on active rows) into the dual residual; instead dz_u − dz_l = dy
+  // exactly, and the residual lands, unscaled, in the primal side equations. One side: dz = ±dy.
+  // Two sides: with t = r + W dy (the Ā dx that row i of the solve implies), the less active side
+  // (larger w) takes dz = (±t + g)/w and the other side the difference.
   for (int i = 0; i < m_; ++i) {
     dzu_[i] = dzl_[i] = dsu_[i] = dsl_[i] = 0.0;
-    if (row_type_[i] == RowType::equality) {
-      dy_[i] = sol_[n + i];
-    } else if (row_type_[i] == RowType::inequality) {
-      if (has_u_[i]) {
-        const double f5 = su_[i] * zu_[i] + (corrector ? corr_u_[i] : 0.0) - target;
-        dzu_[i] = (Adx_[i] + gu_[i]) / wu_[i];
-        dsu_[i] = (-f5 - su_[i] * dzu_[i]) / zu_[i];
-      }
-      if (has_l_[i]) {
-        const double f5 = sl_[i] * zl_[i] + (corrector ? corr_l_[i] : 0.0) - target;
-        dzl_[i] = (-Adx_[i] + gl_[i]) / wl_[i];
-        dsl_[i] = (-f5 - sl_[i] * dzl_[i]) / zl_[i];
-      }
-      dy_[i] = dzu_[i] - dzl_[i];
-    } else {
+    if (row_type_[i] == RowType::free_row) {
       dy_[i] = 0.0;
+      continue;
+    }
+    dy_[i] = sol_[n + i];
+    if (row_type_[i] == RowType::equality) continue;
+    if (has_u_[i] && has_l_[i]) {
+      const double t = rhs_[n + i] + W_[i] * dy_[i];
+      if (wu_[i] <= wl_[i]) {
+        dzl_[i] = (gl_[i] - t) / wl_[i];
+        dzu_[i] = dy_[i] + dzl_[i];
+      } else {
+        dzu_[i] = (t + gu_[i]) / wu_[i];
+        dzl_[i] = dzu_[i] - dy_[i];
+      }
+    } else if (has_u_[i]) {
+      dzu_[i] = dy_[i];
+    } else {
+      dzl_[i] = -dy_[i];
+    }
+    if (has_u_[i]) {
+      const double f5 = su_[i] * zu_[i] + (corrector ? corr_u_[i] : 0.0) - target;
+      dsu_[i] = (-f5 - su_[i] * dzu_[i]) / zu_[i];
+    }
+    if (has_l_[i]) {
+      const double f5 = sl_[i] * zl_[i] + (corrector ? corr_l_[i] : 0.0) - target;
+      dsl_[i] = (-f5 - sl_[i] * dzl_[i]) / zl_[i];
     }
   }
 }

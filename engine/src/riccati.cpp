@@ -188,8 +188,11 @@ class RiccatiSolver final : public QpSolver {
   double mu_ = 0.0;         ///< mean complementarity
   double gap_ = 0.0;        ///< t_lᵀλ_l + t_uᵀλ_u
   double comp_max_ = 0.0;   ///< max_i λ_i t_i
+  double lam_max_ = 0.0;    ///< max_i λ_i
   double objective_ = 0.0;  ///< ½ zᵀ H z + hᵀ z
   double norm_d_ = 0.0, norm_e_ = 0.0, norm_p_ = 0.0, norm_y_ = 0.0, norm_aty_ = 0.0;
+  double scale_d_ = 0.0;  ///< max(‖H z‖∞, ‖h‖∞, ‖Aᵀy‖∞), of the stationarity test
+  double scale_p_ = 0.0;  ///< max(‖z‖∞, ‖b‖∞), of the feasibility tests
   // Newton step.
   Eigen::VectorXd grad_, p_;                    ///< n, ne: LQ gradient and affine cost-to-go terms
   Eigen::VectorXd dz_, dpi_;                    ///< n, ne
@@ -514,20 +517,29 @@ void RiccatiSolver<NX, NU, MaxX, MaxU>::initialize() {
   lam_l_.head(nx).setZero();
   lam_u_.head(nx).setZero();
 
+  // Cold start: complementarity μ₀ = max(mu0, ‖H z₀ + h‖∞) (z₀ = (x̂, 0, ..., 0)), so the box
+  // multipliers start at the scale of the cost gradient they balance.
+  double mu0 = settings_.mu0;
+  if (!warm) {
+    w_.noalias() = mul(stage_[0].Q, xs(z_, 0));
+    w_ += xs(h_, 0);
+    mu0 = std::max({mu0, w_.template lpNorm<Eigen::Infinity>(),
+                    h_.tail(n_ - nx).template lpNorm<Eigen::Infinity>()});
+  }
   // Slacks from the box residuals, floored; multipliers of absent sides zero.
   const double floor_t = warm ? settings_.warm_push : kColdSlackFloor;
   for (int j = nx; j < n_; ++j) {
     const double zj = z_[j];
     if (has_l_[j] != 0.0) {
       t_l_[j] = std::max(zj - lb_[j], floor_t);
-      lam_l_[j] = warm ? std::max(lam_l_[j], settings_.warm_push) : settings_.mu0 / t_l_[j];
+      lam_l_[j] = warm ? std::max(lam_l_[j], settings_.warm_push) : mu0 / t_l_[j];
     } else {
       t_l_[j] = 1.0;
       lam_l_[j] = 0.0;
     }
     if (has_u_[j] != 0.0) {
       t_u_[j] = std::max(ub_[j] - zj, floor_t);
-      lam_u_[j] = warm ? std::max(lam_u_[j], settings_.warm_push) : settings_.mu0 / t_u_[j];
+      lam_u_[j] = warm ? std::max(lam_u_[j], settings_.warm_push) : mu0 / t_u_[j];
     } else {
       t_u_[j] = 1.0;
       lam_u_[j] = 0.0;
@@ -561,11 +573,13 @@ void RiccatiSolver<NX, NU, MaxX, MaxU>::compute_residuals() {
     r.noalias() -= mul(s.B, us(z_, k));
   }
   // Box part of Aᵀ y (y = λ_u − λ_l), r_d, box residuals and μ.
-  double comp = 0.0, cmax = 0.0, nd = 0.0, np = 0.0, ny = 0.0, naty = 0.0;
+  double comp = 0.0, cmax = 0.0, nd = 0.0, np = 0.0, ny = 0.0, naty = 0.0, nhz = 0.0, nh = 0.0, lmax = 0.0;
   for (int j = 0; j < nx; ++j) {
     r_d_[j] = hz_[j] + h_[j] + aty_[j];
     nd = std::max(nd, std::abs(r_d_[j]));
     naty = std::max(naty, std::abs(aty_[j]));
+    nhz = std::max(nhz, std::abs(hz_[j]));
+    nh = std::max(nh, std::abs(h_[j]));
     r_pl_[j] = r_pu_[j] = 0.0;
   }
   for (int j = nx; j < n_; ++j) {
@@ -577,7 +591,10 @@ void RiccatiSolver<NX, NU, MaxX, MaxU>::compute_residuals() {
     const double cl = lam_l_[j] * t_l_[j], cu = lam_u_[j] * t_u_[j];
     comp += cl + cu;
     cmax = std::max({cmax, cl, cu});
+    lmax = std::max({lmax, lam_l_[j], lam_u_[j]});
     nd = std::max(nd, std::abs(r_d_[j]));
+    nhz = std::max(nhz, std::abs(hz_[j]));
+    nh = std::max(nh, std::abs(h_[j]));
     np = std::max({np, std::abs(r_pl_[j]), std::abs(r_pu_[j])});
     ny = std::max(ny, std::abs(y));
     naty = std::max(naty, std::abs(aty_[j]));
@@ -593,12 +610,18 @@ void RiccatiSolver<NX, NU, MaxX, MaxU>::compute_residuals() {
   norm_e_ = r_e_.lpNorm<Eigen::Infinity>();
   norm_y_ = std::max(ny, pi_.lpNorm<Eigen::Infinity>());
   norm_aty_ = naty;
+  lam_max_ = lmax;
+  scale_d_ = std::max({nhz, nh, naty});
+  scale_p_ = std::max(z_.lpNorm<Eigen::Infinity>(), b_.lpNorm<Eigen::Infinity>());
 }
 
 template <int NX, int NU, int MaxX, int MaxU>
 bool RiccatiSolver<NX, NU, MaxX, MaxU>::converged() const {
   const double eps = settings_.eps_abs;
-  return norm_d_ <= eps && norm_e_ <= eps && norm_p_ <= eps && comp_max_ <= eps &&
+  const double dual_tol = eps + settings_.eps_rel * scale_d_;
+  const double prim_tol = eps + settings_.eps_rel * scale_p_;
+  return norm_d_ <= dual_tol && norm_e_ <= prim_tol && norm_p_ <= prim_tol &&
+         comp_max_ <= eps * std::max(1.0, lam_max_) &&
          gap_ <= settings_.eps_gap * std::max(1.0, std::abs(objective_));
 }
 
@@ -828,8 +851,8 @@ const QpResult& RiccatiSolver<NX, NU, MaxX, MaxU>::solve() {
       // Centring target σμ, σ = (μ_aff / μ)³, but not below a tenth of the complementarity
       // the termination test asks for: overshooting to μ ≈ 1e-14 only collapses the active
       // slacks and makes D = λ / t too large for the factorization.
-      const double mu_floor = 0.1 * std::min(settings_.eps_abs, settings_.eps_gap * std::max(1.0, std::abs(objective_)) /
-                                                                    n_constraints_);
+      const double mu_floor = 0.1 * std::min(settings_.eps_abs * std::max(1.0, lam_max_),
+                                             settings_.eps_gap * std::max(1.0, std::abs(objective_)) / n_constraints_);
       const double sigma_mu = std::max(ratio * ratio * ratio * mu_, std::min(mu_floor, mu_));
       dt_l_aff_.swap(dt_l_);
       dt_u_aff_.swap(dt_u_);
@@ -877,6 +900,7 @@ std::vector<std::string> RiccatiSettings::validate() const {
     out.push_back(std::string("riccati.") + field + ": " + rule + ", got " + num(got));
   };
   if (!(eps_abs > 0.0) || !std::isfinite(eps_abs)) bad("eps_abs", "must be > 0", eps_abs);
+  if (!(eps_rel >= 0.0) || !std::isfinite(eps_rel)) bad("eps_rel", "must be >= 0", eps_rel);
   if (!(eps_gap > 0.0) || !std::isfinite(eps_gap)) bad("eps_gap", "must be > 0", eps_gap);
   if (max_iter < 1) bad("max_iter", "must be >= 1", max_iter);
   if (!(time_limit >= 0.0) || !std::isfinite(time_limit)) bad("time_limit", "must be >= 0 (0 = none)", time_limit);

@@ -15,12 +15,14 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <limits>
 #include <set>
 #include <sstream>
 
 #include "mpc/error.hpp"
 #include "mpc/io.hpp"
+#include "mpc/loop_estimator.hpp"
 #include "mpc/robot_model.hpp"
 
 namespace mpc {
@@ -241,15 +243,57 @@ Eigen::MatrixXd to_weight(const YAML::Node& node, const std::string& path, const
   return m;
 }
 
+/// A list of text values (names).
+std::vector<std::string> to_names(const YAML::Node& node, const std::string& path, const std::string& hint) {
+  if (!node.IsSequence()) throw InputError(path, "expected a list of " + hint + ", got " + describe(node));
+  std::vector<std::string> out;
+  for (std::size_t i = 0; i < node.size(); ++i) out.push_back(to_string(node[i], index_path(path, i)));
+  return out;
+}
+
+/// A rows x cols matrix written as `rows` lists of `cols` numbers (a gain: one row per input).
+Eigen::MatrixXd to_matrix(const YAML::Node& node, const std::string& path, const std::vector<std::string>& row_names,
+                          const std::string& row_what, const std::vector<std::string>& col_names,
+                          const std::string& col_what) {
+  const std::size_t rows = row_names.size(), cols = col_names.size();
+  const std::string shape = std::to_string(rows) + "x" + std::to_string(cols) + " matrix (one row per " + row_what + ")";
+  if (!node.IsSequence()) throw InputError(path, "expected a " + shape + ", got " + describe(node));
+  if (node.size() != rows) {
+    throw InputError(path, "expected a " + shape + ", got " + std::to_string(node.size()) +
+                               (node.size() == 1 ? " row" : " rows"));
+  }
+  Eigen::MatrixXd m(static_cast<Eigen::Index>(rows), static_cast<Eigen::Index>(cols));
+  for (std::size_t i = 0; i < rows; ++i) {
+    const std::string row_path = index_path(path, i);
+    if (!node[i].IsSequence()) {
+      throw InputError(row_path, "expected a row of " + entries_hint(cols, col_names, col_what) + " (" + row_what +
+                                     " " + row_names[i] + "), got " + describe(node[i]));
+    }
+    const std::vector<double> row = to_vector(node[i], row_path, col_names, col_what);
+    for (std::size_t j = 0; j < cols; ++j) {
+      m(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = row[j];
+    }
+  }
+  return m;
+}
+
 const std::vector<std::string> kTopKeys = {"version",    "name",      "description", "model",
                                            "controller", "reference", "estimator",   "simulation"};
 const std::vector<std::string> kModelKeys = {"name", "parameters"};
-const std::vector<std::string> kControllerKeys = {"dt", "horizon", "Q", "QN", "R", "bounds", "solver"};
+const std::vector<std::string> kControllerKeys = {"dt", "horizon", "Q",      "QN",      "R",
+                                                  "bounds", "solver", "fallback", "decoupled"};
+const std::vector<std::string> kFallbackKeys = {"kind", "gain"};
+const std::vector<std::string> kFallbackKinds = {"hold", "pd"};
 const std::vector<std::string> kBoundsKeys = {"state_min", "state_max", "input_min", "input_max"};
 const std::vector<std::string> kSolverKeys = {"name", "settings"};
-const std::vector<std::string> kReferenceFixedKeys = {"kind", "state", "base"};
-const std::vector<std::string> kEstimatorKeys = {"kind"};
-const std::vector<std::string> kSimulationKeys = {"duration", "plant", "initial_state", "seed"};
+const std::vector<std::string> kReferenceFixedKeys = {"kind", "state", "states", "file", "base"};
+const std::vector<std::string> kEstimatorKeys = {"kind",        "measured",      "measurement_noise", "process_noise",
+                                                 "initial_std", "initial_error", "horizon",           "gate_probability",
+                                                 "log"};
+const std::vector<std::string> kLogKeys = {"time", "measurement", "input"};
+const std::vector<std::string> kSimulationKeys = {"duration", "plant",      "initial_state", "seed",
+                                                  "substeps", "inner_loop", "disturbance"};
+const std::vector<std::string> kDisturbanceKeys = {"input_offset", "input_std", "state_std"};
 const std::vector<std::string> kPlants = {"linear", "nonlinear"};
 
 std::vector<std::string> parameter_names(const RobotModel& robot) {
@@ -352,6 +396,18 @@ void read_controller(const YAML::Node& root, const RobotModel& robot, Controller
     read("input_max", c.input_max, robot.input_names, "input");
   }
   if (present(node["solver"])) read_solver(node["solver"], c.solver);
+  const YAML::Node fallback = node["fallback"];
+  if (present(fallback)) {
+    const std::string path = "controller.fallback";
+    require_map(fallback, path, "kind: hold | pd, and for pd an optional gain");
+    check_keys(fallback, path, kFallbackKeys);
+    if (present(fallback["kind"])) c.fallback.kind = to_string(fallback["kind"], path + ".kind");
+    if (present(fallback["gain"])) {
+      c.fallback.gain =
+          to_matrix(fallback["gain"], path + ".gain", robot.input_names, "input", robot.state_names, "state");
+    }
+  }
+  if (present(node["decoupled"])) c.decoupled = to_bool(node["decoupled"], "controller.decoupled");
 }
 
 void read_reference(const YAML::Node& root, const RobotModel& robot, ReferenceConfig& r) {
@@ -367,6 +423,10 @@ void read_reference(const YAML::Node& root, const RobotModel& robot, ReferenceCo
       r.kind = to_string(it->second, path);
     } else if (key == "state") {
       r.state = to_string(it->second, path);
+    } else if (key == "states") {
+      r.states = to_names(it->second, path, "state names (" + join(robot.state_names) + ")");
+    } else if (key == "file") {
+      r.file = to_string(it->second, path);
     } else if (key == "base") {
       r.base = to_vector(it->second, path, robot.state_names, "state");
     } else {
@@ -378,18 +438,69 @@ void read_reference(const YAML::Node& root, const RobotModel& robot, ReferenceCo
   }
 }
 
-void read_estimator(const YAML::Node& root, EstimatorConfig& e) {
+/// The states the estimator measures (all of them when `measured` is empty).
+std::vector<std::string> measured_names(const EstimatorConfig& e, const RobotModel& robot) {
+  return e.measured.empty() ? robot.state_names : e.measured;
+}
+
+void check_measured(const std::vector<std::string>& measured, const RobotModel& robot) {
+  for (std::size_t i = 0; i < measured.size(); ++i) {
+    const std::string& name = measured[i];
+    if (std::find(robot.state_names.begin(), robot.state_names.end(), name) == robot.state_names.end()) {
+      throw InputError(index_path("estimator.measured", i),
+                       "unknown state '" + name + "'; expected one of " + join(robot.state_names));
+    }
+    if (std::find(measured.begin(), measured.begin() + static_cast<std::ptrdiff_t>(i), name) !=
+        measured.begin() + static_cast<std::ptrdiff_t>(i)) {
+      throw InputError(index_path("estimator.measured", i), "state '" + name + "' is listed twice; list it once");
+    }
+  }
+}
+
+void read_estimator(const YAML::Node& root, const RobotModel& robot, EstimatorConfig& e) {
   const YAML::Node node = root["estimator"];
   if (!present(node)) return;
-  require_map(node, "estimator", "kind");
+  require_map(node, "estimator", "kind, measured, measurement_noise, process_noise, initial_std, ...");
   check_keys(node, "estimator", kEstimatorKeys);
   if (present(node["kind"])) e.kind = to_string(node["kind"], "estimator.kind");
+  if (present(node["measured"])) {
+    e.measured = to_names(node["measured"], "estimator.measured", "state names (" + join(robot.state_names) + ")");
+    check_measured(e.measured, robot);
+  }
+  const std::vector<std::string> ynames = measured_names(e, robot);
+  const auto read = [&](const char* key, std::vector<double>& out, const std::vector<std::string>& names,
+                        const char* what) {
+    if (present(node[key])) out = to_vector(node[key], std::string("estimator.") + key, names, what);
+  };
+  read("measurement_noise", e.measurement_noise, ynames, "measured state");
+  read("process_noise", e.process_noise, robot.state_names, "state");
+  read("initial_std", e.initial_std, robot.state_names, "state");
+  read("initial_error", e.initial_error, robot.state_names, "state");
+  if (present(node["horizon"])) e.horizon = to_int(node["horizon"], "estimator.horizon");
+  if (present(node["gate_probability"])) {
+    e.gate_probability = to_double(node["gate_probability"], "estimator.gate_probability");
+  }
+  const YAML::Node log = node["log"];
+  if (present(log)) {
+    const std::string path = "estimator.log";
+    require_map(log, path, "time, measurement, input: the logged column names");
+    check_keys(log, path, kLogKeys);
+    if (present(log["time"])) e.log.time = to_string(log["time"], path + ".time");
+    if (present(log["measurement"])) {
+      e.log.measurement = to_names(log["measurement"], path + ".measurement",
+                                   "column names (one per measured state: " + join(ynames) + ")");
+    }
+    if (present(log["input"])) {
+      e.log.input =
+          to_names(log["input"], path + ".input", "column names (one per input: " + join(robot.input_names) + ")");
+    }
+  }
 }
 
 void read_simulation(const YAML::Node& root, const RobotModel& robot, SimulationConfig& sim) {
   const YAML::Node node = root["simulation"];
   if (!present(node)) return;
-  require_map(node, "simulation", "duration, plant, initial_state, seed");
+  require_map(node, "simulation", "duration, plant, initial_state, seed, substeps, inner_loop, disturbance");
   check_keys(node, "simulation", kSimulationKeys);
   if (present(node["duration"])) sim.duration = to_double(node["duration"], "simulation.duration");
   if (present(node["plant"])) sim.plant = to_string(node["plant"], "simulation.plant");
@@ -405,6 +516,22 @@ void read_simulation(const YAML::Node& root, const RobotModel& robot, Simulation
     }
     sim.seed = static_cast<unsigned>(seed);
   }
+  if (present(node["substeps"])) sim.substeps = to_int(node["substeps"], "simulation.substeps");
+  if (present(node["inner_loop"])) sim.inner_loop = to_bool(node["inner_loop"], "simulation.inner_loop");
+  const YAML::Node dist = node["disturbance"];
+  if (present(dist)) {
+    const std::string path = "simulation.disturbance";
+    require_map(dist, path, "input_offset, input_std, state_std; each optional");
+    check_keys(dist, path, kDisturbanceKeys);
+    DisturbanceConfig& d = sim.disturbance;
+    const auto read = [&](const char* key, std::vector<double>& out, const std::vector<std::string>& names,
+                          const char* what) {
+      if (present(dist[key])) out = to_vector(dist[key], path + "." + key, names, what);
+    };
+    read("input_offset", d.input_offset, robot.input_names, "input");
+    read("input_std", d.input_std, robot.input_names, "input");
+    read("state_std", d.state_std, robot.state_names, "state");
+  }
 }
 
 Session read_tree(const YAML::Node& root) {
@@ -416,7 +543,7 @@ Session read_tree(const YAML::Node& root) {
   const RobotModel& robot = read_model(root, s);
   read_controller(root, robot, s.controller);
   read_reference(root, robot, s.reference);
-  read_estimator(root, s.estimator);
+  read_estimator(root, robot, s.estimator);
   read_simulation(root, robot, s.simulation);
   return s;
 }
@@ -609,7 +736,84 @@ void validate_session(const Session& s) {
       throw InputError("reference." + key, "expected a finite number, got " + format_number(value));
   }
 
-  if (s.estimator.kind.empty()) throw InputError("estimator.kind", "missing; expected an estimator kind such as none");
+  for (std::size_t i = 0; i < r.states.size(); ++i) {
+    const std::string& name = r.states[i];
+    if (std::find(robot.state_names.begin(), robot.state_names.end(), name) == robot.state_names.end()) {
+      throw InputError(index_path("reference.states", i),
+                       "unknown state '" + name + "'; expected one of " + join(robot.state_names));
+    }
+    if (std::count(r.states.begin(), r.states.end(), name) > 1) {
+      throw InputError(index_path("reference.states", i), "state '" + name + "' is listed twice; list it once");
+    }
+  }
+
+  const FallbackConfig& fb = c.fallback;
+  if (std::find(kFallbackKinds.begin(), kFallbackKinds.end(), fb.kind) == kFallbackKinds.end()) {
+    throw InputError("controller.fallback.kind",
+                     "unknown fallback '" + fb.kind + "'; expected one of " + join(kFallbackKinds));
+  }
+  if (fb.gain.size() > 0) {
+    const auto nu = static_cast<Eigen::Index>(robot.input_names.size());
+    const auto nx = static_cast<Eigen::Index>(robot.state_names.size());
+    if (fb.gain.rows() != nu || fb.gain.cols() != nx) {
+      throw InputError("controller.fallback.gain", "expected a " + std::to_string(nu) + "x" + std::to_string(nx) +
+                                                       " matrix (one row per input), got a " +
+                                                       std::to_string(fb.gain.rows()) + "x" +
+                                                       std::to_string(fb.gain.cols()) + " matrix");
+    }
+    for (Eigen::Index i = 0; i < nu; ++i) {
+      for (Eigen::Index j = 0; j < nx; ++j) {
+        if (!std::isfinite(fb.gain(i, j))) {
+          throw InputError(index_path(index_path("controller.fallback.gain", static_cast<std::size_t>(i)),
+                                      static_cast<std::size_t>(j)),
+                           "expected a finite number, got " + format_number(fb.gain(i, j)));
+        }
+      }
+    }
+  }
+
+  const EstimatorConfig& e = s.estimator;
+  if (e.kind.empty()) throw InputError("estimator.kind", "missing; expected an estimator kind such as none");
+  const std::vector<std::string> kinds = estimator_kinds();
+  if (std::find(kinds.begin(), kinds.end(), e.kind) == kinds.end()) {
+    throw InputError("estimator.kind", "unknown estimator '" + e.kind + "'; expected one of " + join(kinds));
+  }
+  check_measured(e.measured, robot);
+  const std::vector<std::string> ynames = measured_names(e, robot);
+  check_vector(e.measurement_noise, "estimator.measurement_noise", ynames, "measured state", false);
+  check_vector(e.process_noise, "estimator.process_noise", robot.state_names, "state", false);
+  check_vector(e.initial_std, "estimator.initial_std", robot.state_names, "state", false);
+  check_vector(e.initial_error, "estimator.initial_error", robot.state_names, "state", false);
+  const auto check_positive = [](const std::vector<double>& v, const std::string& path,
+                                 const std::vector<std::string>& names, const char* what, bool allow_zero) {
+    for (std::size_t i = 0; i < v.size(); ++i) {
+      if (v[i] < 0.0 || (!allow_zero && v[i] == 0.0)) {
+        throw InputError(index_path(path, i), std::string("a standard deviation must be ") +
+                                                  (allow_zero ? ">= 0" : "> 0") + ", got " + format_number(v[i]) +
+                                                  " (" + what + " " + names[i] + ")");
+      }
+    }
+  };
+  check_positive(e.measurement_noise, "estimator.measurement_noise", ynames, "measured state", false);
+  check_positive(e.process_noise, "estimator.process_noise", robot.state_names, "state", true);
+  check_positive(e.initial_std, "estimator.initial_std", robot.state_names, "state", false);
+  if (e.horizon < 1) {
+    throw InputError("estimator.horizon", "expected an integer >= 1 (the MHE window), got " + std::to_string(e.horizon));
+  }
+  if (!(e.gate_probability >= 0.0 && e.gate_probability < 1.0)) {
+    throw InputError("estimator.gate_probability",
+                     "expected a probability in [0, 1) (0 = no gate, e.g. 0.999), got " + format_number(e.gate_probability));
+  }
+  if (e.log.time.empty()) throw InputError("estimator.log.time", "expected the name of the logged time column");
+  if (!e.log.measurement.empty() && e.log.measurement.size() != ynames.size()) {
+    throw InputError("estimator.log.measurement", "expected " + entries_hint(ynames.size(), ynames, "measured state") +
+                                                      ", got " + std::to_string(e.log.measurement.size()));
+  }
+  if (!e.log.input.empty() && e.log.input.size() != robot.input_names.size()) {
+    throw InputError("estimator.log.input", "expected " +
+                                                entries_hint(robot.input_names.size(), robot.input_names, "input") +
+                                                ", got " + std::to_string(e.log.input.size()));
+  }
 
   const SimulationConfig& sim = s.simulation;
   if (!std::isfinite(sim.duration) || sim.duration <= 0.0) {
@@ -619,6 +823,16 @@ void validate_session(const Session& s) {
     throw InputError("simulation.plant", "unknown plant '" + sim.plant + "'; expected one of " + join(kPlants));
   }
   check_vector(sim.initial_state, "simulation.initial_state", robot.state_names, "state", false);
+  if (sim.substeps < 1) {
+    throw InputError("simulation.substeps", "expected an integer >= 1 (RK4 steps per control period), got " +
+                                                std::to_string(sim.substeps));
+  }
+  const DisturbanceConfig& d = sim.disturbance;
+  check_vector(d.input_offset, "simulation.disturbance.input_offset", robot.input_names, "input", false);
+  check_vector(d.input_std, "simulation.disturbance.input_std", robot.input_names, "input", false);
+  check_vector(d.state_std, "simulation.disturbance.state_std", robot.state_names, "state", false);
+  check_positive(d.input_std, "simulation.disturbance.input_std", robot.input_names, "input", true);
+  check_positive(d.state_std, "simulation.disturbance.state_std", robot.state_names, "state", true);
 }
 
 namespace {
@@ -741,6 +955,12 @@ std::string format_list(const std::vector<double>& v) {
   return out + "]";
 }
 
+std::string format_names(const std::vector<std::string>& v) {
+  std::string out = "[";
+  for (std::size_t i = 0; i < v.size(); ++i) out += (i ? ", " : "") + format_string(v[i]);
+  return out + "]";
+}
+
 /// Diagonal weights as one list, anything else as rows.
 void write_weight(std::ostringstream& out, const char* key, const Eigen::MatrixXd& w) {
   const bool square = w.rows() == w.cols();
@@ -794,7 +1014,11 @@ Session parse_session(const std::string& yaml_text, const std::string& source) {
   }
 }
 
-Session load_session(const std::string& path) { return parse_session(read_file(path), path); }
+Session load_session(const std::string& path) {
+  Session s = parse_session(read_file(path), path);
+  s.source_dir = std::filesystem::path(path).parent_path().string();
+  return s;
+}
 
 std::string session_to_yaml(const Session& s) {
   std::ostringstream out;
@@ -841,14 +1065,49 @@ std::string session_to_yaml(const Session& s) {
     out << "\n";
   }
 
+  // Keys added after the first session files are written only when they differ from their
+  // defaults, so older files stay as they are and the text is still a fixed point.
+  if (c.fallback.kind != FallbackConfig{}.kind || c.fallback.gain.size() > 0) {
+    out << "  fallback:\n";
+    out << "    kind: " << format_string(c.fallback.kind) << "\n";
+    if (c.fallback.gain.size() > 0) {
+      out << "    gain:\n";
+      for (Eigen::Index i = 0; i < c.fallback.gain.rows(); ++i) {
+        std::vector<double> row(static_cast<std::size_t>(c.fallback.gain.cols()));
+        for (Eigen::Index j = 0; j < c.fallback.gain.cols(); ++j) row[static_cast<std::size_t>(j)] = c.fallback.gain(i, j);
+        out << "      - " << format_list(row) << "\n";
+      }
+    }
+  }
+  if (c.decoupled) out << "  decoupled: true\n";
+
   const ReferenceConfig& r = s.reference;
   out << "reference:\n";
   out << "  kind: " << format_string(r.kind) << "\n";
   if (!r.state.empty()) out << "  state: " << format_string(r.state) << "\n";
+  if (!r.states.empty()) out << "  states: " << format_names(r.states) << "\n";
+  if (!r.file.empty()) out << "  file: " << format_string(r.file) << "\n";
   if (!r.base.empty()) out << "  base: " << format_list(r.base) << "\n";
   for (const auto& [key, value] : r.params) out << "  " << format_string(key) << ": " << format_number(value) << "\n";
 
-  out << "estimator:\n  kind: " << format_string(s.estimator.kind) << "\n";
+  const EstimatorConfig& e = s.estimator;
+  const EstimatorConfig e0{};
+  out << "estimator:\n  kind: " << format_string(e.kind) << "\n";
+  if (!e.measured.empty()) out << "  measured: " << format_names(e.measured) << "\n";
+  if (!e.measurement_noise.empty()) out << "  measurement_noise: " << format_list(e.measurement_noise) << "\n";
+  if (!e.process_noise.empty()) out << "  process_noise: " << format_list(e.process_noise) << "\n";
+  if (!e.initial_std.empty()) out << "  initial_std: " << format_list(e.initial_std) << "\n";
+  if (!e.initial_error.empty()) out << "  initial_error: " << format_list(e.initial_error) << "\n";
+  if (e.horizon != e0.horizon) out << "  horizon: " << e.horizon << "\n";
+  if (e.gate_probability != e0.gate_probability) {
+    out << "  gate_probability: " << format_number(e.gate_probability) << "\n";
+  }
+  if (e.log.time != e0.log.time || !e.log.measurement.empty() || !e.log.input.empty()) {
+    out << "  log:\n";
+    out << "    time: " << format_string(e.log.time) << "\n";
+    if (!e.log.measurement.empty()) out << "    measurement: " << format_names(e.log.measurement) << "\n";
+    if (!e.log.input.empty()) out << "    input: " << format_names(e.log.input) << "\n";
+  }
 
   const SimulationConfig& sim = s.simulation;
   out << "simulation:\n";
@@ -856,6 +1115,16 @@ std::string session_to_yaml(const Session& s) {
   out << "  plant: " << format_string(sim.plant) << "\n";
   if (!sim.initial_state.empty()) out << "  initial_state: " << format_list(sim.initial_state) << "\n";
   out << "  seed: " << sim.seed << "\n";
+  const SimulationConfig sim0{};
+  if (sim.substeps != sim0.substeps) out << "  substeps: " << sim.substeps << "\n";
+  if (sim.inner_loop != sim0.inner_loop) out << "  inner_loop: " << (sim.inner_loop ? "true" : "false") << "\n";
+  const DisturbanceConfig& d = sim.disturbance;
+  if (!d.input_offset.empty() || !d.input_std.empty() || !d.state_std.empty()) {
+    out << "  disturbance:\n";
+    if (!d.input_offset.empty()) out << "    input_offset: " << format_list(d.input_offset) << "\n";
+    if (!d.input_std.empty()) out << "    input_std: " << format_list(d.input_std) << "\n";
+    if (!d.state_std.empty()) out << "    state_std: " << format_list(d.state_std) << "\n";
+  }
   return out.str();
 }
 

@@ -33,6 +33,10 @@ const std::vector<Field<AdmmSettings>>& admm_fields() {
       {"scaling_iterations", &S::scaling_iterations},
       {"adaptive_rho_interval", &S::adaptive_rho_interval},
       {"adaptive_rho_tolerance", &S::adaptive_rho_tolerance},
+      {"polish", &S::polish},
+      {"polish_delta", &S::polish_delta},
+      {"polish_refine_iter", &S::polish_refine_iter},
+      {"shift_warm_start", &S::shift_warm_start},
   };
   return f;
 }
@@ -55,6 +59,7 @@ const std::vector<Field<RiccatiSettings>>& riccati_fields() {
   using S = RiccatiSettings;
   static const std::vector<Field<S>> f = {
       {"eps_abs", &S::eps_abs},
+      {"eps_rel", &S::eps_rel},
       {"eps_gap", &S::eps_gap},
       {"max_iter", &S::max_iter},
       {"time_limit", &S::time_limit},
@@ -185,7 +190,7 @@ std::unique_ptr<QpSolver> make_solver(const SolverConfig& config, const MpcProbl
   if (config.name == "ipm") return make_ipm_solver(config.ipm);
   if (config.name == "riccati") return make_riccati_solver(*problem, config.riccati);
   if (config.name == "active-set") return make_active_set_solver(*problem, config.active_set);
-  return make_admm_solver(config.admm);
+  return problem ? make_admm_solver(*problem, config.admm) : make_admm_solver(config.admm);
 }
 
 }  // namespace mpc

@@ -4,14 +4,16 @@
 
 namespace mpc {
 
-void Trace::resize(int steps, int nx_, int nu_, int N) {
+void Trace::resize(int steps, int nx_, int nu_, int N, int n_out_) {
   nx = nx_;
   nu = nu_;
+  n_out = n_out_;
   horizon = N;
   t.resize(steps);
   x.resize(nx, steps);
   x_hat.resize(nx, steps);
   u.resize(nu, steps);
+  outputs.resize(n_out, steps);
   x_ref.resize(nx, steps);
   pred_x.resize(nx * (N + 1), steps);
   pred_u.resize(nu * N, steps);
@@ -19,6 +21,7 @@ void Trace::resize(int steps, int nx_, int nu_, int N) {
   iterations.resize(steps);
   solve_us.resize(steps);
   fallback.resize(steps);
+  dropped.resize(steps);
 }
 
 void Trace::write_csv(std::ostream& out) const {
@@ -27,7 +30,8 @@ void Trace::write_csv(std::ostream& out) const {
   for (const auto& n : state_names) out << ",x_hat." << n;
   for (const auto& n : state_names) out << ",ref." << n;
   for (const auto& n : input_names) out << ",u." << n;
-  out << ",status,iterations,solve_us,fallback\n";
+  for (const auto& n : output_names) out << ",out." << n;
+  out << ",status,iterations,solve_us,fallback,dropped\n";
   out << std::setprecision(10);
   for (int k = 0; k < steps(); ++k) {
     out << t(k);
@@ -35,8 +39,9 @@ void Trace::write_csv(std::ostream& out) const {
     for (int i = 0; i < nx; ++i) out << ',' << x_hat(i, k);
     for (int i = 0; i < nx; ++i) out << ',' << x_ref(i, k);
     for (int i = 0; i < nu; ++i) out << ',' << u(i, k);
+    for (int i = 0; i < n_out; ++i) out << ',' << outputs(i, k);
     out << ',' << to_string(status[k]) << ',' << iterations(k) << ',' << solve_us(k) << ','
-        << static_cast<int>(fallback[k]) << '\n';
+        << static_cast<int>(fallback[k]) << ',' << (k < static_cast<int>(dropped.size()) ? int{dropped[k]} : 0) << '\n';
   }
 }
 

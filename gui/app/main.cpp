@@ -2,7 +2,6 @@
 //   mpcstudio [SESSION.yaml]                                 open the window
 //   mpcstudio --screenshot out.png --frames 30 SESSION.yaml  render 30 frames, save, exit
 #include <CLI/CLI.hpp>
-#include <filesystem>
 #include <iostream>
 
 #include "app.hpp"
@@ -10,22 +9,7 @@
 #include "gui_state.hpp"
 #include "mpc/error.hpp"
 #include "mpc/session.hpp"
-
-namespace {
-
-/// The default session is looked up in the working directory first, then next to the
-/// source tree the executable was built in (build*/gui/mpcstudio -> ../../sessions).
-std::string resolve_session(const std::string& path, bool is_default) {
-  namespace fs = std::filesystem;
-  std::error_code ec;
-  if (!is_default || fs::exists(path, ec)) return path;
-  fs::path dir = fs::read_symlink("/proc/self/exe", ec).parent_path();
-  for (int up = 0; up < 4 && !ec && !dir.empty(); ++up, dir = dir.parent_path())
-    if (fs::exists(dir / path, ec)) return (dir / path).string();
-  return path;
-}
-
-}  // namespace
+#include "session_catalog.hpp"
 
 int main(int argc, char** argv) {
   CLI::App cli{"MPC Studio: tune a linear MPC on a closed-loop simulation"};
@@ -45,9 +29,13 @@ int main(int argc, char** argv) {
   CLI11_PARSE(cli, argc, argv);
 
   try {
-    const std::string path = resolve_session(session_path, session_path == default_session);
+    // A relative path that does not exist here is looked up next to the shipped sessions/
+    // (build*/gui/mpcstudio -> ../../sessions), so the default works from any directory.
+    const std::string path = mpc::gui::resolve_session_path(session_path);
     mpc::gui::GuiState state;
     mpc::gui::init_gui_state(state, mpc::load_session(path), path);
+    // Live tuning re-simulates on a worker thread; a screenshot waits for its run.
+    state.async_runs = screenshot.empty();
     state.cursor_time = cursor;
     state.time_window = time_window;
     mpc::gui::install_log_sink(state);
@@ -70,6 +58,7 @@ int main(int argc, char** argv) {
       }
       backend->present();
     }
+    mpc::gui::finish_pending_run(state);
     backend->shutdown();
     mpc::gui::remove_log_sink();
     if (!screenshot.empty()) std::cout << "wrote " << screenshot << "\n";

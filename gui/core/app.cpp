@@ -10,6 +10,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <string>
 
 #include "panels.hpp"
 
@@ -44,15 +46,8 @@ void tooltip_if_hovered(const char* text) {
 // [SECTION] Layout
 //-----------------------------------------------------------------------------
 
-namespace {
-
-struct Layout {
-  PanelRect tuning, files, plots, metrics, robot, log;
-};
-
-/// Tuning and files on the left, plots in the centre, metrics / robot / log stacked right.
-Layout compute_layout(const ImVec2& display, float top, const ViewFlags& v) {
-  Layout l;
+StudioLayout studio_layout(const ImVec2& display, float top, const ViewFlags& v) {
+  StudioLayout l;
   const float w = display.x, h = std::max(display.y - top, 100.0f);
   const float left = v.tuning ? std::clamp(w * 0.235f, 320.0f, 430.0f) : 0.0f;
   const bool any_right = v.metrics || v.robot || v.log;
@@ -75,6 +70,8 @@ Layout compute_layout(const ImVec2& display, float top, const ViewFlags& v) {
   l.log = {ImVec2(x, y), ImVec2(right, top + h - y)};
   return l;
 }
+
+namespace {
 
 void advance_cursor(GuiState& state) {
   if (!state.run) return;
@@ -100,6 +97,27 @@ float draw_main_menu(GuiState& state) {
   if (!ImGui::BeginMainMenuBar()) return height;
   height = ImGui::GetWindowSize().y;
   if (ImGui::BeginMenu("File")) {
+    if (ImGui::BeginMenu("Open session")) {
+      refresh_catalog(state);
+      std::string to_load;
+      for (const ModelGroup& g : state.catalog) {
+        if (g.sessions.empty()) continue;
+        if (ImGui::BeginMenu(g.title.c_str())) {
+          for (const SessionEntry& e : g.sessions) {
+            if (ImGui::MenuItem((e.name + "##" + e.path).c_str(), e.file.c_str(), e.path == state.session_path, e.error.empty()))
+              to_load = e.path;
+            if (!e.error.empty() && ImGui::IsItemHovered(ImGuiHoveredFlags_AllowWhenDisabled))
+              ImGui::SetTooltip("%s", e.error.c_str());
+          }
+          ImGui::EndMenu();
+        }
+      }
+      ImGui::Separator();
+      if (ImGui::MenuItem("Rescan sessions folder")) refresh_catalog(state, true);
+      ImGui::EndMenu();
+      if (!to_load.empty()) load_session_file(state, to_load);
+    }
+    ImGui::Separator();
     if (ImGui::MenuItem("Save to store")) action_save_to_store(state);
     if (ImGui::MenuItem("Save session as")) action_save_session(state);
     if (ImGui::MenuItem("Export controller")) action_export(state);
@@ -123,11 +141,12 @@ float draw_main_menu(GuiState& state) {
   }
   // Right side: what is loaded and how the last run went.
   char buf[256];
+  const char* pending = run_pending(state) ? "simulating...   |   " : "";
   if (state.run) {
-    std::snprintf(buf, sizeof buf, "%s   |   run #%d   %.1f ms", state.session.name.c_str(), state.revision,
+    std::snprintf(buf, sizeof buf, "%s%s   |   run #%d   %.1f ms", pending, state.session.name.c_str(), state.revision,
                   state.run->simulate_ms);
   } else {
-    std::snprintf(buf, sizeof buf, "%s   |   no run", state.session.name.c_str());
+    std::snprintf(buf, sizeof buf, "%s%s   |   no run", pending, state.session.name.c_str());
   }
   const float w = ImGui::CalcTextSize(buf).x;
   ImGui::SameLine(ImGui::GetWindowWidth() - w - 16.0f);
@@ -147,11 +166,12 @@ void draw_studio(GuiState& state) {
 
   // Prepare: the engine runs here, before anything is drawn; panels only read the run.
   refresh_run(state);
+  drain_log_inbox(state);
   advance_cursor(state);
   const std::shared_ptr<const StudioRun> run = state.run;  // keeps this frame's run alive
 
   const float top = draw_main_menu(state);
-  const Layout l = compute_layout(io.DisplaySize, top, state.view);
+  const StudioLayout l = studio_layout(io.DisplaySize, top, state.view);
   if (state.view.tuning) {
     draw_tuning_panel(state, l.tuning);
     draw_files_panel(state, l.files);

@@ -3,10 +3,14 @@
 // closed-loop run, the time cursor, panel visibility, file paths and the message log.
 // A plain struct with in-class defaults, so a test can drive it frame by frame and the
 // panels keep no state of their own.
+#include <future>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
+#include <thread>
+#include <utility>
 #include <vector>
 
 #include "mpc/log.hpp"
@@ -15,6 +19,7 @@
 #include "mpc/session.hpp"
 #include "mpc/trace.hpp"
 #include "plot.hpp"
+#include "session_catalog.hpp"
 
 namespace mpc::gui {
 
@@ -32,6 +37,19 @@ struct StudioRun {
   Metrics metrics;                ///< compute_metrics(trace, scenario.problem)
   double spectral_radius = -1.0;  ///< unconstrained closed loop; ≥ 1 diverges, < 0 unknown
   double simulate_ms = 0.0;       ///< wall time of build_scenario + run + metrics [ms]
+};
+
+/// A re-simulation running on a worker thread (GuiState::async_runs).
+struct RunJob {
+  std::string yaml;  ///< session_to_yaml of the session being simulated
+  int epoch = 0;     ///< GuiState::epoch when it started (a newer session discards it)
+  std::future<std::shared_ptr<StudioRun>> result;
+};
+
+/// Messages the engine logs from a worker thread, moved into GuiState::log by the next frame.
+struct LogInbox {
+  std::mutex mutex;
+  std::vector<std::pair<LogLevel, std::string>> pending;
 };
 
 /// Which panels and overlays are visible.
@@ -59,6 +77,17 @@ struct GuiState {
   std::string run_error;                 ///< message of the last failed attempt, "" when good
   int revision = 0;                      ///< +1 per successful re-simulation
   int attempts = 0;                      ///< +1 per attempt (good or not)
+  int epoch = 0;                         ///< +1 per loaded session (init_gui_state)
+  /// Re-simulate on a worker thread and keep showing the last good run meanwhile (the window);
+  /// false runs synchronously before the frame is drawn (tests, offscreen renders, screenshots).
+  bool async_runs = false;
+  std::shared_ptr<LogInbox> log_inbox = std::make_shared<LogInbox>();
+  std::thread::id main_thread = std::this_thread::get_id();
+
+  // Shipped sessions for the model and session pickers (scanned on first use).
+  std::string sessions_dir;             ///< "" = find_sessions_dir()
+  std::vector<ModelGroup> catalog;
+  bool catalog_scanned = false;
 
   // Time cursor.
   double cursor_time = -1.0;  ///< [s]; < 0: middle of the run (resolved on the next frame)
@@ -90,6 +119,10 @@ struct GuiState {
   bool quit_requested = false;
 
   PlotScratch scratch;  ///< per-frame buffers reused by the plots
+
+  /// The run in progress on the worker (declared last: destroyed first, waiting for the worker,
+  /// while everything it may log into still exists).
+  std::shared_ptr<RunJob> job;
 };
 
 /// Format names accepted by mpc::parse_export_format, in the combo's order.
@@ -107,7 +140,25 @@ void remove_log_sink();
 
 /// Re-simulates if the edited session differs from the last attempted one. Returns true if
 /// a new run was produced. A failure keeps the previous run and sets `run_error`.
+/// With `async_runs` the run starts on a worker thread and a later call (the next frames)
+/// picks it up; edits made meanwhile start one more run when it ends (the latest edit wins).
 bool refresh_run(GuiState& state);
+
+/// True while a worker run is in progress.
+bool run_pending(const GuiState& state);
+
+/// Waits for a worker run to end and applies it (no-op without one).
+void finish_pending_run(GuiState& state);
+
+/// Moves messages logged on the worker thread into `state.log`.
+void drain_log_inbox(GuiState& state);
+
+/// Loads a session file into the studio (as init_gui_state, keeping the log, view and catalog).
+/// On failure the current session stays and the message goes to the status line and log.
+bool load_session_file(GuiState& state, const std::string& path);
+
+/// Scans the shipped sessions into `state.catalog` (again when `force`).
+void refresh_catalog(GuiState& state, bool force = false);
 
 /// Step index nearest to the cursor time (0 when there is no run).
 int cursor_step(const GuiState& state, const Trace& trace);

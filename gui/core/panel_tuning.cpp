@@ -8,11 +8,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <string>
 
 #include "mpc/robot_model.hpp"
 #include "panels.hpp"
+#include "reference_edit.hpp"
 
 namespace mpc::gui {
 
@@ -31,6 +33,18 @@ const std::vector<std::string> kNoNames;
 std::string name_or_index(const std::vector<std::string>& names, int i, const char* prefix) {
   if (i < static_cast<int>(names.size())) return names[static_cast<std::size_t>(i)];
   return std::string(prefix) + std::to_string(i);
+}
+
+/// Width of the name column of a weight or bound table: the longest name, at least 82 px.
+float name_column_width(const std::vector<std::string>& names, int n, const char* prefix) {
+  float w = 82.0f;
+  for (int i = 0; i < n; ++i) w = std::max(w, ImGui::CalcTextSize(name_or_index(names, i, prefix).c_str()).x + 6.0f);
+  return std::min(w, 150.0f);
+}
+
+/// Unit of entry i ("" when unknown).
+std::string unit_or_empty(const std::vector<std::string>& units, int i) {
+  return i < static_cast<int>(units.size()) ? units[static_cast<std::size_t>(i)] : std::string();
 }
 
 /// Log-scale slider over a double.
@@ -74,6 +88,7 @@ void weight_row(GuiState& state, const std::string& key, const std::string& labe
 /// Diagonal of a square weight matrix (off-diagonal entries are kept as they are).
 void weight_block(GuiState& state, const char* title, const char* key, Eigen::MatrixXd& M,
                   const std::vector<std::string>& names, const char* prefix) {
+  const Eigen::Index n = std::min(M.rows(), M.cols());
   ImGui::TextDisabled("%s", title);
   bool off_diagonal = false;
   for (Eigen::Index r = 0; r < M.rows(); ++r)
@@ -81,10 +96,9 @@ void weight_block(GuiState& state, const char* title, const char* key, Eigen::Ma
       if (r != c && M(r, c) != 0.0) off_diagonal = true;
   if (off_diagonal) help_marker("Full matrix: only its diagonal is edited here; off-diagonal entries are kept.");
   if (!ImGui::BeginTable(key, 3, ImGuiTableFlags_SizingFixedFit)) return;
-  ImGui::TableSetupColumn("name", ImGuiTableColumnFlags_WidthFixed, 82.0f);
+  ImGui::TableSetupColumn("name", ImGuiTableColumnFlags_WidthFixed, name_column_width(names, static_cast<int>(n), prefix));
   ImGui::TableSetupColumn("on", ImGuiTableColumnFlags_WidthFixed);
   ImGui::TableSetupColumn("value", ImGuiTableColumnFlags_WidthStretch);
-  const Eigen::Index n = std::min(M.rows(), M.cols());
   for (Eigen::Index i = 0; i < n; ++i) {
     const int ii = static_cast<int>(i);
     weight_row(state, std::string(key) + "." + std::to_string(ii), name_or_index(names, ii, prefix), M(i, i));
@@ -94,13 +108,15 @@ void weight_block(GuiState& state, const char* title, const char* key, Eigen::Ma
 
 /// Bound pair of entry i: "bounded" checkbox and min / max drags. Empty vectors mean
 /// unbounded; they are sized (with ±inf) the first time an entry gets a bound.
-void bound_row(GuiState& state, const std::string& key, const std::string& label, std::vector<double>& lo,
-               std::vector<double>& hi, int i, int n) {
+void bound_row(GuiState& state, const std::string& key, const std::string& label, const std::string& unit,
+               std::vector<double>& lo, std::vector<double>& hi, int i, int n) {
   ImGui::PushID(key.c_str());
   ImGui::TableNextRow();
   ImGui::TableNextColumn();
   ImGui::AlignTextToFramePadding();
   ImGui::TextUnformatted(label.c_str());
+  if (!unit.empty()) tooltip_if_hovered(("[" + unit + "]").c_str());
+  const std::string format = unit.empty() ? std::string("%.4g") : "%.4g " + unit;
   const auto at = [i](const std::vector<double>& v, double fallback) {
     return i < static_cast<int>(v.size()) ? v[static_cast<std::size_t>(i)] : fallback;
   };
@@ -132,14 +148,14 @@ void bound_row(GuiState& state, const std::string& key, const std::string& label
     const double big = 1e9;
     const double neg_big = -big;
     ImGui::SetNextItemWidth(w);
-    if (ImGui::DragScalar("##min", ImGuiDataType_Double, &tl, static_cast<float>(speed), &neg_big, &lmax, "%.4g")) {
+    if (ImGui::DragScalar("##min", ImGuiDataType_Double, &tl, static_cast<float>(speed), &neg_big, &lmax, format.c_str())) {
       l = tl;
       changed = true;
     }
     tooltip_if_hovered("lower bound");
     ImGui::SameLine(0.0f, ImGui::GetStyle().ItemInnerSpacing.x);
     ImGui::SetNextItemWidth(w);
-    if (ImGui::DragScalar("##max", ImGuiDataType_Double, &th, static_cast<float>(speed), &hmin, &big, "%.4g")) {
+    if (ImGui::DragScalar("##max", ImGuiDataType_Double, &th, static_cast<float>(speed), &hmin, &big, format.c_str())) {
       h = th;
       changed = true;
     }
@@ -158,14 +174,16 @@ void bound_row(GuiState& state, const std::string& key, const std::string& label
 }
 
 void bound_block(GuiState& state, const char* title, const char* key, std::vector<double>& lo,
-                 std::vector<double>& hi, int n, const std::vector<std::string>& names, const char* prefix) {
+                 std::vector<double>& hi, int n, const std::vector<std::string>& names,
+                 const std::vector<std::string>& units, const char* prefix) {
   ImGui::TextDisabled("%s", title);
   if (!ImGui::BeginTable(key, 3, ImGuiTableFlags_SizingFixedFit)) return;
-  ImGui::TableSetupColumn("name", ImGuiTableColumnFlags_WidthFixed, 82.0f);
+  ImGui::TableSetupColumn("name", ImGuiTableColumnFlags_WidthFixed, name_column_width(names, n, prefix));
   ImGui::TableSetupColumn("on", ImGuiTableColumnFlags_WidthFixed);
   ImGui::TableSetupColumn("value", ImGuiTableColumnFlags_WidthStretch);
   for (int i = 0; i < n; ++i)
-    bound_row(state, std::string(key) + "." + std::to_string(i), name_or_index(names, i, prefix), lo, hi, i, n);
+    bound_row(state, std::string(key) + "." + std::to_string(i), name_or_index(names, i, prefix),
+              unit_or_empty(units, i), lo, hi, i, n);
   ImGui::EndTable();
 }
 
@@ -181,7 +199,77 @@ void label(const char* text) {
 // [SECTION] Sections
 //-----------------------------------------------------------------------------
 
+/// Model combo (loads the model's default session) and session combo (every shipped session,
+/// grouped by model).
+void section_pickers(GuiState& state) {
+  refresh_catalog(state);
+  const Session& s = state.session;
+  const ModelRegistry& registry = ModelRegistry::builtin();
+  const RobotModel* robot = registry.find(s.model);
+  std::string to_load;
+
+  label("model");
+  const std::string model_preview = robot != nullptr && !robot->title.empty() ? robot->title : s.model;
+  if (ImGui::BeginCombo("##model", model_preview.c_str())) {
+    for (const ModelGroup& g : state.catalog) {
+      if (g.model.empty()) continue;
+      const bool has_default = g.default_index >= 0;
+      ImGui::BeginDisabled(!has_default);
+      const std::string item = g.title + "##model_" + g.model;
+      if (ImGui::Selectable(item.c_str(), g.model == s.model) && has_default)
+        to_load = g.sessions[static_cast<std::size_t>(g.default_index)].path;
+      ImGui::EndDisabled();
+      const std::string tip = g.model + (has_default ? ": opens " + g.default_file
+                                                     : ": no default session shipped (" +
+                                                           (g.default_file.empty() ? std::string("none named")
+                                                                                   : "sessions/" + g.default_file + " missing") + ")");
+      if (ImGui::IsItemHovered(ImGuiHoveredFlags_AllowWhenDisabled)) ImGui::SetTooltip("%s", tip.c_str());
+    }
+    ImGui::EndCombo();
+  }
+  tooltip_if_hovered("Robot model: choosing one opens its default session");
+
+  label("session");
+  int current_index = -1;
+  const int current_group = find_group_of(state.catalog, state.session_path, &current_index);
+  std::string preview = s.name.empty() ? std::string("(unnamed)") : s.name;
+  if (current_group < 0 && !state.session_path.empty()) preview += "  (" + state.session_path + ")";
+  if (ImGui::BeginCombo("##session", preview.c_str(), ImGuiComboFlags_HeightLarge)) {
+    for (std::size_t gi = 0; gi < state.catalog.size(); ++gi) {
+      const ModelGroup& g = state.catalog[gi];
+      if (g.sessions.empty()) continue;
+      ImGui::TextDisabled("%s", g.title.c_str());
+      for (std::size_t i = 0; i < g.sessions.size(); ++i) {
+        const SessionEntry& e = g.sessions[i];
+        const bool selected = static_cast<int>(gi) == current_group && static_cast<int>(i) == current_index;
+        const std::string item = "   " + e.name + (static_cast<int>(i) == g.default_index ? "  (default)" : "") + "##" + e.path;
+        ImGui::BeginDisabled(!e.error.empty());
+        if (ImGui::Selectable(item.c_str(), selected) && e.error.empty()) to_load = e.path;
+        ImGui::EndDisabled();
+        if (ImGui::IsItemHovered(ImGuiHoveredFlags_AllowWhenDisabled)) {
+          ImGui::BeginTooltip();
+          ImGui::PushTextWrapPos(ImGui::GetFontSize() * 28.0f);
+          ImGui::TextUnformatted(e.file.c_str());
+          if (!e.description.empty()) ImGui::TextDisabled("%s", e.description.c_str());
+          if (!e.error.empty()) ImGui::TextColored(kErrorColor, "%s", e.error.c_str());
+          ImGui::PopTextWrapPos();
+          ImGui::EndTooltip();
+        }
+      }
+    }
+    if (state.catalog.empty() || std::all_of(state.catalog.begin(), state.catalog.end(),
+                                             [](const ModelGroup& g) { return g.sessions.empty(); }))
+      ImGui::TextDisabled("No sessions found%s", state.sessions_dir.empty() ? "" : (" in " + state.sessions_dir).c_str());
+    ImGui::Separator();
+    if (ImGui::Selectable("Rescan sessions folder")) refresh_catalog(state, true);
+    ImGui::EndCombo();
+  }
+  tooltip_if_hovered("Shipped sessions (sessions/*.yaml), grouped by model; choosing one re-simulates");
+  if (!to_load.empty()) load_session_file(state, to_load);
+}
+
 void section_header(GuiState& state) {
+  section_pickers(state);
   const Session& s = state.session;
   const RobotModel* robot = ModelRegistry::builtin().find(s.model);
   ImGui::TextUnformatted(s.name.empty() ? "(unnamed session)" : s.name.c_str());
@@ -207,11 +295,12 @@ void section_header(GuiState& state) {
   }
   if (ImGui::Button("Revert")) state.session = state.loaded;
   tooltip_if_hovered("Back to the session as loaded");
-  if (state.run) {
-    ImGui::SameLine();
-    ImGui::AlignTextToFramePadding();
+  ImGui::SameLine();
+  ImGui::AlignTextToFramePadding();
+  if (run_pending(state))
+    ImGui::TextColored(kWarnColor, "simulating...%s", state.run ? " (showing the last run)" : "");
+  else if (state.run)
     ImGui::TextDisabled("run #%d, simulated in %.1f ms", state.revision, state.run->simulate_ms);
-  }
 }
 
 void section_weights(GuiState& state, const RobotModel* robot) {
@@ -254,9 +343,9 @@ void section_bounds(GuiState& state, const RobotModel* robot) {
   const int nx = robot != nullptr ? robot->nx() : static_cast<int>(c.Q.rows());
   const int nu = robot != nullptr ? robot->nu() : static_cast<int>(c.R.rows());
   bound_block(state, "Inputs", "input", c.input_min, c.input_max, nu,
-              robot != nullptr ? robot->input_names : kNoNames, "u");
+              robot != nullptr ? robot->input_names : kNoNames, robot != nullptr ? robot->input_units : kNoNames, "u");
   bound_block(state, "States (q1..qN)", "state", c.state_min, c.state_max, nx,
-              robot != nullptr ? robot->state_names : kNoNames, "x");
+              robot != nullptr ? robot->state_names : kNoNames, robot != nullptr ? robot->state_units : kNoNames, "x");
 }
 
 void section_solver(GuiState& state) {
@@ -297,21 +386,138 @@ void section_solver(GuiState& state) {
   ImGui::Checkbox("##warm", &a.warm_start);
 }
 
-void section_reference(GuiState& state) {
-  if (!ImGui::CollapsingHeader("Reference")) return;
+/// Combo over the model's state names; returns true when `value` changed.
+bool state_combo(const char* id, std::string& value, const std::vector<std::string>& names) {
+  bool changed = false;
+  if (ImGui::BeginCombo(id, value.empty() ? "(none)" : value.c_str())) {
+    for (const std::string& n : names)
+      if (ImGui::Selectable(n.c_str(), n == value)) {
+        changed = n != value;
+        value = n;
+      }
+    ImGui::EndCombo();
+  }
+  return changed;
+}
+
+void section_reference(GuiState& state, const RobotModel* robot) {
+  if (!ImGui::CollapsingHeader("Reference", ImGuiTreeNodeFlags_DefaultOpen)) return;
   ReferenceConfig& r = state.session.reference;
-  ImGui::TextDisabled("%s%s%s", r.kind.c_str(), r.state.empty() ? "" : " on ", r.state.c_str());
-  for (auto& [key, value] : r.params) {
-    label(key.c_str());
-    double v = value;
-    if (ImGui::DragScalar(("##ref_" + key).c_str(), ImGuiDataType_Double, &v,
-                          static_cast<float>(std::max(std::abs(value) * 0.005, 1e-3)), nullptr, nullptr, "%.4g"))
-      value = v;
+  const std::vector<std::string>& names = robot != nullptr ? robot->state_names : kNoNames;
+  const int nu = robot != nullptr ? robot->nu() : 0;
+
+  label("kind");
+  if (ImGui::BeginCombo("##ref_kind", r.kind.c_str())) {
+    for (const std::string& k : reference_kinds())
+      if (ImGui::Selectable(k.c_str(), k == r.kind) && k != r.kind)
+        r = switch_reference_kind(r, k, names, nu, state.session.source_dir);
+    ImGui::EndCombo();
+  }
+  tooltip_if_hovered("Reference kind (kinds and parameters as the engine defines them)");
+  const ReferenceKindUi info = reference_kind_ui(r.kind);
+  if (!info.summary.empty()) {
+    ImGui::SameLine();
+    ImGui::TextDisabled("(?)");
+    tooltip_if_hovered((info.summary + (info.drives.empty() ? "" : "\nDrives: " + info.drives)).c_str());
+  }
+
+  if (info.uses_state || !r.state.empty()) {
+    label("state");
+    state_combo("##ref_state", r.state, names);
+    tooltip_if_hovered("The state the signal drives; the others follow the base values");
+  }
+  if (info.uses_states || !r.states.empty()) {
+    ImGui::AlignTextToFramePadding();
+    ImGui::TextUnformatted("states");
+    tooltip_if_hovered(("The states the path drives, in the kind's axis order: " + info.drives).c_str());
+    for (std::size_t i = 0; i < r.states.size(); ++i) {
+      ImGui::PushID(static_cast<int>(i));
+      ImGui::SameLine();
+      ImGui::SetNextItemWidth(std::max(60.0f, ImGui::CalcTextSize(r.states[i].c_str()).x + 34.0f));
+      state_combo("##ref_states", r.states[i], names);
+      ImGui::PopID();
+    }
+  }
+  if (info.uses_file || !r.file.empty()) {
+    label("file");
+    char buf[512];
+    std::snprintf(buf, sizeof buf, "%s", r.file.c_str());
+    if (ImGui::InputText("##ref_file", buf, sizeof buf, ImGuiInputTextFlags_EnterReturnsTrue)) r.file = buf;
+    tooltip_if_hovered("CSV file: time column first, then one column per driven state (relative to the session file); Enter applies");
+  }
+
+  // Parameters the kind takes (mpc::reference_kind_info()) and any others the session sets.
+  std::vector<ReferenceParamInfo> params = info.params;
+  for (const auto& kv : r.params)
+    if (std::none_of(params.begin(), params.end(), [&](const ReferenceParamInfo& p) { return p.name == kv.first; }))
+      params.push_back({kv.first, "", false, "not a parameter of this kind"});
+  for (const ReferenceParamInfo& p : params) {
+    const std::string& key = p.name;
+    ImGui::PushID(key.c_str());
+    const auto it = r.params.find(key);
+    bool set = it != r.params.end();
+    ImGui::AlignTextToFramePadding();
+    ImGui::TextUnformatted(key.c_str());
+    const std::string tip = p.description + (p.unit.empty() ? "" : " [" + p.unit + "]") + (p.required ? " (required)" : "");
+    tooltip_if_hovered(tip.c_str());
+    ImGui::SameLine(96.0f);
+    if (!p.required) {
+      if (ImGui::Checkbox("##set", &set)) {
+        if (set) {
+          const auto pk = state.parked.find("ref." + key);
+          r.params[key] = pk != state.parked.end() ? pk->second : 1.0;
+        } else {
+          state.parked["ref." + key] = it->second;
+          r.params.erase(key);
+        }
+      }
+      tooltip_if_hovered("Unchecked: the kind's default");
+      ImGui::SameLine();
+    }
+    ImGui::SetNextItemWidth(-FLT_MIN);
+    const auto cur = r.params.find(key);
+    if (cur != r.params.end()) {
+      double v = cur->second;
+      const std::string format = p.unit.empty() ? std::string("%.4g") : "%.4g " + p.unit;
+      if (ImGui::DragScalar("##v", ImGuiDataType_Double, &v, static_cast<float>(std::max(std::abs(v) * 0.005, 1e-3)),
+                            nullptr, nullptr, format.c_str()) && std::isfinite(v))
+        cur->second = v;
+      tooltip_if_hovered(tip.c_str());
+    } else {
+      ImGui::AlignTextToFramePadding();
+      ImGui::TextDisabled("default");
+    }
+    ImGui::PopID();
+  }
+  if (!names.empty() && ImGui::TreeNode("Base values (states not driven)")) {
+    if (ImGui::BeginTable("##ref_base", 2, ImGuiTableFlags_SizingFixedFit)) {
+      ImGui::TableSetupColumn("name", ImGuiTableColumnFlags_WidthFixed, name_column_width(names, static_cast<int>(names.size()), "x"));
+      ImGui::TableSetupColumn("value", ImGuiTableColumnFlags_WidthStretch);
+      for (std::size_t i = 0; i < names.size(); ++i) {
+        ImGui::PushID(static_cast<int>(i));
+        ImGui::TableNextRow();
+        ImGui::TableNextColumn();
+        ImGui::AlignTextToFramePadding();
+        ImGui::TextUnformatted(names[i].c_str());
+        ImGui::TableNextColumn();
+        double v = i < r.base.size() ? r.base[i] : 0.0;
+        const std::string unit = robot != nullptr ? unit_or_empty(robot->state_units, static_cast<int>(i)) : std::string();
+        const std::string format = unit.empty() ? std::string("%.4g") : "%.4g " + unit;
+        ImGui::SetNextItemWidth(-FLT_MIN);
+        if (ImGui::DragScalar("##b", ImGuiDataType_Double, &v, 0.005f, nullptr, nullptr, format.c_str()) && std::isfinite(v)) {
+          if (r.base.size() != names.size()) r.base.resize(names.size(), 0.0);
+          r.base[i] = v;
+        }
+        ImGui::PopID();
+      }
+      ImGui::EndTable();
+    }
+    ImGui::TreePop();
   }
 }
 
-void section_simulation(GuiState& state, const RobotModel* robot) {
-  if (!ImGui::CollapsingHeader("Simulation and model")) return;
+void section_simulation(GuiState& state) {
+  if (!ImGui::CollapsingHeader("Simulation", ImGuiTreeNodeFlags_DefaultOpen)) return;
   SimulationConfig& s = state.session.simulation;
   label("plant");
   if (ImGui::BeginCombo("##plant", s.plant.c_str())) {
@@ -320,19 +526,58 @@ void section_simulation(GuiState& state, const RobotModel* robot) {
     ImGui::EndCombo();
   }
   tooltip_if_hovered("linear: the discrete model the MPC plans on; nonlinear: the model's dynamics (RK4)");
+  if (s.plant == "nonlinear") {
+    label("RK4 substeps");
+    int n = s.substeps;
+    if (ImGui::SliderInt("##substeps", &n, 1, 100, "%d per period", ImGuiSliderFlags_AlwaysClamp)) s.substeps = n;
+    const bool hierarchical = state.run && state.run->scenario.plant && state.run->scenario.plant->inner_period() > 0.0;
+    if (hierarchical) {
+      label("inner loop");
+      ImGui::Checkbox("##inner", &s.inner_loop);
+      tooltip_if_hovered("Checked: the inner loop runs as a discrete controller at its own rate with the MPC's command "
+                         "held (the real robot); unchecked: the ideal continuous inner loop");
+    }
+  }
+}
+
+void section_model(GuiState& state, const RobotModel* robot) {
   if (robot == nullptr) return;
-  ImGui::TextDisabled("Model parameters (edits become overrides)");
+  if (!ImGui::CollapsingHeader("Model parameters")) return;
+  ImGui::TextDisabled("Edits become model.parameters overrides");
   const ModelParameters defaults = robot->default_parameters();
+  float name_w = 96.0f;
+  for (const Parameter& p : defaults.items()) name_w = std::max(name_w, ImGui::CalcTextSize(p.name.c_str()).x + 8.0f);
+  name_w = std::min(name_w, 170.0f);
   for (const Parameter& p : defaults.items()) {
+    ImGui::PushID(p.name.c_str());
     const auto it = state.session.parameters.find(p.name);
-    double v = it != state.session.parameters.end() ? it->second : p.value;
-    label(p.name.c_str());
+    const bool overridden = it != state.session.parameters.end();
+    double v = overridden ? it->second : p.value;
+    ImGui::AlignTextToFramePadding();
+    if (overridden)
+      ImGui::TextColored(kWarnColor, "%s", p.name.c_str());
+    else
+      ImGui::TextUnformatted(p.name.c_str());
+    char def[48];
+    std::snprintf(def, sizeof def, "%.6g", p.value);
+    const std::string tip = p.description + (p.unit.empty() ? "" : " [" + p.unit + "]") +
+                            (p.source.empty() ? "" : "\nSource: " + p.source) +
+                            (overridden ? "\nDefault: " + std::string(def) : "");
+    tooltip_if_hovered(tip.c_str());
+    ImGui::SameLine(name_w);
+    const float reset_w = overridden ? ImGui::CalcTextSize("x").x + ImGui::GetStyle().FramePadding.x * 2 + 4.0f : 0.0f;
+    ImGui::SetNextItemWidth(-FLT_MIN - reset_w);
     const std::string format = p.unit.empty() ? "%.4g" : "%.4g " + p.unit;
-    if (ImGui::DragScalar(("##par_" + p.name).c_str(), ImGuiDataType_Double, &v,
-                          static_cast<float>(std::max(std::abs(v) * 0.005, 1e-5)), nullptr, nullptr, format.c_str()))
+    if (ImGui::DragScalar("##par", ImGuiDataType_Double, &v, static_cast<float>(std::max(std::abs(v) * 0.005, 1e-5)),
+                          nullptr, nullptr, format.c_str()) && std::isfinite(v))
       state.session.parameters[p.name] = v;
-    if (!p.description.empty() || !p.source.empty())
-      tooltip_if_hovered((p.description + (p.source.empty() ? "" : "\nSource: " + p.source)).c_str());
+    tooltip_if_hovered(tip.c_str());
+    if (overridden) {
+      ImGui::SameLine();
+      if (ImGui::SmallButton("x")) state.session.parameters.erase(p.name);
+      tooltip_if_hovered("Back to the model's default");
+    }
+    ImGui::PopID();
   }
 }
 
@@ -355,8 +600,9 @@ void draw_tuning_panel(GuiState& state, const PanelRect& rect) {
   section_timing(state);
   section_bounds(state, robot);
   section_solver(state);
-  section_reference(state);
-  section_simulation(state, robot);
+  section_reference(state, robot);
+  section_simulation(state);
+  section_model(state, robot);
   ImGui::End();
 }
 

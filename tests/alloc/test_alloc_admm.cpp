@@ -1,12 +1,15 @@
 // The ADMM hot path allocates nothing after setup: vector updates, solves (cold, warm, with ρ
-// updates and refactorizations), matrix value updates, and the LDLᵀ refactor/solve beneath.
+// updates and refactorizations, with polishing, with the shifted MPC warm start), matrix value
+// updates, and the LDLᵀ refactor/solve beneath.
 #include <catch2/catch.hpp>
 
+#include <cmath>
 #include <random>
 
 #include "alloc_counter.hpp"
 #include "mpc/admm.hpp"
 #include "mpc/ldl.hpp"
+#include "mpc/qp_builder.hpp"
 
 namespace {
 
@@ -89,6 +92,82 @@ TEST_CASE("ADMM update_q, update_bounds, warm_start and solve allocate nothing",
   CHECK(st3 == mpc::SolveStatus::solved);
   CHECK(st4 == mpc::SolveStatus::solved);
   CHECK(st5 == mpc::SolveStatus::solved);
+}
+
+TEST_CASE("ADMM solve with polishing allocates nothing", "[alloc][admm]") {
+  const mpc::Qp qp = small_qp(20, 15, 2);
+  mpc::AdmmSettings s;
+  s.eps_abs = s.eps_rel = 1e-3;
+  s.polish = true;
+  auto solver = mpc::make_admm_solver(s);
+  REQUIRE(solver->setup(qp) == mpc::SolveStatus::unsolved);
+  Eigen::VectorXd q2 = qp.q * 0.7;
+  bool polished1 = false, polished2 = false;
+  mpc::SolveStatus st1, st2;
+  std::size_t allocations = 0;
+  {
+    mpc::test::AllocationCounter c;
+    st1 = solver->solve().status;
+    polished1 = mpc::admm_info(*solver)->polished;
+    solver->update_q(q2);
+    st2 = solver->solve().status;
+    polished2 = mpc::admm_info(*solver)->polished;
+    allocations = c.count();
+  }
+  CHECK(allocations == 0);
+  CHECK(st1 == mpc::SolveStatus::solved);
+  CHECK(st2 == mpc::SolveStatus::solved);
+  CHECK(polished1);
+  CHECK(polished2);
+}
+
+TEST_CASE("ADMM with the MPC layout: shifted warm starts and polishing allocate nothing", "[alloc][admm]") {
+  // Double integrator, N = 15, |u| ≤ 1, |velocity| ≤ 2, steps of a moving reference.
+  mpc::MpcProblem p;
+  p.model.A = (Eigen::Matrix2d() << 1.0, 0.1, 0.0, 1.0).finished();
+  p.model.B = Eigen::Vector2d(0.005, 0.1);
+  p.model.c = Eigen::Vector2d::Zero();
+  p.model.dt = 0.1;
+  p.model.state_names = {"p", "v"};
+  p.model.input_names = {"a"};
+  p.horizon = 15;
+  p.Q = Eigen::Vector2d(10.0, 0.1).asDiagonal();
+  p.QN = 10.0 * p.Q;
+  p.R = Eigen::MatrixXd::Constant(1, 1, 0.1);
+  p.x_min = Eigen::Vector2d(-1e30, -2.0);
+  p.x_max = Eigen::Vector2d(1e30, 2.0);
+  p.u_min = Eigen::VectorXd::Constant(1, -1.0);
+  p.u_max = Eigen::VectorXd::Constant(1, 1.0);
+  mpc::QpBuilder builder(p);
+  mpc::AdmmSettings s;
+  s.polish = true;
+  auto solver = mpc::make_admm_solver(p, s);
+  REQUIRE(solver->setup(builder.qp()) == mpc::SolveStatus::unsolved);
+  Eigen::MatrixXd x_ref = Eigen::MatrixXd::Zero(2, p.horizon + 1);
+  Eigen::MatrixXd u_ref = Eigen::MatrixXd::Zero(1, p.horizon);
+  const Eigen::Matrix2d Ad = p.model.A;
+  const Eigen::Vector2d Bd = p.model.B;
+  Eigen::Vector2d x(0.0, 0.0);
+  int failures = 0, shifted = 0;
+  std::size_t allocations = 0;
+  {
+    mpc::test::AllocationCounter c;
+    for (int k = 0; k < 30; ++k) {
+      for (int j = 0; j <= p.horizon; ++j) x_ref(0, j) = 0.8 * std::sin(0.2 * (k + j));
+      builder.update(x, x_ref, u_ref);
+      solver->update_q(builder.q());
+      solver->update_bounds(builder.l(), builder.u());
+      const mpc::QpResult& r = solver->solve();
+      if (!mpc::is_success(r.status)) ++failures;
+      shifted += mpc::admm_info(*solver)->shifted_start ? 1 : 0;
+      const double u0 = r.x[builder.layout().input(0)];
+      x = (Ad * x + Bd * u0).eval();  // fixed size: on the stack
+    }
+    allocations = c.count();
+  }
+  CHECK(allocations == 0);
+  CHECK(failures == 0);
+  CHECK(shifted == 29);
 }
 
 TEST_CASE("ADMM infeasibility and iteration-limit exits allocate nothing", "[alloc][admm]") {

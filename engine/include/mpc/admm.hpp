@@ -2,11 +2,17 @@
 // ADMM QP solver (the OSQP algorithm): the quasi-definite KKT system
 //   [P + σI   Aᵀ     ] [x̃]   [σ x − q      ]
 //   [A       −diag(1/ρ)] [ν ] = [z − y/ρ      ]
-// is factored once by a sparse LDLᵀ; each iteration is one solve and projections.
+// is factored once by a sparse LDLᵀ; each iteration is one solve and projections. Rows free on
+// both sides are dropped at setup (their y is 0); an update_bounds that gives one of them a
+// finite bound rebuilds the structure (allocates, once). Statuses at the iteration or time
+// limit: solved_inaccurate if both residuals are within 10× their tolerances, else
+// max_iterations / time_limit. Optional polishing (settings.polish) and, with the MPC stage
+// layout, a shifted warm start (settings.shift_warm_start); AdmmInfo says what a solve did.
 #include <memory>
 #include <string>
 #include <vector>
 
+#include "mpc/mpc_problem.hpp"
 #include "mpc/qp.hpp"
 
 namespace mpc {
@@ -20,7 +26,9 @@ struct AdmmSettings {
   double eps_prim_inf = 1e-5;  ///< primal infeasibility tolerance
   double eps_dual_inf = 1e-5;  ///< dual infeasibility tolerance
   int max_iter = 4000;         ///< iteration limit (≥ 1)
-  int check_interval = 10;     ///< check termination every this many iterations (≥ 1)
+  /// Check termination every this many iterations (≥ 1), and after the first iteration of a
+  /// warm-started solve (a closed loop at rest is often solved by its start).
+  int check_interval = 5;
   double time_limit = 0.0;     ///< [s], 0 = none
   bool warm_start = true;      ///< start from the previous solution
   /// Adapt ρ from the ratio of scaled primal and dual residuals:
@@ -33,10 +41,38 @@ struct AdmmSettings {
   int scaling_iterations = 10;
   int adaptive_rho_interval = 25;        ///< iterations between ρ estimates (≥ 1)
   double adaptive_rho_tolerance = 5.0;   ///< refactor when ρ changes by more than this factor (> 1)
+  /// After a solved (or solved_inaccurate) ADMM run, guess the active constraints from y and
+  /// solve the equality-constrained KKT system on them (OSQP's polishing); the polished point is
+  /// kept only if its residuals are no larger (QpResult::polished). Off by default: a closed
+  /// loop pays one extra factorization per step for digits its tracking does not need; turn it
+  /// on for high-accuracy or absolute-gap benchmarks (the Maros–Meszaros runner).
+  bool polish = false;
+  double polish_delta = 1e-6;    ///< polishing: regularization δ and the |y| active threshold (> 0)
+  int polish_refine_iter = 3;    ///< polishing: iterative refinement steps (≥ 0)
+  /// With the MPC stage layout (make_admm_solver(problem, ...), make_solver with a problem):
+  /// after update_q / update_bounds, also try the previous solution moved one stage earlier
+  /// (q_k ← q_{k+1}, u_k ← u_{k+1}, duals likewise; q_N from the model) and start from the one
+  /// of the two with the smaller residual.
+  bool shift_warm_start = true;
   /// One message per bad field, naming it ("admm.rho: must be > 0, got -1"); empty if valid.
   std::vector<std::string> validate() const;
 };
 
+/// Throws InputError naming the first bad setting (all of them in the message).
 std::unique_ptr<QpSolver> make_admm_solver(const AdmmSettings& settings = {});
+/// The same solver knowing the MPC stage layout (SparseLayout of `problem`), used for the
+/// shifted warm start; a QP of other dimensions given to setup() is solved without it.
+std::unique_ptr<QpSolver> make_admm_solver(const MpcProblem& problem, const AdmmSettings& settings = {});
+
+/// What the last ADMM solve did beyond QpResult (for tests, benchmarks and the GUI).
+struct AdmmInfo {
+  bool polish_attempted = false;  ///< polishing ran (polish on and the ADMM run solved)
+  bool polished = false;          ///< the polished solution was taken (result x, y are it)
+  bool shifted_start = false;     ///< started from the previous solution shifted one stage
+  int kept_rows = 0;              ///< rows in the iteration (rows free on both sides dropped)
+  double rho = 0.0;               ///< ρ at the end of the solve
+};
+/// The info of a solver made by make_admm_solver (nullptr for other solvers).
+const AdmmInfo* admm_info(const QpSolver& solver);
 
 }  // namespace mpc

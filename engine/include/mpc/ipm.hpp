@@ -33,7 +33,7 @@ struct IpmSettings {
   /// qᵀ δx ≤ −ε ‖δx‖ and A δx in the recession cone of [l, u] (within ε ‖δx‖).
   double eps_prim_inf = 1e-6;
   double eps_dual_inf = 1e-6;
-  int max_iter = 100;           ///< iteration limit (≥ 1)
+  int max_iter = 250;           ///< iteration limit (≥ 1); slowly converging degenerate problems (LISWET*) need ~200
   double time_limit = 0.0;      ///< [s], 0 = none
   double rho_init = 1e-6;       ///< initial primal proximal weight ρ (> 0)
   double delta_init = 1e-4;     ///< initial dual proximal weight δ (> 0)

@@ -14,13 +14,18 @@ namespace mpc {
 ///         circle | spiral | out_and_back | racetrack              (several states, `states`)
 ///         csv                                                     (columns named after states, `file`)
 ///   state: the state a scalar signal drives (name), others follow `base`
-///   states: the states a path drives, in the kind's axis order (circle: [x, y]; spiral:
-///           [x, y, z]; out_and_back, racetrack: [x, y]); others follow `base`
+///   states: the states a path drives, in the kind's axis order, positions then (optionally)
+///           velocities: circle, racetrack [x, y] or [x, y, vx, vy]; spiral [x, y, z] or
+///           [x, y, z, vx, vy, vz]; out_and_back [x], [x, y], [x, y, vx, vy] (or [x, vx] with
+///           axes: 1). Listed velocity states get the path's analytic velocity. Others follow `base`.
 ///   file: csv kind: a CSV file (time column first, then one column per driven state, named
-///         after the state); relative paths resolve against the session file's directory
-///   params: per kind, e.g. sine {amplitude, omega [rad/s], phase [rad], offset},
-///           step {time [s], size, initial}
-///   base: nx values for the other states (empty = zeros)
+///         after the state, any subset); linear in time, ends held; every value must be a
+///         finite number. Relative paths resolve against the session file's directory.
+///   params: per kind (reference_kind_info() lists them with units), e.g. sine {amplitude,
+///           omega [rad/s], phase [rad], offset}, step {time [s], size, initial}, circle {radius,
+///           period | omega, center_x, center_y, phase, time}
+///   base: nx values for the other states (empty = zeros); path centres/starts default to the
+///         base values of their states
 struct ReferenceConfig {
   std::string kind = "constant";
   std::string state;
@@ -36,11 +41,33 @@ class Reference {
   /// r(t), nx. No allocation.
   virtual void state(double t, Eigen::Ref<Eigen::VectorXd> r) const = 0;
   /// u_ref(t), nu (default zero). No allocation.
-  virtual void input(double t, Eigen::Ref<Eigen::VectorXd> u) const { (void)t; u.setZero(); }
+  virtual void input(double t, Eigen::Ref<Eigen::VectorXd> u) const {
+    (void)t;
+    u.setZero();
+  }
 };
 
-/// Kinds make_reference knows, and each kind's parameter names.
+/// One parameter of a reference kind (what the GUI lists next to the kind).
+struct ReferenceParamInfo {
+  std::string name;
+  std::string unit;  ///< "s", "m", "m/s", "rad", "" (state units or dimensionless)
+  bool required = false;
+  std::string description;  ///< one line, with the default when optional
+};
+
+/// A reference kind: the states it drives and its parameters.
+struct ReferenceKindInfo {
+  std::string kind;
+  std::string drives;   ///< "state" | "states: [x, y] or [x, y, vx, vy]" | "file" | ""
+  std::string summary;  ///< one line: r(t) in words
+  std::vector<ReferenceParamInfo> params;
+  std::vector<std::string> param_names() const;
+};
+
+/// Kinds make_reference knows (names, in display order).
 std::vector<std::string> reference_kinds();
+/// Each kind with its driven states and parameters (names, units, required, description).
+const std::vector<ReferenceKindInfo>& reference_kind_info();
 /// Throws InputError("reference.<key>") for an unknown kind, state, parameter or a bad size.
 /// `source_dir` resolves a relative `file` (the session file's directory; "" = working directory).
 std::unique_ptr<Reference> make_reference(const ReferenceConfig& config, const std::vector<std::string>& state_names,

@@ -23,10 +23,16 @@
 namespace mpc {
 
 struct RiccatiSettings {
-  /// Termination: ‖P x + q + Aᵀ y‖∞ ≤ eps_abs (stationarity), ‖dynamics residual‖∞ ≤ eps_abs and
-  /// ‖box residual‖∞ ≤ eps_abs (feasibility), complementarity max_i λ_i t_i ≤ eps_abs over the
-  /// finite box sides (slack t, multiplier λ) (> 0) ...
-  double eps_abs = 1e-8;
+  /// Termination, with ‖·‖ = ‖·‖∞ and scales taken at the current iterate:
+  ///   ‖P x + q + Aᵀ y‖ ≤ eps_abs + eps_rel max(‖P x‖, ‖q‖, ‖Aᵀ y‖)      (stationarity)
+  ///   ‖dynamics residual‖, ‖box residual‖ ≤ eps_abs + eps_rel max(‖x‖, ‖x̂‖, ‖c‖)  (feasibility)
+  ///   max_i λ_i t_i ≤ eps_abs max(1, max_i λ_i) over the finite box sides (slack t, multiplier
+  ///   λ): complementarity relative to the multiplier scale ...
+  double eps_abs = 1e-8;  ///< (> 0)
+  /// Relative part of the stationarity and feasibility tests (≥ 0). Long horizons with large
+  /// references have cost gradients of 1e4..1e6 (ballbot 5 m step, N = 200): an absolute 1e-8 is
+  /// then below what double precision can resolve and the iteration breaks down short of it.
+  double eps_rel = 1e-12;
   /// ... and the duality gap t_lᵀλ_l + t_uᵀλ_u ≤ eps_gap · max(1, |½ xᵀPx + qᵀx|) (> 0): at a
   /// feasible point it bounds how far the objective is above the optimum, so this is the
   /// relative objective accuracy.
@@ -37,7 +43,11 @@ struct RiccatiSettings {
   /// stage repeated), with slacks and multipliers pushed into the interior.
   bool warm_start = true;
   double step_fraction = 0.995;  ///< fraction of the step to the boundary taken, in (0, 1)
-  double mu0 = 1.0;              ///< complementarity of the cold starting point (> 0)
+  /// Smallest complementarity of the cold starting point (> 0). The cold start uses
+  /// μ₀ = max(mu0, ‖P x₀ + q‖∞) (x₀: q_0 = x̂, the rest 0), so the box multipliers start at the
+  /// scale of the cost gradient they must balance; with μ₀ = 1 on a cost gradient of 6e4 the
+  /// iterates hug the bounds and the steps stall at 1e-3 (ballbot 5 m step).
+  double mu0 = 1.0;
   /// Smallest slack and multiplier of a warm starting point (> 0, in the units of the bounds
   /// and multipliers): how far the previous active set is pushed back into the interior.
   double warm_push = 1e-3;

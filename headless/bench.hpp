@@ -1,0 +1,26 @@
+#pragma once
+// `bench` suite: the paper's Table II cases (drone and Tumbller QP sequences at N = 10, 20, 40),
+// the random MPC class (OSQP benchmark control problems) and the shipped sessions' closed loops,
+// for every solver, against the reference solvers' published medians.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "commands.hpp"
+
+namespace mpc::cli {
+
+struct BenchSuiteArgs {
+  /// all (table2 + random + sessions) | table2 | random | sessions
+  std::string section = "all";
+  std::vector<int> random_nx{10, 20, 40};  ///< random class sizes (nu = nx / 2)
+  int random_horizon = 10;                 ///< N of the random class
+  int random_steps = 50;                   ///< closed-loop steps replayed per random problem
+  std::uint64_t seed = 1;                  ///< random class seed (problem and sequence)
+};
+
+/// Runs the suite sections with `a`'s sessions (sessions section; default every sessions/*.yaml),
+/// solvers (default all), horizons (Table II) and repeats (timed passes, plus one warm-up).
+int cmd_bench_suite(const BenchArgs& a, const BenchSuiteArgs& s);
+
+}  // namespace mpc::cli
