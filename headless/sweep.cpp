@@ -272,7 +272,7 @@ int cmd_sweep(const SweepArgs& a) {
                 << "\n\n";
       std::cout
           << right(a.param, width)
-          << " | ok  |     rmse |  max|err| | final|err| |      tol |   max|u| | x viol (max) | u viol | fallbacks "
+          << " | ok  |     rmse |  max|err| | final|err| |      tol |   max|u| |   x viol (max) | u viol | fallbacks "
              "| failed | run [s]\n";
     }
     Row r;
@@ -300,7 +300,7 @@ int cmd_sweep(const SweepArgs& a) {
     std::cout << right(r.text, width) << " | " << (r.success ? "yes" : "no ") << " | " << fixed(r.rmse, 8) << " | "
               << fixed(r.max_err, 9) << " | " << fixed(r.final_err, 10) << " | " << fixed(r.tol, 8) << " | "
               << fixed(r.max_u, 8) << " | " << right(std::to_string(r.state_violations), 4) << " ("
-              << fixed(r.max_state_violation, 5, 2) << ") | " << right(std::to_string(r.input_violations), 6) << " | "
+              << fixed(r.max_state_violation, 7, 2) << ") | " << right(std::to_string(r.input_violations), 6) << " | "
               << right(std::to_string(r.fallbacks), 9) << " | " << right(std::to_string(r.failed_solves), 6) << " | "
               << fixed(r.seconds, 7, 3) << (r.finite ? "" : "  (state not finite)") << "\n"
               << std::flush;

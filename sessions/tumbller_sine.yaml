@@ -19,11 +19,11 @@ controller:
     input_max: [1]
   solver:
     name: admm
-    # At 1e-4 the inexact solves make the loop chatter (x RMSE 0.047 m against 0.011 m for
-    # an exact solve); at 1e-5 it matches the exact loop at the same median iteration count.
+    # At eps 1e-4 the loop tracks like an exact solve (x RMSE 0.0109 m for both) since the
+    # warm start is shifted one stage and free rows are dropped; before that, 1e-4 chattered.
     settings:
-      eps_abs: 1.0e-5
-      eps_rel: 1.0e-5
+      eps_abs: 1.0e-4
+      eps_rel: 1.0e-4
       max_iter: 4000
 reference:
   kind: sine

@@ -67,7 +67,7 @@ add_test(NAME cli.sweep_horizon
           --set simulation.duration=2 --csv ${CMAKE_CURRENT_BINARY_DIR}/cli_sweep.csv
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(cli.sweep_horizon PROPERTIES PASS_REGULAR_EXPRESSION
-  "\n +15 \\| (yes|no) \\|[^\n]*\n +20 \\| (yes|no) \\|[^\n]*\n +25 \\| (yes|no) \\|[^\n]*\n\nlargest value tracked: ")
+  "\n +15 \\| (yes|no ) \\|[^\n]*\n +20 \\| (yes|no ) \\|[^\n]*\n +25 \\| (yes|no ) \\|[^\n]*\n\nlargest value tracked: ")
 add_test(NAME cli.sweep_bad_key_exit_code
   COMMAND sh -c "\"$0\" sweep sessions/tumbller_sine.yaml --param controller.horzon --from 1 --to 2 --steps 2; test $? -eq 2"
           $<TARGET_FILE:mpcstudio-headless>
@@ -88,7 +88,7 @@ add_test(NAME cli.replay_log_tumbller_imu
           --csv ${CMAKE_CURRENT_BINARY_DIR}/replay_tumbller_imu.csv --plot ${CMAKE_CURRENT_BINARY_DIR}/replay_tumbller_imu.png
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(cli.replay_log_tumbller_imu PROPERTIES
-  PASS_REGULAR_EXPRESSION "dropped samples 22 \\(missing 0, gated 22\\).*rms diff 0 N")
+  PASS_REGULAR_EXPRESSION "dropped samples 22 \\(missing 0, gated 22\\).*rms diff (0|[0-9.]+e-(0[4-9]|[1-9][0-9])) N")
 add_test(NAME cli.make_log
   COMMAND mpcstudio-headless make-log sessions/tumbller_replay.yaml ${CMAKE_CURRENT_BINARY_DIR}/made_log.csv --seed 3 --duration 2
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})

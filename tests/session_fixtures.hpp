@@ -21,8 +21,8 @@ inline Session tumbller_sine_session() {
   s.controller.state_max = {inf, 1, M_PI / 2, inf};
   s.controller.input_min = {-1};
   s.controller.input_max = {1};
-  s.controller.solver.admm.eps_abs = 1e-5;
-  s.controller.solver.admm.eps_rel = 1e-5;
+  s.controller.solver.admm.eps_abs = 1e-4;
+  s.controller.solver.admm.eps_rel = 1e-4;
   s.reference.kind = "sine";
   s.reference.state = "x";
   s.reference.params = {{"amplitude", 0.3}, {"omega", 0.8}};

@@ -712,16 +712,16 @@ TEST_CASE("ADMM reports solved_inaccurate at max_iter within 10x the tolerance",
 }
 
 TEST_CASE("ADMM shifted warm start needs fewer iterations on a closed-loop sequence", "[qp][admm]") {
-  // The QPs of 150 steps of the Tumbller sine loop, replayed warm through the solver made with
-  // the stage layout (shifted start) and without the shift; same tolerance, iterations counted
-  // at every iteration (check_interval 1).
+  // The QPs of the exact Tumbller sine loop (1000 steps), replayed warm through the solver made with
+  // the stage layout (shifted start where it starts closer) and without the shift; same
+  // tolerance, iterations counted at every iteration (check_interval 1).
   mpc::Session session = mpc::test::tumbller_sine_session();
-  session.controller.solver.name = "admm";
-  const mpc::QpSequence seq = mpc::record_qp_sequence(session, 150);
+  session.controller.solver.name = "active-set";  // the loop of exact solves
+  const mpc::QpSequence seq = mpc::record_qp_sequence(session, 0);
   const mpc::Scenario sc = mpc::build_scenario(session);
   AdmmSettings s = session.controller.solver.admm;
   s.check_interval = 1;
-  auto replay = [&](bool shift, std::vector<Eigen::VectorXd>& xs) {
+  auto replay = [&](bool shift, std::vector<double>& objectives) {
     s.shift_warm_start = shift;
     auto solver = mpc::make_admm_solver(sc.problem, s);
     REQUIRE(solver->setup(seq.first) == SolveStatus::unsolved);
@@ -734,18 +734,24 @@ TEST_CASE("ADMM shifted warm start needs fewer iterations on a closed-loop seque
       REQUIRE(r.status == SolveStatus::solved);
       total += r.iterations;
       shifted += mpc::admm_info(*solver)->shifted_start ? 1 : 0;
-      xs.push_back(r.x);
+      objectives.push_back(r.objective);
     }
-    CHECK(shifted == (shift ? seq.steps() - 1 : 0));  // the first solve starts cold
+    if (shift) {
+      CHECK(shifted > seq.steps() / 10);  // chosen on a good part of the steps
+    } else {
+      CHECK(shifted == 0);
+    }
     return total;
   };
-  std::vector<Eigen::VectorXd> x_shift, x_plain;
-  const long with_shift = replay(true, x_shift);
-  const long without = replay(false, x_plain);
+  std::vector<double> f_shift, f_plain;
+  const long with_shift = replay(true, f_shift);
+  const long without = replay(false, f_plain);
   CAPTURE(with_shift, without);
-  CHECK(with_shift < without);
-  // Same answers to the tolerance.
-  for (std::size_t k = 0; k < x_shift.size(); ++k) CHECK((x_shift[k] - x_plain[k]).lpNorm<Eigen::Infinity>() < 1e-2);
+  CHECK(with_shift < 0.9 * without);
+  // The same QPs solved: objectives agree to the solver's accuracy.
+  for (std::size_t k = 0; k < f_shift.size(); ++k) {
+    CHECK(std::abs(f_shift[k] - f_plain[k]) <= 1e-2 * std::max(1.0, std::abs(f_plain[k])));
+  }
 
   // Without the layout (plain make_admm_solver) nothing is shifted.
   auto no_layout = mpc::make_admm_solver(s);

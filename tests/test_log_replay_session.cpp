@@ -91,12 +91,13 @@ TEST_CASE("shipped Tumbller IMU log: estimate close to the truth, every corrupte
     }
   CHECK(rms(est_err) < 0.7 * rms(raw_err));
 
-  // Same tuning as the robot's: the re-run MPC reproduces the logged command.
+  // Same tuning as the robot's: the re-run MPC reproduces the logged command (exactly with the
+  // solver build that made the log; within the solver tolerance after solver changes).
   REQUIRE(r.inputs.size() == 1);
   CHECK(r.inputs[0].name == "F");
   CHECK(r.inputs[0].column == "u");
   CHECK(r.inputs[0].samples == r.samples);
-  CHECK(r.inputs[0].max_abs < 1e-9);
+  CHECK(r.inputs[0].max_abs < 1e-3);
   CHECK(r.mpc_fallbacks == 0);
 }
 

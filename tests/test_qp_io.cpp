@@ -307,7 +307,9 @@ TEST_CASE("malformed Matrix Market files are InputErrors naming file and line", 
 
 TEST_CASE("recorded Tumbller QPs replay through ADMM: every step solved, the controller's plans reproduced",
           "[qp-io]") {
-  const Session session = test::tumbller_sine_session();
+  // eps 1e-5: the plans of two differently warm-started runs agree to the 1e-2 checked below.
+  Session session = test::tumbller_sine_session();
+  session.controller.solver.admm.eps_abs = session.controller.solver.admm.eps_rel = 1e-5;
   const QpSequence seq = record_qp_sequence(session, 20);
   const Scenario sc = build_scenario(session);
   const QpBuilder builder(sc.problem);

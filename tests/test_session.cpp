@@ -780,8 +780,10 @@ TEST_CASE("bad closed-loop values are refused at their key path", "[session][clo
               "controller.fallback.gain: expected a 1x4 matrix (one row per input), got 2 rows");
   check_error(controller("  fallback:\n    kind: pd\n    gain: [[1, 2, 3]]\n"), "controller.fallback.gain[0]",
               "expected 4 entries (one per state: x, x_dot, theta, theta_dot), got 3");
-  check_error(controller("  fallback:\n    kind: pd\n    gain: [1, 2, 3, 4]\n"), "controller.fallback.gain[0]",
-              "expected a row of 4 entries");
+  check_error(controller("  fallback:\n    kind: pd\n    gain: [1, 2, 3, 4]\n"), "controller.fallback.gain",
+              "got a flat list of 4 numbers; write each row as a list");
+  check_error(controller("  fallback:\n    kind: pd\n    gain: [[1, 2, 3, 4], 5]\n"), "controller.fallback.gain",
+              "got 2 rows");
   check_error(controller("  fallback:\n    kind: pd\n    gain: [[1, .nan, 3, 4]]\n"),
               "controller.fallback.gain[0][1]", "finite");
   check_error(controller("  fallback: {kind: lqr}\n"), "controller.fallback.kind",

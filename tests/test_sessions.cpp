@@ -18,6 +18,9 @@ struct Expectation {
   std::map<std::string, double> max_rmse;  ///< state name -> bound
   double max_abs_u = 0;                   ///< bound on every input's |u| (0 = from the session's bounds)
   std::map<std::string, double> max_final_error;  ///< state name -> bound on |x − ref| at the last step
+  std::map<std::string, double> max_estimation_rmse = {};  ///< state name -> bound on RMS of x − x̂
+  double settle_time = 0;                                  ///< [s] start of the max_error_after window
+  std::map<std::string, double> max_error_after = {};      ///< state name -> bound on |x − ref| for t ≥ settle_time
 };
 
 const std::map<std::string, Expectation>& expectations() {
@@ -41,6 +44,57 @@ const std::map<std::string, Expectation>& expectations() {
         {{"theta", 2.6}, {"phi", 0.11}},
         1.3,
         {{"theta", 0.02}}}},
+      {"tumbller_replay.yaml",
+       {"the sine of tumbller_sine.yaml on the nonlinear plant, the controller seeing a Kalman filter's estimate "
+        "from noisy encoder, accelerometer tilt and gyro; measured x RMSE 0.0110 m, theta 0.027 rad, estimation "
+        "RMSE in x 1.9e-4 m (the encoder noise is 5e-4 m: the filter must beat its sensor)",
+        {{"x", 0.02}, {"theta", 0.05}},
+        0,
+        {{"x", 0.02}},
+        {{"x", 5e-4}}}},
+      {"drone_spiral.yaml",
+       {"rising spiral, 1 m radius, 8 s per turn, 0.1 m/s climb, positions and velocities referenced, from the start "
+        "point; nonlinear plant with the 400 Hz attitude PD loop; measured RMSE x 2.0 mm, y 3.3 mm, z 1.4 mm, "
+        "final error 2.3 mm",
+        {{"x", 0.01}, {"y", 0.01}, {"z", 0.005}},
+        0,
+        {{"x", 0.01}, {"y", 0.01}, {"z", 0.005}}}},
+      {"drone_out_and_back.yaml",
+       {"3 m out at 1 m/s, 2 s dwell, back: the velocity reference jumps (infeasible corners); measured x RMSE "
+        "9.0 mm, max 5.1 cm at the corners, back at the start within 0.1 mm",
+        {{"x", 0.03}, {"y", 1e-6}, {"z", 0.01}},
+        0,
+        {{"x", 0.005}}}},
+      {"drone_sawtooth.yaml",
+       {"y sawtooth +-0.75 m, 4 s period: the 1.5 m jump back cannot be followed (tilt limit 20 deg), so the RMSE "
+        "is the jumps themselves (measured 0.346 m); the bound catches a controller that stops tracking the ramps "
+        "(holding y = 0 gives about 0.42 m: 0.75/sqrt(3) over the 14 s of sawtooth); z stays within 1.5 cm",
+        {{"y", 0.4}, {"z", 0.01}, {"x", 1e-6}},
+        0,
+        {{"y", 0.25}, {"z", 0.02}}}},
+      {"drone_racetrack.yaml",
+       {"one lap of the 6 m x 3 m stadium at 1.5 m/s, then an abrupt stop; measured RMSE x 1.4 cm, y 3.9 mm; stops "
+        "within 0.5 mm of the end point",
+        {{"x", 0.03}, {"y", 0.01}, {"z", 0.01}},
+        0,
+        {{"x", 0.005}, {"y", 0.005}}}},
+      {"diffdrive_goal.yaml",
+       {"unicycle from (0.1, 0.1) heading 0 to the goal (1.5, 1.5), heading free (unweighted); the MPC plans on "
+        "the model linearized about driving at 45 deg, so it ends 2.7 cm short in x and y; RMSE is the approach "
+        "itself (0.41 / 0.47 m)",
+        {{"x", 0.5}, {"y", 0.55}},
+        0,
+        {{"x", 0.05}, {"y", 0.05}}}},
+      {"ballbot_circle.yaml",
+       {"3D ballbot (two planar MPCs) from the centre onto a 1 m circle, 12 s per turn; the paper's claim is "
+        "+-0.05 m after the approach: |theta - ref| <= 0.05 m / r = 0.656 rad per axis from t = 2.5 s (measured "
+        "0.13 / 0.046 rad, 1 cm / 3.5 mm; 3 mm after 3 s)",
+        {{"phi_x", 0.08}, {"phi_y", 0.08}},
+        0,
+        {{"theta_x", 0.1}, {"theta_y", 0.1}},
+        {},
+        2.5,
+        {{"theta_x", 0.656}, {"theta_y", 0.656}}}},
       {"drone_step.yaml",
        {"1 m step in x previewed over the 0.8 s horizon; the tilt limit of 20 deg caps the acceleration, "
         "so the RMSE over 10 s is dominated by the step itself (measured 0.108 m); settles to < 1 mm",
@@ -84,6 +138,21 @@ TEST_CASE("every shipped session replays within its stated bounds", "[sessions][
       REQUIRE(pos != m.state_names.end());
       const auto i = pos - m.state_names.begin();
       CHECK(std::abs(tr.x(i, last) - tr.x_ref(i, last)) < bound);
+    }
+    for (const auto& [state, bound] : it->second.max_estimation_rmse) {
+      const auto pos = std::find(m.state_names.begin(), m.state_names.end(), state);
+      REQUIRE(pos != m.state_names.end());
+      CHECK(m.estimation_rmse(pos - m.state_names.begin()) < bound);
+    }
+    for (const auto& [state, bound] : it->second.max_error_after) {
+      const auto pos = std::find(m.state_names.begin(), m.state_names.end(), state);
+      REQUIRE(pos != m.state_names.end());
+      const auto i = pos - m.state_names.begin();
+      double worst = 0;
+      for (int k = 0; k < tr.steps(); ++k)
+        if (tr.t(k) >= it->second.settle_time) worst = std::max(worst, std::abs(tr.x(i, k) - tr.x_ref(i, k)));
+      INFO(state << ": max |x - ref| after t = " << it->second.settle_time << " s is " << worst);
+      CHECK(worst < bound);
     }
   }
   CHECK(count >= 1);

@@ -168,7 +168,8 @@ TEST_CASE("Every solver stopped by its iteration or time limit returns its last 
   REQUIRE(r.status == (by_time ? SolveStatus::time_limit : SolveStatus::max_iterations));
   REQUIRE(r.x.size() == seq.n());
   REQUIRE(r.x.allFinite());
-  REQUIRE(r.iterations >= (name == "active-set" ? 0 : 1));
+  // The limit is respected (an interior-point method may stop on time before its first step).
+  if (!by_time) REQUIRE(r.iterations <= 1);
   // Not the optimum: a stop after one step is far from it.
   const auto exact = mpc::make_solver(tight("active-set"), &p);
   REQUIRE(exact->setup(seq.first) == SolveStatus::unsolved);

@@ -302,7 +302,7 @@ void AdmmSolver::build_structure() {
   kept_.clear();
   row_slot_.assign(static_cast<std::size_t>(m_), -1);
   for (int i = 0; i < m_; ++i) {
-    if (classify(qp_.l[i], qp_.u[i]) == RowType::free_row) continue;
+    if (settings_.drop_free_rows && classify(qp_.l[i], qp_.u[i]) == RowType::free_row) continue;
     row_slot_[i] = static_cast<int>(kept_.size());
     kept_.push_back(i);
   }

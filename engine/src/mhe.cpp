@@ -182,7 +182,11 @@ MovingHorizonEstimator::MovingHorizonEstimator(std::shared_ptr<DiscreteModel> mo
   linearize_window();
   assemble_hessian();
   fill_vectors();
-  solver_ = make_solver(s_.solver);
+  // Window rows switch between free and bounded while the window fills and as samples go
+  // missing: ADMM keeps every row so that update_bounds never rebuilds its structure.
+  SolverConfig solver_config = s_.solver;
+  solver_config.admm.drop_free_rows = false;
+  solver_ = make_solver(solver_config);
   setup_status_ = solver_->setup(qp_);
   if (setup_status_ != SolveStatus::unsolved)
     throw InputError("estimator.mhe.solver", std::string("QP setup failed: ") + to_string(setup_status_));

@@ -174,6 +174,7 @@ SolverConfig solver_config_for_tolerance(const std::string& name, double eps, do
   cfg.admm.eps_rel = absolute ? 0.0 : eps;
   cfg.admm.max_iter = 10000;
   cfg.admm.time_limit = time_limit;
+  cfg.admm.polish = true;  // the absolute duality-gap criterion needs the polished digits
   cfg.ipm.eps_abs = eps;
   cfg.ipm.eps_rel = absolute ? 0.0 : eps;
   cfg.ipm.time_limit = time_limit;

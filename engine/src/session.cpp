@@ -258,6 +258,12 @@ Eigen::MatrixXd to_matrix(const YAML::Node& node, const std::string& path, const
   const std::size_t rows = row_names.size(), cols = col_names.size();
   const std::string shape = std::to_string(rows) + "x" + std::to_string(cols) + " matrix (one row per " + row_what + ")";
   if (!node.IsSequence()) throw InputError(path, "expected a " + shape + ", got " + describe(node));
+  bool any_row = false;
+  for (std::size_t i = 0; i < node.size(); ++i) any_row = any_row || node[i].IsSequence();
+  if (!any_row && node.size() > 0) {
+    throw InputError(path, "expected a " + shape + ", got a flat list of " + std::to_string(node.size()) +
+                               " numbers; write each row as a list, e.g. [[" + join(col_names) + "]]");
+  }
   if (node.size() != rows) {
     throw InputError(path, "expected a " + shape + ", got " + std::to_string(node.size()) +
                                (node.size() == 1 ? " row" : " rows"));
@@ -742,7 +748,8 @@ void validate_session(const Session& s) {
       throw InputError(index_path("reference.states", i),
                        "unknown state '" + name + "'; expected one of " + join(robot.state_names));
     }
-    if (std::count(r.states.begin(), r.states.end(), name) > 1) {
+    if (std::find(r.states.begin(), r.states.begin() + static_cast<std::ptrdiff_t>(i), name) !=
+        r.states.begin() + static_cast<std::ptrdiff_t>(i)) {
       throw InputError(index_path("reference.states", i), "state '" + name + "' is listed twice; list it once");
     }
   }

@@ -37,6 +37,7 @@ const std::vector<Field<AdmmSettings>>& admm_fields() {
       {"polish_delta", &S::polish_delta},
       {"polish_refine_iter", &S::polish_refine_iter},
       {"shift_warm_start", &S::shift_warm_start},
+      {"drop_free_rows", &S::drop_free_rows},
   };
   return f;
 }

@@ -60,7 +60,7 @@ StudioLayout studio_layout(const ImVec2& display, float top, const ViewFlags& v)
   const bool below = v.robot || v.log;
   const float metrics_h = v.metrics ? (below ? std::min(452.0f, h * 0.5f) : h) : 0.0f;
   const float rest = h - metrics_h;
-  const float robot_h = v.robot ? (v.log ? rest * 0.55f : rest) : 0.0f;
+  const float robot_h = v.robot ? (v.log ? rest * 0.64f : rest) : 0.0f;
   float y = top;
   const float x = w - right;
   l.metrics = {ImVec2(x, y), ImVec2(right, metrics_h)};

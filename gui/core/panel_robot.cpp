@@ -26,6 +26,9 @@ namespace mpc::gui {
 namespace {
 
 constexpr double kRadToDeg = 57.29577951308232;
+
+/// A value for a read-out: no "-0.00" for a tiny negative number.
+double shown(double v, double resolution = 0.005) { return std::abs(v) < resolution ? 0.0 : v; }
 constexpr ImU32 kGround = IM_COL32(120, 126, 138, 255);
 constexpr ImU32 kBody = IM_COL32(58, 96, 150, 255);
 constexpr ImU32 kWheel = IM_COL32(36, 38, 44, 255);
@@ -278,9 +281,9 @@ void draw_cart_pole(const GuiState& state, const StudioRun& run, const Canvas& c
               colors::series(tr.nx));
 
   char l1[160], l2[160];
-  std::snprintf(l1, sizeof l1, "t = %.2f s    x = %.3f m", tr.t(k), x);
-  std::snprintf(l2, sizeof l2, "\xce\xb8 = %.2f\xc2\xb0    %s = %.3f", theta * kRadToDeg,
-                tr.input_names.empty() ? "u" : tr.input_names[0].c_str(), F);
+  std::snprintf(l1, sizeof l1, "t = %.2f s    x = %.3f m", tr.t(k), shown(x, 5e-4));
+  std::snprintf(l2, sizeof l2, "\xce\xb8 = %.2f\xc2\xb0    %s = %.3f", shown(theta * kRadToDeg),
+                tr.input_names.empty() ? "u" : tr.input_names[0].c_str(), shown(F, 5e-4));
   text_lines(dl, ImVec2(p0.x + 8.0f, p0.y + 6.0f), {l1, l2});
 }
 
@@ -350,9 +353,9 @@ void draw_ballbot_side(const GuiState& state, const StudioRun& run, ImDrawList* 
   const BallbotPose pose = ballbot_pose(tr.x(ith, k), tr.x(iph, k), r, body);
   draw_ballbot_robot(dl, v, pose, r, com, kBody, false);
   char l1[160], l2[160];
-  std::snprintf(l1, sizeof l1, "t = %.2f s    ball %s= %.3f m", tr.t(k), plane, pose.ball_x);
-  std::snprintf(l2, sizeof l2, "lean \xcf\x86 = %.2f\xc2\xb0    ball angle \xce\xb8 = %.1f rad", tr.x(iph, k) * kRadToDeg,
-                tr.x(ith, k));
+  std::snprintf(l1, sizeof l1, "t = %.2f s    ball %s= %.3f m", tr.t(k), plane, shown(pose.ball_x, 5e-4));
+  std::snprintf(l2, sizeof l2, "lean \xcf\x86 = %.2f\xc2\xb0    ball angle \xce\xb8 = %.1f rad", shown(tr.x(iph, k) * kRadToDeg),
+                shown(tr.x(ith, k), 0.05));
   text_lines(dl, ImVec2(p0.x + 8.0f, p0.y + 6.0f), {l1, l2});
 }
 
@@ -477,7 +480,8 @@ void draw_aerial(GuiState& state, const StudioRun& run, const Canvas& cv) {
   char title[160];
   std::snprintf(title, sizeof title, "top (x-y)   t = %.2f s", tr.t(k));
   path_view(state, tr, cv.dl, s.a0, s.a1, x, y, title, "x [m]", "y [m]", quad_top_marker(tr), colors::series(0));
-  std::snprintf(title, sizeof title, "side (x-z)   x = %.2f  y = %.2f  z = %.2f m", tr.x(x.a, k), tr.x(y.a, k), tr.x(z.a, k));
+  std::snprintf(title, sizeof title, "side (x-z)   x = %.2f  y = %.2f  z = %.2f m", shown(tr.x(x.a, k)), shown(tr.x(y.a, k)),
+                shown(tr.x(z.a, k)));
   path_view(state, tr, cv.dl, s.b0, s.b1, x, z, title, "x [m]", "z [m]", quad_side_marker(tr), colors::series(2));
 }
 

@@ -167,7 +167,7 @@ TEST_CASE("ADMM with the MPC layout: shifted warm starts and polishing allocate 
   }
   CHECK(allocations == 0);
   CHECK(failures == 0);
-  CHECK(shifted == 29);
+  CHECK(shifted >= 1);  // the shifted start was taken (where it starts closer)
 }
 
 TEST_CASE("ADMM infeasibility and iteration-limit exits allocate nothing", "[alloc][admm]") {

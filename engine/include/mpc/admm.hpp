@@ -54,6 +54,10 @@ struct AdmmSettings {
   /// (q_k ← q_{k+1}, u_k ← u_{k+1}, duals likewise; q_N from the model) and start from the one
   /// of the two with the smaller residual.
   bool shift_warm_start = true;
+  /// Leave rows free on both sides (l = −∞, u = +∞) out of the iteration. A dropped row that
+  /// later gets a finite bound rebuilds the structure once (allocates): turn this off for
+  /// problems whose rows switch between free and bounded at run time (a filling MHE window).
+  bool drop_free_rows = true;
   /// One message per bad field, naming it ("admm.rho: must be > 0, got -1"); empty if valid.
   std::vector<std::string> validate() const;
 };

@@ -35,7 +35,8 @@ struct LoopEstimator {
 
 /// Builds the session's estimator for the scenario's MPC model: "kf" a linear Kalman filter on
 /// (A, B, c) at the control period, "ekf" an extended Kalman filter on the plant's nonlinear
-/// dynamics (RK4 over one period), "mhe" a moving horizon estimator on the MPC model solved with
+/// dynamics (RK4, simulation.substeps steps per period; Jacobians by central differences of that
+/// map), "mhe" a moving horizon estimator on the MPC model solved with
 /// the session's QP solver. Not reset: call estimator->reset(x0, P0).
 /// Defaults: measured empty = every state; measurement_noise empty = kDefaultMeasurementNoise
 /// (1e-3) per measured state; process_noise empty = 1e-3 (Q = diag(process_noise²)); initial_std

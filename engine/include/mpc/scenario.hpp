@@ -62,7 +62,9 @@ int inner_updates_per_period(const Plant& plant, double dt);
 ///   5. process noise: x += state_std ⊙ w.
 /// Disturbance and sensor noise come from two GaussianRng streams seeded from
 /// simulation.seed, so a run is reproducible bit for bit and adding a sensor does not change
-/// the disturbance realisation.
+/// the disturbance realisation. Each run() restarts both streams, the estimator and the plan;
+/// the QP solver keeps its warm start (and ADMM its adapted rho), so a second run() of the same
+/// Simulator matches a fresh one only to the solver's tolerance (exactly for exact solvers).
 class Simulator {
  public:
   /// Throws InputError naming the key path (controller.dt for an inner period that does not
