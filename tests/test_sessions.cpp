@@ -157,3 +157,22 @@ TEST_CASE("every shipped session replays within its stated bounds", "[sessions][
   }
   CHECK(count >= 1);
 }
+
+TEST_CASE("the Tumbller sine session tracks on the nonlinear cart-pole too", "[sessions][replay]") {
+  // The MPC plans on the linearization about upright; the plant is the nonlinear cart-pole
+  // (RK4). At |theta| <= 0.09 rad the model error is small: measured x RMSE 0.0109 m, as on the
+  // linear plant (0.0109 m). A bound of 0.02 m fails if the plant or the linearization is wrong
+  // in sign or scale (the loop then falls or chatters).
+  Session s = load_session(test::source_path("sessions/tumbller_sine.yaml"));
+  s.simulation.plant = "nonlinear";
+  const Scenario sc = build_scenario(s);
+  Simulator sim(sc);
+  const Trace& tr = sim.run();
+  const Metrics m = compute_metrics(tr, sc.problem);
+  INFO(metrics_table(m));
+  CHECK(m.failed_solves == 0);
+  CHECK(m.state_violations == 0);
+  CHECK(m.rmse(0) < 0.02);
+  CHECK(m.rmse(2) < 0.05);
+  CHECK(std::abs(tr.x(0, tr.steps() - 1) - tr.x_ref(0, tr.steps() - 1)) < 0.02);
+}
