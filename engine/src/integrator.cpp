@@ -8,7 +8,10 @@ namespace mpc {
 Rk4::Rk4(int n) : k1_(n), k2_(n), k3_(n), k4_(n), tmp_(n) {}
 
 void Rk4::integrate(const OdeRhs& f, double t0, double t1, Eigen::Ref<Eigen::VectorXd> x, int steps) {
-  const double h = (t1 - t0) / steps;
+  integrate_steps(f, t0, (t1 - t0) / steps, steps, x);
+}
+
+void Rk4::integrate_steps(const OdeRhs& f, double t0, double h, int steps, Eigen::Ref<Eigen::VectorXd> x) {
   for (int s = 0; s < steps; ++s) {
     const double t = t0 + s * h;
     f(t, x, k1_);

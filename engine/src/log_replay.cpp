@@ -10,6 +10,7 @@
 
 #include "mpc/error.hpp"
 #include "mpc/estimator.hpp"
+#include "mpc/integrator.hpp"
 #include "mpc/io.hpp"
 #include "mpc/log.hpp"
 #include "mpc/loop_estimator.hpp"
@@ -458,7 +459,7 @@ GeneratedLog generate_log(const Scenario& sc, const LogGenerationSettings& g) {
   MpcController ctrl = make_controller(sc);
   ReferenceWindow win(sc);
   Eigen::VectorXd x = sc.x0, xh = sc.x0, y(ny), u = Eigen::VectorXd::Zero(nu), ua(nu);
-  Eigen::VectorXd k1(nx), k2(nx), k3(nx), k4(nx), tmp(nx);
+  Rk4 rk4(nx);
   if (le.estimator) le.estimator->reset(le.x0, le.P0);
   const double kInt16Min = -32768.0, kInt16Max = 32767.0;
   const double rad2deg = 180.0 / std::numbers::pi;
@@ -517,18 +518,11 @@ GeneratedLog generate_log(const Scenario& sc, const LogGenerationSettings& g) {
       if (!dist.input_offset.empty()) ua(j) += dist.input_offset[static_cast<std::size_t>(j)];
       if (!dist.input_std.empty()) ua(j) += dist.input_std[static_cast<std::size_t>(j)] * n01(rng);
     }
-    const double h = dt / substeps;
-    for (int s = 0; s < substeps; ++s) {
-      const double ts = t + s * h;
-      plant.dynamics(ts, x, ua, k1);
-      tmp = x + 0.5 * h * k1;
-      plant.dynamics(ts + 0.5 * h, tmp, ua, k2);
-      tmp = x + 0.5 * h * k2;
-      plant.dynamics(ts + 0.5 * h, tmp, ua, k3);
-      tmp = x + h * k3;
-      plant.dynamics(ts + h, tmp, ua, k4);
-      x += (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
-    }
+    rk4.integrate_steps(
+        [&](double ts, const Eigen::Ref<const Eigen::VectorXd>& xi, Eigen::Ref<Eigen::VectorXd> xdot) {
+          plant.dynamics(ts, xi, ua, xdot);
+        },
+        t, dt / substeps, substeps, x);
     if (!dist.state_std.empty())
       for (int i = 0; i < nx; ++i) x(i) += dist.state_std[static_cast<std::size_t>(i)] * n01(rng);
     if (!x.allFinite())

@@ -177,7 +177,7 @@ Simulator::Simulator(const Scenario& scenario)
     throw InputError("model.name", "the plant's actuator bounds do not have one entry per actuator input");
   out_.setZero(static_cast<Eigen::Index>(out_names.size()));
   const int n_int = use_sim_state_ ? plant.sim_nx() : nx;
-  for (auto* v : {&k1_, &k2_, &k3_, &k4_, &tmp_}) v->setZero(n_int);
+  rk4_ = Rk4(n_int);
   u_op_ = plant.operating_input();
 
   const DisturbanceConfig& d = sc.disturbance;
@@ -198,32 +198,20 @@ void Simulator::saturate_actuator() { act_ = act_.cwiseMax(act_min_).cwiseMin(ac
 
 void Simulator::integrate_mpc_state(double t, double h, int steps) {
   const Plant& plant = *scenario_.plant;
-  for (int s = 0; s < steps; ++s) {
-    const double ts = t + s * h;
-    plant.dynamics(ts, x_, u_dist_, k1_);
-    tmp_ = x_ + 0.5 * h * k1_;
-    plant.dynamics(ts + 0.5 * h, tmp_, u_dist_, k2_);
-    tmp_ = x_ + 0.5 * h * k2_;
-    plant.dynamics(ts + 0.5 * h, tmp_, u_dist_, k3_);
-    tmp_ = x_ + h * k3_;
-    plant.dynamics(ts + h, tmp_, u_dist_, k4_);
-    x_ += (h / 6.0) * (k1_ + 2.0 * k2_ + 2.0 * k3_ + k4_);
-  }
+  rk4_.integrate_steps(
+      [&](double ts, const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> xdot) {
+        plant.dynamics(ts, x, u_dist_, xdot);
+      },
+      t, h, steps, x_);
 }
 
 void Simulator::integrate_sim_state(double t, double h, int steps) {
   const Plant& plant = *scenario_.plant;
-  for (int s = 0; s < steps; ++s) {
-    const double ts = t + s * h;
-    plant.sim_dynamics(ts, xs_, act_, k1_);
-    tmp_ = xs_ + 0.5 * h * k1_;
-    plant.sim_dynamics(ts + 0.5 * h, tmp_, act_, k2_);
-    tmp_ = xs_ + 0.5 * h * k2_;
-    plant.sim_dynamics(ts + 0.5 * h, tmp_, act_, k3_);
-    tmp_ = xs_ + h * k3_;
-    plant.sim_dynamics(ts + h, tmp_, act_, k4_);
-    xs_ += (h / 6.0) * (k1_ + 2.0 * k2_ + 2.0 * k3_ + k4_);
-  }
+  rk4_.integrate_steps(
+      [&](double ts, const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> xdot) {
+        plant.sim_dynamics(ts, x, act_, xdot);
+      },
+      t, h, steps, xs_);
 }
 
 const Trace& Simulator::run() {

@@ -17,6 +17,8 @@ class Rk4 {
   explicit Rk4(int n);
   /// Advances x from t0 to t1 in `steps` equal steps.
   void integrate(const OdeRhs& f, double t0, double t1, Eigen::Ref<Eigen::VectorXd> x, int steps = 1);
+  /// Advances x from t0 by `steps` steps of size h (ends at t0 + steps h).
+  void integrate_steps(const OdeRhs& f, double t0, double h, int steps, Eigen::Ref<Eigen::VectorXd> x);
 
  private:
   Eigen::VectorXd k1_, k2_, k3_, k4_, tmp_;

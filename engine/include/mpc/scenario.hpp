@@ -7,6 +7,7 @@
 
 #include "mpc/controller.hpp"
 #include "mpc/estimation_bench.hpp"
+#include "mpc/integrator.hpp"
 #include "mpc/loop_estimator.hpp"
 #include "mpc/metrics.hpp"
 #include "mpc/mpc_problem.hpp"
@@ -94,7 +95,7 @@ class Simulator {
   Eigen::MatrixXd x_ref_win_, u_ref_win_;
   Eigen::VectorXd x_, x_next_, u_, u_dist_, x_hat_, y_;
   Eigen::VectorXd xs_, act_, act_min_, act_max_, out_;
-  Eigen::VectorXd k1_, k2_, k3_, k4_, tmp_;
+  Rk4 rk4_{0};  ///< sized for the integrated state (sim_nx with a simulation state, else nx)
   Eigen::VectorXd u_op_;  ///< nu, the plant's operating input (added to the input reference)
   Eigen::VectorXd input_offset_, input_std_, state_std_;  ///< nu, nu, nx (zeros = none)
   GaussianRng disturbance_rng_{1}, sensor_rng_{2};
