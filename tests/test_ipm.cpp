@@ -430,6 +430,7 @@ TEST_CASE("IPM stops at max_iter and the time limit with a sized iterate", "[ipm
   const Qp qp = mpc::test::random_qp(15, 10, 3, 0.3, 0.2);
   IpmSettings s = tight(1e-12);
   s.max_iter = 2;
+  s.polish = false;  // polishing could finish the solve from the second iterate
   const QpResult r = solve(qp, s);
   CHECK(r.status == SolveStatus::max_iterations);
   CHECK(r.iterations == 2);
@@ -646,6 +647,50 @@ Qp degenerate_lp(unsigned seed, int n, int me) {
 }
 
 }  // namespace
+
+TEST_CASE("IPM polishing at the iteration limit never worsens the iterate and finishes early solves", "[ipm]") {
+  // Stopped after k iterations, the polished point (equality-constrained QP on the active set
+  // guessed from the iterate) is kept only if it is better, so max(primal residual, dual
+  // residual, gap) with polishing is at most the unpolished one; once the guess is right the
+  // polished point is a KKT point to rounding and the solve reports solved, in fewer
+  // iterations than the unpolished method needs for the same tolerance.
+  const unsigned seed = GENERATE(range(1u, 6u));
+  CAPTURE(seed);
+  const Qp qp = mpc::test::random_qp(30, 25, seed, 0.3, 0.2);
+  const double eps = 1e-11;
+  auto measure = [&](const QpResult& r) {
+    const Eigen::VectorXd Ax = qp.A * r.x;
+    double rp = 0.0;
+    for (int i = 0; i < qp.m(); ++i) rp = std::max({rp, Ax[i] - qp.u[i], qp.l[i] - Ax[i]});
+    const Eigen::VectorXd rd = P_times(qp, r.x) + qp.q + qp.A.transpose() * r.y;
+    return std::max({rp, rd.lpNorm<Eigen::Infinity>(), duality_gap(qp, r)});
+  };
+  IpmSettings plain = tight(eps);
+  plain.polish = false;
+  const QpResult full = solve(qp, plain);
+  REQUIRE(full.status == SolveStatus::solved);
+  int first_polished_solve = -1;
+  for (int k = 1; k < full.iterations; ++k) {
+    CAPTURE(k);
+    IpmSettings with = tight(eps);
+    with.max_iter = k;
+    IpmSettings without = with;
+    without.polish = false;
+    const QpResult rp = solve(qp, with);
+    const QpResult ru = solve(qp, without);
+    CHECK(measure(rp) <= measure(ru) * (1.0 + 1e-12));
+    if (rp.status == SolveStatus::solved) {
+      check_benchmark_success(qp, rp, eps);
+      CHECK(std::abs(rp.objective - full.objective) <= 1e-9 * std::max(1.0, std::abs(full.objective)));
+      if (first_polished_solve < 0) first_polished_solve = k;
+    } else {
+      CHECK(rp.status == SolveStatus::max_iterations);
+    }
+  }
+  WARN("seed " << seed << ": unpolished " << full.iterations << " iterations, polished solve from iteration "
+               << first_polished_solve);
+  CHECK(first_polished_solve > 0);
+}
 
 TEST_CASE("IPM solves degenerate LPs with duplicated equalities and a free variable to 1e-9", "[ipm]") {
   // With P = 0 and active bounds, W ≈ δ ≈ 1e-10 on the active rows: a multiplier recovered from

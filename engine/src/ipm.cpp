@@ -22,6 +22,17 @@
 // variables take separate fraction-to-the-boundary steps. The centres move to the iterate
 // when the primal (dual) residual fell by 5 %; ρ and δ shrink with μ to a floor. Diverging
 // iterates away from unmoved centres are tested as infeasibility certificates.
+// Polishing (settings.polish): when the iteration ends short of the tolerances (iteration or
+// time limit) or stalls with μ at rounding level, the active set is guessed from the final
+// iterate (side i active when z_i > s_i; equality rows always) and the equality-constrained QP on
+// it is solved directly, as OSQP polishes:
+//   [P̄ + δ_p I   Ā_actᵀ] [x̄]   [−q̄   ]
+//   [Ā_act       −δ_p I ] [ȳ] = [ b̄_act],  inactive rows ȳ_i = 0 (a −1 pivot, their Ā entries zeroed),
+// by iterative refinement against the unregularized matrix (δ_p = 0) started from the
+// interior-point iterate (a proximal-point iteration, so dependent active rows of degenerate
+// problems do no harm); δ_p grows ×100 while the factorization fails. The polished point is
+// kept only if it meets the termination test or lowers max(primal residual, dual residual,
+// duality gap); it reuses the pattern of K and its symbolic analysis.
 // The iterations run on the Ruiz-equilibrated problem (P̄ = c D P D, q̄ = c D q, Ā = E A D,
 // [l̄, ū] = E [l, u]; x = D x̄, y = E ȳ / c); termination and results use the original units.
 #include "ruiz.hpp"
@@ -54,6 +65,14 @@ constexpr double kMultiplierFloor = 1e-15;
 constexpr int kStallCount = 5;
 /// Refinement stops once ‖rhs − K d‖∞ ≤ this · (1 + ‖rhs‖∞).
 constexpr double kRefinementTolerance = 1e-14;
+/// Polishing: regularization δ_p of the reduced KKT matrix, refinement passes, and the stall
+/// trigger (no 10 % fall of the termination measures over this many iterations with μ below
+/// eps_abs) with its limit on attempts per solve.
+constexpr double kPolishDelta = 1e-9;
+constexpr double kPolishMaxDelta = 1e-5;
+constexpr int kPolishRefinement = 25;
+constexpr int kPolishStallIterations = 10;
+constexpr int kPolishMaxAttempts = 3;
 
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
@@ -144,6 +163,13 @@ class IpmSolver final : public QpSolver {
   void initial_point_warm(bool explicit_start);
   bool primal_infeasible();
   bool dual_infeasible();
+  /// max(primal residual, dual residual, duality gap) of the last evaluate_termination().
+  double termination_measure() const { return std::max({prim_res_, dual_res_, gap_}); }
+  /// The polishing step of the file comment on the current iterate. Returns true if the
+  /// polished point was taken (x_, y_ replaced): when it passes the termination test, or, unless
+  /// `require_pass`, when it lowers termination_measure(). The factorization of K is
+  /// overwritten either way. No allocation.
+  bool polish(bool require_pass);
   void finish(SolveStatus status, int iterations, Clock::time_point t0);
 
   IpmSettings settings_;
@@ -197,6 +223,12 @@ class IpmSolver final : public QpSolver {
   Eigen::VectorXd xu_, yu_, Axu_, Pxu_, Atyu_;  ///< n, m, m, n, n
   Eigen::VectorXd cert_y_, cert_x_, cert_Ax_, cert_Px_, cert_Aty_;  ///< m, n, m, n, n
   double prim_res_ = 0.0, dual_res_ = 0.0, gap_ = 0.0;
+
+  // Polishing workspace (pattern of K).
+  SparseMatrix K_polish_;            ///< reduced KKT matrix without δ_p, for refinement
+  std::vector<double> polish_values_;  ///< nnz(K): the factored values (with δ_p)
+  Eigen::VectorXd polish_rhs_, polish_sol_;  ///< n + m
+  Eigen::VectorXd keep_x_, keep_y_;          ///< n, m: the iterate before polishing
 
   // Validity of data changed since setup; warm start.
   bool q_valid_ = true, bounds_valid_ = true, matrices_valid_ = true, warm_valid_ = true;
@@ -307,6 +339,14 @@ SolveStatus IpmSolver::setup(const Qp& qp) {
   fill_matrix_values();
   kkt_.analyze(K_);
   p_check_.analyze(P_block_);
+  if (settings_.polish) {
+    K_polish_ = K_;
+    polish_values_.assign(static_cast<std::size_t>(nnz_k), 0.0);
+    polish_rhs_ = Eigen::VectorXd::Zero(nk);
+    polish_sol_ = Eigen::VectorXd::Zero(nk);
+    keep_x_ = Eigen::VectorXd::Zero(n);
+    keep_y_ = Eigen::VectorXd::Zero(m);
+  }
 
   // Workspace.
   auto zn = [n]() { return Eigen::VectorXd::Zero(n); };
@@ -871,6 +911,84 @@ bool IpmSolver::dual_infeasible() {
 }
 
 // ---------------------------------------------------------------------------------------------
+// Polishing.
+
+bool IpmSolver::polish(bool require_pass) {
+  evaluate_termination();
+  const double before = termination_measure();
+  const int n = n_, m = m_;
+  // Unregularized reduced matrix in K_polish_, factored values (with δ_p) in polish_values_.
+  double* kp = K_polish_.valuePtr();
+  std::copy(K_.valuePtr(), K_.valuePtr() + K_.nonZeros(), kp);
+  for (int j = 0; j < n; ++j) {
+    kp[col_diag_k_[j]] = pdiag_[j];
+    polish_rhs_[j] = -q_s_[j];
+  }
+  for (int i = 0; i < m; ++i) {
+    // +1: upper side (or equality) active, −1: lower side active, 0: inactive.
+    int side = 0;
+    if (row_type_[i] == RowType::equality) {
+      side = 1;
+      polish_rhs_[n + i] = b_s_[i];
+    } else if (row_type_[i] == RowType::inequality) {
+      const bool up = has_u_[i] && zu_[i] > su_[i];
+      const bool lo = has_l_[i] && zl_[i] > sl_[i];
+      if (up && (!lo || zu_[i] >= zl_[i])) {
+        side = 1;
+        polish_rhs_[n + i] = u_s_[i];
+      } else if (lo) {
+        side = -1;
+        polish_rhs_[n + i] = l_s_[i];
+      }
+    }
+    if (side == 0) polish_rhs_[n + i] = 0.0;
+    kp[col_diag_k_[n + i]] = side != 0 ? 0.0 : -1.0;
+    kd_[i] = side != 0 ? 1.0 : 0.0;  // scratch: row i active
+  }
+  const int* a_inner = A_scaled_.innerIndexPtr();
+  for (std::size_t p = 0; p < a_to_k_.size(); ++p) {
+    if (kd_[a_inner[p]] == 0.0) kp[a_to_k_[p]] = 0.0;
+  }
+  // Factor with δ_p, raised ×100 while the factorization fails (its pivots can lose the
+  // quasi-definite signs to rounding when δ_p is far below the entries of Ā).
+  bool factored = false;
+  for (double delta = kPolishDelta; !factored && delta <= kPolishMaxDelta; delta *= 100.0) {
+    std::copy(kp, kp + K_polish_.nonZeros(), polish_values_.begin());
+    for (int j = 0; j < n; ++j) polish_values_[col_diag_k_[j]] += delta;
+    for (int i = 0; i < m; ++i) {
+      if (kp[col_diag_k_[n + i]] == 0.0) polish_values_[col_diag_k_[n + i]] = -delta;
+    }
+    factored = kkt_.factor(polish_values_.data()) && kkt_.positive_pivots() == n && kkt_.negative_pivots() == m;
+  }
+  if (!factored) return false;
+  // Refinement from the current iterate: d ← d + K_δ⁻¹ (rhs − K₀ d) is the proximal point
+  // iteration on the reduced system, so it also converges when the active rows are dependent
+  // (degenerate problems), to the solution nearest the interior-point iterate.
+  polish_sol_.head(n) = x_;
+  for (int i = 0; i < m; ++i) polish_sol_[n + i] = kp[col_diag_k_[n + i]] == 0.0 ? y_[i] : 0.0;
+  double prev = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < kPolishRefinement; ++k) {
+    symmetric_upper_multiply(K_polish_, polish_sol_, kd_);
+    kres_.noalias() = polish_rhs_ - kd_;
+    const double r = kres_.lpNorm<Eigen::Infinity>();
+    if (!(r < 0.9 * prev)) break;
+    prev = r;
+    kkt_.solve_in_place(kres_);
+    polish_sol_ += kres_;
+  }
+  if (!all_finite(polish_sol_)) return false;
+  keep_x_ = x_;
+  keep_y_ = y_;
+  x_ = polish_sol_.head(n);
+  y_ = polish_sol_.tail(m);
+  const bool passes = evaluate_termination();
+  if (passes || (!require_pass && termination_measure() < before)) return true;
+  x_ = keep_x_;
+  y_ = keep_y_;
+  evaluate_termination();
+  return false;
+}
+
 // Solve.
 
 void IpmSolver::finish(SolveStatus status, int iterations, Clock::time_point t0) {
@@ -936,10 +1054,26 @@ const QpResult& IpmSolver::solve() {
   const double tau = settings_.step_fraction;
   SolveStatus status = SolveStatus::unsolved;
   int iter = 0;
+  double best_measure = std::numeric_limits<double>::infinity();
+  int best_iter = 0, polish_attempts = 0;
   for (;;) {
     if (evaluate_termination()) {
       status = SolveStatus::solved;
       break;
+    }
+    if (termination_measure() < 0.9 * best_measure) {
+      best_measure = termination_measure();
+      best_iter = iter;
+    }
+    // Stalled at rounding level: polishing may finish what the iteration cannot.
+    if (settings_.polish && polish_attempts < kPolishMaxAttempts && mu_ < settings_.eps_abs &&
+        iter - best_iter >= kPolishStallIterations) {
+      ++polish_attempts;
+      best_iter = iter;
+      if (polish(true)) {
+        status = SolveStatus::solved;
+        break;
+      }
     }
     if (no_dual_update_ > kStallCount && primal_infeasible()) {
       status = SolveStatus::primal_infeasible;
@@ -949,12 +1083,9 @@ const QpResult& IpmSolver::solve() {
       status = SolveStatus::dual_infeasible;
       break;
     }
-    if (iter >= settings_.max_iter) {
-      status = SolveStatus::max_iterations;
-      break;
-    }
-    if (settings_.time_limit > 0.0 && seconds_since(t0) > settings_.time_limit) {
-      status = SolveStatus::time_limit;
+    if (iter >= settings_.max_iter || (settings_.time_limit > 0.0 && seconds_since(t0) > settings_.time_limit)) {
+      status = iter >= settings_.max_iter ? SolveStatus::max_iterations : SolveStatus::time_limit;
+      if (settings_.polish && polish(false) && evaluate_termination()) status = SolveStatus::solved;
       break;
     }
     ++iter;

@@ -56,6 +56,7 @@ const std::vector<Field<IpmSettings>>& ipm_fields() {
       {"step_fraction", &S::step_fraction},
       {"warm_start", &S::warm_start},
       {"scaling_iterations", &S::scaling_iterations},
+      {"polish", &S::polish},
   };
   return f;
 }

@@ -104,20 +104,28 @@ TEST_CASE("IPM infeasibility and iteration-limit exits allocate nothing", "[allo
   REQUIRE(solver->setup(qp) == mpc::SolveStatus::unsolved);
   mpc::IpmSettings s;
   s.max_iter = 2;
+  s.polish = false;
   auto limited = mpc::make_ipm_solver(s);
+  // The same stop with polishing: the active-set solve runs at the limit (and may finish it).
+  s.polish = true;
+  s.max_iter = 1;
+  auto polished = mpc::make_ipm_solver(s);
   const mpc::Qp feasible = small_qp(10, 8, 2);
   REQUIRE(limited->setup(feasible) == mpc::SolveStatus::unsolved);
-  mpc::SolveStatus st1, st2;
+  REQUIRE(polished->setup(feasible) == mpc::SolveStatus::unsolved);
+  mpc::SolveStatus st1, st2, st3;
   std::size_t allocations = 0;
   {
     mpc::test::AllocationCounter c;
     st1 = solver->solve().status;
     st2 = limited->solve().status;
+    st3 = polished->solve().status;
     allocations = c.count();
   }
   CHECK(allocations == 0);
   CHECK(st1 == mpc::SolveStatus::primal_infeasible);
   CHECK(st2 == mpc::SolveStatus::max_iterations);
+  CHECK((st3 == mpc::SolveStatus::max_iterations || st3 == mpc::SolveStatus::solved));
 }
 
 TEST_CASE("LDL supernodal refactor and solve allocate nothing", "[alloc][ldl]") {

@@ -52,6 +52,10 @@ struct IpmSettings {
   /// the regularized least-squares point every solve. IPMs gain little from warm starts.
   bool warm_start = false;
   double warm_start_mu = 1e-3;  ///< (> 0), complementarity of the warm-started point
+  /// When the iteration stops short of the tolerances (iteration or time limit) or stalls with
+  /// μ at rounding level, solve the equality-constrained QP on the guessed active set once and
+  /// keep that point if it is better (see ipm.cpp). Costs one extra factorization when used.
+  bool polish = true;
   /// One message per bad field, naming it ("ipm.max_iter: must be >= 1, got 0"); empty if valid.
   std::vector<std::string> validate() const;
 };
