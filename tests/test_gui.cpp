@@ -387,9 +387,13 @@ TEST_CASE("loading a session from the picker resets the run; a bad file keeps th
   mpc::gui::refresh_run(state);
   REQUIRE(state.run != nullptr);
   const int epoch = state.epoch;
+  const std::string first_title = mpc::gui::window_title(state);
+  CHECK(first_title.find(state.session.name) != std::string::npos);
   REQUIRE(mpc::gui::load_session_file(state, mpc::test::source_path("sessions/drone_step.yaml")));
   CHECK(state.session.model == "quadrotor");
   CHECK(state.loaded.model == "quadrotor");
+  CHECK(mpc::gui::window_title(state) != first_title);  // the title follows the opened session
+  CHECK(mpc::gui::window_title(state).find(state.session.name) != std::string::npos);
   CHECK(state.run == nullptr);
   CHECK(state.epoch == epoch + 1);
   CHECK(mpc::gui::refresh_run(state));

@@ -70,6 +70,10 @@ class GlfwBackend final : public Backend {
 
   void present() override { glfwSwapBuffers(window_); }
 
+  void set_title(const std::string& title) override {
+    if (window_ != nullptr) glfwSetWindowTitle(window_, title.c_str());
+  }
+
   Image read_pixels() override {
     glReadBuffer(GL_BACK);
     return read_gl_framebuffer(fb_width_, fb_height_);

@@ -46,11 +46,16 @@ int main(int argc, char** argv) {
     options.width = width;
     options.height = height;
     options.ignore_input = !screenshot.empty();
-    options.title = "MPC Studio - " + (state.session.name.empty() ? path : state.session.name);
+    options.title = mpc::gui::window_title(state);
     backend->init(options);
+    std::string shown_title = options.title;
     int frame = 0;
     while (!state.quit_requested && backend->new_frame()) {
       mpc::gui::draw_studio(state);
+      if (const std::string title = mpc::gui::window_title(state); title != shown_title) {
+        backend->set_title(title);  // a session opened from the picker
+        shown_title = title;
+      }
       backend->render();
       if (!screenshot.empty() && ++frame >= frames) {
         mpc::gui::write_png(backend->read_pixels(), screenshot);

@@ -36,6 +36,8 @@ class Backend {
   virtual void present() = 0;
   /// The rendered frame (call after render(), before present()).
   virtual Image read_pixels() = 0;
+  /// Changes the window title (a no-op offscreen).
+  virtual void set_title(const std::string& title) { (void)title; }
   virtual void shutdown() = 0;
 };
 

@@ -162,6 +162,12 @@ bool refresh_run(GuiState& state) {
   }
 }
 
+std::string window_title(const GuiState& state) {
+  std::string what = state.session.name;
+  if (what.empty()) what = state.session_path.empty() ? std::string("untitled session") : state.session_path;
+  return "MPC Studio - " + what;
+}
+
 bool load_session_file(GuiState& state, const std::string& path) {
   try {
     Session s = load_session(path);

@@ -131,6 +131,10 @@ const std::vector<std::string>& export_format_names();
 /// Fresh state for a loaded session (`path` is shown and used for the default save path).
 void init_gui_state(GuiState& state, const Session& session, const std::string& path = "");
 
+/// The window title for the session being tuned: "MPC Studio - <session name>" (the file name
+/// when the session has no name), so the title follows a session opened from the picker.
+std::string window_title(const GuiState& state);
+
 /// Appends to the log panel.
 void add_log(GuiState& state, LogLevel level, const std::string& text);
 

@@ -15,6 +15,7 @@
 #include "mpc/robot_model.hpp"
 #include "panels.hpp"
 #include "reference_edit.hpp"
+#include "solver_panel_model.hpp"
 
 namespace mpc::gui {
 
@@ -348,42 +349,190 @@ void section_bounds(GuiState& state, const RobotModel* robot) {
               robot != nullptr ? robot->state_names : kNoNames, robot != nullptr ? robot->state_units : kNoNames, "x");
 }
 
+/// Tooltip of a setting's row: name, type, default, how to edit it, and its validate() messages.
+std::string setting_tip(const SettingRow& row, bool zero_checkbox) {
+  char def[48];
+  switch (row.setting.type) {
+    case SettingType::real: std::snprintf(def, sizeof def, "%.6g", row.default_value); break;
+    case SettingType::integer: std::snprintf(def, sizeof def, "%.0f", row.default_value); break;
+    case SettingType::boolean: std::snprintf(def, sizeof def, "%s", row.default_value != 0.0 ? "on" : "off"); break;
+  }
+  static const char* const kTypes[] = {"real", "integer", "on/off"};
+  std::string tip = row.setting.name + " (" + kTypes[static_cast<int>(row.setting.type)] + "), default " + def;
+  if (row.setting.type == SettingType::real) {
+    tip += "\nSlider (log scale over positive values); Ctrl+click to type any value";
+    if (zero_checkbox) tip += "\nUnchecked: exactly 0";
+  } else if (row.setting.type == SettingType::integer) {
+    tip += "\nAt least 0";
+  }
+  for (const std::string& m : row.problems) tip += "\n" + m;
+  return tip;
+}
+
+/// Format of a real setting's slider. ImGui's logarithmic slider treats |v| below 10^-precision
+/// of its format as zero (1.86: logarithmic_zero_epsilon), so "%.4g" would pin 1e-9 at the left
+/// end; 15 digits keep 1e-15 apart and print short values as they are (0.995, 1e-09). What a
+/// drag stores is rounded to kSettingDigits significant digits.
+constexpr const char* kSettingFormat = "%.15g";
+constexpr int kSettingDigits = 4;
+
+/// A real setting: an "exactly 0" checkbox when 0 is its default or its value (time_limit: 0 =
+/// none; the value it had is parked under `key`), then a log slider over real_setting_range.
+/// The range is computed from the value the slider had when the drag started (kept in ImGui's
+/// window storage while the slider is active), so it holds still under the mouse. Returns
+/// true when `v` changed.
+bool real_setting_widget(GuiState& state, const std::string& key, const SettingRow& row, const std::string& tip,
+                         double& v) {
+  bool changed = false;
+  const bool zero_checkbox = row.default_value == 0.0 || v == 0.0;
+  bool on = v != 0.0;
+  if (zero_checkbox) {
+    if (ImGui::Checkbox("##on", &on)) {
+      if (on) {
+        const auto it = state.parked.find(key);
+        v = it != state.parked.end() && it->second != 0.0 ? it->second
+            : row.default_value != 0.0                   ? row.default_value
+                                                         : 1.0;
+      } else {
+        state.parked[key] = v;
+        v = 0.0;
+      }
+      changed = true;
+    }
+    tooltip_if_hovered("Unchecked: exactly 0");
+    ImGui::SameLine();
+  }
+  if (zero_checkbox && !on) {
+    ImGui::BeginDisabled();
+    const auto it = state.parked.find(key);
+    double shown = it != state.parked.end() && it->second != 0.0 ? it->second : 1.0;
+    const RealRange r = real_setting_range(row.default_value, shown);
+    ImGui::SliderScalar("##v", ImGuiDataType_Double, &shown, &r.lo, &r.hi, "0", ImGuiSliderFlags_Logarithmic);
+    ImGui::EndDisabled();
+    return changed;
+  }
+  ImGuiStorage* storage = ImGui::GetStateStorage();
+  const ImGuiID active_id = ImGui::GetID("##active"), anchor_id = ImGui::GetID("##anchor");
+  const bool was_active = storage->GetBool(active_id, false);
+  const double anchor = was_active ? static_cast<double>(storage->GetFloat(anchor_id, static_cast<float>(v))) : v;
+  const RealRange r = real_setting_range(row.default_value, anchor);
+  double tmp = v;
+  const bool moved = ImGui::SliderScalar("##v", ImGuiDataType_Double, &tmp, &r.lo, &r.hi, kSettingFormat,
+                                         r.logarithmic ? ImGuiSliderFlags_Logarithmic : ImGuiSliderFlags_None);
+  const bool active = ImGui::IsItemActive();
+  tooltip_if_hovered(tip.c_str());
+  storage->SetBool(active_id, active);
+  if (active && !was_active) storage->SetFloat(anchor_id, static_cast<float>(anchor));
+  tmp = round_significant(tmp, kSettingDigits);
+  if (moved && std::isfinite(tmp) && tmp != v) {
+    v = tmp;
+    changed = true;
+  }
+  return changed;
+}
+
+/// The selected solver and its settings, row by row from the engine's table
+/// (mpc::solver_settings): reals on a log slider, integers in a field (at least 0), on/off
+/// settings as checkboxes. Rows off their default are highlighted with a reset button; the
+/// messages SolverConfig::validate() gives for a setting are shown under its row.
 void section_solver(GuiState& state) {
   if (!ImGui::CollapsingHeader("Solver", ImGuiTreeNodeFlags_DefaultOpen)) return;
   SolverConfig& sc = state.session.controller.solver;
-  const std::vector<std::string> names = solver_names();
   label("solver");
   if (ImGui::BeginCombo("##solver", sc.name.c_str())) {
-    for (const std::string& n : names)
+    for (const std::string& n : solver_names()) {
       if (ImGui::Selectable(n.c_str(), n == sc.name)) sc.name = n;
+      if (solver_needs_structure(n)) tooltip_if_hovered("Works on the MPC structure of the problem");
+    }
     ImGui::EndCombo();
   }
-  AdmmSettings& a = sc.admm;
-  label("rho");
-  slider_log("##rho", a.rho, 1e-6, 1e6);
-  tooltip_if_hovered("ADMM step size");
-  label("sigma");
-  slider_log("##sigma", a.sigma, 1e-10, 1e-1, "%.2g");
-  label("alpha");
-  {
-    double v = a.alpha;
-    const double lo = 0.05, hi = 1.95;
-    if (ImGui::SliderScalar("##alpha", ImGuiDataType_Double, &v, &lo, &hi, "%.3f")) a.alpha = v;
-    tooltip_if_hovered("Over-relaxation, in (0, 2)");
+  tooltip_if_hovered("QP solver of the closed loop; the rows below are its settings");
+
+  const SolverPanelModel model = solver_panel_model(sc);
+  ImGui::AlignTextToFramePadding();
+  ImGui::TextDisabled("%s settings", sc.name.c_str());
+  if (!model.rows.empty()) {
+    const float button_w = ImGui::CalcTextSize("Defaults").x + ImGui::GetStyle().FramePadding.x * 2.0f;
+    ImGui::SameLine(std::max(ImGui::GetWindowContentRegionMax().x - button_w, ImGui::GetCursorPosX()));
+    ImGui::BeginDisabled(model.all_default());
+    if (ImGui::SmallButton("Defaults")) reset_solver_settings(sc);
+    ImGui::EndDisabled();
+    tooltip_if_hovered(("Every setting of " + sc.name + " back to its default").c_str());
   }
-  label("eps_abs");
-  slider_log("##eps_abs", a.eps_abs, 1e-9, 1e-1, "%.2g");
-  label("eps_rel");
-  slider_log("##eps_rel", a.eps_rel, 1e-9, 1e-1, "%.2g");
-  label("max_iter");
-  int it = a.max_iter;
-  if (ImGui::SliderInt("##max_iter", &it, 1, 100000, "%d", ImGuiSliderFlags_Logarithmic | ImGuiSliderFlags_AlwaysClamp))
-    a.max_iter = it;
-  label("check every");
-  int ci = a.check_interval;
-  if (ImGui::SliderInt("##check", &ci, 1, 100, "%d iterations", ImGuiSliderFlags_AlwaysClamp)) a.check_interval = ci;
-  label("warm start");
-  ImGui::Checkbox("##warm", &a.warm_start);
+
+  float name_w = 96.0f;
+  for (const SettingRow& row : model.rows)
+    name_w = std::max(name_w, ImGui::CalcTextSize(row.setting.name.c_str()).x + 14.0f);
+  name_w = std::min(name_w, 170.0f);
+  for (const SettingRow& row : model.rows) {
+    const std::string& name = row.setting.name;
+    ImGui::PushID(name.c_str());
+    const bool zero_checkbox = row.setting.type == SettingType::real && (row.default_value == 0.0 || row.setting.value == 0.0);
+    const std::string tip = setting_tip(row, zero_checkbox);
+    ImGui::AlignTextToFramePadding();
+    if (!row.problems.empty())
+      ImGui::TextColored(kErrorColor, "%s", name.c_str());
+    else if (!row.is_default())
+      ImGui::TextColored(kWarnColor, "%s", name.c_str());
+    else
+      ImGui::TextUnformatted(name.c_str());
+    tooltip_if_hovered(tip.c_str());
+    ImGui::SameLine(name_w);
+    const ImGuiStyle& style = ImGui::GetStyle();
+    const float reset_w =
+        row.is_default() ? 0.0f : ImGui::CalcTextSize("x").x + style.FramePadding.x * 2 + style.ItemSpacing.x;
+    ImGui::BeginGroup();
+    ImGui::PushItemWidth(-FLT_MIN - reset_w);
+    double v = row.setting.value;
+    bool changed = false;
+    switch (row.setting.type) {
+      case SettingType::real:
+        changed = real_setting_widget(state, "solver." + sc.name + "." + name, row, tip, v);
+        break;
+      case SettingType::integer: {
+        int i = static_cast<int>(v);
+        if (ImGui::InputInt("##v", &i, 1, 10)) {
+          v = std::max(i, 0);
+          changed = true;
+        }
+        tooltip_if_hovered(tip.c_str());
+        break;
+      }
+      case SettingType::boolean: {
+        bool b = v != 0.0;
+        if (ImGui::Checkbox("##v", &b)) {
+          v = b ? 1.0 : 0.0;
+          changed = true;
+        }
+        tooltip_if_hovered(tip.c_str());
+        break;
+      }
+    }
+    ImGui::PopItemWidth();
+    ImGui::EndGroup();
+    if (changed) apply_solver_setting(sc, name, v);
+    if (!row.is_default()) {
+      ImGui::SameLine();
+      if (ImGui::SmallButton("x")) apply_solver_setting(sc, name, row.default_value);
+      tooltip_if_hovered("Back to the default");
+    }
+    if (!row.problems.empty()) {
+      ImGui::PushStyleColor(ImGuiCol_Text, kErrorColor);
+      for (const std::string& m : row.problems) ImGui::TextWrapped("%s", m.c_str());
+      ImGui::PopStyleColor();
+    }
+    ImGui::PopID();
+  }
+  if (!model.other_problems.empty()) {
+    ImGui::PushStyleColor(ImGuiCol_Text, kErrorColor);
+    for (const std::string& m : model.other_problems) ImGui::TextWrapped("%s", m.c_str());
+    ImGui::PopStyleColor();
+  }
+  if (!model.valid()) {
+    ImGui::PushStyleColor(ImGuiCol_Text, ImGui::GetStyle().Colors[ImGuiCol_TextDisabled]);
+    ImGui::TextWrapped("The solver rejects these settings; the plots show the last good run.");
+    ImGui::PopStyleColor();
+  }
 }
 
 /// Combo over the model's state names; returns true when `value` changed.
