@@ -30,7 +30,8 @@
 //   [Ā_act       −δ_p I ] [ȳ] = [ b̄_act],  inactive rows ȳ_i = 0 (a −1 pivot, their Ā entries zeroed),
 // by iterative refinement against the unregularized matrix (δ_p = 0) started from the
 // interior-point iterate (a proximal-point iteration, so dependent active rows of degenerate
-// problems do no harm); δ_p grows ×100 while the factorization fails. The polished point is
+// problems do no harm), and if that point fails the test, from zero; δ_p grows ×100 while the
+// factorization fails. The polished point is
 // kept only if it meets the termination test or lowers max(primal residual, dual residual,
 // duality gap); it reuses the pattern of K and its symbolic analysis.
 // The iterations run on the Ruiz-equilibrated problem (P̄ = c D P D, q̄ = c D q, Ā = E A D,
@@ -227,7 +228,7 @@ class IpmSolver final : public QpSolver {
   // Polishing workspace (pattern of K).
   SparseMatrix K_polish_;            ///< reduced KKT matrix without δ_p, for refinement
   std::vector<double> polish_values_;  ///< nnz(K): the factored values (with δ_p)
-  Eigen::VectorXd polish_rhs_, polish_sol_;  ///< n + m
+  Eigen::VectorXd polish_rhs_, polish_sol_, polish_best_;  ///< n + m
   Eigen::VectorXd keep_x_, keep_y_;          ///< n, m: the iterate before polishing
 
   // Validity of data changed since setup; warm start.
@@ -344,6 +345,7 @@ SolveStatus IpmSolver::setup(const Qp& qp) {
     polish_values_.assign(static_cast<std::size_t>(nnz_k), 0.0);
     polish_rhs_ = Eigen::VectorXd::Zero(nk);
     polish_sol_ = Eigen::VectorXd::Zero(nk);
+    polish_best_ = Eigen::VectorXd::Zero(nk);
     keep_x_ = Eigen::VectorXd::Zero(n);
     keep_y_ = Eigen::VectorXd::Zero(m);
   }
@@ -961,32 +963,50 @@ bool IpmSolver::polish(bool require_pass) {
     factored = kkt_.factor(polish_values_.data()) && kkt_.positive_pivots() == n && kkt_.negative_pivots() == m;
   }
   if (!factored) return false;
-  // Refinement from the current iterate: d ← d + K_δ⁻¹ (rhs − K₀ d) is the proximal point
-  // iteration on the reduced system, so it also converges when the active rows are dependent
-  // (degenerate problems), to the solution nearest the interior-point iterate.
-  polish_sol_.head(n) = x_;
-  for (int i = 0; i < m; ++i) polish_sol_[n + i] = kp[col_diag_k_[n + i]] == 0.0 ? y_[i] : 0.0;
-  double prev = std::numeric_limits<double>::infinity();
-  for (int k = 0; k < kPolishRefinement; ++k) {
-    symmetric_upper_multiply(K_polish_, polish_sol_, kd_);
-    kres_.noalias() = polish_rhs_ - kd_;
-    const double r = kres_.lpNorm<Eigen::Infinity>();
-    if (!(r < 0.9 * prev)) break;
-    prev = r;
-    kkt_.solve_in_place(kres_);
-    polish_sol_ += kres_;
-  }
-  if (!all_finite(polish_sol_)) return false;
+  // Refinement d ← d + K_δ⁻¹ (rhs − K₀ d), the proximal point iteration on the reduced system:
+  // first from the current iterate (it converges also when the active rows are dependent, to
+  // the solution nearest the iterate), then, if that point fails the termination test, from
+  // d = 0 (the plain regularized solve, better when the iterate is far off).
   keep_x_ = x_;
   keep_y_ = y_;
-  x_ = polish_sol_.head(n);
-  y_ = polish_sol_.tail(m);
-  const bool passes = evaluate_termination();
-  if (passes || (!require_pass && termination_measure() < before)) return true;
-  x_ = keep_x_;
-  y_ = keep_y_;
+  double best = before;
+  bool have_best = false;
+  for (int start = 0; start < 2; ++start) {
+    if (start == 0) {
+      polish_sol_.head(n) = keep_x_;
+      for (int i = 0; i < m; ++i) polish_sol_[n + i] = kp[col_diag_k_[n + i]] == 0.0 ? keep_y_[i] : 0.0;
+    } else {
+      polish_sol_.setZero();
+    }
+    double prev = std::numeric_limits<double>::infinity();
+    for (int k = 0; k < kPolishRefinement; ++k) {
+      symmetric_upper_multiply(K_polish_, polish_sol_, kd_);
+      kres_.noalias() = polish_rhs_ - kd_;
+      const double r = kres_.lpNorm<Eigen::Infinity>();
+      if (!(r < 0.9 * prev)) break;
+      prev = r;
+      kkt_.solve_in_place(kres_);
+      polish_sol_ += kres_;
+    }
+    if (!all_finite(polish_sol_)) continue;
+    x_ = polish_sol_.head(n);
+    y_ = polish_sol_.tail(m);
+    if (evaluate_termination()) return true;
+    if (termination_measure() < best) {
+      best = termination_measure();
+      polish_best_ = polish_sol_;
+      have_best = true;
+    }
+  }
+  if (have_best && !require_pass) {
+    x_ = polish_best_.head(n);
+    y_ = polish_best_.tail(m);
+  } else {
+    x_ = keep_x_;
+    y_ = keep_y_;
+  }
   evaluate_termination();
-  return false;
+  return have_best && !require_pass;
 }
 
 // Solve.

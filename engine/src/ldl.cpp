@@ -273,6 +273,7 @@ void SparseLdl::analyze_with_permutation(const SparseMatrix& K) {
     method_ = large ? Method::supernodal : Method::simplicial;
   }
   d_.assign(un, 0.0);
+  d_inv_.assign(un, 0.0);
   work_x_.assign(un, 0.0);
   sn_first_.clear();
 
@@ -506,10 +507,14 @@ bool SparseLdl::factor(const double* K_values) {
   if (!analyzed_) return false;
   if (method_ == Method::supernodal) {
     factored_ = factor_supernodal(K_values);
-    return factored_;
+  } else {
+    for (std::size_t p = 0; p < k_to_c_.size(); ++p) c_values_[k_to_c_[p]] = K_values[p];
+    factored_ = factor_simplicial();
   }
-  for (std::size_t p = 0; p < k_to_c_.size(); ++p) c_values_[k_to_c_[p]] = K_values[p];
-  factored_ = factor_simplicial();
+  // The solves multiply by D⁻¹ (a division per entry would dominate small solves).
+  if (factored_) {
+    for (int j = 0; j < n_; ++j) d_inv_[static_cast<std::size_t>(j)] = 1.0 / d_[static_cast<std::size_t>(j)];
+  }
   return factored_;
 }
 
@@ -695,7 +700,7 @@ void SparseLdl::solve_supernodal(double* x) const {
       for (int i = w; i < nr; ++i) x[R[i]] -= col[i] * xc;
     }
   }
-  for (int j = 0; j < n_; ++j) x[j] /= d_[static_cast<std::size_t>(j)];
+  for (int j = 0; j < n_; ++j) x[j] *= d_inv_[static_cast<std::size_t>(j)];
   // Lᵀ v = w, in reverse.
   for (int s = S - 1; s >= 0; --s) {
     const int f = sn_first_[static_cast<std::size_t>(s)];
@@ -730,9 +735,10 @@ void SparseLdl::solve_in_place(Eigen::Ref<Eigen::VectorXd> b) {
     const double xj = x[j];
     for (int p = l_outer[j]; p < l_outer[j + 1]; ++p) x[l_rows[p]] -= l_values[p] * xj;
   }
-  for (int j = 0; j < n; ++j) x[j] /= d_[static_cast<std::size_t>(j)];
+  // w ← D⁻¹ w folded into the backward sweep: column j of L holds rows > j only.
+  const double* d_inv = d_inv_.data();
   for (int j = n - 1; j >= 0; --j) {
-    double xj = x[j];
+    double xj = x[j] * d_inv[j];
     for (int p = l_outer[j]; p < l_outer[j + 1]; ++p) xj -= l_values[p] * x[l_rows[p]];
     x[j] = xj;
   }

@@ -120,6 +120,7 @@ class SparseLdl {
   std::vector<int> l_rows_;    ///< nnz(L)
   std::vector<double> l_values_;  ///< nnz(L)
   std::vector<double> d_;      ///< n
+  std::vector<double> d_inv_;  ///< n, 1 / d_ after a successful factorization
 
   // Workspaces of factor() / solve_in_place(), sized at analysis.
   std::vector<double> work_y_;    ///< n, dense row k of L D being formed
