@@ -1,7 +1,9 @@
 // Riccati interior-point solver: the unconstrained case against the closed-form LQR gains,
 // KKT conditions of the sparse QP and agreement with ADMM on random constrained MPC problems,
 // the Tumbller closed loop against ADMM, and the statuses (infeasible, non-convex, bad input,
-// iteration limit), warm start and matrix updates, and the ballbot 5 m step (a long horizon with
+// iteration limit), warm start and matrix updates, the square-root recursion of large stages
+// (against the classic one, and its fallback on semidefinite cost-to-go Hessians), and the
+// ballbot 5 m step (a long horizon with
 // large cost gradients) against the sparse IPM.
 #include <catch2/catch.hpp>
 
@@ -10,6 +12,7 @@
 #include <random>
 #include <string>
 
+#include "mpc/active_set.hpp"
 #include "mpc/admm.hpp"
 #include "mpc/controller.hpp"
 #include "mpc/error.hpp"
@@ -199,35 +202,42 @@ TEST_CASE("Riccati solver meets the KKT conditions and matches ADMM on random co
   CHECK((r3.x - r.x).lpNorm<Eigen::Infinity>() < 1e-6);
 }
 
-TEST_CASE("Riccati solver in the Tumbller closed loop gives the inputs of ADMM", "[riccati]") {
+TEST_CASE("Riccati solver in the Tumbller closed loop gives the exact inputs to its tolerance", "[riccati]") {
+  // Along the riccati closed loop, each step's input against the active-set solver's (exact) at
+  // the same state. An interior-point input next to a weakly active bound is off by about the
+  // complementarity tolerance over the multiplier, so with the default eps_abs = 1e-8 the inputs
+  // agree to ~1e-5 N, and to ~1e-7 N with eps_abs = 1e-10 (the error follows the tolerance).
   const mpc::Session s = mpc::test::tumbller_sine_session();
   const mpc::Scenario sc = mpc::build_scenario(s);
   const MpcProblem& p = sc.problem;
   const auto ref = mpc::make_reference(s.reference, sc.robot->state_names, sc.robot->nu());
   const Eigen::VectorXd u_op = sc.plant->operating_input();
-  mpc::MpcController ric(p, mpc::make_riccati_solver(p));
-  mpc::MpcController adm(p, mpc::make_admm_solver(tight_admm(1e-9)));
+  const double eps = GENERATE(1e-8, 1e-10);
+  CAPTURE(eps);
+  mpc::RiccatiSettings rs;
+  rs.eps_abs = eps;
+  mpc::MpcController ric(p, mpc::make_riccati_solver(p, rs));
+  mpc::MpcController exact(p, mpc::make_active_set_solver(p));
   REQUIRE(ric.setup_status() == SolveStatus::unsolved);
   const int nx = p.nx(), nu = p.nu(), N = p.horizon;
   const double dt = p.model.dt;
   Eigen::MatrixXd x_ref(nx, N + 1), u_ref(nu, N);
-  Eigen::VectorXd x_r = sc.x0, x_a = sc.x0;
+  Eigen::VectorXd x = sc.x0;
   double max_du = 0.0;
   int saturated = 0;
   for (int k = 0; k < 300; ++k) {
     mpc::sample_window(*ref, k * dt, dt, x_ref, u_ref);
     u_ref.colwise() += u_op;
-    const mpc::StepInfo ir = ric.step(x_r, x_ref, u_ref);
-    const mpc::StepInfo ia = adm.step(x_a, x_ref, u_ref);
+    const mpc::StepInfo ir = ric.step(x, x_ref, u_ref);
+    const mpc::StepInfo ie = exact.step(x, x_ref, u_ref);
     CAPTURE(k);
     REQUIRE(ir.status == SolveStatus::solved);
-    REQUIRE(ia.status == SolveStatus::solved);
-    max_du = std::max(max_du, (ric.u0() - adm.u0()).lpNorm<Eigen::Infinity>());
+    REQUIRE(ie.status == SolveStatus::solved);
+    max_du = std::max(max_du, (ric.u0() - exact.u0()).lpNorm<Eigen::Infinity>());
     if (std::abs(ric.u0()[0]) > 1.0 - 1e-6) ++saturated;
-    x_r = p.model.A * x_r + p.model.B * ric.u0() + p.model.c;
-    x_a = p.model.A * x_a + p.model.B * adm.u0() + p.model.c;
+    x = p.model.A * x + p.model.B * ric.u0() + p.model.c;
   }
-  CHECK(max_du < 1e-5);
+  CHECK(max_du < 3000.0 * eps);
   CHECK(saturated > 0);  // the input bound is active in this run
 }
 
@@ -371,6 +381,83 @@ TEST_CASE("Riccati solver handles stage sizes beyond the stack-sized blocks", "[
   const QpResult& r = solver->solve();
   REQUIRE(r.status == SolveStatus::solved);
   CHECK(check_kkt(qp, r, 1e-7) > 0);
+}
+
+TEST_CASE("Riccati square-root recursion falls back to the classic one on semidefinite cost-to-go Hessians",
+          "[riccati]") {
+  // nx = 17 takes the square-root form. QN = 0 and Q weighting only the states 0 and 1 (the
+  // boxed ones): P_N = D_N is nonzero only on those two, so its Cholesky factor fails and the
+  // classic recursion must solve; the answer must still be the QP's optimum (KKT conditions,
+  // the sparse IPM's objective).
+  const int nx = 17, nu = 3, N = 5;
+  MpcProblem p = random_problem(11, nx, nu, N);
+  p.Q.setZero();
+  p.Q(0, 0) = 1.0;
+  p.Q(1, 1) = 0.5;
+  p.QN.setZero();
+  const Qp qp = constrained_qp(p, Eigen::VectorXd::Constant(nx, 0.5));
+  auto solver = mpc::make_riccati_solver(p);
+  REQUIRE(solver->setup(qp) == SolveStatus::unsolved);
+  const QpResult r = solver->solve();
+  REQUIRE(r.status == SolveStatus::solved);
+  CHECK(check_kkt(qp, r, 1e-7) > 0);
+  auto ipm = mpc::make_ipm_solver();
+  REQUIRE(ipm->setup(qp) == SolveStatus::unsolved);
+  const QpResult& ri = ipm->solve();
+  REQUIRE(ri.status == SolveStatus::solved);
+  CHECK(std::abs(r.objective - ri.objective) <= 1e-6 * std::max(1.0, std::abs(ri.objective)));
+}
+
+TEST_CASE("Riccati square-root and classic recursions give the same solutions", "[riccati]") {
+  // Stage sizes above 16 use the square-root form, 16 and below the classic one: the same
+  // problem padded with states that do not interact must give the same inputs and objective.
+  const unsigned seed = GENERATE(1u, 2u, 3u);
+  CAPTURE(seed);
+  const int nx = 6, nu = 2, N = 8, pad = 12;  // 6 + 12 = 18 > 16
+  const MpcProblem small = random_problem(seed, nx, nu, N);
+  MpcProblem big = small;
+  const int nb = nx + pad;
+  big.model.A = Eigen::MatrixXd::Zero(nb, nb);
+  big.model.A.topLeftCorner(nx, nx) = small.model.A;
+  big.model.A.bottomRightCorner(pad, pad) = 0.5 * Eigen::MatrixXd::Identity(pad, pad);
+  big.model.B = Eigen::MatrixXd::Zero(nb, nu);
+  big.model.B.topRows(nx) = small.model.B;
+  big.model.c = Eigen::VectorXd::Zero(nb);
+  big.model.c.head(nx) = small.model.c;
+  for (int i = nx; i < nb; ++i) big.model.state_names.push_back("pad" + std::to_string(i));
+  auto pad_weight = [&](const Eigen::MatrixXd& W) {
+    Eigen::MatrixXd out = Eigen::MatrixXd::Identity(nb, nb);
+    out.topLeftCorner(nx, nx) = W;
+    return out;
+  };
+  big.Q = pad_weight(small.Q);
+  big.QN = pad_weight(small.QN);
+  auto pad_bound = [&](const Eigen::VectorXd& v, double fill) {
+    Eigen::VectorXd out = Eigen::VectorXd::Constant(nb, fill);
+    out.head(nx) = v;
+    return out;
+  };
+  big.x_min = pad_bound(small.x_min, -kInf);
+  big.x_max = pad_bound(small.x_max, kInf);
+  std::mt19937 rng(seed + 50);
+  std::uniform_real_distribution<double> unit(-0.9, 0.9);
+  Eigen::VectorXd x0(nx);
+  for (int i = 0; i < nx; ++i) x0[i] = unit(rng);
+  const Qp qs = constrained_qp(small, x0);
+  const Qp qb = constrained_qp(big, pad_bound(x0, 0.0));
+  auto rs_solver = mpc::make_riccati_solver(small);
+  auto rb_solver = mpc::make_riccati_solver(big);
+  REQUIRE(rs_solver->setup(qs) == SolveStatus::unsolved);
+  REQUIRE(rb_solver->setup(qb) == SolveStatus::unsolved);
+  const QpResult rs = rs_solver->solve();
+  const QpResult rb = rb_solver->solve();
+  REQUIRE(rs.status == SolveStatus::solved);
+  REQUIRE(rb.status == SolveStatus::solved);
+  CHECK(check_kkt(qb, rb, 1e-7) > 0);
+  CHECK(std::abs(rs.objective - rb.objective) <= 1e-7 * std::max(1.0, std::abs(rs.objective)));
+  const mpc::SparseLayout ls{nx, nu, N}, lb{nb, nu, N};
+  for (int k = 0; k < N; ++k)
+    CHECK((rs.x.segment(ls.input(k), nu) - rb.x.segment(lb.input(k), nu)).lpNorm<Eigen::Infinity>() < 1e-6);
 }
 
 TEST_CASE("Riccati solver solves the ballbot 5 m step QP and agrees with the sparse IPM", "[riccati]") {

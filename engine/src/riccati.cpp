@@ -13,15 +13,25 @@
 //   (H + D) dz + Eᵀ dπ = −(r_d + (r_cl + λ_l ∘ r_pl) / t_l − (r_cu + λ_u ∘ r_pu) / t_u),  E dz = −r_e,
 // D = λ_l / t_l + λ_u / t_u, which one backward Riccati recursion factors:
 //   P_N = Q̃_N;  H_k = R̃_k + B_kᵀ P_{k+1} B_k,  K_k = H_k⁻¹ B_kᵀ P_{k+1} A_k,
-//   P_k = Q̃_k + A_kᵀ P_{k+1} A_k − (B_kᵀ P_{k+1} A_k)ᵀ K_k,
-// and two vector sweeps (backward for the affine terms p_k, forward for dz) solve, with
-// dπ_k = −(P_k dq_k + p_k). Then dt_l = dz + r_pl, dt_u = r_pu − dz, dλ = −(r_c + λ ∘ dt) / t.
+//   P_k = Q̃_k + A_kᵀ P_{k+1} A_k − (B_kᵀ P_{k+1} A_k)ᵀ K_k.
+// For stages larger than kMaxStageSize it is computed in square-root form (about half the flops;
+// the stack-sized stages of the shipped robots keep the classic form, whose unrolled small
+// products are faster there): with P_{k+1} = L_{k+1} L_{k+1}ᵀ (L lower triangular),
+//   W_k = blkdiag(R̃_k, Q̃_k) + M Mᵀ,  M = [B_k A_k]ᵀ L_{k+1}   ((nu+nx) x nx, triangular product),
+//   W_k = [L_u 0; L_xu L_x] [L_u 0; L_xu L_x]ᵀ  (in-place Cholesky factor),
+// so H_k = L_u L_uᵀ, B_kᵀ P_{k+1} A_k = L_u L_xuᵀ and L_x L_xᵀ = P_k (the Schur complement): no
+// explicit P_k, K_k or inverse. At k = 0 only L_u, L_xu are factored (q_0 is fixed, Q_0 may be
+// singular). If a Cholesky factor fails (some P_k only semidefinite: singular weights on states
+// without boxes) the classic recursion above is used for that factorization; the classic one
+// forms P_k in Joseph form. Two vector sweeps (backward for the affine terms p_k, forward for dz) solve, with
+// dπ_k = −(P_k dq_k + p_k); square-root form: l = [g_u; g_q] + [B A]ᵀ (P_{k+1} b_k + p_{k+1}),
+// ℓ_u = L_u⁻¹ l_u, p_k = l_q − L_xu ℓ_u, du_k = −L_u⁻ᵀ (L_xuᵀ dq_k + ℓ_u). Then dt_l = dz + r_pl, dt_u = r_pu − dz, dλ = −(r_c + λ ∘ dt) / t.
 // Mehrotra: an affine step (σ = 0) gives μ_aff, σ = (μ_aff / μ)³, and the corrector uses
 // r_c = λ ∘ t + dλ_aff ∘ dt_aff − σμ with the same factorization. Safeguards: σμ is floored at
 // a tenth of the complementarity the termination test needs (no collapse of active slacks to
 // 1e-17, which would make D too large to factor and a poor warm start); when the corrector does
 // not reduce tᵀλ the plain centred step (r_c = λ ∘ t − σμ) is taken; the fraction to the
-// boundary is max(step_fraction, 1 − μ), at most 1 − 1e-5; P_k is formed in Joseph form.
+// boundary is max(step_fraction, 1 − μ), at most 1 − 1e-5.
 // Termination and the infeasibility test are described at RiccatiSettings.
 #include "mpc/riccati.hpp"
 
@@ -75,6 +85,12 @@ class RiccatiSolver final : public QpSolver {
   using MatUU = Eigen::Matrix<double, NU, NU, Eigen::ColMajor, MaxU, MaxU>;
   using VecX = Eigen::Matrix<double, NX, 1, Eigen::ColMajor, MaxX, 1>;
   using VecU = Eigen::Matrix<double, NU, 1, Eigen::ColMajor, MaxU, 1>;
+  /// Stage variable w = [u; q] (nw = nu + nx).
+  static constexpr int NW = (NX == Eigen::Dynamic || NU == Eigen::Dynamic) ? Eigen::Dynamic : NX + NU;
+  static constexpr int MaxW = (MaxX == Eigen::Dynamic || MaxU == Eigen::Dynamic) ? Eigen::Dynamic : MaxX + MaxU;
+  using MatWW = Eigen::Matrix<double, NW, NW, Eigen::ColMajor, MaxW, MaxW>;
+  using MatWX = Eigen::Matrix<double, NW, NX, Eigen::ColMajor, MaxW, MaxX>;
+  using VecW = Eigen::Matrix<double, NW, 1, Eigen::ColMajor, MaxW, 1>;
   /// Bounded sizes: coefficient-based products beat the blocked GEMM/GEMV kernels.
   static constexpr bool kBounded = MaxX != Eigen::Dynamic && MaxU != Eigen::Dynamic;
 
@@ -101,6 +117,12 @@ class RiccatiSolver final : public QpSolver {
     MatXX P;      ///< nx x nx, cost-to-go Hessian of the Newton system
     MatUX K;      ///< nu x nx, H_k⁻¹ B_kᵀ P_{k+1} A_k (the input step is −K dq − H⁻¹ h)
     Eigen::LLT<MatUU> H;  ///< Cholesky of R̃_k + B_kᵀ P_{k+1} B_k
+    MatWX BAt;    ///< nw x nx, [B_kᵀ; A_kᵀ]
+    /// nw x nw, lower Cholesky factor [L_u 0; L_xu L_x] of the stage matrix
+    ///   W_k = blkdiag(R̃_k, Q̃_k) + [B_k A_k]ᵀ P_{k+1} [B_k A_k]   (square-root recursion),
+    /// so L_x L_xᵀ = P_k. At k = N only L_x (Cholesky of Q̃_N); at k = 0 only L_u and L_xu are
+    /// factored and the q-block keeps the lower triangle of W_xx (P_0 = W_xx − L_xu L_xuᵀ).
+    MatWW W;
     Eigen::LLT<MatXX> q_check;  ///< convexity check of Q_k
     Eigen::LLT<MatUU> r_check;  ///< convexity check of R_k
   };
@@ -140,10 +162,19 @@ class RiccatiSolver final : public QpSolver {
   bool converged() const;
   /// The dual iterate as a Farkas certificate of box infeasibility (see RiccatiSettings).
   bool primal_infeasible() const;
-  /// Backward Riccati recursion on H + D. False if some H_k is not positive definite.
+  /// Factorization of the Newton system on H + D: the square-root recursion, or, when some
+  /// P_k is only semidefinite (its Cholesky factor fails), the classic one. False if some H_k is
+  /// not positive definite.
   bool factor();
+  /// Square-root Riccati recursion (Stage::W). False if a Cholesky factor fails.
+  bool factor_sqrt();
+  /// Classic Riccati recursion (Stage::P, K, H). False if some H_k is not positive definite.
+  bool factor_classic();
   /// Newton step for the complementarity residuals rc_l_, rc_u_ (dz, dπ, dt, dλ).
   void newton_step();
+  /// The LQ solve of newton_step with the square-root (sqrt_) or the classic factorization: dz, dπ.
+  void lq_solve_sqrt();
+  void lq_solve_classic();
   /// Largest α ≤ cap keeping t + α dt ≥ 0 and λ + α dλ ≥ 0.
   double max_step(double cap) const;
   /// (λ + α dλ)ᵀ(t + α dt) over the finite sides.
@@ -172,6 +203,10 @@ class RiccatiSolver final : public QpSolver {
   VecX w_;     ///< nx
   VecU hu_;    ///< nu
   VecU vu_;    ///< nu
+  MatWX M_;    ///< nw x nx, [B A]ᵀ L_{k+1}
+  VecW lw_;    ///< nw, stage gradient [g_u; g_q] + [B A]ᵀ w
+  VecX w2_;    ///< nx
+  bool sqrt_ = true;  ///< the last factorization is the square-root one
 
   // Problem vectors.
   Eigen::VectorXd h_;      ///< n, linear cost (the sparse q)
@@ -224,6 +259,8 @@ RiccatiSolver<NX, NU, MaxX, MaxU>::RiccatiSolver(const SparseLayout& layout, con
     s.R = MatUU::Zero(nu_, nu_);
     s.P = MatXX::Zero(nx_, nx_);
     s.K = MatUX::Zero(nu_, nx_);
+    s.BAt = MatWX::Zero(nu_ + nx_, nx_);
+    s.W = MatWW::Zero(nu_ + nx_, nu_ + nx_);
     // Computing once on an identity sizes each factor's storage; later compute() reuses it.
     s.H.compute(MatUU::Identity(nu_, nu_));
     s.q_check.compute(MatXX::Identity(nx_, nx_));
@@ -239,6 +276,9 @@ RiccatiSolver<NX, NU, MaxX, MaxU>::RiccatiSolver(const SparseLayout& layout, con
   w_ = VecX::Zero(nx_);
   hu_ = VecU::Zero(nu_);
   vu_ = VecU::Zero(nu_);
+  M_ = MatWX::Zero(nu_ + nx_, nx_);
+  lw_ = VecW::Zero(nu_ + nx_);
+  w2_ = VecX::Zero(nx_);
   for (Eigen::VectorXd* v : {&h_, &lb_, &ub_, &has_l_, &has_u_, &z_, &t_l_, &t_u_, &lam_l_, &lam_u_, &hz_, &aty_,
                              &r_d_, &r_pl_, &r_pu_, &grad_, &dz_, &dt_l_, &dt_u_, &dlam_l_, &dlam_u_, &rc_l_, &rc_u_,
                              &dt_l_aff_, &dt_u_aff_, &dlam_l_aff_, &dlam_u_aff_, &warm_x_}) {
@@ -339,6 +379,10 @@ bool RiccatiSolver<NX, NU, MaxX, MaxU>::extract_matrices(const SparseMatrix& P_u
       }
     }
     if (units != n_states + (n_ - nx)) return false;
+  }
+  for (Stage& s : stage_) {
+    s.BAt.topRows(nu) = s.B.transpose();
+    s.BAt.bottomRows(nx) = s.A.transpose();
   }
   return true;
 }
@@ -557,10 +601,16 @@ void RiccatiSolver<NX, NU, MaxX, MaxU>::compute_residuals() {
     xs(hz_, k).noalias() = mul(s.Q, xs(z_, k));
     xs(aty_, k) = xs(pi_, k);
     if (k < N) {
-      xs(aty_, k).noalias() -= mul(s.A.transpose(), xs(pi_, k + 1));
       us(hz_, k).noalias() = mul(s.R, us(z_, k));
-      us(aty_, k).setZero();
-      us(aty_, k).noalias() -= mul(s.B.transpose(), xs(pi_, k + 1));
+      if constexpr (kBounded) {
+        xs(aty_, k).noalias() -= mul(s.A.transpose(), xs(pi_, k + 1));
+        us(aty_, k).setZero();
+        us(aty_, k).noalias() -= mul(s.B.transpose(), xs(pi_, k + 1));
+      } else {
+        lw_.noalias() = mul(s.BAt, xs(pi_, k + 1));  // [B_kᵀ; A_kᵀ] π_{k+1}, one product
+        xs(aty_, k) -= lw_.tail(nx);
+        us(aty_, k) = -lw_.head(nu_);
+      }
     }
   }
   // r_e = E z − b.
@@ -638,10 +688,61 @@ bool RiccatiSolver<NX, NU, MaxX, MaxU>::primal_infeasible() const {
 
 template <int NX, int NU, int MaxX, int MaxU>
 bool RiccatiSolver<NX, NU, MaxX, MaxU>::factor() {
-  const int N = N_;
   // D = λ_l / t_l + λ_u / t_u, stored in dt_l_ as scratch (the Newton step overwrites it).
   auto& D = dt_l_;
   for (int j = 0; j < n_; ++j) D[j] = lam_l_[j] / t_l_[j] + lam_u_[j] / t_u_[j];
+  // Stack-sized stages (nx, nu ≤ kMaxStageSize, the shipped robots) are fastest with the
+  // classic recursion's unrolled small products; larger ones with the square-root form, which
+  // needs about half the flops ([B A]ᵀ L triangular, a rank update and one Cholesky factor).
+  if constexpr (kBounded) {
+    sqrt_ = false;
+  } else {
+    sqrt_ = factor_sqrt();
+    if (sqrt_) return true;
+  }
+  return factor_classic();
+}
+
+template <int NX, int NU, int MaxX, int MaxU>
+bool RiccatiSolver<NX, NU, MaxX, MaxU>::factor_sqrt() {
+  using Eigen::Lower;
+  const int nx = nx_, nu = nu_, N = N_;
+  const auto& D = dt_l_;
+  {
+    auto LN = stage_[N].W.template bottomRightCorner<NX, NX>(nx, nx);
+    LN.template triangularView<Lower>() = stage_[N].Q;
+    LN.diagonal() += xs(D, N);
+    if (Eigen::internal::llt_inplace<double, Lower>::blocked(LN) >= 0) return false;
+  }
+  for (int k = N - 1; k >= 0; --k) {
+    Stage& s = stage_[k];
+    const auto Ln = stage_[k + 1].W.template bottomRightCorner<NX, NX>(nx, nx);
+    // W_k = blkdiag(R̃, Q̃) + M Mᵀ with M = [B A]ᵀ L_{k+1} (lower triangle only).
+    M_.noalias() = s.BAt * Ln.template triangularView<Lower>();
+    auto Wuu = s.W.template topLeftCorner<NU, NU>(nu, nu);
+    auto Wxu = s.W.template bottomLeftCorner<NX, NU>(nx, nu);
+    auto Wxx = s.W.template bottomRightCorner<NX, NX>(nx, nx);
+    Wuu.template triangularView<Lower>() = s.R;
+    Wuu.diagonal() += us(D, k);
+    Wxu.setZero();
+    Wxx.template triangularView<Lower>() = s.Q;
+    if (k >= 1) Wxx.diagonal() += xs(D, k);
+    s.W.template selfadjointView<Lower>().rankUpdate(M_);
+    if (k >= 1) {
+      if (Eigen::internal::llt_inplace<double, Lower>::blocked(s.W) >= 0) return false;
+    } else {
+      // q_0 is fixed: P_0 is only needed as W_xx − L_xu L_xuᵀ (for dπ_0), never factored.
+      if (Eigen::internal::llt_inplace<double, Lower>::blocked(Wuu) >= 0) return false;
+      Wuu.template triangularView<Lower>().transpose().template solveInPlace<Eigen::OnTheRight>(Wxu);
+    }
+  }
+  return true;
+}
+
+template <int NX, int NU, int MaxX, int MaxU>
+bool RiccatiSolver<NX, NU, MaxX, MaxU>::factor_classic() {
+  const int N = N_;
+  const auto& D = dt_l_;
   {
     Stage& s = stage_[N];
     s.P = s.Q;
@@ -676,12 +777,89 @@ bool RiccatiSolver<NX, NU, MaxX, MaxU>::factor() {
 
 template <int NX, int NU, int MaxX, int MaxU>
 void RiccatiSolver<NX, NU, MaxX, MaxU>::newton_step() {
-  const int nx = nx_, N = N_;
+  const int nx = nx_;
   // LQ gradient: r_d + (r_cl + λ_l r_pl) / t_l − (r_cu + λ_u r_pu) / t_u.
   for (int j = 0; j < nx; ++j) grad_[j] = r_d_[j];
   for (int j = nx; j < n_; ++j) {
     grad_[j] = r_d_[j] + (rc_l_[j] + lam_l_[j] * r_pl_[j]) / t_l_[j] - (rc_u_[j] + lam_u_[j] * r_pu_[j]) / t_u_[j];
   }
+  if (sqrt_) {
+    lq_solve_sqrt();
+  } else {
+    lq_solve_classic();
+  }
+  // Slack and multiplier steps.
+  for (int j = 0; j < nx; ++j) dt_l_[j] = dt_u_[j] = dlam_l_[j] = dlam_u_[j] = 0.0;
+  for (int j = nx; j < n_; ++j) {
+    dt_l_[j] = has_l_[j] * (dz_[j] + r_pl_[j]);
+    dt_u_[j] = has_u_[j] * (r_pu_[j] - dz_[j]);
+    dlam_l_[j] = -(rc_l_[j] + lam_l_[j] * dt_l_[j]) / t_l_[j];
+    dlam_u_[j] = -(rc_u_[j] + lam_u_[j] * dt_u_[j]) / t_u_[j];
+  }
+}
+
+template <int NX, int NU, int MaxX, int MaxU>
+void RiccatiSolver<NX, NU, MaxX, MaxU>::lq_solve_sqrt() {
+  using Eigen::Lower;
+  const int nx = nx_, nu = nu_, N = N_;
+  // Backward sweep: p_N = g_N; w = P_{k+1} b_k + p_{k+1} (b_k = −r_e,k+1, P = L_x L_xᵀ);
+  // l = [g_u; g_q] + [B A]ᵀ w; ℓ_u = L_u⁻¹ l_u (kept in dz's u_k); p_k = l_q − L_xu ℓ_u.
+  xs(p_, N) = xs(grad_, N);
+  for (int k = N - 1; k >= 0; --k) {
+    const Stage& s = stage_[k];
+    const auto Ln = stage_[k + 1].W.template bottomRightCorner<NX, NX>(nx, nx);
+    w2_.noalias() = Ln.template triangularView<Lower>().transpose() * xs(r_e_, k + 1);
+    w_ = xs(p_, k + 1);
+    w_.noalias() -= Ln.template triangularView<Lower>() * w2_;
+    lw_.head(nu) = us(grad_, k);
+    lw_.tail(nx) = xs(grad_, k);
+    lw_.noalias() += mul(s.BAt, w_);
+    const auto Lu = s.W.template topLeftCorner<NU, NU>(nu, nu);
+    const auto Lxu = s.W.template bottomLeftCorner<NX, NU>(nx, nu);
+    auto lu = lw_.head(nu);
+    Lu.template triangularView<Lower>().solveInPlace(lu);
+    us(dz_, k) = lu;
+    auto p = xs(p_, k);
+    p = lw_.tail(nx);
+    p.noalias() -= mul(Lxu, lu);
+  }
+  // Forward sweep: dq_0 = −r_e,0; du_k = −L_u⁻ᵀ (L_xuᵀ dq_k + ℓ_u); dq_{k+1} = A dq_k + B du_k − r_e,k+1.
+  dz_.head(nx) = -r_e_.head(nx);
+  for (int k = 0; k < N; ++k) {
+    const Stage& s = stage_[k];
+    const auto Lu = s.W.template topLeftCorner<NU, NU>(nu, nu);
+    const auto Lxu = s.W.template bottomLeftCorner<NX, NU>(nx, nu);
+    auto du = us(dz_, k);
+    vu_ = du;
+    vu_.noalias() += mul(Lxu.transpose(), xs(dz_, k));
+    Lu.template triangularView<Lower>().transpose().solveInPlace(vu_);
+    du = -vu_;
+    auto dq = xs(dz_, k + 1);
+    dq = -xs(r_e_, k + 1);
+    dq.noalias() += mul(s.BAt.template topRows<NU>(nu).transpose(), du);
+    dq.noalias() += mul(s.BAt.template bottomRows<NX>(nx).transpose(), xs(dz_, k));
+  }
+  // dπ_k = −(P_k dq_k + p_k): P_k = L_x L_xᵀ (k ≥ 1), P_0 = W_xx − L_xu L_xuᵀ.
+  for (int k = 0; k <= N; ++k) {
+    const Stage& s = stage_[k];
+    const auto Lx = s.W.template bottomRightCorner<NX, NX>(nx, nx);
+    auto d = xs(dpi_, k);
+    d = -xs(p_, k);
+    if (k >= 1) {
+      w2_.noalias() = Lx.template triangularView<Lower>().transpose() * xs(dz_, k);
+      d.noalias() -= Lx.template triangularView<Lower>() * w2_;
+    } else {
+      const auto Lxu = s.W.template bottomLeftCorner<NX, NU>(nx, nu);
+      d.noalias() -= Lx.template selfadjointView<Lower>() * xs(dz_, k);
+      vu_.noalias() = mul(Lxu.transpose(), xs(dz_, k));
+      d.noalias() += mul(Lxu, vu_);
+    }
+  }
+}
+
+template <int NX, int NU, int MaxX, int MaxU>
+void RiccatiSolver<NX, NU, MaxX, MaxU>::lq_solve_classic() {
+  const int nx = nx_, N = N_;
   // Backward sweep: p_N = g_N; w = P_{k+1} b_k + p_{k+1} with b_k = −r_e,k+1;
   // h_u = g_u + B_kᵀ w; p_k = g_x + A_kᵀ w − K_kᵀ h_u; the input feedforward H_k⁻¹ h_u goes to dz.
   xs(p_, N) = xs(grad_, N);
@@ -716,14 +894,6 @@ void RiccatiSolver<NX, NU, MaxX, MaxU>::newton_step() {
     auto d = xs(dpi_, k);
     d = -xs(p_, k);
     d.noalias() -= mul(stage_[k].P, xs(dz_, k));
-  }
-  // Slack and multiplier steps.
-  for (int j = 0; j < nx; ++j) dt_l_[j] = dt_u_[j] = dlam_l_[j] = dlam_u_[j] = 0.0;
-  for (int j = nx; j < n_; ++j) {
-    dt_l_[j] = has_l_[j] * (dz_[j] + r_pl_[j]);
-    dt_u_[j] = has_u_[j] * (r_pu_[j] - dz_[j]);
-    dlam_l_[j] = -(rc_l_[j] + lam_l_[j] * dt_l_[j]) / t_l_[j];
-    dlam_u_[j] = -(rc_u_[j] + lam_u_[j] * dt_u_[j]) / t_u_[j];
   }
 }
 

@@ -4,7 +4,12 @@
 // (mpc_problem.hpp, SparseLayout x = [q_0..q_N, u_0..u_{N-1}]) and never forms a sparse
 // matrix: per stage k it keeps dense blocks Q_k, R_k, A_k, B_k, c_k and box bounds, and each
 // Mehrotra predictor-corrector iteration solves the Newton system by one backward Riccati
-// factorization, O(N (nx + nu)^3), followed by two cheap backward/forward vector sweeps.
+// factorization, O(N (nx + nu)^3), followed by two cheap backward/forward vector sweeps per
+// step (the predictor and the corrector share the factorization). Stages with nx or nu above 16
+// use the square-root form: per stage one triangular product [B A]ᵀ L_{k+1}, one symmetric rank
+// update and one in-place Cholesky factor of the (nu + nx) x (nu + nx) stage matrix, whose last
+// block is the Cholesky factor of the next cost-to-go Hessian (the classic form is the fallback
+// when a cost-to-go Hessian is only semidefinite).
 //
 // Results are in the sparse QP's terms, so they compare directly with the ADMM solver:
 // x in the sparse layout and y for every row of the sparse A with P x + q + Aᵀ y = 0
@@ -50,7 +55,9 @@ struct RiccatiSettings {
   double mu0 = 1.0;
   /// Smallest slack and multiplier of a warm starting point (> 0, in the units of the bounds
   /// and multipliers): how far the previous active set is pushed back into the interior.
-  double warm_push = 1e-3;
+  /// 3e-2 balances a settled loop against one whose active set moves every step: median
+  /// iterations with 1e-3 → 3e-2, random class nx 10/20/40: 10/14/18 → 9/10/11; Tumbller 2 → 3.
+  double warm_push = 3e-2;
   /// Primal infeasibility test on the dual iterate, every iteration, with δy = y / ‖y‖∞:
   /// ‖Aᵀ δy‖∞ ≤ eps_prim_inf and uᵀ max(δy, 0) + lᵀ min(δy, 0) ≤ −eps_prim_inf (> 0). When the
   /// boxes are unreachable the multipliers diverge along such a certificate.
