@@ -7,10 +7,12 @@
 // large cost gradients) against the sparse IPM.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <random>
 #include <string>
+#include <vector>
 
 #include "mpc/active_set.hpp"
 #include "mpc/admm.hpp"
@@ -207,15 +209,18 @@ TEST_CASE("Riccati solver in the Tumbller closed loop gives the exact inputs to 
   // the same state. An interior-point input next to a weakly active bound is off by about the
   // complementarity tolerance over the multiplier, so with the default eps_abs = 1e-8 the inputs
   // agree to ~1e-5 N, and to ~1e-7 N with eps_abs = 1e-10 (the error follows the tolerance).
+  // With polishing most steps end on the exact active-set solution (agreement to rounding).
   const mpc::Session s = mpc::test::tumbller_sine_session();
   const mpc::Scenario sc = mpc::build_scenario(s);
   const MpcProblem& p = sc.problem;
   const auto ref = mpc::make_reference(s.reference, sc.robot->state_names, sc.robot->nu());
   const Eigen::VectorXd u_op = sc.plant->operating_input();
   const double eps = GENERATE(1e-8, 1e-10);
-  CAPTURE(eps);
+  const bool polish = GENERATE(false, true);
+  CAPTURE(eps, polish);
   mpc::RiccatiSettings rs;
   rs.eps_abs = eps;
+  rs.polish = polish;
   mpc::MpcController ric(p, mpc::make_riccati_solver(p, rs));
   mpc::MpcController exact(p, mpc::make_active_set_solver(p));
   REQUIRE(ric.setup_status() == SolveStatus::unsolved);
@@ -225,6 +230,7 @@ TEST_CASE("Riccati solver in the Tumbller closed loop gives the exact inputs to 
   Eigen::VectorXd x = sc.x0;
   double max_du = 0.0;
   int saturated = 0;
+  std::vector<double> du;
   for (int k = 0; k < 300; ++k) {
     mpc::sample_window(*ref, k * dt, dt, x_ref, u_ref);
     u_ref.colwise() += u_op;
@@ -233,12 +239,16 @@ TEST_CASE("Riccati solver in the Tumbller closed loop gives the exact inputs to 
     CAPTURE(k);
     REQUIRE(ir.status == SolveStatus::solved);
     REQUIRE(ie.status == SolveStatus::solved);
-    max_du = std::max(max_du, (ric.u0() - exact.u0()).lpNorm<Eigen::Infinity>());
+    du.push_back((ric.u0() - exact.u0()).lpNorm<Eigen::Infinity>());
+    max_du = std::max(max_du, du.back());
     if (std::abs(ric.u0()[0]) > 1.0 - 1e-6) ++saturated;
     x = p.model.A * x + p.model.B * ric.u0() + p.model.c;
   }
   CHECK(max_du < 3000.0 * eps);
   CHECK(saturated > 0);  // the input bound is active in this run
+  std::sort(du.begin(), du.end());
+  // Polished steps are exact active-set solutions: most steps agree to rounding.
+  if (polish) CHECK(du[du.size() / 2] < 1e-10);
 }
 
 TEST_CASE("Riccati solver reports an unreachable state box instead of a solution", "[riccati]") {

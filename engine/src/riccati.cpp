@@ -32,6 +32,14 @@
 // 1e-17, which would make D too large to factor and a poor warm start); when the corrector does
 // not reduce tᵀλ the plain centred step (r_c = λ ∘ t − σμ) is taken; the fraction to the
 // boundary is max(step_fraction, 1 − μ), at most 1 − 1e-5.
+// Polishing (settings.polish): when the guess "side active if λ > t" is the same in two
+// consecutive iterations (and not tried yet), the boxes of the guess are held at their bounds b
+// by an augmented Lagrangian on one factorization of H + ρ_p (ρ_p on the held components, no
+// barrier elsewhere): kPolishSweeps times z ← argmin f + yᵀ(z − b) + ½ρ_p‖z − b‖² subject to
+// the dynamics (one LQ solve), y ← y + ρ_p (z − b), starting from the iterate's multipliers;
+// then y_j = −(H z + h + Eᵀπ)_j on the held components. The point is kept if the multipliers
+// have the right signs and it passes the termination test (slacks from z, so a violated bound
+// counts as a primal residual); otherwise the iterate is restored and the iteration goes on.
 // Termination and the infeasibility test are described at RiccatiSettings.
 #include "mpc/riccati.hpp"
 
@@ -40,6 +48,7 @@
 #include <cmath>
 #include <limits>
 #include <sstream>
+#include <utility>
 
 #include "mpc/error.hpp"
 
@@ -65,7 +74,12 @@ constexpr double kConvexityTolerance = 1e-9;
 constexpr double kColdSlackFloor = 1.0;          ///< smallest cold-start slack
 constexpr double kDivergence = 1e30;             ///< iterates beyond this are a breakdown
 constexpr double kMinBoundaryGap = 1e-5;         ///< 1 − the largest fraction to the boundary
-constexpr int kMaxStageSize = 16;                ///< nx, nu up to this use stack-sized blocks
+constexpr int kMaxStageSize = 16;
+/// Polishing: penalty ρ_p = this · max(1, max diag H) on the guessed components, augmented-
+/// Lagrangian sweeps per attempt, attempts per solve (each costs about one iteration).
+constexpr double kPolishPenalty = 1e8;
+constexpr int kPolishSweeps = 3;
+constexpr int kPolishMaxAttempts = 4;                ///< nx, nu up to this use stack-sized blocks
 
 bool all_finite(const Eigen::Ref<const Eigen::VectorXd>& v) {
   for (Eigen::Index i = 0; i < v.size(); ++i) {
@@ -166,6 +180,16 @@ class RiccatiSolver final : public QpSolver {
   /// P_k is only semidefinite (its Cholesky factor fails), the classic one. False if some H_k is
   /// not positive definite.
   bool factor();
+  /// The same with the diagonal D already in dt_l_.
+  bool factor_d();
+  /// Polishing on the active set guessed from the iterate (λ > t): an augmented-Lagrangian
+  /// solve of the equality-constrained LQ problem with the guessed boxes held at their bounds
+  /// (one factorization of H + ρ_p on those components, kPolishSweeps vector sweeps). Keeps the
+  /// point and returns true only if it passes the termination test; otherwise restores the
+  /// iterate. The factorization is overwritten either way. No allocation.
+  bool polish();
+  /// Copies the iterate (z, π, t, λ) to the keep_ vectors, or back with `restore`. No allocation.
+  void keep_iterate(bool restore);
   /// Square-root Riccati recursion (Stage::W). False if a Cholesky factor fails.
   bool factor_sqrt();
   /// Classic Riccati recursion (Stage::P, K, H). False if some H_k is not positive definite.
@@ -235,6 +259,12 @@ class RiccatiSolver final : public QpSolver {
   Eigen::VectorXd rc_l_, rc_u_;                 ///< n, complementarity residuals of this step
   Eigen::VectorXd dt_l_aff_, dt_u_aff_, dlam_l_aff_, dlam_u_aff_;  ///< n, predictor step
 
+  // Polishing: active-set guess (+1 upper, −1 lower, 0 none) of this and the last iteration,
+  // penalty weights and the iterate kept while a polished point is tried.
+  std::vector<signed char> guess_, last_guess_, tried_guess_;  ///< n (tried: the last polished guess)
+  Eigen::VectorXd pen_, y_box_;                  ///< n
+  Eigen::VectorXd keep_z_, keep_pi_, keep_tl_, keep_tu_, keep_ll_, keep_lu_;  ///< n, ne, n, n, n, n
+
   // Warm start.
   Eigen::VectorXd warm_x_, warm_y_;  ///< n, m
   bool warm_pending_ = false;
@@ -286,6 +316,13 @@ RiccatiSolver<NX, NU, MaxX, MaxU>::RiccatiSolver(const SparseLayout& layout, con
   }
   for (Eigen::VectorXd* v : {&b_, &pi_, &r_e_, &p_, &dpi_}) *v = Eigen::VectorXd::Zero(ne_);
   warm_y_ = Eigen::VectorXd::Zero(m_);
+  guess_.assign(static_cast<std::size_t>(n_), 0);
+  last_guess_.assign(static_cast<std::size_t>(n_), 0);
+  tried_guess_.assign(static_cast<std::size_t>(n_), 0);
+  for (Eigen::VectorXd* v : {&pen_, &y_box_, &keep_z_, &keep_tl_, &keep_tu_, &keep_ll_, &keep_lu_}) {
+    *v = Eigen::VectorXd::Zero(n_);
+  }
+  keep_pi_ = Eigen::VectorXd::Zero(ne_);
   result_.x = Eigen::VectorXd::Zero(n_);
   result_.y = Eigen::VectorXd::Zero(m_);
   result_.primal_infeasibility_certificate = Eigen::VectorXd::Zero(m_);
@@ -691,6 +728,11 @@ bool RiccatiSolver<NX, NU, MaxX, MaxU>::factor() {
   // D = λ_l / t_l + λ_u / t_u, stored in dt_l_ as scratch (the Newton step overwrites it).
   auto& D = dt_l_;
   for (int j = 0; j < n_; ++j) D[j] = lam_l_[j] / t_l_[j] + lam_u_[j] / t_u_[j];
+  return factor_d();
+}
+
+template <int NX, int NU, int MaxX, int MaxU>
+bool RiccatiSolver<NX, NU, MaxX, MaxU>::factor_d() {
   // Stack-sized stages (nx, nu ≤ kMaxStageSize, the shipped robots) are fastest with the
   // classic recursion's unrolled small products; larger ones with the square-root form, which
   // needs about half the flops ([B A]ᵀ L triangular, a rank update and one Cholesky factor).
@@ -773,6 +815,90 @@ bool RiccatiSolver<NX, NU, MaxX, MaxU>::factor_classic() {
     s.P = 0.5 * (Psym_ + Psym_.transpose());
   }
   return true;
+}
+
+template <int NX, int NU, int MaxX, int MaxU>
+void RiccatiSolver<NX, NU, MaxX, MaxU>::keep_iterate(bool restore) {
+  const std::pair<Eigen::VectorXd*, Eigen::VectorXd*> kept[] = {
+      {&z_, &keep_z_}, {&pi_, &keep_pi_}, {&t_l_, &keep_tl_}, {&t_u_, &keep_tu_}, {&lam_l_, &keep_ll_}, {&lam_u_, &keep_lu_}};
+  for (const auto& [v, k] : kept) {
+    if (restore) {
+      *v = *k;
+    } else {
+      *k = *v;
+    }
+  }
+}
+
+template <int NX, int NU, int MaxX, int MaxU>
+bool RiccatiSolver<NX, NU, MaxX, MaxU>::polish() {
+  const int nx = nx_, N = N_;
+  keep_iterate(false);
+  double hmax = 1.0;
+  for (int k = 0; k <= N; ++k) {
+    hmax = std::max(hmax, stage_[k].Q.diagonal().cwiseAbs().maxCoeff());
+    if (k < N) hmax = std::max(hmax, stage_[k].R.diagonal().cwiseAbs().maxCoeff());
+  }
+  const double rho = kPolishPenalty * hmax;
+  // D = ρ_p on the guessed components, 0 elsewhere (no barrier); y = λ_u − λ_l of the iterate.
+  auto& D = dt_l_;
+  for (int j = 0; j < n_; ++j) {
+    const signed char g = guess_[static_cast<std::size_t>(j)];
+    D[j] = g != 0 ? rho : 0.0;
+    pen_[j] = g > 0 ? ub_[j] : (g < 0 ? lb_[j] : 0.0);  // the bound held
+    y_box_[j] = g > 0 ? lam_u_[j] : (g < 0 ? -lam_l_[j] : 0.0);
+  }
+  bool ok = factor_d();
+  // Augmented Lagrangian: z ← argmin f + yᵀ(z − b) + ½ ρ_p ‖z − b‖² s.t. dynamics (one exact
+  // Newton step on the quadratic), then y ← y + ρ_p (z − b), on the guessed components.
+  for (int c = 0; ok && c < kPolishSweeps; ++c) {
+    for (int j = nx; j < n_; ++j) {
+      lam_u_[j] = std::max(y_box_[j], 0.0);
+      lam_l_[j] = std::max(-y_box_[j], 0.0);
+    }
+    compute_residuals();
+    for (int j = 0; j < n_; ++j) grad_[j] = r_d_[j] + D[j] * (z_[j] - pen_[j]);
+    if (sqrt_) {
+      lq_solve_sqrt();
+    } else {
+      lq_solve_classic();
+    }
+    z_ += dz_;
+    pi_ += dpi_;
+    for (int j = nx; j < n_; ++j) {
+      if (guess_[static_cast<std::size_t>(j)] != 0) y_box_[j] += D[j] * (z_[j] - pen_[j]);
+    }
+    ok = all_finite(z_) && all_finite(pi_);
+  }
+  // The multipliers of the held components take up their stationarity residual exactly
+  // (y_j = −(H z + h + Eᵀπ)_j), so the rounding of the large penalty stays out of it.
+  if (ok) {
+    for (int j = nx; j < n_; ++j) {
+      lam_u_[j] = std::max(y_box_[j], 0.0);
+      lam_l_[j] = std::max(-y_box_[j], 0.0);
+    }
+    compute_residuals();
+    for (int j = nx; j < n_; ++j) {
+      if (guess_[static_cast<std::size_t>(j)] != 0) y_box_[j] -= r_d_[j];
+    }
+  }
+  // The polished point: multipliers on the guessed sides with the right sign, slacks from z
+  // (a violated bound shows as a primal residual), then the usual termination test.
+  for (int j = nx; ok && j < n_; ++j) {
+    const signed char g = guess_[static_cast<std::size_t>(j)];
+    if ((g > 0 && y_box_[j] < 0.0) || (g < 0 && y_box_[j] > 0.0)) ok = false;
+    lam_u_[j] = g > 0 ? y_box_[j] : 0.0;
+    lam_l_[j] = g < 0 ? -y_box_[j] : 0.0;
+    t_l_[j] = has_l_[j] != 0.0 ? std::max(z_[j] - lb_[j], 0.0) : 1.0;
+    t_u_[j] = has_u_[j] != 0.0 ? std::max(ub_[j] - z_[j], 0.0) : 1.0;
+  }
+  if (ok) {
+    compute_residuals();
+    if (converged()) return true;
+  }
+  keep_iterate(true);
+  compute_residuals();
+  return false;
 }
 
 template <int NX, int NU, int MaxX, int MaxU>
@@ -971,7 +1097,7 @@ const QpResult& RiccatiSolver<NX, NU, MaxX, MaxU>::solve() {
   initialize();
   const double tau0 = settings_.step_fraction;
   SolveStatus status = SolveStatus::unsolved;
-  int iter = 0;
+  int iter = 0, polish_attempts = 0;
   for (;;) {
     compute_residuals();
     if (converged()) {
@@ -988,6 +1114,27 @@ const QpResult& RiccatiSolver<NX, NU, MaxX, MaxU>::solve() {
     if (primal_infeasible()) {
       status = SolveStatus::primal_infeasible;
       break;
+    }
+    // Polishing once the active-set guess (λ > t) repeats from one iteration to the next.
+    if (settings_.polish && n_constraints_ > 0 && polish_attempts < kPolishMaxAttempts) {
+      bool same = iter >= 1, tried = polish_attempts > 0;
+      for (int j = nx_; j < n_; ++j) {
+        const auto uj = static_cast<std::size_t>(j);
+        const signed char g = (has_u_[j] != 0.0 && lam_u_[j] > t_u_[j]) ? 1
+                              : ((has_l_[j] != 0.0 && lam_l_[j] > t_l_[j]) ? -1 : 0);
+        same = same && g == last_guess_[uj];
+        tried = tried && g == tried_guess_[uj];
+        guess_[uj] = g;
+        last_guess_[uj] = g;
+      }
+      if (same && !tried) {
+        ++polish_attempts;
+        tried_guess_ = guess_;
+        if (polish()) {
+          status = SolveStatus::solved;
+          break;
+        }
+      }
     }
     if (iter >= settings_.max_iter) {
       status = SolveStatus::max_iterations;

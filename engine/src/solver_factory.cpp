@@ -71,6 +71,7 @@ const std::vector<Field<RiccatiSettings>>& riccati_fields() {
       {"time_limit", &S::time_limit},
       {"step_fraction", &S::step_fraction},
       {"warm_start", &S::warm_start},
+      {"polish", &S::polish},
   };
   return f;
 }
