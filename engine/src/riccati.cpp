@@ -76,9 +76,11 @@ constexpr double kDivergence = 1e30;             ///< iterates beyond this are a
 constexpr double kMinBoundaryGap = 1e-5;         ///< 1 − the largest fraction to the boundary
 constexpr int kMaxStageSize = 16;
 /// Polishing: penalty ρ_p = this · max(1, max diag H) on the guessed components, augmented-
-/// Lagrangian sweeps per attempt, attempts per solve (each costs about one iteration).
+/// Lagrangian sweeps per attempt (one suffices: the iterate's multipliers start it close and
+/// the held components' multipliers are then recomputed exactly; more cost time, measured),
+/// attempts per solve (each costs about one iteration).
 constexpr double kPolishPenalty = 1e8;
-constexpr int kPolishSweeps = 3;
+constexpr int kPolishSweeps = 1;
 constexpr int kPolishMaxAttempts = 4;                ///< nx, nu up to this use stack-sized blocks
 
 bool all_finite(const Eigen::Ref<const Eigen::VectorXd>& v) {
@@ -831,6 +833,7 @@ void RiccatiSolver<NX, NU, MaxX, MaxU>::keep_iterate(bool restore) {
 }
 
 template <int NX, int NU, int MaxX, int MaxU>
+[[gnu::noinline]]  // rarely taken: kept out of solve()'s hot loop
 bool RiccatiSolver<NX, NU, MaxX, MaxU>::polish() {
   const int nx = nx_, N = N_;
   keep_iterate(false);
