@@ -85,7 +85,6 @@ CondensedQp::CondensedQp(const MpcProblem& problem) : problem_(problem) {
   for (int k = 0; k < N; ++k) e_.col(k) = problem_.model.c;
   lam_.resize(nx);
   tmp_.resize(nx);
-  expand_tmp_.resize(nx);
   d_.resize((N + 1) * nx);
   QbarD_.resize(nx, N + 1);
   gc_.resize(n_);

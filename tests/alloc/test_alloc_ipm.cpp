@@ -5,50 +5,12 @@
 #include <random>
 
 #include "alloc_counter.hpp"
+#include "alloc_qp.hpp"
 #include "mpc/ipm.hpp"
 #include "mpc/ldl.hpp"
 
-namespace {
-
-/// A box-, inequality- and equality-constrained QP with a free row, built here (this binary has
-/// no test helpers).
-mpc::Qp small_qp(int n, int m, unsigned seed) {
-  std::mt19937 rng(seed);
-  std::normal_distribution<double> normal(0.0, 1.0);
-  std::uniform_real_distribution<double> unit(0.0, 1.0);
-  Eigen::MatrixXd M(n, n);
-  for (int i = 0; i < n; ++i) {
-    for (int j = 0; j < n; ++j) M(i, j) = unit(rng) < 0.3 ? normal(rng) : 0.0;
-  }
-  const Eigen::MatrixXd P = M.transpose() * M + 0.1 * Eigen::MatrixXd::Identity(n, n);
-  const Eigen::MatrixXd P_upper = P.triangularView<Eigen::Upper>();
-  Eigen::MatrixXd A(m, n);
-  for (int i = 0; i < m; ++i) {
-    for (int j = 0; j < n; ++j) A(i, j) = (unit(rng) < 0.3 || j == i % n) ? normal(rng) : 0.0;
-  }
-  mpc::Qp qp;
-  qp.P = P_upper.sparseView();
-  qp.A = A.sparseView();
-  qp.P.makeCompressed();
-  qp.A.makeCompressed();
-  qp.q = Eigen::VectorXd(n);
-  for (int j = 0; j < n; ++j) qp.q[j] = normal(rng);
-  Eigen::VectorXd x_f(n);
-  for (int j = 0; j < n; ++j) x_f[j] = normal(rng);
-  const Eigen::VectorXd Ax = A * x_f;
-  qp.l = Ax.array() - 0.5;
-  qp.u = Ax.array() + 0.5;
-  qp.l[0] = qp.u[0] = Ax[0];
-  qp.u[1] = mpc::kInfinity;
-  qp.l[2] = -mpc::kInfinity;
-  qp.u[2] = mpc::kInfinity;
-  return qp;
-}
-
-}  // namespace
-
 TEST_CASE("IPM update_q, update_bounds, warm_start and solve allocate nothing", "[alloc][ipm]") {
-  const mpc::Qp qp = small_qp(20, 15, 1);
+  const mpc::Qp qp = mpc::test::small_qp(20, 15, 1, true);
   mpc::IpmSettings s;
   s.eps_abs = 1e-9;
   s.eps_rel = 0.0;
@@ -110,7 +72,7 @@ TEST_CASE("IPM infeasibility and iteration-limit exits allocate nothing", "[allo
   s.polish = true;
   s.max_iter = 1;
   auto polished = mpc::make_ipm_solver(s);
-  const mpc::Qp feasible = small_qp(10, 8, 2);
+  const mpc::Qp feasible = mpc::test::small_qp(10, 8, 2, true);
   REQUIRE(limited->setup(feasible) == mpc::SolveStatus::unsolved);
   REQUIRE(polished->setup(feasible) == mpc::SolveStatus::unsolved);
   mpc::SolveStatus st1, st2, st3;

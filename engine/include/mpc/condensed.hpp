@@ -108,7 +108,6 @@ class CondensedQp {
   Eigen::MatrixXd At_, Bt_;         // Aᵀ (nx x nx), Bᵀ (nu x nx)
   // Workspace.
   Eigen::VectorXd lam_, tmp_, d_;   // nx, nx, (N+1) nx
-  mutable Eigen::VectorXd expand_tmp_;  // nx, scratch of expand()
   Eigen::MatrixXd QbarD_;           // nx x (N+1): Q̄_k d_k
 };
 
