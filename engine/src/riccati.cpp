@@ -32,7 +32,9 @@
 // 1e-17, which would make D too large to factor and a poor warm start); when the corrector does
 // not reduce tᵀλ the plain centred step (r_c = λ ∘ t − σμ) is taken; the fraction to the
 // boundary is max(step_fraction, 1 − μ), at most 1 − 1e-5.
-// Polishing (settings.polish): when the guess "side active if λ > t" is the same in two
+// Polishing (settings.polish): the Tapia indicator guesses a side active when its slack fell by
+// a larger factor than its multiplier in the last step (t⁺/t < λ⁺/λ; scale-free, unlike λ > t,
+// which compares a slack with a multiplier). When that guess is the same in two
 // consecutive iterations (and not tried yet), the boxes of the guess are held at their bounds b
 // by an augmented Lagrangian on one factorization of H + ρ_p (ρ_p on the held components, no
 // barrier elsewhere): kPolishSweeps times z ← argmin f + yᵀ(z − b) + ½ρ_p‖z − b‖² subject to
@@ -184,7 +186,7 @@ class RiccatiSolver final : public QpSolver {
   bool factor();
   /// The same with the diagonal D already in dt_l_.
   bool factor_d();
-  /// Polishing on the active set guessed from the iterate (λ > t): an augmented-Lagrangian
+  /// Polishing on the active set guessed from the last step (Tapia indicator): an augmented-Lagrangian
   /// solve of the equality-constrained LQ problem with the guessed boxes held at their bounds
   /// (one factorization of H + ρ_p on those components, kPolishSweeps vector sweeps). Keeps the
   /// point and returns true only if it passes the termination test; otherwise restores the
@@ -1118,13 +1120,16 @@ const QpResult& RiccatiSolver<NX, NU, MaxX, MaxU>::solve() {
       status = SolveStatus::primal_infeasible;
       break;
     }
-    // Polishing once the active-set guess (λ > t) repeats from one iteration to the next.
+    // Polishing once the active-set guess (Tapia indicator against the previous iterate, kept
+    // in keep_*) repeats from one iteration to the next.
     if (settings_.polish && n_constraints_ > 0 && polish_attempts < kPolishMaxAttempts) {
       bool same = iter >= 1, tried = polish_attempts > 0;
       for (int j = nx_; j < n_; ++j) {
         const auto uj = static_cast<std::size_t>(j);
-        const signed char g = (has_u_[j] != 0.0 && lam_u_[j] > t_u_[j]) ? 1
-                              : ((has_l_[j] != 0.0 && lam_l_[j] > t_l_[j]) ? -1 : 0);
+        // Tapia indicator: on an active side the slack falls faster than the multiplier.
+        const bool tu = iter >= 1 && t_u_[j] * keep_lu_[j] < lam_u_[j] * keep_tu_[j];
+        const bool tl = iter >= 1 && t_l_[j] * keep_ll_[j] < lam_l_[j] * keep_tl_[j];
+        const signed char g = (has_u_[j] != 0.0 && tu) ? 1 : ((has_l_[j] != 0.0 && tl) ? -1 : 0);
         same = same && g == last_guess_[uj];
         tried = tried && g == tried_guess_[uj];
         guess_[uj] = g;
@@ -1200,6 +1205,7 @@ const QpResult& RiccatiSolver<NX, NU, MaxX, MaxU>::solve() {
       rc_u_.setZero();
       newton_step();
     }
+    if (settings_.polish) keep_iterate(false);  // the previous iterate, for the Tapia indicator
     z_ += alpha * dz_;
     pi_ += alpha * dpi_;
     t_l_ += alpha * dt_l_;

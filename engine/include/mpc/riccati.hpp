@@ -58,10 +58,10 @@ struct RiccatiSettings {
   /// 3e-2 balances a settled loop against one whose active set moves every step: median
   /// iterations with 1e-3 → 3e-2, random class nx 10/20/40: 10/14/18 → 9/10/11; Tumbller 2 → 3.
   double warm_push = 3e-2;
-  /// Once the active-set guess (multiplier above slack) repeats between iterations, solve the
-  /// LQ problem with those boxes held at their bounds (an augmented-Lagrangian solve on one
-  /// factorization) and stop there if it passes the termination test: an exact active-set
-  /// solution, often after one or two iterations in a settled closed loop.
+  /// Once the active-set guess (slacks falling faster than their multipliers) repeats between
+  /// iterations, solve the LQ problem with those boxes held at their bounds (an augmented-
+  /// Lagrangian solve on one factorization) and stop there if it passes the termination test:
+  /// an exact active-set solution, often after one or two iterations in a settled closed loop.
   bool polish = true;
   /// Primal infeasibility test on the dual iterate, every iteration, with δy = y / ‖y‖∞:
   /// ‖Aᵀ δy‖∞ ≤ eps_prim_inf and uᵀ max(δy, 0) + lᵀ min(δy, 0) ≤ −eps_prim_inf (> 0). When the
