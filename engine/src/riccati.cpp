@@ -23,9 +23,10 @@
 // explicit P_k, K_k or inverse. At k = 0 only L_u, L_xu are factored (q_0 is fixed, Q_0 may be
 // singular). If a Cholesky factor fails (some P_k only semidefinite: singular weights on states
 // without boxes) the classic recursion above is used for that factorization; the classic one
-// forms P_k in Joseph form. Two vector sweeps (backward for the affine terms p_k, forward for dz) solve, with
-// dπ_k = −(P_k dq_k + p_k); square-root form: l = [g_u; g_q] + [B A]ᵀ (P_{k+1} b_k + p_{k+1}),
-// ℓ_u = L_u⁻¹ l_u, p_k = l_q − L_xu ℓ_u, du_k = −L_u⁻ᵀ (L_xuᵀ dq_k + ℓ_u). Then dt_l = dz + r_pl, dt_u = r_pu − dz, dλ = −(r_c + λ ∘ dt) / t.
+// forms P_k in Joseph form. Two vector sweeps (backward for the affine terms p_k, forward for
+// dz) solve, with dπ_k = −(P_k dq_k + p_k); square-root form: l = [g_u; g_q] + [B A]ᵀ
+// (P_{k+1} b_k + p_{k+1}), ℓ_u = L_u⁻¹ l_u, p_k = l_q − L_xu ℓ_u, du_k = −L_u⁻ᵀ (L_xuᵀ dq_k + ℓ_u).
+// Then dt_l = dz + r_pl, dt_u = r_pu − dz, dλ = −(r_c + λ ∘ dt) / t.
 // Mehrotra: an affine step (σ = 0) gives μ_aff, σ = (μ_aff / μ)³, and the corrector uses
 // r_c = λ ∘ t + dλ_aff ∘ dt_aff − σμ with the same factorization. Safeguards: σμ is floored at
 // a tenth of the complementarity the termination test needs (no collapse of active slacks to
@@ -76,14 +77,14 @@ constexpr double kConvexityTolerance = 1e-9;
 constexpr double kColdSlackFloor = 1.0;          ///< smallest cold-start slack
 constexpr double kDivergence = 1e30;             ///< iterates beyond this are a breakdown
 constexpr double kMinBoundaryGap = 1e-5;         ///< 1 − the largest fraction to the boundary
-constexpr int kMaxStageSize = 16;
+constexpr int kMaxStageSize = 16;                ///< nx, nu up to this use stack-sized blocks
 /// Polishing: penalty ρ_p = this · max(1, max diag H) on the guessed components, augmented-
 /// Lagrangian sweeps per attempt (one suffices: the iterate's multipliers start it close and
 /// the held components' multipliers are then recomputed exactly; more cost time, measured),
 /// attempts per solve (each costs about one iteration).
 constexpr double kPolishPenalty = 1e8;
 constexpr int kPolishSweeps = 1;
-constexpr int kPolishMaxAttempts = 4;                ///< nx, nu up to this use stack-sized blocks
+constexpr int kPolishMaxAttempts = 4;
 
 bool all_finite(const Eigen::Ref<const Eigen::VectorXd>& v) {
   for (Eigen::Index i = 0; i < v.size(); ++i) {
@@ -186,8 +187,8 @@ class RiccatiSolver final : public QpSolver {
   bool factor();
   /// The same with the diagonal D already in dt_l_.
   bool factor_d();
-  /// Polishing on the active set guessed from the last step (Tapia indicator): an augmented-Lagrangian
-  /// solve of the equality-constrained LQ problem with the guessed boxes held at their bounds
+  /// Polishing on the active set guessed from the last step (Tapia indicator): an augmented-
+  /// Lagrangian solve of the equality-constrained LQ problem with the guessed boxes held at their bounds
   /// (one factorization of H + ρ_p on those components, kPolishSweeps vector sweeps). Keeps the
   /// point and returns true only if it passes the termination test; otherwise restores the
   /// iterate. The factorization is overwritten either way. No allocation.
