@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -115,18 +116,50 @@ SolverConfig suite_config(const std::string& name) {
   return c;
 }
 
+/// Relative objective accuracy each goal is measured at (the targets): admm 1e-4,
+/// riccati 1e-8, active-set 1e-9; the IPM has no goal (its error is only reported).
+std::optional<double> accuracy_goal(const std::string& solver) {
+  if (solver == "admm") return 1e-4;
+  if (solver == "riccati") return 1e-8;
+  if (solver == "active-set") return 1e-9;
+  return std::nullopt;
+}
+
+/// Reference objectives of a sequence: the sparse IPM at eps_abs = 1e-10 (cold every step),
+/// independent of the structured solvers it checks; a step it does not solve falls back to the
+/// active set.
+std::vector<double> reference_objectives(const QpSequence& seq, const MpcProblem& problem) {
+  SolverConfig ipm;
+  ipm.name = "ipm";
+  ipm.ipm.eps_abs = 1e-10;
+  ipm.ipm.eps_rel = 0.0;
+  SolverConfig as;
+  as.name = "active-set";
+  const SequenceBenchResult a = bench_qp_sequence(seq, make_solver(ipm, &problem), 1);
+  const SequenceBenchResult b = bench_qp_sequence(seq, make_solver(as, &problem), 1);
+  std::vector<double> ref(static_cast<std::size_t>(seq.steps()), 0.0);
+  for (std::size_t k = 0; k < ref.size(); ++k) {
+    ref[k] = a.per_step[k].status == SolveStatus::solved ? a.per_step[k].objective : b.per_step[k].objective;
+  }
+  return ref;
+}
+
 struct ReplayStats {
   int steps = 0;
   double setup_us = 0, med_us = 0, p90_us = 0, p99_us = 0, max_us = 0;  ///< over all steps and passes
   double iter_med = 0;
   int iter_max = 0;
   int failures = 0;  ///< steps that failed in any pass
+  double max_rel_error = 0;  ///< max over steps of |f − f_ref| / max(1, |f_ref|) (last pass)
+  int inaccurate = 0;        ///< steps above the solver's accuracy goal (last pass)
 };
 
 /// One warm-up pass, then `repeats` timed passes of bench_qp_sequence (each a fresh solver:
 /// setup, then warm-started update + solve per step).
-ReplayStats replay(const QpSequence& seq, const SolverConfig& config, const MpcProblem& problem, int repeats) {
+ReplayStats replay(const QpSequence& seq, const SolverConfig& config, const MpcProblem& problem, int repeats,
+                   const std::vector<double>& reference) {
   ReplayStats st;
+  const std::optional<double> tol = accuracy_goal(config.name);
   st.steps = seq.steps();
   std::vector<double> setup, us, iters;
   std::vector<unsigned char> failed(static_cast<std::size_t>(seq.steps()), 0);
@@ -138,7 +171,12 @@ ReplayStats replay(const QpSequence& seq, const SolverConfig& config, const MpcP
       const SequenceStep& step = b.per_step[k];
       us.push_back(step.us);
       if (!is_success(step.status)) failed[k] = 1;
-      if (r == repeats) iters.push_back(step.iterations);
+      if (r == repeats) {
+        iters.push_back(step.iterations);
+        const double err = std::abs(step.objective - reference[k]) / std::max(1.0, std::abs(reference[k]));
+        st.max_rel_error = std::max(st.max_rel_error, err);
+        if (tol && !(err <= *tol)) ++st.inaccurate;
+      }
     }
   }
   st.setup_us = percentile(setup, 0.5);
@@ -157,17 +195,18 @@ struct GoalCount {
 };
 
 void print_replay_header() {
-  std::printf("%-9s %-11s %4s %6s %10s %9s %9s %9s %9s %7s %7s %5s %9s %7s  %s\n", "case", "solver", "N", "steps",
-              "setup[us]", "med[us]", "p90[us]", "p99[us]", "max[us]", "it med", "it max", "fail", "goal[us]", "ratio",
-              "goal");
+  std::printf("%-9s %-11s %4s %6s %10s %9s %9s %9s %9s %7s %7s %5s %8s %5s %9s %7s  %s\n", "case", "solver", "N",
+              "steps", "setup[us]", "med[us]", "p90[us]", "p99[us]", "max[us]", "it med", "it max", "fail", "err max",
+              "inacc", "goal[us]", "ratio", "goal");
 }
 
 void print_replay_row(const std::string& label, const std::string& solver, int N, const ReplayStats& r,
                       const std::optional<double>& goal, GoalCount& count) {
-  std::printf("%-9s %-11s %4d %6d %10.1f %9.1f %9.1f %9.1f %9.1f %7.0f %7d %5d", label.c_str(), solver.c_str(), N,
-              r.steps, r.setup_us, r.med_us, r.p90_us, r.p99_us, r.max_us, r.iter_med, r.iter_max, r.failures);
+  std::printf("%-9s %-11s %4d %6d %10.1f %9.1f %9.1f %9.1f %9.1f %7.0f %7d %5d %8.1e %5d", label.c_str(),
+              solver.c_str(), N, r.steps, r.setup_us, r.med_us, r.p90_us, r.p99_us, r.max_us, r.iter_med, r.iter_max,
+              r.failures, r.max_rel_error, r.inaccurate);
   if (goal) {
-    const bool met = r.med_us <= *goal && r.failures == 0;
+    const bool met = r.med_us <= *goal && r.failures == 0 && r.inaccurate == 0;
     (met ? count.met : count.not_met) += 1;
     std::printf(" %9.1f %7.2f  %s\n", *goal, r.med_us / *goal, met ? "met" : "not met");
   } else {
@@ -194,8 +233,9 @@ void table2_section(const BenchArgs& a, GoalCount& count) {
       s.controller.horizon = N;
       const QpSequence seq = record_qp_sequence(base, 0, N);
       const Scenario sc = build_scenario(s);
+      const std::vector<double> ref = reference_objectives(seq, sc.problem);
       for (const auto& solver : suite_solvers(a))
-        print_replay_row(sys.key, solver, N, replay(seq, suite_config(solver), sc.problem, a.repeats),
+        print_replay_row(sys.key, solver, N, replay(seq, suite_config(solver), sc.problem, a.repeats, ref),
                          goal_us(solver, table2_targets(sys.key, N)), count);
     }
   }
@@ -221,9 +261,10 @@ void random_section(const BenchArgs& a, const BenchSuiteArgs& s, GoalCount& coun
   print_replay_header();
   for (std::size_t i = 0; i < problems.size(); ++i) {
     const MpcProblem& p = problems[i];
+    const std::vector<double> ref = reference_objectives(sequences[i], p);
     for (const auto& solver : suite_solvers(a))
       print_replay_row("nx" + std::to_string(p.nx()), solver, s.random_horizon,
-                       replay(sequences[i], suite_config(solver), p, a.repeats),
+                       replay(sequences[i], suite_config(solver), p, a.repeats, ref),
                        goal_us(solver, random_targets(p.nx(), p.nu(), s.random_horizon)), count);
   }
 }
@@ -323,7 +364,10 @@ int cmd_bench_suite(const BenchArgs& a, const BenchSuiteArgs& s) {
               "solvers at their defaults.\n",
               a.repeats);
   std::printf("Goals (median update+solve): admm <= 1/2 OSQP (eps 1e-4), riccati <= HPIPM, active-set <= qpOASES; "
-              "'ratio' = median / goal; a goal with failures is not met.\n");
+              "'ratio' = median / goal; a goal with failures is not met.\n"
+              "Accuracy: 'err max' = max relative objective error |f - f_ref| / max(1, |f_ref|) against the sparse "
+              "IPM at eps_abs 1e-10; 'inacc' = steps above the goal's accuracy (admm 1e-4, riccati 1e-8, "
+              "active-set 1e-9), and a goal with inaccurate steps is not met either.\n");
   GoalCount count;
   if (all || s.section == "table2") table2_section(a, count);
   if (all || s.section == "random") random_section(a, s, count);
