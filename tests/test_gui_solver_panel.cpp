@@ -69,6 +69,9 @@ TEST_CASE("solver panel rows are the selected solver's settings table", "[gui-so
       CHECK(m.rows[i].default_value == table[i].value);
       CHECK(m.rows[i].is_default());
       CHECK(m.rows[i].problems.empty());
+      // Every setting says what it does (the row's tooltip), distinct from the others.
+      CHECK(!table[i].description.empty());
+      for (std::size_t j = 0; j < i; ++j) CHECK(table[j].description != table[i].description);
     }
     CHECK(m.valid());
     CHECK(m.all_default());

@@ -12,36 +12,61 @@ template <class S>
 struct Field {
   const char* name;
   std::variant<double S::*, int S::*, bool S::*> member;
+  const char* description;  ///< one line for the GUI's tooltip
 };
 
 // One table per solver: the settings a session file may set, in the order they are written.
 const std::vector<Field<AdmmSettings>>& admm_fields() {
   using S = AdmmSettings;
   static const std::vector<Field<S>> f = {
-      {"rho", &S::rho},
-      {"sigma", &S::sigma},
-      {"alpha", &S::alpha},
-      {"eps_abs", &S::eps_abs},
-      {"eps_rel", &S::eps_rel},
-      {"eps_prim_inf", &S::eps_prim_inf},
-      {"eps_dual_inf", &S::eps_dual_inf},
-      {"max_iter", &S::max_iter},
-      {"check_interval", &S::check_interval},
-      {"time_limit", &S::time_limit},
-      {"warm_start", &S::warm_start},
-      {"adaptive_rho", &S::adaptive_rho},
-      {"scaling_iterations", &S::scaling_iterations},
-      {"adaptive_rho_interval", &S::adaptive_rho_interval},
-      {"adaptive_rho_tolerance", &S::adaptive_rho_tolerance},
-      {"polish", &S::polish},
-      {"polish_delta", &S::polish_delta},
-      {"polish_refine_iter", &S::polish_refine_iter},
-      {"shift_warm_start", &S::shift_warm_start},
-      {"drop_free_rows", &S::drop_free_rows},
-      {"anderson_memory", &S::anderson_memory},
-      {"early_polish", &S::early_polish},
-      {"early_polish_factor", &S::early_polish_factor},
-      {"early_polish_max", &S::early_polish_max},
+      {"rho", &S::rho,
+       "ADMM step size; adapted during the solve when adaptive_rho is on"},
+      {"sigma", &S::sigma,
+       "primal regularization of the linear system (keeps it definite)"},
+      {"alpha", &S::alpha,
+       "over-relaxation of the iterates, in (0, 2); 1.6 is the usual choice"},
+      {"eps_abs", &S::eps_abs,
+       "absolute tolerance of the primal and dual residual tests"},
+      {"eps_rel", &S::eps_rel,
+       "relative tolerance of the residual tests (scaled by the iterate norms)"},
+      {"eps_prim_inf", &S::eps_prim_inf,
+       "tolerance of the primal infeasibility certificate"},
+      {"eps_dual_inf", &S::eps_dual_inf,
+       "tolerance of the dual infeasibility (unboundedness) certificate"},
+      {"max_iter", &S::max_iter,
+       "iteration limit of one solve; the best iterate is returned with max_iterations"},
+      {"check_interval", &S::check_interval,
+       "iterations between termination checks (a check costs a few matrix-vector products)"},
+      {"time_limit", &S::time_limit,
+       "wall-time limit of one solve in seconds; 0 = none"},
+      {"warm_start", &S::warm_start,
+       "start each solve from the previous solution"},
+      {"adaptive_rho", &S::adaptive_rho,
+       "re-estimate rho from the residual balance (refactors only when it changes)"},
+      {"scaling_iterations", &S::scaling_iterations,
+       "Ruiz equilibration passes on the KKT matrix; 0 = no scaling"},
+      {"adaptive_rho_interval", &S::adaptive_rho_interval,
+       "iterations between rho estimates"},
+      {"adaptive_rho_tolerance", &S::adaptive_rho_tolerance,
+       "refactor only when the new rho differs by more than this factor"},
+      {"polish", &S::polish,
+       "after a solve, re-solve the equality QP on the guessed active set for exact digits"},
+      {"polish_delta", &S::polish_delta,
+       "regularization of the polishing system and its activity threshold"},
+      {"polish_refine_iter", &S::polish_refine_iter,
+       "iterative-refinement passes of the polishing solve"},
+      {"shift_warm_start", &S::shift_warm_start,
+       "MPC only: warm start from the previous solution shifted by one stage"},
+      {"drop_free_rows", &S::drop_free_rows,
+       "leave rows free on both sides out of the iteration"},
+      {"anderson_memory", &S::anderson_memory,
+       "Anderson acceleration memory (past steps combined); 0 = off"},
+      {"early_polish", &S::early_polish,
+       "try polishing during the solve once the residuals are near the tolerance"},
+      {"early_polish_factor", &S::early_polish_factor,
+       "how near: residuals within this factor of the tolerances"},
+      {"early_polish_max", &S::early_polish_max,
+       "early polishing attempts per solve"},
   };
   return f;
 }
@@ -49,14 +74,22 @@ const std::vector<Field<AdmmSettings>>& admm_fields() {
 const std::vector<Field<IpmSettings>>& ipm_fields() {
   using S = IpmSettings;
   static const std::vector<Field<S>> f = {
-      {"eps_abs", &S::eps_abs},
-      {"eps_rel", &S::eps_rel},
-      {"max_iter", &S::max_iter},
-      {"time_limit", &S::time_limit},
-      {"step_fraction", &S::step_fraction},
-      {"warm_start", &S::warm_start},
-      {"scaling_iterations", &S::scaling_iterations},
-      {"polish", &S::polish},
+      {"eps_abs", &S::eps_abs,
+       "absolute tolerance of the primal, dual and duality-gap tests"},
+      {"eps_rel", &S::eps_rel,
+       "relative tolerance of those tests"},
+      {"max_iter", &S::max_iter,
+       "iteration limit of one solve"},
+      {"time_limit", &S::time_limit,
+       "wall-time limit of one solve in seconds; 0 = none"},
+      {"step_fraction", &S::step_fraction,
+       "fraction of the step to the boundary taken, in (0, 1]"},
+      {"warm_start", &S::warm_start,
+       "start from the previous solution (interior points gain little from it)"},
+      {"scaling_iterations", &S::scaling_iterations,
+       "Ruiz equilibration passes; 0 = no scaling"},
+      {"polish", &S::polish,
+       "at a limit or a stall, solve the equality QP on the guessed active set and keep it if better"},
   };
   return f;
 }
@@ -64,14 +97,22 @@ const std::vector<Field<IpmSettings>>& ipm_fields() {
 const std::vector<Field<RiccatiSettings>>& riccati_fields() {
   using S = RiccatiSettings;
   static const std::vector<Field<S>> f = {
-      {"eps_abs", &S::eps_abs},
-      {"eps_rel", &S::eps_rel},
-      {"eps_gap", &S::eps_gap},
-      {"max_iter", &S::max_iter},
-      {"time_limit", &S::time_limit},
-      {"step_fraction", &S::step_fraction},
-      {"warm_start", &S::warm_start},
-      {"polish", &S::polish},
+      {"eps_abs", &S::eps_abs,
+       "absolute tolerance of stationarity, feasibility and complementarity"},
+      {"eps_rel", &S::eps_rel,
+       "relative part of the stationarity and feasibility tests"},
+      {"eps_gap", &S::eps_gap,
+       "duality gap relative to the objective: the relative objective accuracy"},
+      {"max_iter", &S::max_iter,
+       "iteration limit of one solve"},
+      {"time_limit", &S::time_limit,
+       "wall-time limit of one solve in seconds; 0 = none"},
+      {"step_fraction", &S::step_fraction,
+       "fraction of the step to the boundary taken, in (0, 1)"},
+      {"warm_start", &S::warm_start,
+       "start from the previous solution shifted by one stage"},
+      {"polish", &S::polish,
+       "once the active-set guess settles, solve with those boxes held and stop if exact"},
   };
   return f;
 }
@@ -79,10 +120,14 @@ const std::vector<Field<RiccatiSettings>>& riccati_fields() {
 const std::vector<Field<ActiveSetSettings>>& active_set_fields() {
   using S = ActiveSetSettings;
   static const std::vector<Field<S>> f = {
-      {"max_iter", &S::max_iter},
-      {"tolerance", &S::tolerance},
-      {"time_limit", &S::time_limit},
-      {"hot_start", &S::hot_start},
+      {"max_iter", &S::max_iter,
+       "working-set changes (adds and drops) per solve"},
+      {"tolerance", &S::tolerance,
+       "constraint violation and multiplier-sign tolerance, in the constraint units"},
+      {"time_limit", &S::time_limit,
+       "wall-time limit of one solve in seconds; 0 = none"},
+      {"hot_start", &S::hot_start,
+       "start from the previous working set and its factorization"},
   };
   return f;
 }
@@ -93,6 +138,7 @@ std::vector<SettingInfo> read_fields(const S& s, const std::vector<Field<S>>& fi
   for (const auto& f : fields) {
     SettingInfo info;
     info.name = f.name;
+    info.description = f.description;
     if (auto* d = std::get_if<double S::*>(&f.member)) {
       info.type = SettingType::real;
       info.value = s.*(*d);

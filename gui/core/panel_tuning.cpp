@@ -359,6 +359,7 @@ std::string setting_tip(const SettingRow& row, bool zero_checkbox) {
   }
   static const char* const kTypes[] = {"real", "integer", "on/off"};
   std::string tip = row.setting.name + " (" + kTypes[static_cast<int>(row.setting.type)] + "), default " + def;
+  if (!row.setting.description.empty()) tip += "\n" + row.setting.description;
   if (row.setting.type == SettingType::real) {
     tip += "\nSlider (log scale over positive values); Ctrl+click to type any value";
     if (zero_checkbox) tip += "\nUnchecked: exactly 0";

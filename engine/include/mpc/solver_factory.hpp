@@ -40,6 +40,7 @@ struct SettingInfo {
   std::string name;
   SettingType type = SettingType::real;
   double value = 0.0;  ///< integers and booleans as doubles (true = 1)
+  std::string description;  ///< what the setting does, one line
 };
 /// The settings of the solver `config.name` with their current values, in a fixed order
 /// (session files and exports write them in this order). Empty for an unknown name.
