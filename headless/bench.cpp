@@ -126,20 +126,26 @@ std::optional<double> accuracy_goal(const std::string& solver) {
 }
 
 /// Reference objectives of a sequence: the sparse IPM at eps_abs = 1e-10 (cold every step),
-/// independent of the structured solvers it checks; a step it does not solve falls back to the
-/// active set.
+/// independent of the structured solvers it checks; steps it does not solve fall back to the
+/// active set (replayed only when there are such steps).
 std::vector<double> reference_objectives(const QpSequence& seq, const MpcProblem& problem) {
   SolverConfig ipm;
   ipm.name = "ipm";
   ipm.ipm.eps_abs = 1e-10;
   ipm.ipm.eps_rel = 0.0;
+  const SequenceBenchResult a = bench_qp_sequence(seq, make_solver(ipm, &problem), 1);
+  std::vector<double> ref(static_cast<std::size_t>(seq.steps()), 0.0);
+  bool all_solved = true;
+  for (std::size_t k = 0; k < ref.size(); ++k) {
+    ref[k] = a.per_step[k].objective;
+    all_solved = all_solved && a.per_step[k].status == SolveStatus::solved;
+  }
+  if (all_solved) return ref;
   SolverConfig as;
   as.name = "active-set";
-  const SequenceBenchResult a = bench_qp_sequence(seq, make_solver(ipm, &problem), 1);
   const SequenceBenchResult b = bench_qp_sequence(seq, make_solver(as, &problem), 1);
-  std::vector<double> ref(static_cast<std::size_t>(seq.steps()), 0.0);
   for (std::size_t k = 0; k < ref.size(); ++k) {
-    ref[k] = a.per_step[k].status == SolveStatus::solved ? a.per_step[k].objective : b.per_step[k].objective;
+    if (a.per_step[k].status != SolveStatus::solved) ref[k] = b.per_step[k].objective;
   }
   return ref;
 }

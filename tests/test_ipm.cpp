@@ -603,15 +603,27 @@ namespace {
 
 /// qpbenchmark's success at tolerance eps (absolute): solved, and ‖A x − Π_[l,u](A x)‖∞,
 /// ‖P x + q + Aᵀ y‖∞ and the duality gap all ≤ eps.
+struct BenchmarkMeasures {
+  double primal = 0.0, dual = 0.0, gap = 0.0;
+  double max() const { return std::max({primal, dual, gap}); }
+};
+
+/// ‖A x − Π_[l,u](A x)‖∞, ‖P x + q + Aᵀ y‖∞ and the duality gap, computed here.
+BenchmarkMeasures benchmark_measures(const Qp& qp, const QpResult& r) {
+  const Eigen::VectorXd Ax = qp.A * r.x;
+  BenchmarkMeasures m;
+  for (int i = 0; i < qp.m(); ++i) m.primal = std::max({m.primal, Ax[i] - qp.u[i], qp.l[i] - Ax[i]});
+  m.dual = (P_times(qp, r.x) + qp.q + qp.A.transpose() * r.y).lpNorm<Eigen::Infinity>();
+  m.gap = duality_gap(qp, r);
+  return m;
+}
+
 void check_benchmark_success(const Qp& qp, const QpResult& r, double eps) {
   REQUIRE(r.status == SolveStatus::solved);
-  const Eigen::VectorXd Ax = qp.A * r.x;
-  double rp = 0.0;
-  for (int i = 0; i < qp.m(); ++i) rp = std::max({rp, Ax[i] - qp.u[i], qp.l[i] - Ax[i]});
-  const Eigen::VectorXd rd = P_times(qp, r.x) + qp.q + qp.A.transpose() * r.y;
-  CHECK(rp <= eps);
-  CHECK(rd.lpNorm<Eigen::Infinity>() <= eps);
-  CHECK(duality_gap(qp, r) <= eps);
+  const BenchmarkMeasures m = benchmark_measures(qp, r);
+  CHECK(m.primal <= eps);
+  CHECK(m.dual <= eps);
+  CHECK(m.gap <= eps);
 }
 
 /// A degenerate LP (P = 0): min cᵀx s.t. E x = b with row 0 of E duplicated (rank-deficient),
@@ -658,13 +670,6 @@ TEST_CASE("IPM polishing at the iteration limit never worsens the iterate and fi
   CAPTURE(seed);
   const Qp qp = mpc::test::random_qp(30, 25, seed, 0.3, 0.2);
   const double eps = 1e-11;
-  auto measure = [&](const QpResult& r) {
-    const Eigen::VectorXd Ax = qp.A * r.x;
-    double rp = 0.0;
-    for (int i = 0; i < qp.m(); ++i) rp = std::max({rp, Ax[i] - qp.u[i], qp.l[i] - Ax[i]});
-    const Eigen::VectorXd rd = P_times(qp, r.x) + qp.q + qp.A.transpose() * r.y;
-    return std::max({rp, rd.lpNorm<Eigen::Infinity>(), duality_gap(qp, r)});
-  };
   IpmSettings plain = tight(eps);
   plain.polish = false;
   const QpResult full = solve(qp, plain);
@@ -678,7 +683,7 @@ TEST_CASE("IPM polishing at the iteration limit never worsens the iterate and fi
     without.polish = false;
     const QpResult rp = solve(qp, with);
     const QpResult ru = solve(qp, without);
-    CHECK(measure(rp) <= measure(ru) * (1.0 + 1e-12));
+    CHECK(benchmark_measures(qp, rp).max() <= benchmark_measures(qp, ru).max() * (1.0 + 1e-12));
     if (rp.status == SolveStatus::solved) {
       check_benchmark_success(qp, rp, eps);
       CHECK(std::abs(rp.objective - full.objective) <= 1e-9 * std::max(1.0, std::abs(full.objective)));

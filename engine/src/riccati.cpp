@@ -1206,7 +1206,8 @@ const QpResult& RiccatiSolver<NX, NU, MaxX, MaxU>::solve() {
       rc_u_.setZero();
       newton_step();
     }
-    if (settings_.polish) keep_iterate(false);  // the previous iterate, for the Tapia indicator
+    // The previous iterate, for the Tapia indicator (only while a polishing attempt may come).
+    if (settings_.polish && polish_attempts < kPolishMaxAttempts) keep_iterate(false);
     z_ += alpha * dz_;
     pi_ += alpha * dpi_;
     t_l_ += alpha * dt_l_;

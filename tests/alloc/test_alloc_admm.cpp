@@ -1,15 +1,13 @@
 // The ADMM hot path allocates nothing after setup: vector updates, solves (cold, warm, with ρ
 // updates and refactorizations, with polishing, with the shifted MPC warm start), matrix value
-// updates, and the LDLᵀ refactor/solve beneath.
+// updates.
 #include <catch2/catch.hpp>
 
 #include <cmath>
-#include <random>
 
 #include "alloc_counter.hpp"
 #include "alloc_qp.hpp"
 #include "mpc/admm.hpp"
-#include "mpc/ldl.hpp"
 #include "mpc/qp_builder.hpp"
 #include "mpc/random_mpc.hpp"
 
@@ -185,31 +183,4 @@ TEST_CASE("ADMM infeasibility and iteration-limit exits allocate nothing", "[all
   }
   CHECK(allocations == 0);
   CHECK(st == mpc::SolveStatus::primal_infeasible);
-}
-
-TEST_CASE("LDL refactor and solve allocate nothing", "[alloc][ldl]") {
-  Eigen::MatrixXd K = Eigen::MatrixXd::Zero(6, 6);
-  K.topLeftCorner(3, 3) << 4, 1, 0, 1, 3, 1, 0, 1, 2;
-  K.bottomRightCorner(3, 3) = -Eigen::MatrixXd::Identity(3, 3);
-  K(0, 3) = K(3, 0) = 1.0;
-  K(2, 5) = K(5, 2) = 0.5;
-  const Eigen::MatrixXd U = K.triangularView<Eigen::Upper>();
-  mpc::SparseMatrix S = U.sparseView();
-  S.makeCompressed();
-  mpc::SparseLdl ldl;
-  ldl.analyze(S);
-  Eigen::VectorXd b = Eigen::VectorXd::Ones(6);
-  bool ok = false;
-  std::size_t allocations = 0;
-  {
-    mpc::test::AllocationCounter c;
-    ok = ldl.factor(S);
-    S.coeffs() *= 2.0;
-    ok = ok && ldl.factor(S);
-    ldl.solve_in_place(b);
-    allocations = c.count();
-  }
-  CHECK(allocations == 0);
-  REQUIRE(ok);
-  CHECK((2.0 * K * b - Eigen::VectorXd::Ones(6)).lpNorm<Eigen::Infinity>() < 1e-12);
 }

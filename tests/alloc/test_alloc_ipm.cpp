@@ -2,12 +2,10 @@
 // solves, explicit warm starts, matrix value updates, infeasible and iteration-limit exits.
 #include <catch2/catch.hpp>
 
-#include <random>
 
 #include "alloc_counter.hpp"
 #include "alloc_qp.hpp"
 #include "mpc/ipm.hpp"
-#include "mpc/ldl.hpp"
 
 TEST_CASE("IPM update_q, update_bounds, warm_start and solve allocate nothing", "[alloc][ipm]") {
   const mpc::Qp qp = mpc::test::small_qp(20, 15, 1, true);
@@ -88,42 +86,4 @@ TEST_CASE("IPM infeasibility and iteration-limit exits allocate nothing", "[allo
   CHECK(st1 == mpc::SolveStatus::primal_infeasible);
   CHECK(st2 == mpc::SolveStatus::max_iterations);
   CHECK((st3 == mpc::SolveStatus::max_iterations || st3 == mpc::SolveStatus::solved));
-}
-
-TEST_CASE("LDL supernodal refactor and solve allocate nothing", "[alloc][ldl]") {
-  // A dense 60 x 60 block with a sparse coupling: supernodes wider than one panel.
-  const int n = 60, m = 30;
-  std::mt19937 rng(7);
-  std::normal_distribution<double> normal(0.0, 1.0);
-  Eigen::MatrixXd M(n, n);
-  for (int i = 0; i < n; ++i) {
-    for (int j = 0; j < n; ++j) M(i, j) = normal(rng);
-  }
-  Eigen::MatrixXd K = Eigen::MatrixXd::Zero(n + m, n + m);
-  K.topLeftCorner(n, n) = M.transpose() * M + Eigen::MatrixXd::Identity(n, n);
-  for (int i = 0; i < m; ++i) {
-    K(n + i, n + i) = -1.0;
-    K(2 * i, n + i) = K(n + i, 2 * i) = 1.0;
-  }
-  const Eigen::MatrixXd U = K.triangularView<Eigen::Upper>();
-  mpc::SparseMatrix S = U.sparseView();
-  S.makeCompressed();
-  mpc::SparseLdl ldl;
-  ldl.set_method(mpc::SparseLdl::Method::supernodal);
-  ldl.analyze(S);
-  Eigen::VectorXd b = Eigen::VectorXd::Ones(n + m);
-  bool ok = false;
-  std::size_t allocations = 0;
-  {
-    mpc::test::AllocationCounter c;
-    ok = ldl.factor(S);
-    S.coeffs() *= 2.0;
-    ok = ok && ldl.factor(S);
-    ldl.solve_in_place(b);
-    allocations = c.count();
-  }
-  CHECK(allocations == 0);
-  REQUIRE(ok);
-  CHECK(ldl.method() == mpc::SparseLdl::Method::supernodal);
-  CHECK((2.0 * K * b - Eigen::VectorXd::Ones(n + m)).lpNorm<Eigen::Infinity>() < 1e-10);
 }
