@@ -5,6 +5,8 @@
 // One iteration, with per-row step sizes ρ_i (R = diag(ρ)), σ > 0 and relaxation α ∈ (0, 2):
 //   [P + σI   Aᵀ  ] [x̃ₖ₊₁]   [σ xₖ − q       ]
 //   [A      −R⁻¹  ] [νₖ₊₁] = [zₖ − R⁻¹ yₖ    ]          (one LDLᵀ solve)
+// (with the MPC stage layout and stages of stage_solver_min_block variables or more, one solve of
+// the reduced, block-tridiagonal P̄ + σI + Āᵀ R Ā by its block Cholesky factor: stage_kkt.hpp)
 //   z̃ₖ₊₁ = zₖ + R⁻¹ (νₖ₊₁ − yₖ)
 //   xₖ₊₁ = α x̃ₖ₊₁ + (1 − α) xₖ
 //   zₖ₊₁ = Π_[l,u](α z̃ₖ₊₁ + (1 − α) zₖ + R⁻¹ yₖ)
@@ -37,6 +39,15 @@
 // is an exact KKT point up to the tolerances: it ends the solve (polished, exact objective).
 // ADMM's slow tail on binding MPC problems (many active boxes) is cut off where the active set
 // has settled. One more attempt is made on the converged iterate's set.
+// A rejected early point (a residual above its tolerance or a multiplier of the wrong sign)
+// gets up to polish_corrections primal-dual active-set steps: active rows with the wrong sign
+// leave, inactive rows the point violates join on the violated side, and the system is solved
+// again; an ADMM point at 1e-4 often guesses a weakly active box wrongly, and the step repairs it.
+// The polishing matrix depends only on which rows are active, so its factorization is kept
+// across solves until the matrices change; an attempt on the same rows costs one solve with
+// refinement. A short (warm-started) solve therefore tries polishing at each of its checks and
+// at its end whenever the guessed rows are the cached ones: a closed loop whose active set
+// holds ends each step on an exact KKT point for about the price of a few KKT solves.
 //
 // Anderson acceleration (settings.anderson_memory = M > 0), type II on the map
 // g: s = (x̄, z̄, R⁻¹ȳ) ↦ the plain iterate: with f = g(s) − s and the last M differences
@@ -62,6 +73,7 @@
 // loop at rest keeps a plan shaped by the time to go, which the unshifted point fits. The solve starts from whichever of the two has
 // the smaller scaled residual max(‖Ā x̄ − Π(Ā x̄)‖∞, ‖P̄ x̄ + q̄ + Āᵀ ȳ‖∞).
 #include "ruiz.hpp"
+#include "stage_kkt.hpp"
 #include "mpc/admm.hpp"
 
 #include <algorithm>
@@ -186,8 +198,14 @@ class AdmmSolver final : public QpSolver {
   void scale_bounds();
   /// P block (P̄ + σI) and A blocks of K from P̄ and Ā. No allocation.
   void fill_kkt_values();
-  /// Convexity check of P + σI and LDLᵀ of K; sets factor_ok_. No allocation.
+  /// Convexity check of P + σI and LDLᵀ of K (or the stage factorization); sets factor_ok_.
+  /// No allocation.
   void factor();
+  /// rhs_ ← K⁻¹ rhs_: the sparse LDLᵀ, or with the stage solver the reduced system
+  /// (P̄ + σI + Āᵀ R Ā) x̃ = r_x + Āᵀ R r_z, ν = R (Ā x̃ − r_z). No allocation.
+  void kkt_solve();
+  /// Row classes of the stage solver from row_type_ and its Gram matrices. No allocation.
+  void set_stage_rows();
   /// Original-unit iterates from the scaled ones, A x, P x, Aᵀ y, the residuals and the norms
   /// entering the tolerances. No allocation.
   void compute_residuals();
@@ -208,6 +226,11 @@ class AdmmSolver final : public QpSolver {
   /// early: on the active set in active_ (from guess_active_set), accepted if it meets the
   /// tolerances; else on the set guessed from ȳ, accepted if no worse than the ADMM point.
   bool polish(bool early = false);
+  /// One polishing solve on active_ (the cached factorization if it fits): accepted (the point
+  /// became the iterate), rejected (residuals or signs; pol_x_, pol_y_, pol_Ax_ hold the point)
+  /// or failed (factorization, non-finite point).
+  enum class PolishOutcome { accepted, rejected, failed };
+  PolishOutcome polish_once(bool early);
   /// OSQP's active-set guess into active_: lower-active z̄_i − l̄_i < −ȳ_i, upper-active
   /// ū_i − z̄_i < ȳ_i, equality rows always. True if it equals the previous guess.
   bool guess_active_set();
@@ -250,6 +273,10 @@ class AdmmSolver final : public QpSolver {
   Eigen::VectorXd col_norm_;       ///< n + mk, equilibration workspace
   SparseLdl kkt_;
   SparseLdl p_check_;
+  detail::StageKkt stage_kkt_;     ///< the KKT solve over the MPC stages (use_stage_)
+  bool use_stage_ = false;
+  std::vector<int> row_class_;     ///< mk: the stage solver's ρ class of each row
+  Eigen::VectorXd stage_w_;        ///< mk, workspace of kkt_solve()
   bool factor_ok_ = false;
   double convexity_floor_ = 0.0;   ///< −kConvexityTolerance · max(1, max |P_jj|)
 
@@ -305,6 +332,13 @@ class AdmmSolver final : public QpSolver {
   std::vector<signed char> active_tried_;     ///< mk: the set of the last early polish
   bool have_guess_ = false;                   ///< active_prev_ is from this solve
   bool have_tried_ = false;                   ///< active_tried_ is from this solve
+  /// The polishing matrix depends only on which rows are active (not on their sides, ρ or the
+  /// data q, l, u): polish_ldl_ holds the factor for the rows in polish_rows_ while
+  /// polish_cached_, across solves, until the matrices change.
+  std::vector<char> polish_rows_;             ///< mk: row active in the cached factorization
+  bool polish_cached_ = false;
+  /// True if active_ has the cached factorization's active rows.
+  bool polish_cache_hit() const;
   Eigen::VectorXd pol_b_;                     ///< mk, b_act (0 on inactive rows)
   Eigen::VectorXd pol_sol_, pol_res_;         ///< n + mk
   Eigen::VectorXd pol_xs_, pol_ys_;           ///< n, mk: polished x̄, ȳ
@@ -461,7 +495,9 @@ void AdmmSolver::build_structure() {
   P_sigma_ = Eigen::Map<const SparseMatrix>(n, n, outer[n], outer.data(), inner.data(), values.data());
   P_sigma_.makeCompressed();
   fill_kkt_values();
-  kkt_.analyze(K_);
+  use_stage_ = has_layout_ && layout_.nx + layout_.nu >= settings_.stage_solver_min_block && layout_.n() == n &&
+               layout_.m() == m_ && stage_kkt_.analyze(layout_, P_scaled_, A_scaled_);
+  if (!use_stage_) kkt_.analyze(K_);
   p_check_.analyze(P_sigma_);
 
   // Step sizes from the row types.
@@ -470,6 +506,9 @@ void AdmmSolver::build_structure() {
   rho_vec_.resize(m);
   rho_inv_.resize(m);
   set_rho_vector();
+  row_class_.assign(static_cast<std::size_t>(m), 0);
+  stage_w_ = Eigen::VectorXd::Zero(m);
+  set_stage_rows();
 
   // Workspace.
   x_ = Eigen::VectorXd::Zero(n);
@@ -510,12 +549,14 @@ void AdmmSolver::build_structure() {
     y_start_ = Eigen::VectorXd::Zero(mem > 0 ? m : 0);
     anderson_reset();
   }
+  polish_cached_ = false;
   if (settings_.polish || settings_.early_polish) {
     polish_ldl_.analyze(K_);
     polish_values_.assign(static_cast<std::size_t>(nnz_k), 0.0);
     active_.assign(static_cast<std::size_t>(m), 0);
     active_prev_.assign(static_cast<std::size_t>(m), 0);
     active_tried_.assign(static_cast<std::size_t>(m), 0);
+    polish_rows_.assign(static_cast<std::size_t>(m), 0);
     pol_b_ = Eigen::VectorXd::Zero(m);
     pol_sol_ = Eigen::VectorXd::Zero(nk);
     pol_res_ = Eigen::VectorXd::Zero(nk);
@@ -541,6 +582,41 @@ void AdmmSolver::set_rho_vector() {
     rho_inv_[i] = 1.0 / r;
     k_values[rho_diag_k_[i]] = -1.0 / r;
   }
+}
+
+void AdmmSolver::set_stage_rows() {
+  if (!use_stage_) return;
+  for (int i = 0; i < mk_; ++i) {
+    row_class_[i] = row_type_[i] == RowType::inequality ? 0 : row_type_[i] == RowType::equality ? 1 : 2;
+  }
+  stage_kkt_.set_rows(A_scaled_, row_class_.data());
+}
+
+void AdmmSolver::kkt_solve() {
+  if (!use_stage_) {
+    kkt_.solve_in_place(rhs_);
+    return;
+  }
+  const int n = n_;
+  const int m = mk_;
+  double* r = rhs_.data();
+  double* w = stage_w_.data();
+  const int* outer = A_scaled_.outerIndexPtr();
+  const int* inner = A_scaled_.innerIndexPtr();
+  const double* val = A_scaled_.valuePtr();
+  for (int i = 0; i < m; ++i) w[i] = rho_vec_[i] * r[n + i];
+  for (int j = 0; j < n; ++j) {
+    double s = 0.0;
+    for (int p = outer[j]; p < outer[j + 1]; ++p) s += val[p] * w[inner[p]];
+    r[j] += s;
+  }
+  stage_kkt_.solve_in_place(r);
+  for (int i = 0; i < m; ++i) w[i] = 0.0;
+  for (int j = 0; j < n; ++j) {
+    const double xj = r[j];
+    for (int p = outer[j]; p < outer[j + 1]; ++p) w[inner[p]] += val[p] * xj;
+  }
+  for (int i = 0; i < m; ++i) r[n + i] = rho_vec_[i] * (w[i] - r[n + i]);
 }
 
 void AdmmSolver::compute_scaling() {
@@ -592,6 +668,11 @@ void AdmmSolver::factor() {
   if (!p_check_.factor(K_.valuePtr())) return;  // leading block: same value prefix as K
   for (double d : p_check_.d()) {
     if (d < convexity_floor_) return;
+  }
+  if (use_stage_) {
+    // H = P̄ + σI + Āᵀ R Ā is positive definite exactly when K is quasi-definite.
+    factor_ok_ = stage_kkt_.factor(P_scaled_, settings_.sigma, {rho_, kRhoEqualityFactor * rho_, kRhoMin});
+    return;
   }
   if (!kkt_.factor(K_.valuePtr())) return;
   factor_ok_ = kkt_.positive_pivots() == n_ && kkt_.negative_pivots() == mk_;
@@ -645,6 +726,7 @@ void AdmmSolver::update_bounds(const Eigen::Ref<const Eigen::VectorXd>& l,
   }
   if (types_changed) {
     set_rho_vector();
+    set_stage_rows();
     factor();
   }
 }
@@ -666,6 +748,8 @@ bool AdmmSolver::update_matrices(const SparseMatrix& P_upper, const SparseMatrix
   scale_q();
   scale_bounds();
   fill_kkt_values();
+  set_stage_rows();
+  polish_cached_ = false;
   // The previous solution, kept as a warm start, in the new scaled units.
   x_ = xu_.cwiseProduct(D_inv_);
   y_ = c_ * yu_.cwiseProduct(E_inv_);
@@ -951,7 +1035,38 @@ bool AdmmSolver::guess_active_set() {
   return same;
 }
 
+bool AdmmSolver::polish_cache_hit() const {
+  if (!polish_cached_) return false;
+  for (int i = 0; i < mk_; ++i) {
+    if ((active_[i] != 0) != (polish_rows_[i] != 0)) return false;
+  }
+  return true;
+}
+
 bool AdmmSolver::polish(bool early) {
+  for (int round = 0;; ++round) {
+    const PolishOutcome outcome = polish_once(early);
+    if (outcome == PolishOutcome::accepted) return true;
+    if (outcome == PolishOutcome::failed || !early || round == settings_.polish_corrections) return false;
+    // One primal-dual active-set step from the rejected point: an active row whose multiplier
+    // has the wrong sign leaves, an inactive row the point violates joins on its violated side.
+    bool changed = false;
+    for (int i = 0; i < mk_; ++i) {
+      if (lk_[i] == uk_[i]) continue;
+      signed char a = active_[i];
+      if (a < 0 && pol_y_[i] > 0.0) a = 0;
+      else if (a > 0 && pol_y_[i] < 0.0) a = 0;
+      else if (a == 0 && pol_Ax_[i] > uk_[i]) a = 1;
+      else if (a == 0 && pol_Ax_[i] < lk_[i]) a = -1;
+      changed = changed || a != active_[i];
+      active_[i] = a;
+    }
+    if (!changed) return false;
+    ++info_.polish_corrections;
+  }
+}
+
+AdmmSolver::PolishOutcome AdmmSolver::polish_once(bool early) {
   const int n = n_;
   const int m = mk_;
   const double delta = settings_.polish_delta;
@@ -970,21 +1085,28 @@ bool AdmmSolver::polish(bool early) {
     }
   }
   for (int i = 0; i < m; ++i) pol_b_[i] = active_[i] < 0 ? l_scaled_[i] : (active_[i] > 0 ? u_scaled_[i] : 0.0);
-  // K̂ = [P̄ + δI, Ā_actᵀ; Ā_act, −δI] on K's pattern; inactive rows: zero entries, −1 pivot.
-  const double* k_values = K_.valuePtr();
-  std::copy(k_values, k_values + K_.nonZeros(), polish_values_.begin());
-  for (int j = 0; j < n; ++j) polish_values_[K_.outerIndexPtr()[j + 1] - 1] += delta - settings_.sigma;
-  const int* a_outer = A_scaled_.outerIndexPtr();
-  const int* a_inner = A_scaled_.innerIndexPtr();
-  for (int j = 0; j < n; ++j) {
-    for (int p = a_outer[j]; p < a_outer[j + 1]; ++p) {
-      if (active_[a_inner[p]] == 0) polish_values_[a_to_k_[p]] = 0.0;
+  if (polish_cache_hit()) {
+    ++info_.polish_reuses;
+  } else {
+    // K̂ = [P̄ + δI, Ā_actᵀ; Ā_act, −δI] on K's pattern; inactive rows: zero entries, −1 pivot.
+    polish_cached_ = false;
+    const double* k_values = K_.valuePtr();
+    std::copy(k_values, k_values + K_.nonZeros(), polish_values_.begin());
+    for (int j = 0; j < n; ++j) polish_values_[K_.outerIndexPtr()[j + 1] - 1] += delta - settings_.sigma;
+    const int* a_outer = A_scaled_.outerIndexPtr();
+    const int* a_inner = A_scaled_.innerIndexPtr();
+    for (int j = 0; j < n; ++j) {
+      for (int p = a_outer[j]; p < a_outer[j + 1]; ++p) {
+        if (active_[a_inner[p]] == 0) polish_values_[a_to_k_[p]] = 0.0;
+      }
     }
+    for (int i = 0; i < m; ++i) polish_values_[rho_diag_k_[i]] = active_[i] != 0 ? -delta : -1.0;
+    ++info_.polish_factorizations;
+    if (!polish_ldl_.factor(polish_values_.data())) return PolishOutcome::failed;
+    if (polish_ldl_.positive_pivots() != n || polish_ldl_.negative_pivots() != m) return PolishOutcome::failed;
+    for (int i = 0; i < m; ++i) polish_rows_[i] = active_[i] != 0 ? 1 : 0;
+    polish_cached_ = true;
   }
-  for (int i = 0; i < m; ++i) polish_values_[rho_diag_k_[i]] = active_[i] != 0 ? -delta : -1.0;
-  ++info_.polish_factorizations;
-  if (!polish_ldl_.factor(polish_values_.data())) return false;
-  if (polish_ldl_.positive_pivots() != n || polish_ldl_.negative_pivots() != m) return false;
 
   // Solve, then refine against K = [P̄, Ā_actᵀ; Ā_act, 0] (inactive rows: −ȳ_i = 0):
   //   sol ← sol + K̂⁻¹ (rhs − K sol).
@@ -1012,21 +1134,21 @@ bool AdmmSolver::polish(bool early) {
   const double prim = m == 0 ? 0.0 : (pol_Ax_ - pol_z_).lpNorm<Eigen::Infinity>();
   symmetric_upper_multiply(qp_.P, pol_x_, pol_Px_);
   const double dual = n == 0 ? 0.0 : (pol_Px_ + qp_.q + pol_Aty_).lpNorm<Eigen::Infinity>();
-  if (!std::isfinite(prim) || !std::isfinite(dual)) return false;
+  if (!std::isfinite(prim) || !std::isfinite(dual)) return PolishOutcome::failed;
   if (early) {
     const double eps_prim = settings_.eps_abs + settings_.eps_rel * std::max(inf_norm(pol_Ax_), inf_norm(pol_z_));
     const double eps_dual =
         settings_.eps_abs + settings_.eps_rel * std::max({inf_norm(pol_Px_), inf_norm(pol_Aty_), norm_q_});
-    if (prim > eps_prim || dual > eps_dual) return false;
+    if (prim > eps_prim || dual > eps_dual) return PolishOutcome::rejected;
   } else if (prim > std::max(prim_res_, kPolishAcceptFloor) || dual > std::max(dual_res_, kPolishAcceptFloor)) {
-    return false;
+    return PolishOutcome::rejected;
   }
   // y must have the sign of its active side (rows with l < u).
   const double sign_tol = kPolishSignTolerance * std::max(1.0, inf_norm(pol_y_));
   for (int i = 0; i < m; ++i) {
     if (lk_[i] == uk_[i]) continue;
-    if (active_[i] < 0 && pol_y_[i] > sign_tol) return false;
-    if (active_[i] > 0 && pol_y_[i] < -sign_tol) return false;
+    if (active_[i] < 0 && pol_y_[i] > sign_tol) return PolishOutcome::rejected;
+    if (active_[i] > 0 && pol_y_[i] < -sign_tol) return PolishOutcome::rejected;
   }
   // Accepted: it becomes the solution and the iterate the next solve starts from.
   xu_ = pol_x_;
@@ -1040,7 +1162,7 @@ bool AdmmSolver::polish(bool early) {
   x_ = pol_xs_;
   y_ = pol_ys_;
   z_ = E_.cwiseProduct(pol_z_);
-  return true;
+  return PolishOutcome::accepted;
 }
 
 void AdmmSolver::finish(SolveStatus status, int iterations, Clock::time_point t0) {
@@ -1183,7 +1305,7 @@ const QpResult& AdmmSolver::solve() {
     // Right-hand side [σ xₖ − q; zₖ − R⁻¹ yₖ], then [x̃; ν] = K⁻¹ rhs.
     for (int j = 0; j < n; ++j) rhs[j] = sigma * x[j] - q[j];
     for (int i = 0; i < m; ++i) rhs[n + i] = z[i] - rho_inv[i] * y[i];
-    kkt_.solve_in_place(rhs_);
+    kkt_solve();
 
     for (int j = 0; j < n; ++j) x[j] = alpha * rhs[j] + (1.0 - alpha) * x[j];
     for (int i = 0; i < m; ++i) {
@@ -1204,9 +1326,21 @@ const QpResult& AdmmSolver::solve() {
         status = SolveStatus::solved;
         break;
       }
-      if (settings_.early_polish && iter >= long_solve && early_attempts < settings_.early_polish_max &&
-          converged(settings_.early_polish_factor) && guess_active_set() &&
-          !(have_tried_ && active_ == active_tried_)) {
+      // Early polishing: in a long solve once the residuals are near the tolerances and the
+      // guessed active set repeats; in a short one (a warm start) whenever the guess has the
+      // active rows of the cached polishing factorization, which makes the attempt one solve
+      // with refinement (a loop whose active set holds is solved exactly at its first check).
+      bool attempt = false;
+      if (settings_.early_polish && early_attempts < settings_.early_polish_max) {
+        if (iter >= long_solve) {
+          attempt = converged(settings_.early_polish_factor) && guess_active_set();
+        } else if (polish_cached_) {
+          guess_active_set();
+          attempt = polish_cache_hit();
+        }
+        attempt = attempt && !(have_tried_ && active_ == active_tried_);
+      }
+      if (attempt) {
         ++early_attempts;
         active_tried_ = active_;
         have_tried_ = true;
@@ -1257,12 +1391,13 @@ const QpResult& AdmmSolver::solve() {
   if ((status == SolveStatus::max_iterations || status == SolveStatus::time_limit) && converged(kInaccurateFactor)) {
     status = SolveStatus::solved_inaccurate;
   }
-  if (settings_.early_polish && !info_.polished && iter > long_solve &&
+  if (settings_.early_polish && !info_.polished &&
       (status == SolveStatus::solved || status == SolveStatus::solved_inaccurate)) {
     // The converged iterate's active set, unless it was just tried: an exact KKT point on it
-    // that meets the tolerances replaces the ADMM point (its objective is exact).
+    // that meets the tolerances replaces the ADMM point (its objective is exact). A short
+    // solve tries it only when the cached factorization fits (no factorization to pay).
     guess_active_set();
-    if (!(have_tried_ && active_ == active_tried_)) {
+    if ((iter > long_solve || polish_cache_hit()) && !(have_tried_ && active_ == active_tried_)) {
       info_.polish_attempted = true;
       if (polish(true)) {
         info_.polished = true;
@@ -1276,6 +1411,7 @@ const QpResult& AdmmSolver::solve() {
     if (info_.polished) status = SolveStatus::solved;
   }
   info_.rho = rho_;
+  info_.stage_solver = use_stage_;
   finish(status, iter, t0);
   return result_;
 }
@@ -1312,6 +1448,8 @@ std::vector<std::string> AdmmSettings::validate() const {
   if (early_polish_max < 0) bad("early_polish_max", "must be >= 0", early_polish_max);
   if (!(polish_delta > 0.0) || !std::isfinite(polish_delta)) bad("polish_delta", "must be > 0", polish_delta);
   if (polish_refine_iter < 0) bad("polish_refine_iter", "must be >= 0", polish_refine_iter);
+  if (stage_solver_min_block < 0) bad("stage_solver_min_block", "must be >= 0", stage_solver_min_block);
+  if (polish_corrections < 0) bad("polish_corrections", "must be >= 0", polish_corrections);
   return out;
 }
 

@@ -67,6 +67,10 @@ struct AdmmSettings {
   bool polish = false;
   double polish_delta = 1e-6;    ///< polishing: regularization δ and the |y| active threshold (> 0)
   int polish_refine_iter = 3;    ///< polishing: iterative refinement steps (≥ 0)
+  /// An early polishing point rejected for its residuals or multiplier signs gets up to this many
+  /// primal-dual active-set corrections (a wrong-sign active row leaves, a violated inactive row
+  /// joins), each a new factorization and solve (≥ 0).
+  int polish_corrections = 2;
   /// With the MPC stage layout (make_admm_solver(problem, ...), make_solver with a problem):
   /// after update_q / update_bounds, also try the previous solution moved one stage earlier
   /// (q_k ← q_{k+1}, u_k ← u_{k+1}, duals likewise; q_N from the model) and start from the one
@@ -76,6 +80,14 @@ struct AdmmSettings {
   /// later gets a finite bound rebuilds the structure once (allocates): turn this off for
   /// problems whose rows switch between free and bounded at run time (a filling MHE window).
   bool drop_free_rows = true;
+  /// With the MPC stage layout and stages of at least this many variables (nx + nu ≥ it; 0 =
+  /// any size, a value above nx + nu = off), solve the KKT system of each iteration through its
+  /// reduced form P̄ + σI + Āᵀ R Ā, block tridiagonal over the stages, by a dense block
+  /// Cholesky factor (O(N (nx+nu)²) per iteration) instead of the sparse LDLᵀ of the whole KKT
+  /// matrix. Same iterates up to rounding; a QP whose rows couple stages further apart uses the
+  /// LDLᵀ. Measured: faster from nx + nu = 30 (random class nx 20: −11 %, nx 40: −15 %),
+  /// slower at 15 and below (nx 10: +13 %, drone and Tumbller: +4 %).
+  int stage_solver_min_block = 20;
   /// One message per bad field, naming it ("admm.rho: must be > 0, got -1"); empty if valid.
   std::vector<std::string> validate() const;
 };
@@ -91,9 +103,12 @@ struct AdmmInfo {
   bool polish_attempted = false;  ///< polishing ran (polish on and the ADMM run solved)
   bool polished = false;          ///< the polished solution was taken (result x, y are it)
   int polish_factorizations = 0;  ///< polishing KKT factorizations (early and final attempts)
+  int polish_reuses = 0;          ///< polishing attempts on the cached factorization (same active rows)
+  int polish_corrections = 0;     ///< active-set corrections after rejected polishing points
   bool shifted_start = false;     ///< started from the previous solution shifted one stage
   int kept_rows = 0;              ///< rows in the iteration (rows free on both sides dropped)
   double rho = 0.0;               ///< ρ at the end of the solve
+  bool stage_solver = false;      ///< the iteration's KKT solve ran on the stage factorization
 };
 /// The info of a solver made by make_admm_solver (nullptr for other solvers).
 const AdmmInfo* admm_info(const QpSolver& solver);

@@ -1,0 +1,76 @@
+#pragma once
+// Stage-structured solve of the ADMM KKT system (internal to the engine).
+//
+// With R = diag(ρ) positive, eliminating ν from
+//   [H₀  Aᵀ  ] [x̃]   [r_x]          H₀ = P + σI
+//   [A  −R⁻¹ ] [ν ] = [r_z]
+// leaves (H₀ + Aᵀ R A) x̃ = r_x + Aᵀ R r_z and ν = R (A x̃ − r_z). For a QP in the MPC stage
+// layout (SparseLayout) whose P and rows of A couple only neighbouring stages, H = H₀ + Aᵀ R A
+// is block tridiagonal over the stage blocks w_k = (q_k, u_k), k < N, and w_N = q_N, and its
+// Cholesky factor is block bidiagonal:
+//   L_0 L_0ᵀ = H_00,   W_k = H_{k+1,k} L_k⁻ᵀ,   L_{k+1} L_{k+1}ᵀ = H_{k+1,k+1} − W_k W_kᵀ,
+// O(N (nx+nu)³) to factor and O(N (nx+nu)²) per solve, in dense blocks (the sparse LDLᵀ of
+// the full KKT matrix pays indexed access on every entry of a factor of the same size).
+// H_{k+1,k} is nonzero only in the leading rows of block k+1 (the state q_{k+1} is what a
+// dynamics row shares with stage k), and W_k = H_{k+1,k} L_k⁻ᵀ has the same rows: both are
+// stored on the c_k leading rows that carry a coupling.
+// ρ takes one value per row class (inequality, equality, free), so H = H₀ + Σ_c ρ_c G_c with
+// the class Gram matrices G_c = Σ_{i ∈ c} a_i a_iᵀ kept in the block storage: a new ρ costs an
+// assembly and a factorization, no pass over the rows.
+#include <array>
+#include <vector>
+
+#include "mpc/mpc_problem.hpp"
+#include "mpc/qp.hpp"
+
+namespace mpc::detail {
+
+class StageKkt {
+ public:
+  static constexpr int kClasses = 3;
+
+  /// Stage blocks from `layout`; true if P (upper triangle) and A (rows, CSC) fit them: every
+  /// entry of P and every pair of entries in a row of A within one stage or two neighbouring
+  /// ones. Allocates (setup).
+  bool analyze(const SparseLayout& layout, const SparseMatrix& P_upper, const SparseMatrix& A);
+  bool analyzed() const { return analyzed_; }
+
+  /// Class Gram matrices G_c from the values of A (pattern given to analyze()) and each row's
+  /// class (0 .. kClasses−1). No allocation.
+  void set_rows(const SparseMatrix& A, const int* row_class);
+
+  /// H = P + σI + Σ_c weight[c] G_c and its block Cholesky factor; false if a pivot is not
+  /// positive. No allocation.
+  bool factor(const SparseMatrix& P_upper, double sigma, const std::array<double, kClasses>& weight);
+
+  /// x ← H⁻¹ x (x in the QP's variable order, size n). No allocation.
+  void solve_in_place(double* x);
+
+ private:
+  int index(int stage, int row, int col) const;  ///< value index of H_kk(row, col), row ≥ col
+  int sub_index(int stage, int row, int col) const;  ///< value index of H_{k+1,k}(row, col)
+  /// Value index of H(i, j) for variables i, j (the lower-triangle entry), −1 if outside.
+  int entry(int i, int j) const;
+
+  bool analyzed_ = false;
+  int n_ = 0, N_ = 0;
+  std::vector<int> stage_of_;    ///< n: stage of variable j
+  std::vector<int> offset_of_;   ///< n: position of variable j in its stage block
+  std::vector<int> perm_;        ///< n: variable at stage-order position p
+  std::vector<int> size_;        ///< N+1: b_k, rows of block k
+  std::vector<int> start_;       ///< N+1: first stage-order position of block k
+  std::vector<int> coupled_;     ///< N: c_k, leading rows of block k+1 coupled to block k
+  std::vector<int> diag_at_;     ///< N+1: value index of H_kk (b_k x b_k, column major)
+  std::vector<int> sub_at_;      ///< N: value index of H_{k+1,k} (c_k x b_k, column major)
+  int values_ = 0;               ///< size of one block storage
+
+  // Row access to A: row i's entries are a_values[a_pos_[p]], columns a_col_[p], p in
+  // [a_row_[i], a_row_[i+1]).
+  std::vector<int> a_row_, a_col_, a_pos_;
+
+  std::array<std::vector<double>, kClasses> gram_;  ///< G_c in block storage
+  std::vector<double> factor_;   ///< L_k in the diagonal blocks, W_k in the sub blocks
+  std::vector<double> work_;     ///< n, stage-order right-hand side
+};
+
+}  // namespace mpc::detail
