@@ -720,7 +720,7 @@ TEST_CASE("ADMM reports solved_inaccurate at max_iter within 10x the tolerance",
   CHECK(solve(qp, s).status == SolveStatus::max_iterations);
 }
 
-TEST_CASE("ADMM shifted warm start needs fewer iterations on a closed-loop sequence", "[qp][admm]") {
+TEST_CASE("ADMM shifted warm start needs no more iterations on a closed-loop sequence", "[qp][admm]") {
   // The QPs of the exact Tumbller sine loop (1000 steps), replayed warm through the solver made with
   // the stage layout (shifted start where it starts closer) and without the shift; same
   // tolerance, iterations counted at every iteration (check_interval 1).
@@ -756,7 +756,9 @@ TEST_CASE("ADMM shifted warm start needs fewer iterations on a closed-loop seque
   const long with_shift = replay(true, f_shift);
   const long without = replay(false, f_plain);
   CAPTURE(with_shift, without);
-  CHECK(with_shift < 0.9 * without);
+  // Measured 1152 against 1167: polishing on the cached factorization ends most warm solves at
+  // their first check whichever start they take (before it, the shift saved over 10 %).
+  CHECK(with_shift <= without);
   // The same QPs solved: objectives agree to the solver's accuracy.
   for (std::size_t k = 0; k < f_shift.size(); ++k) {
     CHECK(std::abs(f_shift[k] - f_plain[k]) <= 1e-2 * std::max(1.0, std::abs(f_plain[k])));

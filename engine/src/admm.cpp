@@ -103,6 +103,7 @@ constexpr double kAndersonProgress = 0.8;       ///< ... and must shrink by this
 constexpr double kAndersonRestart = 1e4;        ///< restart when ‖f‖² exceeds this × its best
 constexpr double kAndersonRegularization = 1e-10; ///< λ of the normal equations, × mean ‖Δf‖²
 constexpr double kPolishAcceptFloor = 1e-10;  ///< polished residuals below this are always good enough
+constexpr double kPolishExact = 1e-9;         ///< an exact polished point: primal residual, relative
 constexpr double kPolishSignTolerance = 1e-9; ///< wrong-sign y allowed, relative to max(1, ‖y‖∞)
 
 
@@ -229,8 +230,12 @@ class AdmmSolver final : public QpSolver {
   /// One polishing solve on active_ (the cached factorization if it fits): accepted (the point
   /// became the iterate), rejected (residuals or signs; pol_x_, pol_y_, pol_Ax_ hold the point)
   /// or failed (factorization, non-finite point).
+  /// A point within the tolerances on a nearly right set (a weakly violated inactive row) is
+  /// not exact; with corrections left it is corrected instead of taken.
+  /// strict (an early attempt with corrections left): accepted only as an exact point, primal
+  /// residual within kPolishExact, not merely within the tolerances.
   enum class PolishOutcome { accepted, rejected, failed };
-  PolishOutcome polish_once(bool early);
+  PolishOutcome polish_once(bool early, bool strict);
   /// OSQP's active-set guess into active_: lower-active z̄_i − l̄_i < −ȳ_i, upper-active
   /// ū_i − z̄_i < ȳ_i, equality rows always. True if it equals the previous guess.
   bool guess_active_set();
@@ -1045,9 +1050,10 @@ bool AdmmSolver::polish_cache_hit() const {
 
 bool AdmmSolver::polish(bool early) {
   for (int round = 0;; ++round) {
-    const PolishOutcome outcome = polish_once(early);
+    const bool strict = early && round < settings_.polish_corrections;
+    const PolishOutcome outcome = polish_once(early, strict);
     if (outcome == PolishOutcome::accepted) return true;
-    if (outcome == PolishOutcome::failed || !early || round == settings_.polish_corrections) return false;
+    if (outcome == PolishOutcome::failed || !strict) return false;
     // One primal-dual active-set step from the rejected point: an active row whose multiplier
     // has the wrong sign leaves, an inactive row the point violates joins on its violated side.
     bool changed = false;
@@ -1061,12 +1067,14 @@ bool AdmmSolver::polish(bool early) {
       changed = changed || a != active_[i];
       active_[i] = a;
     }
-    if (!changed) return false;
+    // Nothing to correct: the point stands or falls by the tolerances (the set is the cached
+    // one, so this is one more solve, no factorization).
+    if (!changed) return polish_once(early, false) == PolishOutcome::accepted;
     ++info_.polish_corrections;
   }
 }
 
-AdmmSolver::PolishOutcome AdmmSolver::polish_once(bool early) {
+AdmmSolver::PolishOutcome AdmmSolver::polish_once(bool early, bool strict) {
   const int n = n_;
   const int m = mk_;
   const double delta = settings_.polish_delta;
@@ -1140,6 +1148,9 @@ AdmmSolver::PolishOutcome AdmmSolver::polish_once(bool early) {
     const double eps_dual =
         settings_.eps_abs + settings_.eps_rel * std::max({inf_norm(pol_Px_), inf_norm(pol_Aty_), norm_q_});
     if (prim > eps_prim || dual > eps_dual) return PolishOutcome::rejected;
+    if (strict && prim > kPolishExact * (1.0 + std::max(inf_norm(pol_Ax_), inf_norm(pol_z_)))) {
+      return PolishOutcome::rejected;
+    }
   } else if (prim > std::max(prim_res_, kPolishAcceptFloor) || dual > std::max(dual_res_, kPolishAcceptFloor)) {
     return PolishOutcome::rejected;
   }

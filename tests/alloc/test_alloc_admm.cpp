@@ -136,15 +136,18 @@ TEST_CASE("ADMM with the MPC layout: shifted warm starts and polishing allocate 
 
 TEST_CASE("ADMM with Anderson acceleration and early polishing allocates nothing", "[alloc][admm]") {
   // A binding random MPC sequence (nx 10, nu 5, N 10): ρ updates, Anderson restarts, early and
-  // final polishing attempts, shifted starts.
+  // final polishing attempts (factorizations, reuses, corrections), shifted starts; on the
+  // sparse LDLᵀ and on the stage block Cholesky.
   const mpc::MpcProblem p = mpc::random_mpc_problem(10, 5, 10, 1);
   const mpc::QpSequence seq = mpc::random_mpc_sequence(p, 12, 1);
+  const bool stage = GENERATE(false, true);
   mpc::AdmmSettings s;
   s.anderson_memory = 10;
   s.early_polish = true;
+  s.stage_solver_min_block = stage ? 0 : 1000;
   auto solver = mpc::make_admm_solver(p, s);
   REQUIRE(solver->setup(seq.first) == mpc::SolveStatus::unsolved);
-  int failures = 0, polished = 0;
+  int failures = 0, polished = 0, reuses = 0;
   std::size_t allocations = 0;
   {
     mpc::test::AllocationCounter c;
@@ -154,12 +157,15 @@ TEST_CASE("ADMM with Anderson acceleration and early polishing allocates nothing
       const mpc::QpResult& r = solver->solve();
       if (!mpc::is_success(r.status)) ++failures;
       polished += mpc::admm_info(*solver)->polished ? 1 : 0;
+      reuses += mpc::admm_info(*solver)->polish_reuses;
     }
     allocations = c.count();
   }
+  CHECK(mpc::admm_info(*solver)->stage_solver == stage);
   CHECK(allocations == 0);
   CHECK(failures == 0);
   CHECK(polished >= 1);
+  CHECK(reuses >= 1);
 }
 
 TEST_CASE("ADMM infeasibility and iteration-limit exits allocate nothing", "[alloc][admm]") {

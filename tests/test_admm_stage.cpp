@@ -1,0 +1,184 @@
+// ADMM's stage-structured KKT solve and its polishing cache / active-set corrections.
+#include <catch2/catch.hpp>
+
+#include <Eigen/Dense>
+#include <cmath>
+
+#include "../engine/src/stage_kkt.hpp"
+#include "mpc/admm.hpp"
+#include "mpc/ipm.hpp"
+#include "mpc/qp_builder.hpp"
+#include "mpc/qp_io.hpp"
+#include "mpc/random_mpc.hpp"
+#include "mpc/scenario.hpp"
+#include "session_fixtures.hpp"
+
+namespace {
+
+Eigen::MatrixXd dense_symmetric(const mpc::SparseMatrix& P_upper) {
+  const Eigen::MatrixXd U = Eigen::MatrixXd(P_upper);
+  Eigen::MatrixXd S = U + U.transpose();
+  S.diagonal() = U.diagonal();
+  return S;
+}
+
+double reference_objective(const mpc::Qp& qp) {
+  mpc::IpmSettings s;
+  s.eps_abs = 1e-10;
+  s.eps_rel = 0.0;
+  auto ipm = mpc::make_ipm_solver(s);
+  ipm->setup(qp);
+  const mpc::QpResult& r = ipm->solve();
+  REQUIRE(mpc::is_success(r.status));
+  return r.objective;
+}
+
+/// The Tumbller loop's QPs at horizon N (the session's own closed loop, first `steps` steps) and
+/// the MPC problem they come from.
+struct TumbllerLoop {
+  mpc::QpSequence seq;
+  mpc::MpcProblem problem;
+};
+TumbllerLoop tumbller_loop(int steps, int N) {
+  const mpc::Session base = mpc::test::tumbller_sine_session();
+  mpc::Session s = base;
+  s.controller.horizon = N;
+  return {mpc::record_qp_sequence(base, steps, N), mpc::build_scenario(s).problem};
+}
+
+}  // namespace
+
+TEST_CASE("StageKkt solves the reduced ADMM system of an MPC QP like a dense Cholesky", "[admm][stage_kkt]") {
+  const mpc::MpcProblem p = mpc::random_mpc_problem(6, 3, 5, 3);
+  const mpc::QpBuilder builder(p);
+  const mpc::Qp& qp = builder.qp();
+  const mpc::SparseLayout layout = builder.layout();
+  mpc::detail::StageKkt kkt;
+  REQUIRE(kkt.analyze(layout, qp.P, qp.A));
+  // Classes: initial-state and dynamics rows "equality", bound rows "inequality", every
+  // seventh row "free"; the weights are the ρ of each class.
+  std::vector<int> cls(static_cast<std::size_t>(qp.m()), 0);
+  for (int i = 0; i < qp.m(); ++i) cls[i] = i % 7 == 6 ? 2 : (i < (layout.N + 1) * layout.nx ? 1 : 0);
+  kkt.set_rows(qp.A, cls.data());
+  const std::array<double, 3> w = {0.7, 700.0, 1e-6};
+  const double sigma = 1e-6;
+  REQUIRE(kkt.factor(qp.P, sigma, w));
+
+  const Eigen::MatrixXd A = Eigen::MatrixXd(qp.A);
+  Eigen::VectorXd r(qp.m());
+  for (int i = 0; i < qp.m(); ++i) r[i] = w[cls[i]];
+  Eigen::MatrixXd H = dense_symmetric(qp.P) + A.transpose() * r.asDiagonal() * A;
+  H.diagonal().array() += sigma;
+  const Eigen::VectorXd b = Eigen::VectorXd::LinSpaced(qp.n(), -1.0, 2.0).array().sin();
+  const Eigen::VectorXd expected = H.llt().solve(b);
+  Eigen::VectorXd x = b;
+  kkt.solve_in_place(x.data());
+  CHECK((x - expected).lpNorm<Eigen::Infinity>() <= 1e-9 * std::max(1.0, expected.lpNorm<Eigen::Infinity>()));
+  CHECK((H * x - b).lpNorm<Eigen::Infinity>() <= 1e-8 * std::max(1.0, b.lpNorm<Eigen::Infinity>()));
+
+  // A row coupling q_0 and q_2 (two stages apart) does not fit the stage blocks.
+  Eigen::MatrixXd A2 = Eigen::MatrixXd::Zero(qp.m() + 1, qp.n());
+  A2.topRows(qp.m()) = A;
+  A2(qp.m(), layout.state(0)) = 1.0;
+  A2(qp.m(), layout.state(2)) = 1.0;
+  const mpc::SparseMatrix A2s = A2.sparseView();
+  CHECK_FALSE(kkt.analyze(layout, qp.P, A2s));
+}
+
+TEST_CASE("ADMM iterates the same on the stage block Cholesky and on the sparse LDL", "[admm][stage_kkt]") {
+  // Plain ADMM (no acceleration, no polishing, fixed ρ): the two linear solvers give the same
+  // iteration up to rounding, so the same iteration counts and the same points.
+  const mpc::MpcProblem p = mpc::random_mpc_problem(8, 4, 8, 2);
+  const mpc::QpSequence seq = mpc::random_mpc_sequence(p, 8, 2);
+  mpc::AdmmSettings s;
+  s.anderson_memory = 0;
+  s.early_polish = false;
+  s.adaptive_rho = false;
+  s.eps_abs = s.eps_rel = 1e-6;
+  s.stage_solver_min_block = 0;
+  auto stage = mpc::make_admm_solver(p, s);
+  s.stage_solver_min_block = 1000;
+  auto sparse = mpc::make_admm_solver(p, s);
+  REQUIRE(stage->setup(seq.first) == mpc::SolveStatus::unsolved);
+  REQUIRE(sparse->setup(seq.first) == mpc::SolveStatus::unsolved);
+  for (int k = 0; k < seq.steps(); ++k) {
+    for (auto* solver : {stage.get(), sparse.get()}) {
+      solver->update_q(seq.q.col(k));
+      solver->update_bounds(seq.l.col(k), seq.u.col(k));
+    }
+    const mpc::QpResult& a = stage->solve();
+    const mpc::QpResult& b = sparse->solve();
+    INFO("step " << k);
+    CHECK(mpc::admm_info(*stage)->stage_solver);
+    CHECK_FALSE(mpc::admm_info(*sparse)->stage_solver);
+    CHECK(a.status == b.status);
+    CHECK(a.iterations == b.iterations);
+    CHECK((a.x - b.x).lpNorm<Eigen::Infinity>() <= 1e-7 * std::max(1.0, b.x.lpNorm<Eigen::Infinity>()));
+  }
+}
+
+TEST_CASE("ADMM polishing reuses its factorization while the active rows repeat", "[admm][polish]") {
+  // The Tumbller loop (its input bound binds for stretches): solves whose guessed active rows
+  // are the cached ones polish without a factorization, and return the exact solution.
+  const TumbllerLoop loop = tumbller_loop(60, 20);
+  const mpc::QpSequence& seq = loop.seq;
+  auto solver = mpc::make_admm_solver(loop.problem, mpc::AdmmSettings{});
+  REQUIRE(solver->setup(seq.first) == mpc::SolveStatus::unsolved);
+  int reused_steps = 0;
+  mpc::Qp qp = seq.first;
+  for (int k = 0; k < seq.steps(); ++k) {
+    qp.q = seq.q.col(k);
+    qp.l = seq.l.col(k);
+    qp.u = seq.u.col(k);
+    solver->update_q(qp.q);
+    solver->update_bounds(qp.l, qp.u);
+    const mpc::QpResult& r = solver->solve();
+    const mpc::AdmmInfo& info = *mpc::admm_info(*solver);
+    REQUIRE(mpc::is_success(r.status));
+    if (info.polished && info.polish_factorizations == 0) {
+      ++reused_steps;
+      CHECK(info.polish_reuses >= 1);
+      const double f = reference_objective(qp);
+      CHECK(std::abs(r.objective - f) <= 1e-8 * std::max(1.0, std::abs(f)));
+    }
+  }
+  CHECK(reused_steps >= 3);
+
+  // New matrix values: the cached factorization is dropped, the next solve cannot reuse it.
+  mpc::SparseMatrix P2 = qp.P;
+  P2 *= 2.0;
+  REQUIRE(solver->update_matrices(P2, qp.A));
+  solver->solve();
+  CHECK(mpc::admm_info(*solver)->polish_reuses == 0);
+}
+
+TEST_CASE("ADMM repairs a rejected early polish by active-set corrections", "[admm][polish]") {
+  // The Tumbller loop's first steps (large transients, weakly active boxes) end ADMM at 1e-4
+  // with an active-set guess that polishing rejects; the corrections make every step exact to
+  // the 1e-4 objective accuracy the bench asks of ADMM, and a corrected polish exactly.
+  const TumbllerLoop loop = tumbller_loop(40, 20);
+  const mpc::QpSequence& seq = loop.seq;
+  auto solver = mpc::make_admm_solver(loop.problem, mpc::AdmmSettings{});
+  mpc::Qp qp = seq.first;
+  REQUIRE(solver->setup(qp) == mpc::SolveStatus::unsolved);
+  int corrected = 0;
+  for (int k = 0; k < seq.steps(); ++k) {
+    qp.q = seq.q.col(k);
+    qp.l = seq.l.col(k);
+    qp.u = seq.u.col(k);
+    solver->update_q(qp.q);
+    solver->update_bounds(qp.l, qp.u);
+    const mpc::QpResult& r = solver->solve();
+    const mpc::AdmmInfo& info = *mpc::admm_info(*solver);
+    REQUIRE(mpc::is_success(r.status));
+    const double f = reference_objective(qp);
+    const double err = std::abs(r.objective - f) / std::max(1.0, std::abs(f));
+    INFO("step " << k << ": objective " << r.objective << ", reference " << f);
+    CHECK(err <= 1e-4);
+    if (info.polished && info.polish_corrections > 0) {
+      ++corrected;
+      CHECK(err <= 1e-8);
+    }
+  }
+  CHECK(corrected >= 1);
+}
