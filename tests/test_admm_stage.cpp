@@ -46,6 +46,16 @@ TumbllerLoop tumbller_loop(int steps, int N) {
   return {mpc::record_qp_sequence(base, steps, N), mpc::build_scenario(s).problem};
 }
 
+/// Step k of seq into qp (q, l, u) and through the solver: update, then solve.
+const mpc::QpResult& solve_step(mpc::QpSolver& solver, const mpc::QpSequence& seq, int k, mpc::Qp& qp) {
+  qp.q = seq.q.col(k);
+  qp.l = seq.l.col(k);
+  qp.u = seq.u.col(k);
+  solver.update_q(qp.q);
+  solver.update_bounds(qp.l, qp.u);
+  return solver.solve();
+}
+
 }  // namespace
 
 TEST_CASE("StageKkt solves the reduced ADMM system of an MPC QP like a dense Cholesky", "[admm][stage_kkt]") {
@@ -127,12 +137,7 @@ TEST_CASE("ADMM polishing reuses its factorization while the active rows repeat"
   int reused_steps = 0;
   mpc::Qp qp = seq.first;
   for (int k = 0; k < seq.steps(); ++k) {
-    qp.q = seq.q.col(k);
-    qp.l = seq.l.col(k);
-    qp.u = seq.u.col(k);
-    solver->update_q(qp.q);
-    solver->update_bounds(qp.l, qp.u);
-    const mpc::QpResult& r = solver->solve();
+    const mpc::QpResult& r = solve_step(*solver, seq, k, qp);
     const mpc::AdmmInfo& info = *mpc::admm_info(*solver);
     REQUIRE(mpc::is_success(r.status));
     if (info.polished && info.polish_factorizations == 0) {
@@ -163,12 +168,7 @@ TEST_CASE("ADMM repairs a rejected early polish by active-set corrections", "[ad
   REQUIRE(solver->setup(qp) == mpc::SolveStatus::unsolved);
   int corrected = 0;
   for (int k = 0; k < seq.steps(); ++k) {
-    qp.q = seq.q.col(k);
-    qp.l = seq.l.col(k);
-    qp.u = seq.u.col(k);
-    solver->update_q(qp.q);
-    solver->update_bounds(qp.l, qp.u);
-    const mpc::QpResult& r = solver->solve();
+    const mpc::QpResult& r = solve_step(*solver, seq, k, qp);
     const mpc::AdmmInfo& info = *mpc::admm_info(*solver);
     REQUIRE(mpc::is_success(r.status));
     const double f = reference_objective(qp);
