@@ -174,7 +174,13 @@ TEST_CASE("Active set agrees with ADMM (eps 1e-9) on the sparse QP", "[active-se
     REQUIRE(ra.status == SolveStatus::solved);
     REQUIRE(rs.status == SolveStatus::solved);
     CHECK(std::abs(rs.objective - ra.objective) <= 1e-6 * std::max(1.0, std::abs(ra.objective)));
-    CHECK(rs.objective <= ra.objective + 1e-9 * std::max(1.0, std::abs(ra.objective)));
+    // The exact minimizer is no worse than ADMM's point, which may undercut it only through its
+    // constraint violation v (within ADMM's tolerance): f(x_admm) ≥ f* − ‖y‖₁ v.
+    const Eigen::VectorXd Ax = b.qp().A * ra.x;
+    const double violation =
+        std::max(0.0, std::max((Ax - b.qp().u).maxCoeff(), (b.qp().l - Ax).maxCoeff()));
+    CAPTURE(violation);
+    CHECK(rs.objective <= ra.objective + ra.y.lpNorm<1>() * violation + 1e-9 * std::max(1.0, std::abs(ra.objective)));
     CHECK(rel_diff(rs.x, ra.x) < 1e-5);
   }
 }

@@ -103,6 +103,7 @@ constexpr double kAndersonProgress = 0.8;       ///< ... and must shrink by this
 constexpr double kAndersonRestart = 1e4;        ///< restart when ‖f‖² exceeds this × its best
 constexpr double kAndersonRegularization = 1e-10; ///< λ of the normal equations, × mean ‖Δf‖²
 constexpr double kPolishAcceptFloor = 1e-10;  ///< polished residuals below this are always good enough
+constexpr double kPolishRefineStop = 1e-10;   ///< polishing refinement: residual at rounding level, relative
 constexpr double kPolishExact = 1e-9;         ///< an exact polished point: primal residual, relative
 constexpr double kPolishSignTolerance = 1e-9; ///< wrong-sign y allowed, relative to max(1, ‖y‖∞)
 
@@ -1121,6 +1122,9 @@ AdmmSolver::PolishOutcome AdmmSolver::polish_once(bool early, bool strict) {
   pol_sol_.head(n) = -q_scaled_;
   pol_sol_.tail(m) = pol_b_;
   polish_ldl_.solve_in_place(pol_sol_);
+  // Refinement stops early once the residual is at rounding level (one pass usually: the
+  // regularization error after the first solve is O(δ), after one refinement O(δ²)).
+  const double refine_floor = kPolishRefineStop * std::max({1.0, inf_norm(q_scaled_), inf_norm(pol_b_)});
   for (int it = 0; it < settings_.polish_refine_iter; ++it) {
     pol_xs_ = pol_sol_.head(n);
     for (int i = 0; i < m; ++i) pol_ys_[i] = active_[i] != 0 ? pol_sol_[n + i] : 0.0;
@@ -1128,6 +1132,7 @@ AdmmSolver::PolishOutcome AdmmSolver::polish_once(bool early, bool strict) {
     multiply_both(A_scaled_, pol_xs_, pol_ys_, pol_Ax_, pol_Aty_);
     pol_res_.head(n) = -q_scaled_ - pol_Px_ - pol_Aty_;
     for (int i = 0; i < m; ++i) pol_res_[n + i] = active_[i] != 0 ? pol_b_[i] - pol_Ax_[i] : pol_sol_[n + i];
+    if (inf_norm(pol_res_) <= refine_floor) break;
     polish_ldl_.solve_in_place(pol_res_);
     pol_sol_ += pol_res_;
   }

@@ -738,9 +738,18 @@ void SparseLdl::solve_in_place(Eigen::Ref<Eigen::VectorXd> b) {
   // w ← D⁻¹ w folded into the backward sweep: column j of L holds rows > j only.
   const double* d_inv = d_inv_.data();
   for (int j = n - 1; j >= 0; --j) {
-    double xj = x[j] * d_inv[j];
-    for (int p = l_outer[j]; p < l_outer[j + 1]; ++p) xj -= l_values[p] * x[l_rows[p]];
-    x[j] = xj;
+    // Four partial sums: the dot product is otherwise one chain of dependent adds.
+    double s0 = 0.0, s1 = 0.0, s2 = 0.0, s3 = 0.0;
+    int p = l_outer[j];
+    const int end = l_outer[j + 1];
+    for (; p + 4 <= end; p += 4) {
+      s0 += l_values[p] * x[l_rows[p]];
+      s1 += l_values[p + 1] * x[l_rows[p + 1]];
+      s2 += l_values[p + 2] * x[l_rows[p + 2]];
+      s3 += l_values[p + 3] * x[l_rows[p + 3]];
+    }
+    for (; p < end; ++p) s0 += l_values[p] * x[l_rows[p]];
+    x[j] = x[j] * d_inv[j] - ((s0 + s1) + (s2 + s3));
   }
   for (int k = 0; k < n; ++k) b[perm_[static_cast<std::size_t>(k)]] = x[k];
 }
