@@ -125,6 +125,8 @@ bool StageKkt::analyze(const SparseLayout& layout, const SparseMatrix& P_upper, 
   values_ = at;
   for (auto& g : gram_) g.assign(static_cast<std::size_t>(values_), 0.0);
   factor_.assign(static_cast<std::size_t>(values_), 0.0);
+  transposed_.assign(static_cast<std::size_t>(values_), 0.0);
+  diag_inv_.assign(static_cast<std::size_t>(n_), 0.0);
   work_.assign(static_cast<std::size_t>(n_), 0.0);
   analyzed_ = true;
   return true;
@@ -177,32 +179,69 @@ bool StageKkt::factor(const SparseMatrix& P_upper, double sigma, const std::arra
       L.triangularView<Eigen::Lower>().transpose().solveInPlace<Eigen::OnTheRight>(W);
     }
   }
+  for (int k = 0; k <= N_; ++k) {
+    const int b = size_[k];
+    MapMat(transposed_.data() + diag_at_[k], b, b) = MapMat(h + diag_at_[k], b, b).transpose();
+    for (int j = 0; j < b; ++j) diag_inv_[start_[k] + j] = 1.0 / h[index(k, j, j)];
+    if (k < N_) {
+      const int c = coupled_[k];
+      MapMat(transposed_.data() + sub_at_[k], b, c) = MapMat(h + sub_at_[k], c, b).transpose();
+    }
+  }
   return true;
 }
 
 void StageKkt::solve_in_place(double* x) {
-  double* w = work_.data();
-  const double* h = factor_.data();
+  double* __restrict w = work_.data();
+  const double* __restrict h = factor_.data();
+  const double* __restrict ht = transposed_.data();
+  const double* __restrict dinv = diag_inv_.data();
   for (int p = 0; p < n_; ++p) w[p] = x[perm_[p]];
-  // L y = t, stage by stage.
+  // L y = t, stage by stage: v_k ← v_k − W_{k−1} y_{k−1} on the coupled rows, then the
+  // column-oriented forward substitution with L_k.
   for (int k = 0; k <= N_; ++k) {
     const int b = size_[k];
-    MapVec v(w + start_[k], b);
-    if (k > 0 && coupled_[k - 1] > 0) {
-      const Eigen::Map<const Eigen::MatrixXd> W(h + sub_at_[k - 1], coupled_[k - 1], size_[k - 1]);
-      v.head(coupled_[k - 1]).noalias() -= W * MapVec(w + start_[k - 1], size_[k - 1]);
+    double* __restrict v = w + start_[k];
+    if (k > 0) {
+      const int c = coupled_[k - 1], bp = size_[k - 1];
+      const double* __restrict W = h + sub_at_[k - 1];
+      const double* __restrict yp = w + start_[k - 1];
+      for (int j = 0; j < bp; ++j) {
+        const double a = yp[j];
+        const double* __restrict col = W + j * c;
+        for (int r = 0; r < c; ++r) v[r] -= col[r] * a;
+      }
     }
-    Eigen::Map<const Eigen::MatrixXd>(h + diag_at_[k], b, b).triangularView<Eigen::Lower>().solveInPlace(v);
+    const double* __restrict L = h + diag_at_[k];
+    for (int j = 0; j < b; ++j) {
+      const double vj = v[j] * dinv[start_[k] + j];
+      v[j] = vj;
+      const double* __restrict col = L + j * b;
+      for (int r = j + 1; r < b; ++r) v[r] -= col[r] * vj;
+    }
   }
-  // Lᵀ x = y, backwards.
+  // Lᵀ x = y, backwards: v_k ← v_k − W_kᵀ x_{k+1}, then the backward substitution with the
+  // columns of L_kᵀ.
   for (int k = N_; k >= 0; --k) {
     const int b = size_[k];
-    MapVec v(w + start_[k], b);
-    if (k < N_ && coupled_[k] > 0) {
-      const Eigen::Map<const Eigen::MatrixXd> W(h + sub_at_[k], coupled_[k], b);
-      v.noalias() -= W.transpose() * MapVec(w + start_[k + 1], coupled_[k]);
+    double* __restrict v = w + start_[k];
+    if (k < N_) {
+      const int c = coupled_[k];
+      const double* __restrict Wt = ht + sub_at_[k];
+      const double* __restrict xn = w + start_[k + 1];
+      for (int r = 0; r < c; ++r) {
+        const double a = xn[r];
+        const double* __restrict col = Wt + r * b;
+        for (int j = 0; j < b; ++j) v[j] -= col[j] * a;
+      }
     }
-    Eigen::Map<const Eigen::MatrixXd>(h + diag_at_[k], b, b).transpose().triangularView<Eigen::Upper>().solveInPlace(v);
+    const double* __restrict U = ht + diag_at_[k];
+    for (int j = b - 1; j >= 0; --j) {
+      const double xj = v[j] * dinv[start_[k] + j];
+      v[j] = xj;
+      const double* __restrict col = U + j * b;
+      for (int r = 0; r < j; ++r) v[r] -= col[r] * xj;
+    }
   }
   for (int p = 0; p < n_; ++p) x[perm_[p]] = w[p];
 }

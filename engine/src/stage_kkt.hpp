@@ -70,6 +70,10 @@ class StageKkt {
 
   std::array<std::vector<double>, kClasses> gram_;  ///< G_c in block storage
   std::vector<double> factor_;   ///< L_k in the diagonal blocks, W_k in the sub blocks
+  /// The transposes L_kᵀ (diagonal blocks, b_k x b_k) and W_kᵀ (sub blocks, b_k x c_k), column
+  /// major, and 1 / diag(L) in stage order: every loop of the solve is then a contiguous axpy.
+  std::vector<double> transposed_;
+  std::vector<double> diag_inv_;
   std::vector<double> work_;     ///< n, stage-order right-hand side
 };
 

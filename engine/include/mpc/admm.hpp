@@ -85,8 +85,7 @@ struct AdmmSettings {
   /// reduced form P̄ + σI + Āᵀ R Ā, block tridiagonal over the stages, by a dense block
   /// Cholesky factor (O(N (nx+nu)²) per iteration) instead of the sparse LDLᵀ of the whole KKT
   /// matrix. Same iterates up to rounding; a QP whose rows couple stages further apart uses the
-  /// LDLᵀ. Measured: faster from nx + nu = 30 (random class nx 20: −11 %, nx 40: −15 %),
-  /// slower at 15 and below (nx 10: +13 %, drone and Tumbller: +4 %).
+  /// LDLᵀ. Measured per iteration on the random class: nx + nu = 30 −6 %, 60 −10 %; 15 +11 %.
   int stage_solver_min_block = 20;
   /// One message per bad field, naming it ("admm.rho: must be > 0, got -1"); empty if valid.
   std::vector<std::string> validate() const;
