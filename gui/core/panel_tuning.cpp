@@ -491,12 +491,14 @@ void section_solver(GuiState& state) {
         changed = real_setting_widget(state, "solver." + sc.name + "." + name, row, tip, v);
         break;
       case SettingType::integer: {
+        // A typed number applies on Enter (typing 4000 would otherwise re-run the loop with 4,
+        // 40 and 400 on the way); the - and + buttons apply at once.
         int i = static_cast<int>(v);
-        if (ImGui::InputInt("##v", &i, 1, 10)) {
+        if (ImGui::InputInt("##v", &i, 1, 10, ImGuiInputTextFlags_EnterReturnsTrue)) {
           v = std::max(i, 0);
           changed = true;
         }
-        tooltip_if_hovered(tip.c_str());
+        tooltip_if_hovered((tip + "\nType a value and press Enter; - and + apply at once.").c_str());
         break;
       }
       case SettingType::boolean: {
