@@ -104,7 +104,7 @@ constexpr double kAndersonRestart = 1e4;        ///< restart when ‖f‖² exce
 constexpr double kAndersonRegularization = 1e-10; ///< λ of the normal equations, × mean ‖Δf‖²
 constexpr double kPolishAcceptFloor = 1e-10;  ///< polished residuals below this are always good enough
 constexpr double kPolishRefineStop = 1e-10;   ///< polishing refinement: residual at rounding level, relative
-constexpr double kPolishRefineTolerance = 1e-3;  ///< ... and at most this × eps_abs
+constexpr double kPolishRefineTolerance = 1e-6;  ///< ... and at most this × eps_abs
 constexpr double kPolishExact = 1e-9;         ///< an exact polished point: primal residual, relative
 constexpr double kPolishSignTolerance = 1e-9; ///< wrong-sign y allowed, relative to max(1, ‖y‖∞)
 
@@ -1125,7 +1125,7 @@ AdmmSolver::PolishOutcome AdmmSolver::polish_once(bool early, bool strict) {
   polish_ldl_.solve_in_place(pol_sol_);
   // Refinement stops early once the residual is at rounding level (one pass usually: the
   // regularization error after the first solve is O(δ), after one refinement O(δ²)) and far
-  // below the absolute tolerance (a 1e-9 solve refines on).
+  // below the absolute tolerance (the duality gap of a polished point follows the refinement).
   const double refine_floor = std::min(kPolishRefineStop * std::max({1.0, inf_norm(q_scaled_), inf_norm(pol_b_)}),
                                        kPolishRefineTolerance * settings_.eps_abs);
   for (int it = 0; it < settings_.polish_refine_iter; ++it) {
