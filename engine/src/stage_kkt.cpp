@@ -7,7 +7,6 @@
 namespace mpc::detail {
 namespace {
 using MapMat = Eigen::Map<Eigen::MatrixXd>;
-using MapVec = Eigen::Map<Eigen::VectorXd>;
 }  // namespace
 
 int StageKkt::index(int stage, int row, int col) const { return diag_at_[stage] + col * size_[stage] + row; }
