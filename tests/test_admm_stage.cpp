@@ -15,13 +15,6 @@
 
 namespace {
 
-Eigen::MatrixXd dense_symmetric(const mpc::SparseMatrix& P_upper) {
-  const Eigen::MatrixXd U = Eigen::MatrixXd(P_upper);
-  Eigen::MatrixXd S = U + U.transpose();
-  S.diagonal() = U.diagonal();
-  return S;
-}
-
 double reference_objective(const mpc::Qp& qp) {
   mpc::IpmSettings s;
   s.eps_abs = 1e-10;
@@ -77,7 +70,8 @@ TEST_CASE("StageKkt solves the reduced ADMM system of an MPC QP like a dense Cho
   const Eigen::MatrixXd A = Eigen::MatrixXd(qp.A);
   Eigen::VectorXd r(qp.m());
   for (int i = 0; i < qp.m(); ++i) r[i] = w[cls[i]];
-  Eigen::MatrixXd H = dense_symmetric(qp.P) + A.transpose() * r.asDiagonal() * A;
+  Eigen::MatrixXd H = Eigen::MatrixXd(qp.P).selfadjointView<Eigen::Upper>();
+  H += A.transpose() * r.asDiagonal() * A;
   H.diagonal().array() += sigma;
   const Eigen::VectorXd b = Eigen::VectorXd::LinSpaced(qp.n(), -1.0, 2.0).array().sin();
   const Eigen::VectorXd expected = H.llt().solve(b);

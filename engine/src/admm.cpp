@@ -230,14 +230,17 @@ class AdmmSolver final : public QpSolver {
   /// tolerances; else on the set guessed from ȳ, accepted if no worse than the ADMM point.
   bool polish(bool early = false);
   /// One polishing solve on active_ (the cached factorization if it fits): accepted (the point
-  /// became the iterate), rejected (residuals or signs; pol_x_, pol_y_, pol_Ax_ hold the point)
-  /// or failed (factorization, non-finite point).
+  /// became the iterate), inexact (strict only: within the tolerances and signs but not exact),
+  /// rejected (residuals or signs) or failed (factorization, non-finite point). Unless accepted
+  /// or failed, pol_x_, pol_y_, pol_Ax_ hold the point and take_polished() can still take it.
   /// A point within the tolerances on a nearly right set (a weakly violated inactive row) is
   /// not exact; with corrections left it is corrected instead of taken.
   /// strict (an early attempt with corrections left): accepted only as an exact point, primal
   /// residual within kPolishExact, not merely within the tolerances.
-  enum class PolishOutcome { accepted, rejected, failed };
+  enum class PolishOutcome { accepted, inexact, rejected, failed };
   PolishOutcome polish_once(bool early, bool strict);
+  /// The point of the last polish_once() becomes the solution and the next solve's start.
+  void take_polished();
   /// OSQP's active-set guess into active_: lower-active z̄_i − l̄_i < −ȳ_i, upper-active
   /// ū_i − z̄_i < ȳ_i, equality rows always. True if it equals the previous guess.
   bool guess_active_set();
@@ -351,6 +354,7 @@ class AdmmSolver final : public QpSolver {
   Eigen::VectorXd pol_xs_, pol_ys_;           ///< n, mk: polished x̄, ȳ
   Eigen::VectorXd pol_Px_, pol_Aty_, pol_Ax_; ///< n, n, mk
   Eigen::VectorXd pol_x_, pol_y_, pol_z_;     ///< n, mk, mk (original units)
+  double pol_prim_ = 0.0, pol_dual_ = 0.0;    ///< their residuals
 
   // Residuals and norms of the last compute_residuals().
   double prim_res_ = 0.0, dual_res_ = 0.0;
@@ -1069,9 +1073,12 @@ bool AdmmSolver::polish(bool early) {
       changed = changed || a != active_[i];
       active_[i] = a;
     }
-    // Nothing to correct: the point stands or falls by the tolerances (the set is the cached
-    // one, so this is one more solve, no factorization).
-    if (!changed) return polish_once(early, false) == PolishOutcome::accepted;
+    // Nothing to correct: the point stands or falls by the tolerances.
+    if (!changed) {
+      if (outcome != PolishOutcome::inexact) return false;
+      take_polished();
+      return true;
+    }
     ++info_.polish_corrections;
   }
 }
@@ -1151,14 +1158,15 @@ AdmmSolver::PolishOutcome AdmmSolver::polish_once(bool early, bool strict) {
   symmetric_upper_multiply(qp_.P, pol_x_, pol_Px_);
   const double dual = n == 0 ? 0.0 : (pol_Px_ + qp_.q + pol_Aty_).lpNorm<Eigen::Infinity>();
   if (!std::isfinite(prim) || !std::isfinite(dual)) return PolishOutcome::failed;
+  pol_prim_ = prim;
+  pol_dual_ = dual;
+  bool exact = true;
   if (early) {
     const double eps_prim = settings_.eps_abs + settings_.eps_rel * std::max(inf_norm(pol_Ax_), inf_norm(pol_z_));
     const double eps_dual =
         settings_.eps_abs + settings_.eps_rel * std::max({inf_norm(pol_Px_), inf_norm(pol_Aty_), norm_q_});
     if (prim > eps_prim || dual > eps_dual) return PolishOutcome::rejected;
-    if (strict && prim > kPolishExact * (1.0 + std::max(inf_norm(pol_Ax_), inf_norm(pol_z_)))) {
-      return PolishOutcome::rejected;
-    }
+    exact = prim <= kPolishExact * (1.0 + std::max(inf_norm(pol_Ax_), inf_norm(pol_z_)));
   } else if (prim > std::max(prim_res_, kPolishAcceptFloor) || dual > std::max(dual_res_, kPolishAcceptFloor)) {
     return PolishOutcome::rejected;
   }
@@ -1169,19 +1177,23 @@ AdmmSolver::PolishOutcome AdmmSolver::polish_once(bool early, bool strict) {
     if (active_[i] < 0 && pol_y_[i] > sign_tol) return PolishOutcome::rejected;
     if (active_[i] > 0 && pol_y_[i] < -sign_tol) return PolishOutcome::rejected;
   }
-  // Accepted: it becomes the solution and the iterate the next solve starts from.
+  if (strict && !exact) return PolishOutcome::inexact;
+  take_polished();
+  return PolishOutcome::accepted;
+}
+
+void AdmmSolver::take_polished() {
   xu_ = pol_x_;
   yu_ = pol_y_;
   zu_ = pol_z_;
   Ax_ = pol_Ax_;
   Px_ = pol_Px_;
   Aty_ = pol_Aty_;
-  prim_res_ = prim;
-  dual_res_ = dual;
+  prim_res_ = pol_prim_;
+  dual_res_ = pol_dual_;
   x_ = pol_xs_;
   y_ = pol_ys_;
   z_ = E_.cwiseProduct(pol_z_);
-  return PolishOutcome::accepted;
 }
 
 void AdmmSolver::finish(SolveStatus status, int iterations, Clock::time_point t0) {
@@ -1410,7 +1422,7 @@ const QpResult& AdmmSolver::solve() {
   if ((status == SolveStatus::max_iterations || status == SolveStatus::time_limit) && converged(kInaccurateFactor)) {
     status = SolveStatus::solved_inaccurate;
   }
-  if (settings_.early_polish && !info_.polished &&
+  if (settings_.early_polish && !info_.polished && (iter > long_solve || polish_cached_) &&
       (status == SolveStatus::solved || status == SolveStatus::solved_inaccurate)) {
     // The converged iterate's active set, unless it was just tried: an exact KKT point on it
     // that meets the tolerances replaces the ADMM point (its objective is exact). A short

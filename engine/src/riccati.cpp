@@ -268,6 +268,7 @@ class RiccatiSolver final : public QpSolver {
   // penalty weights and the iterate kept while a polished point is tried.
   std::vector<signed char> guess_, last_guess_, tried_guess_;  ///< n (tried: the last polished guess)
   Eigen::VectorXd pen_, y_box_;                  ///< n
+  double polish_rho_ = 0.0;  ///< ρ_p = kPolishPenalty · max(1, max diag(Q, R)), from extract_matrices
   Eigen::VectorXd keep_z_, keep_pi_, keep_tl_, keep_tu_, keep_ll_, keep_lu_;  ///< n, ne, n, n, n, n
 
   // Warm start.
@@ -426,6 +427,12 @@ bool RiccatiSolver<NX, NU, MaxX, MaxU>::extract_matrices(const SparseMatrix& P_u
     s.BAt.topRows(nu) = s.B.transpose();
     s.BAt.bottomRows(nx) = s.A.transpose();
   }
+  double hmax = 1.0;
+  for (int k = 0; k <= N; ++k) {
+    hmax = std::max(hmax, stage_[k].Q.diagonal().cwiseAbs().maxCoeff());
+    if (k < N) hmax = std::max(hmax, stage_[k].R.diagonal().cwiseAbs().maxCoeff());
+  }
+  polish_rho_ = kPolishPenalty * hmax;
   return true;
 }
 
@@ -838,14 +845,9 @@ void RiccatiSolver<NX, NU, MaxX, MaxU>::keep_iterate(bool restore) {
 template <int NX, int NU, int MaxX, int MaxU>
 [[gnu::noinline]]  // rarely taken: kept out of solve()'s hot loop
 bool RiccatiSolver<NX, NU, MaxX, MaxU>::polish() {
-  const int nx = nx_, N = N_;
+  const int nx = nx_;
   keep_iterate(false);
-  double hmax = 1.0;
-  for (int k = 0; k <= N; ++k) {
-    hmax = std::max(hmax, stage_[k].Q.diagonal().cwiseAbs().maxCoeff());
-    if (k < N) hmax = std::max(hmax, stage_[k].R.diagonal().cwiseAbs().maxCoeff());
-  }
-  const double rho = kPolishPenalty * hmax;
+  const double rho = polish_rho_;
   // D = ρ_p on the guessed components, 0 elsewhere (no barrier); y = λ_u − λ_l of the iterate.
   auto& D = dt_l_;
   for (int j = 0; j < n_; ++j) {
