@@ -53,6 +53,7 @@
 #include <sstream>
 #include <utility>
 
+#include "dense_mv.hpp"
 #include "mpc/error.hpp"
 
 namespace mpc {
@@ -60,6 +61,7 @@ namespace mpc {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+using Idx = Eigen::Index;
 
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
@@ -656,7 +658,8 @@ void RiccatiSolver<NX, NU, MaxX, MaxU>::compute_residuals() {
         us(aty_, k).setZero();
         us(aty_, k).noalias() -= mul(s.B.transpose(), xs(pi_, k + 1));
       } else {
-        lw_.noalias() = mul(s.BAt, xs(pi_, k + 1));  // [B_kᵀ; A_kᵀ] π_{k+1}, one product
+        // [B_kᵀ; A_kᵀ] π_{k+1}, one product.
+        detail::gemv_n<detail::Store::assign>(nu_ + nx, nx, s.BAt.data(), nu_ + nx, &pi_[xi(k + 1)], lw_.data());
         xs(aty_, k) -= lw_.tail(nx);
         us(aty_, k) = -lw_.head(nu_);
       }
@@ -760,19 +763,35 @@ bool RiccatiSolver<NX, NU, MaxX, MaxU>::factor_d() {
 template <int NX, int NU, int MaxX, int MaxU>
 bool RiccatiSolver<NX, NU, MaxX, MaxU>::factor_sqrt() {
   using Eigen::Lower;
-  const int nx = nx_, nu = nu_, N = N_;
+  using detail::Store;
+  const Idx nx = nx_, nu = nu_, nw = nu_ + nx_;
+  const int N = N_;
   const auto& D = dt_l_;
   {
-    auto LN = stage_[N].W.template bottomRightCorner<NX, NX>(nx, nx);
-    LN.template triangularView<Lower>() = stage_[N].Q;
+    Stage& s = stage_[N];
+    auto LN = s.W.template bottomRightCorner<NX, NX>(nx, nx);
+    LN.template triangularView<Lower>() = s.Q;
     LN.diagonal() += xs(D, N);
-    if (Eigen::internal::llt_inplace<double, Lower>::blocked(LN) >= 0) return false;
+    if (!detail::potrf_l(nx, nx, &s.W(nu, nu), s.W.outerStride())) return false;
   }
   for (int k = N - 1; k >= 0; --k) {
     Stage& s = stage_[k];
-    const auto Ln = stage_[k + 1].W.template bottomRightCorner<NX, NX>(nx, nx);
-    // W_k = blkdiag(R̃, Q̃) + M Mᵀ with M = [B A]ᵀ L_{k+1} (lower triangle only).
-    M_.noalias() = s.BAt * Ln.template triangularView<Lower>();
+    const Idx ldw = s.W.outerStride(), ldl = stage_[k + 1].W.outerStride();
+    const double* Ln = &stage_[k + 1].W(nu, nu);  // L_{k+1}, lower (its strict upper triangle is 0)
+    // M = [B A]ᵀ L_{k+1}: column block j takes columns j.. of [B A]ᵀ (L is lower triangular).
+    for (Idx j = 0; j < nx; j += 4) {
+      const Idx nb = std::min<Idx>(4, nx - j);
+      const double* a = s.BAt.data() + j * nw;
+      const double* b = Ln + j + j * ldl;  // B(c, i) = L(j + i, j + c)
+      double* c = M_.data() + j * nw;
+      switch (nb) {
+        case 4: detail::gemm_nt<4, Store::assign, false>(nw, nx - j, a, nw, b, ldl, 1, c, nw); break;
+        case 3: detail::gemm_nt<3, Store::assign, false>(nw, nx - j, a, nw, b, ldl, 1, c, nw); break;
+        case 2: detail::gemm_nt<2, Store::assign, false>(nw, nx - j, a, nw, b, ldl, 1, c, nw); break;
+        default: detail::gemm_nt<1, Store::assign, false>(nw, nx - j, a, nw, b, ldl, 1, c, nw); break;
+      }
+    }
+    // W_k = blkdiag(R̃, Q̃) + M Mᵀ (lower triangle only), then its Cholesky factor in place.
     auto Wuu = s.W.template topLeftCorner<NU, NU>(nu, nu);
     auto Wxu = s.W.template bottomLeftCorner<NX, NU>(nx, nu);
     auto Wxx = s.W.template bottomRightCorner<NX, NX>(nx, nx);
@@ -781,14 +800,10 @@ bool RiccatiSolver<NX, NU, MaxX, MaxU>::factor_sqrt() {
     Wxu.setZero();
     Wxx.template triangularView<Lower>() = s.Q;
     if (k >= 1) Wxx.diagonal() += xs(D, k);
-    s.W.template selfadjointView<Lower>().rankUpdate(M_);
-    if (k >= 1) {
-      if (Eigen::internal::llt_inplace<double, Lower>::blocked(s.W) >= 0) return false;
-    } else {
-      // q_0 is fixed: P_0 is only needed as W_xx − L_xu L_xuᵀ (for dπ_0), never factored.
-      if (Eigen::internal::llt_inplace<double, Lower>::blocked(Wuu) >= 0) return false;
-      Wuu.template triangularView<Lower>().transpose().template solveInPlace<Eigen::OnTheRight>(Wxu);
-    }
+    detail::gemm_nt<Store::add, true>(nw, nw, nx, M_.data(), nw, M_.data(), 1, nw, s.W.data(), ldw);
+    // At k = 0 only L_u and L_xu: q_0 is fixed, P_0 is only needed as W_xx − L_xu L_xuᵀ (for
+    // dπ_0), never factored.
+    if (!detail::potrf_l(nw, k >= 1 ? nw : nu, s.W.data(), ldw)) return false;
   }
   return true;
 }
@@ -934,59 +949,59 @@ void RiccatiSolver<NX, NU, MaxX, MaxU>::newton_step() {
 
 template <int NX, int NU, int MaxX, int MaxU>
 void RiccatiSolver<NX, NU, MaxX, MaxU>::lq_solve_sqrt() {
-  using Eigen::Lower;
-  const int nx = nx_, nu = nu_, N = N_;
+  using detail::Store;
+  const Idx nx = nx_, nu = nu_, nw = nu_ + nx_;
+  const int N = N_;
   // Backward sweep: p_N = g_N; w = P_{k+1} b_k + p_{k+1} (b_k = −r_e,k+1, P = L_x L_xᵀ);
   // l = [g_u; g_q] + [B A]ᵀ w; ℓ_u = L_u⁻¹ l_u (kept in dz's u_k); p_k = l_q − L_xu ℓ_u.
   xs(p_, N) = xs(grad_, N);
   for (int k = N - 1; k >= 0; --k) {
     const Stage& s = stage_[k];
-    const auto Ln = stage_[k + 1].W.template bottomRightCorner<NX, NX>(nx, nx);
-    w2_.noalias() = Ln.template triangularView<Lower>().transpose() * xs(r_e_, k + 1);
+    const Idx ldw = s.W.outerStride(), ldl = stage_[k + 1].W.outerStride();
+    const double* Ln = &stage_[k + 1].W(nu, nu);
+    detail::trmv_lt<Store::assign>(nx, Ln, ldl, &r_e_[xi(k + 1)], w2_.data());
     w_ = xs(p_, k + 1);
-    w_.noalias() -= Ln.template triangularView<Lower>() * w2_;
+    detail::trmv_ln<Store::sub>(nx, Ln, ldl, w2_.data(), w_.data());
     lw_.head(nu) = us(grad_, k);
     lw_.tail(nx) = xs(grad_, k);
-    lw_.noalias() += mul(s.BAt, w_);
-    const auto Lu = s.W.template topLeftCorner<NU, NU>(nu, nu);
-    const auto Lxu = s.W.template bottomLeftCorner<NX, NU>(nx, nu);
-    auto lu = lw_.head(nu);
-    Lu.template triangularView<Lower>().solveInPlace(lu);
-    us(dz_, k) = lu;
+    detail::gemv_n<Store::add>(nw, nx, s.BAt.data(), nw, w_.data(), lw_.data());
+    detail::trsv_ln(nu, s.W.data(), ldw, lw_.data());  // ℓ_u = L_u⁻¹ l_u
+    us(dz_, k) = lw_.head(nu);
     auto p = xs(p_, k);
     p = lw_.tail(nx);
-    p.noalias() -= mul(Lxu, lu);
+    detail::gemv_n<Store::sub>(nx, nu, &s.W(nu, 0), ldw, lw_.data(), p.data());  // − L_xu ℓ_u
   }
   // Forward sweep: dq_0 = −r_e,0; du_k = −L_u⁻ᵀ (L_xuᵀ dq_k + ℓ_u); dq_{k+1} = A dq_k + B du_k − r_e,k+1.
   dz_.head(nx) = -r_e_.head(nx);
   for (int k = 0; k < N; ++k) {
     const Stage& s = stage_[k];
-    const auto Lu = s.W.template topLeftCorner<NU, NU>(nu, nu);
-    const auto Lxu = s.W.template bottomLeftCorner<NX, NU>(nx, nu);
+    const Idx ldw = s.W.outerStride();
     auto du = us(dz_, k);
     vu_ = du;
-    vu_.noalias() += mul(Lxu.transpose(), xs(dz_, k));
-    Lu.template triangularView<Lower>().transpose().solveInPlace(vu_);
+    detail::gemv_t<Store::add>(nx, nu, &s.W(nu, 0), ldw, &dz_[xi(k)], vu_.data());
+    detail::trsv_lt(nu, s.W.data(), ldw, vu_.data());
     du = -vu_;
     auto dq = xs(dz_, k + 1);
     dq = -xs(r_e_, k + 1);
-    dq.noalias() += mul(s.BAt.template topRows<NU>(nu).transpose(), du);
-    dq.noalias() += mul(s.BAt.template bottomRows<NX>(nx).transpose(), xs(dz_, k));
+    // dq += B du + A dq_k = [B A] [du; dq_k]: BAt is [Bᵀ; Aᵀ], so its transpose times the stacked
+    // vector, taken as two transposed products over its row blocks.
+    detail::gemv_t<Store::add>(nu, nx, s.BAt.data(), nw, &dz_[ui(k)], dq.data());
+    detail::gemv_t<Store::add>(nx, nx, s.BAt.data() + nu, nw, &dz_[xi(k)], dq.data());
   }
   // dπ_k = −(P_k dq_k + p_k): P_k = L_x L_xᵀ (k ≥ 1), P_0 = W_xx − L_xu L_xuᵀ.
   for (int k = 0; k <= N; ++k) {
     const Stage& s = stage_[k];
-    const auto Lx = s.W.template bottomRightCorner<NX, NX>(nx, nx);
+    const Idx ldw = s.W.outerStride();
     auto d = xs(dpi_, k);
     d = -xs(p_, k);
     if (k >= 1) {
-      w2_.noalias() = Lx.template triangularView<Lower>().transpose() * xs(dz_, k);
-      d.noalias() -= Lx.template triangularView<Lower>() * w2_;
+      detail::trmv_lt<Store::assign>(nx, &s.W(nu, nu), ldw, &dz_[xi(k)], w2_.data());
+      detail::trmv_ln<Store::sub>(nx, &s.W(nu, nu), ldw, w2_.data(), d.data());
     } else {
-      const auto Lxu = s.W.template bottomLeftCorner<NX, NU>(nx, nu);
-      d.noalias() -= Lx.template selfadjointView<Lower>() * xs(dz_, k);
-      vu_.noalias() = mul(Lxu.transpose(), xs(dz_, k));
-      d.noalias() += mul(Lxu, vu_);
+      const auto Lx = s.W.template bottomRightCorner<NX, NX>(nx, nx);
+      d.noalias() -= Lx.template selfadjointView<Eigen::Lower>() * xs(dz_, k);
+      detail::gemv_t<Store::assign>(nx, nu, &s.W(nu, 0), ldw, &dz_[xi(k)], vu_.data());
+      detail::gemv_n<Store::add>(nx, nu, &s.W(nu, 0), ldw, vu_.data(), d.data());
     }
   }
 }

@@ -1,0 +1,152 @@
+// The small dense kernels (engine/src/dense_mv.hpp) against Eigen's products, triangular solves
+// and Cholesky factor, on sizes that exercise every row block and tail (1..3 leftover rows,
+// 4-row and 8-row blocks, column blocks of 1..4) and on sub-blocks with a leading dimension.
+#include <catch2/catch.hpp>
+
+#include <Eigen/Dense>
+
+#include "../engine/src/dense_mv.hpp"
+
+using namespace mpc::detail;
+
+namespace {
+
+/// A lower-triangular n x n matrix with a safe diagonal and an exactly zero strict upper part.
+Eigen::MatrixXd lower_factor(int n) {
+  Eigen::MatrixXd L = Eigen::MatrixXd::Random(n, n);
+  L.triangularView<Eigen::StrictlyUpper>().setZero();
+  L.diagonal().array() = L.diagonal().array().abs() + 1.0;
+  return L;
+}
+
+const int kSizes[] = {1, 2, 3, 4, 5, 7, 8, 9, 12, 15, 16, 17, 23, 30, 33};
+
+}  // namespace
+
+TEST_CASE("gemm_nt: C (=, +=, -=) A B^T with B as rows, columns or a transpose, and its lower triangle", "[dense]") {
+  for (int m : kSizes) {
+    for (int n : {1, 2, 3, 4, 5, 9}) {
+      for (int K : {0, 1, 3, 8, 13}) {
+        // Sub-blocks of larger matrices: every kernel must honour its leading dimensions.
+        Eigen::MatrixXd Abig = Eigen::MatrixXd::Random(m + 3, K + 1);
+        Eigen::MatrixXd Bbig = Eigen::MatrixXd::Random(n + 2, K + 2);
+        Eigen::MatrixXd C0 = Eigen::MatrixXd::Random(m + 1, n);
+        const auto A = Abig.block(1, 0, m, K);
+        const auto B = Bbig.block(2, 1, n, K);
+        const Eigen::MatrixXd R = A * B.transpose();
+        const double* bptr = &Bbig(2, 1);
+
+        Eigen::MatrixXd C = C0;
+        gemm_nt<Store::assign>(m, n, K, &Abig(1, 0), Abig.rows(), bptr, 1, Bbig.rows(), C.data(), C.rows());
+        CHECK((C.topRows(m) - R).cwiseAbs().maxCoeff() <= 1e-13);
+        CHECK(C.row(m) == C0.row(m));  // nothing outside the block
+
+        C = C0;
+        gemm_nt<Store::add>(m, n, K, &Abig(1, 0), Abig.rows(), bptr, 1, Bbig.rows(), C.data(), C.rows());
+        CHECK((C.topRows(m) - (C0.topRows(m) + R)).cwiseAbs().maxCoeff() <= 1e-13);
+
+        // B given transposed (Bt is K x n, B(c, k) = Bt(k, c)).
+        const Eigen::MatrixXd Bt = B.transpose();
+        C = C0;
+        gemm_nt<Store::sub>(m, n, K, &Abig(1, 0), Abig.rows(), Bt.data(), Bt.rows(), 1, C.data(), C.rows());
+        CHECK((C.topRows(m) - (C0.topRows(m) - R)).cwiseAbs().maxCoeff() <= 1e-13);
+
+        if (m >= n) {
+          C = C0;
+          gemm_nt<Store::add, true>(m, n, K, &Abig(1, 0), Abig.rows(), bptr, 1, Bbig.rows(), C.data(), C.rows());
+          for (int j = 0; j < n; ++j) {
+            for (int i = 0; i < m; ++i) {
+              const double want = i >= j ? C0(i, j) + R(i, j) : C0(i, j);  // strict upper untouched
+              CHECK(std::abs(C(i, j) - want) <= 1e-13);
+            }
+          }
+        }
+      }
+    }
+  }
+}
+
+TEST_CASE("gemv_n and gemv_t against Eigen's products", "[dense]") {
+  for (int m : kSizes) {
+    for (int n : {1, 3, 4, 6, 17}) {
+      Eigen::MatrixXd Abig = Eigen::MatrixXd::Random(m + 2, n);
+      const auto A = Abig.topRows(m);
+      const Eigen::VectorXd x = Eigen::VectorXd::Random(n), xt = Eigen::VectorXd::Random(m);
+      const Eigen::VectorXd y0 = Eigen::VectorXd::Random(m), yt0 = Eigen::VectorXd::Random(n);
+      Eigen::VectorXd y = y0, yt = yt0;
+      gemv_n<Store::assign>(m, n, Abig.data(), Abig.rows(), x.data(), y.data());
+      CHECK((y - A * x).cwiseAbs().maxCoeff() <= 1e-13);
+      y = y0;
+      gemv_n<Store::sub>(m, n, Abig.data(), Abig.rows(), x.data(), y.data());
+      CHECK((y - (y0 - A * x)).cwiseAbs().maxCoeff() <= 1e-13);
+      gemv_t<Store::add>(m, n, Abig.data(), Abig.rows(), xt.data(), yt.data());
+      CHECK((yt - (yt0 + A.transpose() * xt)).cwiseAbs().maxCoeff() <= 1e-13);
+      gemv_t<Store::assign>(m, n, Abig.data(), Abig.rows(), xt.data(), yt.data());
+      CHECK((yt - A.transpose() * xt).cwiseAbs().maxCoeff() <= 1e-13);
+    }
+  }
+}
+
+TEST_CASE("Triangular products and solves with L and its transpose", "[dense]") {
+  for (int n : kSizes) {
+    // L inside a larger matrix (leading dimension n + 3); the strict upper triangle of the
+    // block is zero, as the kernels require, the rest of the storage is garbage.
+    Eigen::MatrixXd big = Eigen::MatrixXd::Random(n + 3, n + 1);
+    const Eigen::MatrixXd L = lower_factor(n);
+    big.block(3, 1, n, n) = L;
+    const double* l = &big(3, 1);
+    const Eigen::Index ld = big.rows();
+    const Eigen::VectorXd x = Eigen::VectorXd::Random(n), y0 = Eigen::VectorXd::Random(n);
+
+    Eigen::VectorXd y = y0;
+    trmv_ln<Store::assign>(n, l, ld, x.data(), y.data());
+    CHECK((y - L * x).cwiseAbs().maxCoeff() <= 1e-12);
+    y = y0;
+    trmv_ln<Store::sub>(n, l, ld, x.data(), y.data());
+    CHECK((y - (y0 - L * x)).cwiseAbs().maxCoeff() <= 1e-12);
+    trmv_lt<Store::assign>(n, l, ld, x.data(), y.data());
+    CHECK((y - L.transpose() * x).cwiseAbs().maxCoeff() <= 1e-12);
+
+    y = x;
+    trsv_ln(n, l, ld, y.data());
+    CHECK((L * y - x).cwiseAbs().maxCoeff() <= 1e-10);
+    y = x;
+    trsv_lt(n, l, ld, y.data());
+    CHECK((L.transpose() * y - x).cwiseAbs().maxCoeff() <= 1e-10);
+  }
+}
+
+TEST_CASE("potrf_l: in-place Cholesky factor, whole or its first columns, and a failed pivot", "[dense]") {
+  for (int m : kSizes) {
+    const Eigen::MatrixXd G = Eigen::MatrixXd::Random(m, m);
+    const Eigen::MatrixXd W = G * G.transpose() + static_cast<double>(m) * Eigen::MatrixXd::Identity(m, m);
+    const Eigen::MatrixXd Lref = W.llt().matrixL();
+    // Stored with garbage in the strict upper triangle, which must be neither read nor written.
+    Eigen::MatrixXd S = W;
+    S.triangularView<Eigen::StrictlyUpper>().setConstant(7.0);
+    Eigen::MatrixXd F = S;
+    REQUIRE(potrf_l(m, m, F.data(), F.rows()));
+    CHECK((F.triangularView<Eigen::Lower>().toDenseMatrix() - Lref).cwiseAbs().maxCoeff() <= 1e-12);
+    CHECK((F.triangularView<Eigen::StrictlyUpper>().toDenseMatrix() -
+           S.triangularView<Eigen::StrictlyUpper>().toDenseMatrix()).cwiseAbs().maxCoeff() == 0.0);
+
+    // First k columns: L_11 and L_21 = W_21 L_11^-T, the trailing block left as it was.
+    for (int k : {1, 3, 4, 5}) {
+      if (k >= m) continue;
+      F = S;
+      REQUIRE(potrf_l(m, k, F.data(), F.rows()));
+      double err = 0.0;
+      for (int j = 0; j < k; ++j)
+        for (int i = j; i < m; ++i) err = std::max(err, std::abs(F(i, j) - Lref(i, j)));
+      CHECK(err <= 1e-12);
+      CHECK(F.bottomRightCorner(m - k, m - k) == S.bottomRightCorner(m - k, m - k));
+    }
+
+    // Not positive definite: the last pivot is negative.
+    if (m >= 2) {
+      Eigen::MatrixXd Bad = W;
+      Bad(m - 1, m - 1) = -1.0;
+      CHECK_FALSE(potrf_l(m, m, Bad.data(), Bad.rows()));
+    }
+  }
+}
