@@ -419,11 +419,12 @@ TEST_CASE("Riccati square-root recursion falls back to the classic one on semide
 }
 
 TEST_CASE("Riccati square-root and classic recursions give the same solutions", "[riccati]") {
-  // Stage sizes above 16 use the square-root form, 16 and below the classic one: the same
-  // problem padded with states that do not interact must give the same inputs and objective.
+  // The compile-time stage shapes of the shipped robots (nx 8, nu 3 here) use the classic
+  // recursion, every other shape the square-root form: the same problem padded with states that
+  // do not interact must give the same inputs and objective.
   const unsigned seed = GENERATE(1u, 2u, 3u);
   CAPTURE(seed);
-  const int nx = 6, nu = 2, N = 8, pad = 12;  // 6 + 12 = 18 > 16
+  const int nx = 8, nu = 3, N = 8, pad = 10;
   const MpcProblem small = random_problem(seed, nx, nu, N);
   MpcProblem big = small;
   const int nb = nx + pad;

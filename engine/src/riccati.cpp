@@ -14,9 +14,9 @@
 // D = λ_l / t_l + λ_u / t_u, which one backward Riccati recursion factors:
 //   P_N = Q̃_N;  H_k = R̃_k + B_kᵀ P_{k+1} B_k,  K_k = H_k⁻¹ B_kᵀ P_{k+1} A_k,
 //   P_k = Q̃_k + A_kᵀ P_{k+1} A_k − (B_kᵀ P_{k+1} A_k)ᵀ K_k.
-// For stages larger than kMaxStageSize it is computed in square-root form (about half the flops;
-// the stack-sized stages of the shipped robots keep the classic form, whose unrolled small
-// products are faster there): with P_{k+1} = L_{k+1} L_{k+1}ᵀ (L lower triangular),
+// It is computed in square-root form (about half the flops; the compile-time stage shapes of
+// the shipped robots keep the classic form, whose unrolled fixed-size products are faster
+// there): with P_{k+1} = L_{k+1} L_{k+1}ᵀ (L lower triangular),
 //   W_k = blkdiag(R̃_k, Q̃_k) + M Mᵀ,  M = [B_k A_k]ᵀ L_{k+1}   ((nu+nx) x nx, triangular product),
 //   W_k = [L_u 0; L_xu L_x] [L_u 0; L_xu L_x]ᵀ  (in-place Cholesky factor),
 // so H_k = L_u L_uᵀ, B_kᵀ P_{k+1} A_k = L_u L_xuᵀ and L_x L_xᵀ = P_k (the Schur complement): no
@@ -748,10 +748,11 @@ bool RiccatiSolver<NX, NU, MaxX, MaxU>::factor() {
 
 template <int NX, int NU, int MaxX, int MaxU>
 bool RiccatiSolver<NX, NU, MaxX, MaxU>::factor_d() {
-  // Stack-sized stages (nx, nu ≤ kMaxStageSize, the shipped robots) are fastest with the
-  // classic recursion's unrolled small products; larger ones with the square-root form, which
-  // needs about half the flops ([B A]ᵀ L triangular, a rank update and one Cholesky factor).
-  if constexpr (kBounded) {
+  // The compile-time stage shapes (the shipped robots) are fastest with the classic recursion's
+  // unrolled fixed-size products; every other shape with the square-root form, which needs
+  // about half the flops ([B A]ᵀ L triangular, a rank update and one Cholesky factor; random
+  // class nx 10, stack-sized stages: −25 % per solve against the classic one).
+  if constexpr (kBounded && NX != Eigen::Dynamic) {
     sqrt_ = false;
   } else {
     sqrt_ = factor_sqrt();

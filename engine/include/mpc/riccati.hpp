@@ -5,11 +5,12 @@
 // matrix: per stage k it keeps dense blocks Q_k, R_k, A_k, B_k, c_k and box bounds, and each
 // Mehrotra predictor-corrector iteration solves the Newton system by one backward Riccati
 // factorization, O(N (nx + nu)^3), followed by two cheap backward/forward vector sweeps per
-// step (the predictor and the corrector share the factorization). Stages with nx or nu above 16
-// use the square-root form: per stage one triangular product [B A]ᵀ L_{k+1}, one symmetric rank
-// update and one in-place Cholesky factor of the (nu + nx) x (nu + nx) stage matrix, whose last
-// block is the Cholesky factor of the next cost-to-go Hessian (the classic form is the fallback
-// when a cost-to-go Hessian is only semidefinite).
+// step (the predictor and the corrector share the factorization). Stages use the square-root
+// form: per stage one triangular product [B A]ᵀ L_{k+1}, one symmetric rank update and one
+// in-place Cholesky factor of the (nu + nx) x (nu + nx) stage matrix, whose last block is the
+// Cholesky factor of the next cost-to-go Hessian; the classic form serves the compile-time stage
+// shapes of the shipped robots (nx/nu 4/1 and 8/3, whose unrolled fixed-size products are faster)
+// and is the fallback when a cost-to-go Hessian is only semidefinite.
 //
 // Results are in the sparse QP's terms, so they compare directly with the ADMM solver:
 // x in the sparse layout and y for every row of the sparse A with P x + q + Aᵀ y = 0
