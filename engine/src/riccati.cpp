@@ -114,6 +114,9 @@ class RiccatiSolver final : public QpSolver {
   using VecW = Eigen::Matrix<double, NW, 1, Eigen::ColMajor, MaxW, 1>;
   /// Bounded sizes: coefficient-based products beat the blocked GEMM/GEMV kernels.
   static constexpr bool kBounded = MaxX != Eigen::Dynamic && MaxU != Eigen::Dynamic;
+  /// Compile-time stage shapes (the shipped robots): Eigen's unrolled fixed-size products;
+  /// every other shape uses the small dense kernels of dense_mv.hpp.
+  static constexpr bool kFixed = NX != Eigen::Dynamic && NU != Eigen::Dynamic;
 
   RiccatiSolver(const SparseLayout& layout, const RiccatiSettings& settings);
 
@@ -647,32 +650,43 @@ template <int NX, int NU, int MaxX, int MaxU>
 void RiccatiSolver<NX, NU, MaxX, MaxU>::compute_residuals() {
   const int nx = nx_, N = N_;
   // H z and the equality part of Aᵀ y: rows q_0 and q_{k+1} − A_k q_k − B_k u_k with multipliers π.
-  for (int k = 0; k <= N; ++k) {
-    const Stage& s = stage_[k];
-    xs(hz_, k).noalias() = mul(s.Q, xs(z_, k));
-    xs(aty_, k) = xs(pi_, k);
-    if (k < N) {
-      us(hz_, k).noalias() = mul(s.R, us(z_, k));
-      if constexpr (kBounded) {
+  // r_e = E z − b.
+  r_e_.head(nx) = z_.head(nx) - b_.head(nx);
+  if constexpr (kFixed) {
+    for (int k = 0; k <= N; ++k) {
+      const Stage& s = stage_[k];
+      xs(hz_, k).noalias() = mul(s.Q, xs(z_, k));
+      xs(aty_, k) = xs(pi_, k);
+      if (k < N) {
+        us(hz_, k).noalias() = mul(s.R, us(z_, k));
         xs(aty_, k).noalias() -= mul(s.A.transpose(), xs(pi_, k + 1));
         us(aty_, k).setZero();
         us(aty_, k).noalias() -= mul(s.B.transpose(), xs(pi_, k + 1));
-      } else {
-        // [B_kᵀ; A_kᵀ] π_{k+1}, one product.
-        detail::gemv_n<detail::Store::assign>(nu_ + nx, nx, s.BAt.data(), nu_ + nx, &pi_[xi(k + 1)], lw_.data());
-        xs(aty_, k) -= lw_.tail(nx);
-        us(aty_, k) = -lw_.head(nu_);
+        auto r = xs(r_e_, k + 1);
+        r = xs(z_, k + 1) - xs(b_, k + 1);
+        r.noalias() -= mul(s.A, xs(z_, k));
+        r.noalias() -= mul(s.B, us(z_, k));
       }
     }
-  }
-  // r_e = E z − b.
-  r_e_.head(nx) = z_.head(nx) - b_.head(nx);
-  for (int k = 0; k < N; ++k) {
-    const Stage& s = stage_[k];
-    auto r = xs(r_e_, k + 1);
-    r = xs(z_, k + 1) - xs(b_, k + 1);
-    r.noalias() -= mul(s.A, xs(z_, k));
-    r.noalias() -= mul(s.B, us(z_, k));
+  } else {
+    using detail::Store;
+    const Idx nu = nu_, nw = nu_ + nx_;
+    for (int k = 0; k <= N; ++k) {
+      const Stage& s = stage_[k];
+      detail::gemv_n<Store::assign>(nx, nx, s.Q.data(), nx, &z_[xi(k)], &hz_[xi(k)]);
+      xs(aty_, k) = xs(pi_, k);
+      if (k < N) {
+        detail::gemv_n<Store::assign>(nu, nu, s.R.data(), nu, &z_[ui(k)], &hz_[ui(k)]);
+        // [B_kᵀ; A_kᵀ] π_{k+1}, one product.
+        detail::gemv_n<Store::assign>(nw, nx, s.BAt.data(), nw, &pi_[xi(k + 1)], lw_.data());
+        xs(aty_, k) -= lw_.tail(nx);
+        us(aty_, k) = -lw_.head(nu);
+        auto r = xs(r_e_, k + 1);
+        r = xs(z_, k + 1) - xs(b_, k + 1);
+        detail::gemv_n<Store::sub>(nx, nx, s.A.data(), nx, &z_[xi(k)], r.data());
+        detail::gemv_n<Store::sub>(nx, nu, s.B.data(), nx, &z_[ui(k)], r.data());
+      }
+    }
   }
   // Box part of Aᵀ y (y = λ_u − λ_l), r_d, box residuals and μ.
   double comp = 0.0, cmax = 0.0, nd = 0.0, np = 0.0, ny = 0.0, naty = 0.0, nhz = 0.0, nh = 0.0, lmax = 0.0;
@@ -752,7 +766,7 @@ bool RiccatiSolver<NX, NU, MaxX, MaxU>::factor_d() {
   // unrolled fixed-size products; every other shape with the square-root form, which needs
   // about half the flops ([B A]ᵀ L triangular, a rank update and one Cholesky factor; random
   // class nx 10, stack-sized stages: −25 % per solve against the classic one).
-  if constexpr (kBounded && NX != Eigen::Dynamic) {
+  if constexpr (kFixed) {
     sqrt_ = false;
   } else {
     sqrt_ = factor_sqrt();
@@ -984,10 +998,8 @@ void RiccatiSolver<NX, NU, MaxX, MaxU>::lq_solve_sqrt() {
     du = -vu_;
     auto dq = xs(dz_, k + 1);
     dq = -xs(r_e_, k + 1);
-    // dq += B du + A dq_k = [B A] [du; dq_k]: BAt is [Bᵀ; Aᵀ], so its transpose times the stacked
-    // vector, taken as two transposed products over its row blocks.
-    detail::gemv_t<Store::add>(nu, nx, s.BAt.data(), nw, &dz_[ui(k)], dq.data());
-    detail::gemv_t<Store::add>(nx, nx, s.BAt.data() + nu, nw, &dz_[xi(k)], dq.data());
+    detail::gemv_n<Store::add>(nx, nu, s.B.data(), nx, &dz_[ui(k)], dq.data());
+    detail::gemv_n<Store::add>(nx, nx, s.A.data(), nx, &dz_[xi(k)], dq.data());
   }
   // dπ_k = −(P_k dq_k + p_k): P_k = L_x L_xᵀ (k ≥ 1), P_0 = W_xx − L_xu L_xuᵀ.
   for (int k = 0; k <= N; ++k) {
