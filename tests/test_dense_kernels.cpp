@@ -142,6 +142,15 @@ TEST_CASE("potrf_l: in-place Cholesky factor, whole or its first columns, and a 
       CHECK(F.bottomRightCorner(m - k, m - k) == S.bottomRightCorner(m - k, m - k));
     }
 
+    // With the rank update fused: the factor of S + M Mᵀ.
+    for (int K : {1, 6}) {
+      const Eigen::MatrixXd M = Eigen::MatrixXd::Random(m + 2, K);  // m rows used, ld m + 2
+      const Eigen::MatrixXd Lm = (W + M.topRows(m) * M.topRows(m).transpose()).llt().matrixL();
+      F = S;
+      REQUIRE(potrf_l(m, m, F.data(), F.rows(), M.data(), M.rows(), K));
+      CHECK((F.triangularView<Eigen::Lower>().toDenseMatrix() - Lm).cwiseAbs().maxCoeff() <= 1e-12);
+    }
+
     // Not positive definite: the last pivot is negative.
     if (m >= 2) {
       Eigen::MatrixXd Bad = W;

@@ -39,26 +39,47 @@ typedef double V4u __attribute__((vector_size(32), aligned(8), may_alias));
 inline V4 load4(const double* p) { return *reinterpret_cast<const V4u*>(p); }
 inline void store4(double* p, V4 v) { *reinterpret_cast<V4u*>(p) = v; }
 
-/// Rows [i, i + 4·NV) of C[:, 0:NC] (S)= A · Bᵀ (see below): NV·NC vector accumulators over the
-/// whole inner dimension.
-/// With lane0 > 0 (NV = 1) only rows i + lane0.. are stored: the last rows of a block whose
-/// other rows were computed already.
-template <int NV, int NC, Store S, bool Lower>
-inline void gemm_nt_rows(Idx i, Idx K, const double* __restrict a, Idx lda, const double* __restrict b, Idx bc, Idx bk,
-                         double* __restrict c, Idx ldc, int lane0 = 0) {
-  V4 acc[NC][NV];
-  for (int cc = 0; cc < NC; ++cc)
-    for (int v = 0; v < NV; ++v) acc[cc][v] = V4{0.0, 0.0, 0.0, 0.0};
-  const double* ak = a + i;
-  const double* bk_ = b;
-  for (Idx k = 0; k < K; ++k, ak += lda, bk_ += bk) {
+/// One product A · Bᵀ of the kernels below: A[0:m, 0:K] column-major (lda) and
+/// B(c, k) = b[c·bc + k·bk] (any strides: B can be a row block, a column block or the transpose
+/// of either). K = 0: no term.
+struct NtTerm {
+  const double* a = nullptr;
+  Idx lda = 0;
+  const double* b = nullptr;
+  Idx bc = 0, bk = 0, K = 0;
+};
+
+/// acc[c][v] ±= A[i + 4v .. i + 4v + 4, :] · B(c, :)ᵀ over the whole inner dimension.
+template <int NV, int NC, bool Minus>
+inline void nt_accumulate(V4 (&acc)[NC][NV], Idx i, const NtTerm& t) {
+  const double* __restrict ak = t.a + i;
+  const double* __restrict bk = t.b;
+  for (Idx k = 0; k < t.K; ++k, ak += t.lda, bk += t.bk) {
     V4 av[NV];
     for (int v = 0; v < NV; ++v) av[v] = load4(ak + 4 * v);
     for (int cc = 0; cc < NC; ++cc) {
-      const double bv = bk_[cc * bc];
-      for (int v = 0; v < NV; ++v) acc[cc][v] += av[v] * bv;
+      const double bv = bk[cc * t.bc];
+      for (int v = 0; v < NV; ++v) {
+        if constexpr (Minus) {
+          acc[cc][v] -= av[v] * bv;
+        } else {
+          acc[cc][v] += av[v] * bv;
+        }
+      }
     }
   }
+}
+
+/// Rows [i, i + 4·NV) of C[:, 0:NC] (S)= A₁ B₁ᵀ − A₂ B₂ᵀ (see below): NV·NC vector accumulators
+/// over the whole inner dimensions. With lane0 > 0 (NV = 1) only rows i + lane0.. are stored:
+/// the last rows of a block whose other rows were computed already.
+template <int NV, int NC, Store S, bool Lower>
+inline void gemm_nt_rows(Idx i, const NtTerm& t1, const NtTerm& t2, double* __restrict c, Idx ldc, int lane0 = 0) {
+  V4 acc[NC][NV];
+  for (int cc = 0; cc < NC; ++cc)
+    for (int v = 0; v < NV; ++v) acc[cc][v] = V4{0.0, 0.0, 0.0, 0.0};
+  nt_accumulate<NV, NC, false>(acc, i, t1);
+  nt_accumulate<NV, NC, true>(acc, i, t2);
   for (int cc = 0; cc < NC; ++cc) {
     for (int v = 0; v < NV; ++v) {
       double* cp = c + i + 4 * v + cc * ldc;
@@ -79,31 +100,33 @@ inline void gemm_nt_rows(Idx i, Idx K, const double* __restrict a, Idx lda, cons
   }
 }
 
-/// C[0:m, 0:NC] (S)= A[0:m, 0:K] · Bᵀ with B(c, k) = b[c·bc + k·bk], NC ≤ 4 (any strides for B:
-/// B can be a row block, a column block or the transpose of either). With `lower`, only the
-/// entries C(i, c) with i ≥ c are stored (the diagonal block of a symmetric or triangular result).
+/// C[0:m, 0:NC] (S)= A₁ B₁ᵀ − A₂ B₂ᵀ, NC ≤ 4 columns, m rows of each A. With `lower`, only
+/// the entries C(i, c) with i ≥ c are stored (the diagonal block of a symmetric or triangular
+/// result).
 template <int NC, Store S, bool Lower>
-inline void gemm_nt(Idx m, Idx K, const double* __restrict a, Idx lda, const double* __restrict b, Idx bc, Idx bk,
-                    double* __restrict c, Idx ldc) {
+inline void gemm_nt(Idx m, const NtTerm& t1, const NtTerm& t2, double* __restrict c, Idx ldc) {
   Idx i = 0;
   if constexpr (NC == 1) {  // a matrix-vector product: four accumulators need 16 rows
-    for (; i + 16 <= m; i += 16) gemm_nt_rows<4, NC, S, Lower>(i, K, a, lda, b, bc, bk, c, ldc);
+    for (; i + 16 <= m; i += 16) gemm_nt_rows<4, NC, S, Lower>(i, t1, t2, c, ldc);
   }
-  for (; i + 8 <= m; i += 8) gemm_nt_rows<2, NC, S, Lower>(i, K, a, lda, b, bc, bk, c, ldc);
+  for (; i + 8 <= m; i += 8) gemm_nt_rows<2, NC, S, Lower>(i, t1, t2, c, ldc);
   if (i + 4 <= m) {
-    gemm_nt_rows<1, NC, S, Lower>(i, K, a, lda, b, bc, bk, c, ldc);
+    gemm_nt_rows<1, NC, S, Lower>(i, t1, t2, c, ldc);
     i += 4;
   }
   if (i < m && m >= 4) {  // last 1..3 rows: the last four rows, storing the new ones
-    gemm_nt_rows<1, NC, S, Lower>(m - 4, K, a, lda, b, bc, bk, c, ldc, static_cast<int>(4 - (m - i)));
+    gemm_nt_rows<1, NC, S, Lower>(m - 4, t1, t2, c, ldc, static_cast<int>(4 - (m - i)));
   } else if (i < m) {  // fewer than four rows
     const Idx rem = m - i;
     double acc[NC][3] = {};
-    for (Idx k = 0; k < K; ++k) {
-      const double* ak = a + i + k * lda;
-      for (int cc = 0; cc < NC; ++cc) {
-        const double bv = b[cc * bc + k * bk];
-        for (Idx r = 0; r < rem; ++r) acc[cc][r] += ak[r] * bv;
+    for (const NtTerm* t : {&t1, &t2}) {
+      const double sign = t == &t1 ? 1.0 : -1.0;
+      for (Idx k = 0; k < t->K; ++k) {
+        const double* ak = t->a + i + k * t->lda;
+        for (int cc = 0; cc < NC; ++cc) {
+          const double bv = sign * t->b[cc * t->bc + k * t->bk];
+          for (Idx r = 0; r < rem; ++r) acc[cc][r] += ak[r] * bv;
+        }
       }
     }
     for (int cc = 0; cc < NC; ++cc) {
@@ -114,21 +137,32 @@ inline void gemm_nt(Idx m, Idx K, const double* __restrict a, Idx lda, const dou
   }
 }
 
+/// C[0:m, 0:NC] (S)= A[0:m, 0:K] · Bᵀ with B(c, k) = b[c·bc + k·bk] (one term).
+template <int NC, Store S, bool Lower>
+inline void gemm_nt(Idx m, Idx K, const double* a, Idx lda, const double* b, Idx bc, Idx bk, double* c, Idx ldc) {
+  gemm_nt<NC, S, Lower>(m, NtTerm{a, lda, b, bc, bk, K}, NtTerm{}, c, ldc);
+}
+
+/// C[0:m, 0:NC] (S)= A₁ B₁ᵀ − A₂ B₂ᵀ for a runtime NC in 1..4.
+template <Store S, bool Lower>
+inline void gemm_nt_cols(Idx nc, Idx m, const NtTerm& t1, const NtTerm& t2, double* c, Idx ldc) {
+  switch (nc) {
+    case 4: gemm_nt<4, S, Lower>(m, t1, t2, c, ldc); break;
+    case 3: gemm_nt<3, S, Lower>(m, t1, t2, c, ldc); break;
+    case 2: gemm_nt<2, S, Lower>(m, t1, t2, c, ldc); break;
+    case 1: gemm_nt<1, S, Lower>(m, t1, t2, c, ldc); break;
+    default: break;
+  }
+}
+
 /// C[0:m, 0:n] (S)= A[0:m, 0:K] · Bᵀ, B(c, k) = b[c·bc + k·bk], in column blocks of four. With
 /// `lower`, C is the lower triangle of a square block (rows of column block j start at j).
 template <Store S, bool Lower = false>
 inline void gemm_nt(Idx m, Idx n, Idx K, const double* a, Idx lda, const double* b, Idx bc, Idx bk, double* c, Idx ldc) {
-  Idx j = 0;
-  for (; j + 4 <= n; j += 4) {
+  for (Idx j = 0; j < n; j += 4) {
     const Idx r0 = Lower ? j : 0;
-    gemm_nt<4, S, Lower>(m - r0, K, a + r0, lda, b + j * bc, bc, bk, c + r0 + j * ldc, ldc);
-  }
-  const Idx r0 = Lower ? j : 0;
-  switch (n - j) {
-    case 3: gemm_nt<3, S, Lower>(m - r0, K, a + r0, lda, b + j * bc, bc, bk, c + r0 + j * ldc, ldc); break;
-    case 2: gemm_nt<2, S, Lower>(m - r0, K, a + r0, lda, b + j * bc, bc, bk, c + r0 + j * ldc, ldc); break;
-    case 1: gemm_nt<1, S, Lower>(m - r0, K, a + r0, lda, b + j * bc, bc, bk, c + r0 + j * ldc, ldc); break;
-    default: break;
+    gemm_nt_cols<S, Lower>(std::min<Idx>(4, n - j), m - r0, NtTerm{a + r0, lda, b + j * bc, bc, bk, K}, NtTerm{},
+                           c + r0 + j * ldc, ldc);
   }
 }
 
@@ -224,24 +258,22 @@ inline void trsv_lt(Idx n, const double* __restrict l, Idx ldl, double* __restri
   }
 }
 
-/// In-place Cholesky factor of the first `ncols` columns of the symmetric m x m matrix W
-/// (lower triangle, ld): on return W[:, 0:ncols] holds the first columns of L with W = L Lᵀ
-/// (ncols = m: the whole factor; ncols < m: L_11 and L_21 = W_21 L_11⁻ᵀ, W_22 untouched).
-/// Left-looking in column blocks of four. False (W partly overwritten) at a pivot that is not
-/// positive (or NaN). The strict upper triangle is neither read nor written.
-inline bool potrf_l(Idx m, Idx ncols, double* w, Idx ldw) {
+/// In-place Cholesky factor of the first `ncols` columns of the symmetric m x m matrix
+/// W + M Mᵀ (W: lower triangle, ld; M: m x K column-major, ldm; K = 0: W alone): on return
+/// W[:, 0:ncols] holds the first columns of L with W + M Mᵀ = L Lᵀ (ncols = m: the whole factor;
+/// ncols < m: L_11 and L_21 = (W + M Mᵀ)_21 L_11⁻ᵀ, W_22 untouched — it does not get M Mᵀ).
+/// Left-looking in column blocks of four, the rank update fused into each block's update.
+/// False (W partly overwritten) at a pivot that is not positive (or NaN). The strict upper
+/// triangle is neither read nor written.
+inline bool potrf_l(Idx m, Idx ncols, double* w, Idx ldw, const double* M = nullptr, Idx ldm = 0, Idx K = 0) {
   for (Idx j = 0; j < ncols; j += 4) {
     const Idx nb = std::min<Idx>(4, ncols - j);
     double* wj = w + j + j * ldw;  // W[j, j]
-    // W[j:, j:j+nb] −= L[j:, 0:j] L[j:j+nb, 0:j]ᵀ (lower part of the diagonal block).
-    if (j > 0) {
-      switch (nb) {
-        case 4: gemm_nt<4, Store::sub, true>(m - j, j, w + j, ldw, w + j, 1, ldw, wj, ldw); break;
-        case 3: gemm_nt<3, Store::sub, true>(m - j, j, w + j, ldw, w + j, 1, ldw, wj, ldw); break;
-        case 2: gemm_nt<2, Store::sub, true>(m - j, j, w + j, ldw, w + j, 1, ldw, wj, ldw); break;
-        default: gemm_nt<1, Store::sub, true>(m - j, j, w + j, ldw, w + j, 1, ldw, wj, ldw); break;
-      }
-    }
+    // W[j:, j:j+nb] += M[j:, :] M[j:j+nb, :]ᵀ − L[j:, 0:j] L[j:j+nb, 0:j]ᵀ (lower part of the
+    // diagonal block).
+    const NtTerm rank{M + j, ldm, M + j, 1, ldm, K};
+    const NtTerm left{w + j, ldw, w + j, 1, ldw, j};
+    gemm_nt_cols<Store::add, true>(nb, m - j, rank, left, wj, ldw);
     // Factor the block's columns (right-looking inside the block).
     for (Idx c = 0; c < nb; ++c) {
       double* col = wj + c * ldw;  // column j + c from row j

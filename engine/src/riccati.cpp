@@ -796,15 +796,9 @@ bool RiccatiSolver<NX, NU, MaxX, MaxU>::factor_sqrt() {
     // M = [B A]ᵀ L_{k+1}: column block j takes columns j.. of [B A]ᵀ (L is lower triangular).
     for (Idx j = 0; j < nx; j += 4) {
       const Idx nb = std::min<Idx>(4, nx - j);
-      const double* a = s.BAt.data() + j * nw;
-      const double* b = Ln + j + j * ldl;  // B(c, i) = L(j + i, j + c)
-      double* c = M_.data() + j * nw;
-      switch (nb) {
-        case 4: detail::gemm_nt<4, Store::assign, false>(nw, nx - j, a, nw, b, ldl, 1, c, nw); break;
-        case 3: detail::gemm_nt<3, Store::assign, false>(nw, nx - j, a, nw, b, ldl, 1, c, nw); break;
-        case 2: detail::gemm_nt<2, Store::assign, false>(nw, nx - j, a, nw, b, ldl, 1, c, nw); break;
-        default: detail::gemm_nt<1, Store::assign, false>(nw, nx - j, a, nw, b, ldl, 1, c, nw); break;
-      }
+      // B(c, i) = L(j + i, j + c): the columns j.. of L from their diagonal.
+      const detail::NtTerm t{s.BAt.data() + j * nw, nw, Ln + j + j * ldl, ldl, 1, nx - j};
+      detail::gemm_nt_cols<Store::assign, false>(nb, nw, t, detail::NtTerm{}, M_.data() + j * nw, nw);
     }
     // W_k = blkdiag(R̃, Q̃) + M Mᵀ (lower triangle only), then its Cholesky factor in place.
     auto Wuu = s.W.template topLeftCorner<NU, NU>(nu, nu);
@@ -815,10 +809,15 @@ bool RiccatiSolver<NX, NU, MaxX, MaxU>::factor_sqrt() {
     Wxu.setZero();
     Wxx.template triangularView<Lower>() = s.Q;
     if (k >= 1) Wxx.diagonal() += xs(D, k);
-    detail::gemm_nt<Store::add, true>(nw, nw, nx, M_.data(), nw, M_.data(), 1, nw, s.W.data(), ldw);
-    // At k = 0 only L_u and L_xu: q_0 is fixed, P_0 is only needed as W_xx − L_xu L_xuᵀ (for
-    // dπ_0), never factored.
-    if (!detail::potrf_l(nw, k >= 1 ? nw : nu, s.W.data(), ldw)) return false;
+    if (k >= 1) {
+      // The rank update fused into the factorization's column blocks.
+      if (!detail::potrf_l(nw, nw, s.W.data(), ldw, M_.data(), nw, nx)) return false;
+    } else {
+      // At k = 0 only L_u and L_xu: q_0 is fixed, P_0 is only needed as W_xx − L_xu L_xuᵀ (for
+      // dπ_0), never factored, but W_xx needs its rank update.
+      detail::gemm_nt<Store::add, true>(nw, nw, nx, M_.data(), nw, M_.data(), 1, nw, s.W.data(), ldw);
+      if (!detail::potrf_l(nw, nu, s.W.data(), ldw)) return false;
+    }
   }
   return true;
 }
