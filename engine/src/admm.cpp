@@ -284,6 +284,9 @@ class AdmmSolver final : public QpSolver {
   SparseLdl kkt_;
   SparseLdl p_check_;
   detail::StageKkt stage_kkt_;     ///< the KKT solve over the MPC stages (use_stage_)
+  /// A_scaled_ by rows (use_stage_): row pointers, columns, values, and each CSC entry's slot.
+  std::vector<int> csr_ptr_, csr_col_, csr_from_csc_;
+  std::vector<double> csr_val_;
   bool use_stage_ = false;
   std::vector<int> row_class_;     ///< mk: the stage solver's ρ class of each row
   Eigen::VectorXd stage_w_;        ///< mk, workspace of kkt_solve()
@@ -509,6 +512,24 @@ void AdmmSolver::build_structure() {
   use_stage_ = has_layout_ && layout_.nx + layout_.nu >= settings_.stage_solver_min_block && layout_.n() == n &&
                layout_.m() == m_ && stage_kkt_.analyze(layout_, P_scaled_, A_scaled_);
   if (!use_stage_) kkt_.analyze(K_);
+  if (use_stage_) {
+    // Row-major copy of the pattern of A (that of Ak_) for kkt_solve's A x̃: row dot products, no scatter.
+    const int nnz = a_outer[n];
+    csr_ptr_.assign(static_cast<std::size_t>(m) + 1, 0);
+    for (int p = 0; p < nnz; ++p) ++csr_ptr_[static_cast<std::size_t>(a_inner[p]) + 1];
+    for (int i = 0; i < m; ++i) csr_ptr_[i + 1] += csr_ptr_[i];
+    csr_col_.assign(static_cast<std::size_t>(nnz), 0);
+    csr_from_csc_.assign(static_cast<std::size_t>(nnz), 0);
+    csr_val_.assign(static_cast<std::size_t>(nnz), 0.0);
+    std::vector<int> next(csr_ptr_.begin(), csr_ptr_.end() - 1);
+    for (int j = 0; j < n; ++j) {
+      for (int p = a_outer[j]; p < a_outer[j + 1]; ++p) {
+        const int q = next[static_cast<std::size_t>(a_inner[p])]++;
+        csr_col_[q] = j;
+        csr_from_csc_[p] = q;
+      }
+    }
+  }
   p_check_.analyze(P_sigma_);
 
   // Step sizes from the row types.
@@ -601,6 +622,8 @@ void AdmmSolver::set_stage_rows() {
     row_class_[i] = row_type_[i] == RowType::inequality ? 0 : row_type_[i] == RowType::equality ? 1 : 2;
   }
   stage_kkt_.set_rows(A_scaled_, row_class_.data());
+  const double* val = A_scaled_.valuePtr();
+  for (std::size_t p = 0; p < csr_from_csc_.size(); ++p) csr_val_[csr_from_csc_[p]] = val[p];
 }
 
 void AdmmSolver::kkt_solve() {
@@ -622,12 +645,15 @@ void AdmmSolver::kkt_solve() {
     r[j] += s;
   }
   stage_kkt_.solve_in_place(r);
-  for (int i = 0; i < m; ++i) w[i] = 0.0;
-  for (int j = 0; j < n; ++j) {
-    const double xj = r[j];
-    for (int p = outer[j]; p < outer[j + 1]; ++p) w[inner[p]] += val[p] * xj;
+  // ν = R (A x̃ − r_z), A x̃ by rows.
+  const int* rp = csr_ptr_.data();
+  const int* rc = csr_col_.data();
+  const double* rv = csr_val_.data();
+  for (int i = 0; i < m; ++i) {
+    double s = 0.0;
+    for (int p = rp[i]; p < rp[i + 1]; ++p) s += rv[p] * r[rc[p]];
+    r[n + i] = rho_vec_[i] * (s - r[n + i]);
   }
-  for (int i = 0; i < m; ++i) r[n + i] = rho_vec_[i] * (w[i] - r[n + i]);
 }
 
 void AdmmSolver::compute_scaling() {
