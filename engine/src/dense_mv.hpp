@@ -109,6 +109,9 @@ inline void gemm_nt(Idx m, const NtTerm& t1, const NtTerm& t2, double* __restric
   if constexpr (NC == 1) {  // a matrix-vector product: four accumulators need 16 rows
     for (; i + 16 <= m; i += 16) gemm_nt_rows<4, NC, S, Lower>(i, t1, t2, c, ldc);
   }
+  if constexpr (NC >= 3) {  // twelve rows: 12 accumulators (16 spill, measured)
+    for (; i + 12 <= m; i += 12) gemm_nt_rows<3, NC, S, Lower>(i, t1, t2, c, ldc);
+  }
   for (; i + 8 <= m; i += 8) gemm_nt_rows<2, NC, S, Lower>(i, t1, t2, c, ldc);
   if (i + 4 <= m) {
     gemm_nt_rows<1, NC, S, Lower>(i, t1, t2, c, ldc);
