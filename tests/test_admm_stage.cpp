@@ -121,6 +121,42 @@ TEST_CASE("ADMM iterates the same on the stage block Cholesky and on the sparse 
   }
 }
 
+TEST_CASE("ADMM polishes on the stage structure to the exact solution, as on the sparse LDL", "[admm][polish]") {
+  // The random class's closed loop (boxes binding every step) with the stage solver (which then
+  // polishes on the stage factorization) and without it: each polished step is the exact
+  // optimum (the sparse IPM's objective to 1e-8) on both paths, with factorizations on both.
+  const mpc::MpcProblem p = mpc::random_mpc_problem(8, 4, 8, 3);
+  const mpc::QpSequence seq = mpc::random_mpc_sequence(p, 12, 3);
+  mpc::AdmmSettings s;
+  s.stage_solver_min_block = 0;
+  auto stage = mpc::make_admm_solver(p, s);
+  s.stage_solver_min_block = 1000;
+  auto sparse = mpc::make_admm_solver(p, s);
+  int factorizations[2] = {0, 0}, polished[2] = {0, 0};
+  for (int which = 0; which < 2; ++which) {
+    mpc::QpSolver& solver = which == 0 ? *stage : *sparse;
+    mpc::Qp qp = seq.first;
+    REQUIRE(solver.setup(qp) == mpc::SolveStatus::unsolved);
+    const mpc::AdmmInfo& info = *mpc::admm_info(solver);
+    for (int k = 0; k < seq.steps(); ++k) {
+      const mpc::QpResult& r = solve_step(solver, seq, k, qp);
+      INFO((which == 0 ? "stage" : "sparse") << " step " << k);
+      REQUIRE(mpc::is_success(r.status));
+      CHECK(info.polish_stage == (which == 0));
+      factorizations[which] += info.polish_factorizations;
+      if (info.polished) {
+        ++polished[which];
+        const double f = reference_objective(qp);
+        CHECK(std::abs(r.objective - f) <= 1e-8 * std::max(1.0, std::abs(f)));
+      }
+    }
+  }
+  CHECK(factorizations[0] >= 3);
+  CHECK(factorizations[1] >= 3);
+  CHECK(polished[0] >= seq.steps() / 2);
+  CHECK(polished[1] >= seq.steps() / 2);
+}
+
 TEST_CASE("ADMM polishing reuses its factorization while the active rows repeat", "[admm][polish]") {
   // The Tumbller loop (its input bound binds for stretches): solves whose guessed active rows
   // are the cached ones polish without a factorization, and return the exact solution.

@@ -339,6 +339,22 @@ class AdmmSolver final : public QpSolver {
 
   // Polishing workspace (sized at setup when polish is on).
   SparseLdl polish_ldl_;
+  /// With use_stage_ and every non-equality row a single entry (the boxes of the MPC layout),
+  /// polishing solves K̂ by the stage structure instead: eliminating the active multipliers
+  /// leaves (P̄ + δI + Ā_actᵀ Ā_act / δ) x = r_x + Ā_actᵀ r_act / δ, whose equality rows (always
+  /// active) are one row class of polish_stage_ (weight 1/δ, Gram matrix kept) and whose active
+  /// single-entry rows add a²/δ to the diagonal: a new active set costs one factorization.
+  bool polish_by_stage_ = false;
+  detail::StageKkt polish_stage_;
+  std::vector<int> polish_class_;             ///< mk: 1 equality row, 0 otherwise
+  Eigen::VectorXd polish_diag_;               ///< n, the active single-entry rows' a² / δ
+  Eigen::VectorXd polish_w_;                  ///< mk, workspace of polish_solve()
+  /// v ← K̂⁻¹ v for the factorization of the last polish (polish_ldl_ or polish_stage_), whose
+  /// active rows are those of active_.
+  void polish_solve(Eigen::VectorXd& v);
+  /// polish_stage_'s equality-row Gram matrix from A_scaled_ (after its values or the row
+  /// types change).
+  void set_polish_rows();
   std::vector<double> polish_values_;         ///< nnz(K)
   std::vector<signed char> active_;           ///< mk: −1 lower, +1 upper, 0 inactive
   std::vector<signed char> active_prev_;      ///< mk: the guess at the previous check
@@ -583,7 +599,14 @@ void AdmmSolver::build_structure() {
   }
   polish_cached_ = false;
   if (settings_.polish || settings_.early_polish) {
-    polish_ldl_.analyze(K_);
+    polish_ldl_.analyze(K_);  // also the stage path's fallback (set_polish_rows)
+    if (use_stage_) {
+      polish_stage_.analyze(layout_, P_scaled_, A_scaled_);
+      polish_class_.assign(static_cast<std::size_t>(m), 0);
+      polish_diag_ = Eigen::VectorXd::Zero(n);
+      polish_w_ = Eigen::VectorXd::Zero(m);
+    }
+    set_polish_rows();
     polish_values_.assign(static_cast<std::size_t>(nnz_k), 0.0);
     active_.assign(static_cast<std::size_t>(m), 0);
     active_prev_.assign(static_cast<std::size_t>(m), 0);
@@ -764,6 +787,7 @@ void AdmmSolver::update_bounds(const Eigen::Ref<const Eigen::VectorXd>& l,
   if (types_changed) {
     set_rho_vector();
     set_stage_rows();
+    set_polish_rows();
     factor();
   }
 }
@@ -786,7 +810,7 @@ bool AdmmSolver::update_matrices(const SparseMatrix& P_upper, const SparseMatrix
   scale_bounds();
   fill_kkt_values();
   set_stage_rows();
-  polish_cached_ = false;
+  set_polish_rows();
   // The previous solution, kept as a warm start, in the new scaled units.
   x_ = xu_.cwiseProduct(D_inv_);
   y_ = c_ * yu_.cwiseProduct(E_inv_);
@@ -1109,6 +1133,51 @@ bool AdmmSolver::polish(bool early) {
   }
 }
 
+void AdmmSolver::set_polish_rows() {
+  polish_by_stage_ = use_stage_ && (settings_.polish || settings_.early_polish);
+  for (int i = 0; polish_by_stage_ && i < mk_; ++i) {
+    if (row_type_[i] != RowType::equality && csr_ptr_[i + 1] - csr_ptr_[i] > 1) polish_by_stage_ = false;
+  }
+  polish_cached_ = false;
+  if (!polish_by_stage_) return;
+  for (int i = 0; i < mk_; ++i) polish_class_[i] = row_type_[i] == RowType::equality ? 1 : 0;
+  polish_stage_.set_rows(A_scaled_, polish_class_.data());
+}
+
+void AdmmSolver::polish_solve(Eigen::VectorXd& v) {
+  if (!polish_by_stage_) {
+    polish_ldl_.solve_in_place(v);
+    return;
+  }
+  // K̂ [x; y] = [r_x; r_y]: y_act = (Ā_act x − r_act) / δ, inactive rows −y_i = r_i.
+  const int n = n_, m = mk_;
+  const double inv_delta = 1.0 / settings_.polish_delta;
+  double* r = v.data();
+  double* w = polish_w_.data();
+  const int* outer = A_scaled_.outerIndexPtr();
+  const int* inner = A_scaled_.innerIndexPtr();
+  const double* val = A_scaled_.valuePtr();
+  for (int i = 0; i < m; ++i) w[i] = active_[i] != 0 ? inv_delta * r[n + i] : 0.0;
+  for (int j = 0; j < n; ++j) {
+    double s = 0.0;
+    for (int p = outer[j]; p < outer[j + 1]; ++p) s += val[p] * w[inner[p]];
+    r[j] += s;
+  }
+  polish_stage_.solve_in_place(r);
+  const int* rp = csr_ptr_.data();
+  const int* rc = csr_col_.data();
+  const double* rv = csr_val_.data();
+  for (int i = 0; i < m; ++i) {
+    if (active_[i] == 0) {
+      r[n + i] = -r[n + i];
+      continue;
+    }
+    double s = 0.0;
+    for (int p = rp[i]; p < rp[i + 1]; ++p) s += rv[p] * r[rc[p]];
+    r[n + i] = inv_delta * (s - r[n + i]);
+  }
+}
+
 AdmmSolver::PolishOutcome AdmmSolver::polish_once(bool early, bool strict) {
   const int n = n_;
   const int m = mk_;
@@ -1131,8 +1200,22 @@ AdmmSolver::PolishOutcome AdmmSolver::polish_once(bool early, bool strict) {
   if (polish_cache_hit()) {
     ++info_.polish_reuses;
   } else {
-    // K̂ = [P̄ + δI, Ā_actᵀ; Ā_act, −δI] on K's pattern; inactive rows: zero entries, −1 pivot.
     polish_cached_ = false;
+    ++info_.polish_factorizations;
+    if (polish_by_stage_) {
+      polish_diag_.setZero();
+      for (int i = 0; i < m; ++i) {
+        if (active_[i] == 0 || polish_class_[i] == 1) continue;
+        const int p = csr_ptr_[i];
+        polish_diag_[csr_col_[p]] += csr_val_[p] * csr_val_[p] / delta;
+      }
+      if (!polish_stage_.factor(P_scaled_, delta, {0.0, 1.0 / delta, 0.0}, polish_diag_.data())) {
+        return PolishOutcome::failed;
+      }
+    }
+  }
+  if (!polish_cached_ && !polish_by_stage_) {
+    // K̂ = [P̄ + δI, Ā_actᵀ; Ā_act, −δI] on K's pattern; inactive rows: zero entries, −1 pivot.
     const double* k_values = K_.valuePtr();
     std::copy(k_values, k_values + K_.nonZeros(), polish_values_.begin());
     for (int j = 0; j < n; ++j) polish_values_[K_.outerIndexPtr()[j + 1] - 1] += delta - settings_.sigma;
@@ -1144,9 +1227,10 @@ AdmmSolver::PolishOutcome AdmmSolver::polish_once(bool early, bool strict) {
       }
     }
     for (int i = 0; i < m; ++i) polish_values_[rho_diag_k_[i]] = active_[i] != 0 ? -delta : -1.0;
-    ++info_.polish_factorizations;
     if (!polish_ldl_.factor(polish_values_.data())) return PolishOutcome::failed;
     if (polish_ldl_.positive_pivots() != n || polish_ldl_.negative_pivots() != m) return PolishOutcome::failed;
+  }
+  if (!polish_cached_) {
     for (int i = 0; i < m; ++i) polish_rows_[i] = active_[i] != 0 ? 1 : 0;
     polish_cached_ = true;
   }
@@ -1155,7 +1239,7 @@ AdmmSolver::PolishOutcome AdmmSolver::polish_once(bool early, bool strict) {
   //   sol ← sol + K̂⁻¹ (rhs − K sol).
   pol_sol_.head(n) = -q_scaled_;
   pol_sol_.tail(m) = pol_b_;
-  polish_ldl_.solve_in_place(pol_sol_);
+  polish_solve(pol_sol_);
   // Refinement stops early once the residual is at rounding level (one pass usually: the
   // regularization error after the first solve is O(δ), after one refinement O(δ²)) and far
   // below the absolute tolerance (the duality gap of a polished point follows the refinement).
@@ -1169,7 +1253,7 @@ AdmmSolver::PolishOutcome AdmmSolver::polish_once(bool early, bool strict) {
     pol_res_.head(n) = -q_scaled_ - pol_Px_ - pol_Aty_;
     for (int i = 0; i < m; ++i) pol_res_[n + i] = active_[i] != 0 ? pol_b_[i] - pol_Ax_[i] : pol_sol_[n + i];
     if (inf_norm(pol_res_) <= refine_floor) break;
-    polish_ldl_.solve_in_place(pol_res_);
+    polish_solve(pol_res_);
     pol_sol_ += pol_res_;
   }
   pol_xs_ = pol_sol_.head(n);
@@ -1469,6 +1553,7 @@ const QpResult& AdmmSolver::solve() {
   }
   info_.rho = rho_;
   info_.stage_solver = use_stage_;
+  info_.polish_stage = polish_by_stage_;
   finish(status, iter, t0);
   return result_;
 }

@@ -145,7 +145,8 @@ void StageKkt::set_rows(const SparseMatrix& A, const int* row_class) {
   }
 }
 
-bool StageKkt::factor(const SparseMatrix& P_upper, double sigma, const std::array<double, kClasses>& weight) {
+bool StageKkt::factor(const SparseMatrix& P_upper, double sigma, const std::array<double, kClasses>& weight,
+                      const double* diag) {
   std::fill(factor_.begin(), factor_.end(), 0.0);
   double* h = factor_.data();
   for (int c = 0; c < kClasses; ++c) {
@@ -158,7 +159,7 @@ bool StageKkt::factor(const SparseMatrix& P_upper, double sigma, const std::arra
   const int* pi = P_upper.innerIndexPtr();
   const double* pv = P_upper.valuePtr();
   for (int j = 0; j < n_; ++j) {
-    h[entry(j, j)] += sigma;
+    h[entry(j, j)] += diag ? sigma + diag[j] : sigma;
     for (int p = po[j]; p < po[j + 1]; ++p) h[entry(pi[p], j)] += pv[p];
   }
   for (int k = 0; k <= N_; ++k) {

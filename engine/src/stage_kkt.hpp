@@ -39,9 +39,10 @@ class StageKkt {
   /// class (0 .. kClasses−1). No allocation.
   void set_rows(const SparseMatrix& A, const int* row_class);
 
-  /// H = P + σI + Σ_c weight[c] G_c and its block Cholesky factor; false if a pivot is not
-  /// positive. No allocation.
-  bool factor(const SparseMatrix& P_upper, double sigma, const std::array<double, kClasses>& weight);
+  /// H = P + σI + Σ_c weight[c] G_c (+ diag(d) if `diag` is given, n entries) and its block
+  /// Cholesky factor; false if a pivot is not positive. No allocation.
+  bool factor(const SparseMatrix& P_upper, double sigma, const std::array<double, kClasses>& weight,
+              const double* diag = nullptr);
 
   /// x ← H⁻¹ x (x in the QP's variable order, size n). No allocation.
   void solve_in_place(double* x);

@@ -108,6 +108,9 @@ struct AdmmInfo {
   int kept_rows = 0;              ///< rows in the iteration (rows free on both sides dropped)
   double rho = 0.0;               ///< ρ at the end of the solve
   bool stage_solver = false;      ///< the iteration's KKT solve ran on the stage factorization
+  /// polishing factors and solves on the stage structure (stage_solver and every inequality
+  /// row a single entry, as the MPC layout's boxes are), else on a sparse LDLᵀ
+  bool polish_stage = false;
 };
 /// The info of a solver made by make_admm_solver (nullptr for other solvers).
 const AdmmInfo* admm_info(const QpSolver& solver);
