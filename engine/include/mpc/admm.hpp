@@ -56,9 +56,13 @@ struct AdmmSettings {
   /// tried, solve the KKT system on it. If that point meets the tolerances and its y has the
   /// active sides' signs, it is the solution (an exact KKT point: the objective is exact). At
   /// most early_polish_max such attempts per solve, plus one on the converged iterate's set.
+  /// The defaults (with polish_corrections) are set for the random MPC class, whose boxes bind
+  /// and move every step; against 30 / 5 / 2 they take the median step at nx 10 / 40 from 369 /
+  /// 8876 to 293 / 6687 µs (iterations 44 / 169 → 30 / 111) and leave the Table II rows as they
+  /// were (measured).
   bool early_polish = true;
-  double early_polish_factor = 30.0;  ///< (≥ 1)
-  int early_polish_max = 5;           ///< (≥ 0)
+  double early_polish_factor = 100.0;  ///< (≥ 1)
+  int early_polish_max = 10;           ///< (≥ 0)
   /// After a solved (or solved_inaccurate) ADMM run, guess the active constraints from y and
   /// solve the equality-constrained KKT system on them (OSQP's polishing); the polished point is
   /// kept only if its residuals are no larger (QpResult::polished). Off by default: a closed
@@ -69,8 +73,9 @@ struct AdmmSettings {
   int polish_refine_iter = 3;    ///< polishing: iterative refinement steps (≥ 0)
   /// An early polishing point rejected for its residuals or multiplier signs gets up to this many
   /// primal-dual active-set corrections (a wrong-sign active row leaves, a violated inactive row
-  /// joins), each a new factorization and solve (≥ 0).
-  int polish_corrections = 2;
+  /// joins), each a new factorization and solve (≥ 0). On the stage path (stage_solver_min_block)
+  /// a factorization is one block Cholesky over the stages, so corrections are cheap there.
+  int polish_corrections = 6;
   /// With the MPC stage layout (make_admm_solver(problem, ...), make_solver with a problem):
   /// after update_q / update_bounds, also try the previous solution moved one stage earlier
   /// (q_k ← q_{k+1}, u_k ← u_{k+1}, duals likewise; q_N from the model) and start from the one
