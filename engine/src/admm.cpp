@@ -339,7 +339,7 @@ class AdmmSolver final : public QpSolver {
 
   // Polishing workspace (sized at setup when polish is on).
   SparseLdl polish_ldl_;
-  /// With use_stage_ and every non-equality row a single entry (the boxes of the MPC layout),
+  /// With use_stage_ and every non-equality row exactly one entry (the boxes of the MPC layout),
   /// polishing solves K̂ by the stage structure instead: eliminating the active multipliers
   /// leaves (P̄ + δI + Ā_actᵀ Ā_act / δ) x = r_x + Ā_actᵀ r_act / δ, whose equality rows (always
   /// active) are one row class of polish_stage_ (weight 1/δ, Gram matrix kept) and whose active
@@ -1136,7 +1136,7 @@ bool AdmmSolver::polish(bool early) {
 void AdmmSolver::set_polish_rows() {
   polish_by_stage_ = use_stage_ && (settings_.polish || settings_.early_polish);
   for (int i = 0; polish_by_stage_ && i < mk_; ++i) {
-    if (row_type_[i] != RowType::equality && csr_ptr_[i + 1] - csr_ptr_[i] > 1) polish_by_stage_ = false;
+    if (row_type_[i] != RowType::equality && csr_ptr_[i + 1] - csr_ptr_[i] != 1) polish_by_stage_ = false;
   }
   polish_cached_ = false;
   if (!polish_by_stage_) return;

@@ -146,6 +146,8 @@ class RiccatiSolver final : public QpSolver {
     ///   W_k = blkdiag(R̃_k, Q̃_k) + [B_k A_k]ᵀ P_{k+1} [B_k A_k]   (square-root recursion),
     /// so L_x L_xᵀ = P_k. At k = N only L_x (Cholesky of Q̃_N); at k = 0 only L_u and L_xu are
     /// factored and the q-block keeps the lower triangle of W_xx (P_0 = W_xx − L_xu L_xuᵀ).
+    /// Only the lower triangle is ever written: the strict upper one stays 0, as the triangular
+    /// kernels of dense_mv.hpp need.
     MatWW W;
     Eigen::LLT<MatXX> q_check;  ///< convexity check of Q_k
     Eigen::LLT<MatUU> r_check;  ///< convexity check of R_k
