@@ -348,6 +348,7 @@ class AdmmSolver final : public QpSolver {
   detail::StageKkt polish_stage_;
   std::vector<int> polish_class_;             ///< mk: 1 equality row, 0 otherwise
   Eigen::VectorXd polish_diag_;               ///< n, the active single-entry rows' a² / δ
+  Eigen::VectorXd polish_weight_;             ///< mk, 1/δ on the factorization's active rows, else 0
   Eigen::VectorXd polish_w_;                  ///< mk, workspace of polish_solve()
   /// v ← K̂⁻¹ v for the factorization of the last polish (polish_ldl_ or polish_stage_), whose
   /// active rows are those of active_.
@@ -355,6 +356,11 @@ class AdmmSolver final : public QpSolver {
   /// polish_stage_'s equality-row Gram matrix from A_scaled_ (after its values or the row
   /// types change).
   void set_polish_rows();
+  /// The stage path's solve of [H₀ Āᵀ; Ā −W⁻¹] [x; y] = r (in place, r = [r_x; r_y]) by its
+  /// reduced form: (H₀ + Āᵀ W Ā) x = r_x + Āᵀ W r_y on `kkt`'s factorization, then
+  /// y = W (Ā x − r_y); a row with W_i = 0 stands for the pivot −1 (polishing's inactive rows):
+  /// y_i = −r_i. `w`: mk of workspace.
+  void stage_reduced_solve(detail::StageKkt& kkt, const double* weight, double* w, double* r) const;
   std::vector<double> polish_values_;         ///< nnz(K)
   std::vector<signed char> active_;           ///< mk: −1 lower, +1 upper, 0 inactive
   std::vector<signed char> active_prev_;      ///< mk: the guess at the previous check
@@ -604,6 +610,7 @@ void AdmmSolver::build_structure() {
       polish_stage_.analyze(layout_, P_scaled_, A_scaled_);
       polish_class_.assign(static_cast<std::size_t>(m), 0);
       polish_diag_ = Eigen::VectorXd::Zero(n);
+      polish_weight_ = Eigen::VectorXd::Zero(m);
       polish_w_ = Eigen::VectorXd::Zero(m);
     }
     set_polish_rows();
@@ -654,28 +661,34 @@ void AdmmSolver::kkt_solve() {
     kkt_.solve_in_place(rhs_);
     return;
   }
+  stage_reduced_solve(stage_kkt_, rho_vec_.data(), stage_w_.data(), rhs_.data());
+}
+
+void AdmmSolver::stage_reduced_solve(detail::StageKkt& kkt, const double* weight, double* w, double* r) const {
   const int n = n_;
   const int m = mk_;
-  double* r = rhs_.data();
-  double* w = stage_w_.data();
   const int* outer = A_scaled_.outerIndexPtr();
   const int* inner = A_scaled_.innerIndexPtr();
   const double* val = A_scaled_.valuePtr();
-  for (int i = 0; i < m; ++i) w[i] = rho_vec_[i] * r[n + i];
+  for (int i = 0; i < m; ++i) w[i] = weight[i] * r[n + i];
   for (int j = 0; j < n; ++j) {
     double s = 0.0;
     for (int p = outer[j]; p < outer[j + 1]; ++p) s += val[p] * w[inner[p]];
     r[j] += s;
   }
-  stage_kkt_.solve_in_place(r);
-  // ν = R (A x̃ − r_z), A x̃ by rows.
+  kkt.solve_in_place(r);
+  // y = W (Ā x − r_y), Ā x by rows; a row of weight 0 has y_i = −r_i.
   const int* rp = csr_ptr_.data();
   const int* rc = csr_col_.data();
   const double* rv = csr_val_.data();
   for (int i = 0; i < m; ++i) {
+    if (weight[i] == 0.0) {
+      r[n + i] = -r[n + i];
+      continue;
+    }
     double s = 0.0;
     for (int p = rp[i]; p < rp[i + 1]; ++p) s += rv[p] * r[rc[p]];
-    r[n + i] = rho_vec_[i] * (s - r[n + i]);
+    r[n + i] = weight[i] * (s - r[n + i]);
   }
 }
 
@@ -1150,32 +1163,7 @@ void AdmmSolver::polish_solve(Eigen::VectorXd& v) {
     return;
   }
   // K̂ [x; y] = [r_x; r_y]: y_act = (Ā_act x − r_act) / δ, inactive rows −y_i = r_i.
-  const int n = n_, m = mk_;
-  const double inv_delta = 1.0 / settings_.polish_delta;
-  double* r = v.data();
-  double* w = polish_w_.data();
-  const int* outer = A_scaled_.outerIndexPtr();
-  const int* inner = A_scaled_.innerIndexPtr();
-  const double* val = A_scaled_.valuePtr();
-  for (int i = 0; i < m; ++i) w[i] = active_[i] != 0 ? inv_delta * r[n + i] : 0.0;
-  for (int j = 0; j < n; ++j) {
-    double s = 0.0;
-    for (int p = outer[j]; p < outer[j + 1]; ++p) s += val[p] * w[inner[p]];
-    r[j] += s;
-  }
-  polish_stage_.solve_in_place(r);
-  const int* rp = csr_ptr_.data();
-  const int* rc = csr_col_.data();
-  const double* rv = csr_val_.data();
-  for (int i = 0; i < m; ++i) {
-    if (active_[i] == 0) {
-      r[n + i] = -r[n + i];
-      continue;
-    }
-    double s = 0.0;
-    for (int p = rp[i]; p < rp[i + 1]; ++p) s += rv[p] * r[rc[p]];
-    r[n + i] = inv_delta * (s - r[n + i]);
-  }
+  stage_reduced_solve(polish_stage_, polish_weight_.data(), polish_w_.data(), v.data());
 }
 
 AdmmSolver::PolishOutcome AdmmSolver::polish_once(bool early, bool strict) {
@@ -1204,6 +1192,7 @@ AdmmSolver::PolishOutcome AdmmSolver::polish_once(bool early, bool strict) {
     ++info_.polish_factorizations;
     if (polish_by_stage_) {
       polish_diag_.setZero();
+      for (int i = 0; i < m; ++i) polish_weight_[i] = active_[i] != 0 ? 1.0 / delta : 0.0;
       for (int i = 0; i < m; ++i) {
         if (active_[i] == 0 || polish_class_[i] == 1) continue;
         const int p = csr_ptr_[i];
