@@ -3,16 +3,18 @@
 // storage with a leading dimension, for the sizes of MPC stages (a few to ~100 rows).
 //
 // At these sizes the general BLAS-style kernels spend more time dispatching and packing than
-// computing; these are plain loops the compiler inlines and vectorizes: row blocks of eight
-// accumulated in registers over the whole inner dimension (no reassociation of a sum across
-// blocks is needed, so the results do not depend on the vector width), four columns per pass.
+// computing; these are inlined loops on GCC/Clang vector types (four doubles: one AVX register,
+// two SSE ones without AVX): row blocks of 12, 8 or 4 accumulated in registers over the whole
+// inner dimension, up to four columns per pass, the last 1..3 rows by an overlapping block.
 //
 // Triangular routines read only the lower triangle of L, but the column blocks also touch the
 // strict upper triangle of each 4 x 4 diagonal block: it must hold zeros (they keep it so).
 #pragma once
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <cmath>
+#include <type_traits>
 
 namespace mpc::detail {
 
