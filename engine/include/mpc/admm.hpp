@@ -114,7 +114,7 @@ struct AdmmInfo {
   double rho = 0.0;               ///< ρ at the end of the solve
   bool stage_solver = false;      ///< the iteration's KKT solve ran on the stage factorization
   /// polishing factors and solves on the stage structure (stage_solver and every inequality
-  /// row a single entry, as the MPC layout's boxes are), else on a sparse LDLᵀ
+  /// row exactly one entry, as the MPC layout's boxes are), else on a sparse LDLᵀ
   bool polish_stage = false;
 };
 /// The info of a solver made by make_admm_solver (nullptr for other solvers).
