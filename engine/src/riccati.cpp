@@ -35,8 +35,9 @@
 // boundary is max(step_fraction, 1 − μ), at most 1 − 1e-5.
 // Polishing (settings.polish): the Tapia indicator guesses a side active when its slack fell by
 // a larger factor than its multiplier in the last step (t⁺/t < λ⁺/λ; scale-free, unlike λ > t,
-// which compares a slack with a multiplier). When that guess is the same in two
-// consecutive iterations (and not tried yet), the boxes of the guess are held at their bounds b
+// which compares a slack with a multiplier). When that guess is the same in two consecutive
+// iterations, or once μ < kPolishNearMu · eps_abs (near the complementarity the termination
+// test asks for; the guess not tried yet), the boxes of the guess are held at their bounds b
 // by an augmented Lagrangian on one factorization of H + ρ_p (ρ_p on the held components, no
 // barrier elsewhere): kPolishSweeps times z ← argmin f + yᵀ(z − b) + ½ρ_p‖z − b‖² subject to
 // the dynamics (one LQ solve), y ← y + ρ_p (z − b), starting from the iterate's multipliers;
@@ -87,6 +88,7 @@ constexpr int kMaxStageSize = 16;                ///< nx, nu up to this use stac
 constexpr double kPolishPenalty = 1e8;
 constexpr int kPolishSweeps = 1;
 constexpr int kPolishMaxAttempts = 4;
+constexpr double kPolishNearMu = 100.0;        ///< polish once μ < this · eps_abs (1e-4 · max(1, max λ): slower)
 
 bool all_finite(const Eigen::Ref<const Eigen::VectorXd>& v) {
   for (Eigen::Index i = 0; i < v.size(); ++i) {
@@ -1167,7 +1169,11 @@ const QpResult& RiccatiSolver<NX, NU, MaxX, MaxU>::solve() {
         guess_[uj] = g;
         last_guess_[uj] = g;
       }
-      if (same && !tried) {
+      // Also once μ is near the termination test's complementarity, without waiting for the
+      // guess to repeat (random class nx 10 / 20 / 40: −10 / −3 / −1 % per solve, iterations
+      // −1; Table II ±3 %).
+      const bool near = iter >= 1 && mu_ < kPolishNearMu * settings_.eps_abs;
+      if ((same || near) && !tried) {
         ++polish_attempts;
         tried_guess_ = guess_;
         if (polish()) {
