@@ -284,9 +284,9 @@ class AdmmSolver final : public QpSolver {
   SparseLdl kkt_;
   SparseLdl p_check_;
   detail::StageKkt stage_kkt_;     ///< the KKT solve over the MPC stages (use_stage_)
-  /// A_scaled_ by rows (use_stage_): row pointers, columns, values, and each CSC entry's slot.
-  std::vector<int> csr_ptr_, csr_col_, csr_from_csc_;
-  std::vector<double> csr_val_;
+  /// A_scaled_'s values in stage_kkt_'s row order (use_stage_; its row_ptr(), row_col() give
+  /// the pattern): the A x̃ of kkt_solve as row dot products, no scatter.
+  std::vector<double> row_val_;
   bool use_stage_ = false;
   std::vector<int> row_class_;     ///< mk: the stage solver's ρ class of each row
   Eigen::VectorXd stage_w_;        ///< mk, workspace of kkt_solve()
@@ -342,11 +342,11 @@ class AdmmSolver final : public QpSolver {
   /// With use_stage_ and every non-equality row exactly one entry (the boxes of the MPC layout),
   /// polishing solves K̂ by the stage structure instead: eliminating the active multipliers
   /// leaves (P̄ + δI + Ā_actᵀ Ā_act / δ) x = r_x + Ā_actᵀ r_act / δ, whose equality rows (always
-  /// active) are one row class of polish_stage_ (weight 1/δ, Gram matrix kept) and whose active
-  /// single-entry rows add a²/δ to the diagonal: a new active set costs one factorization.
+  /// active) are the equality class of row_class_ in polish_stage_ (weight 1/δ, the other
+  /// classes 0; Gram matrix kept) and whose active single-entry rows add a²/δ to the diagonal:
+  /// a new active set costs one factorization.
   bool polish_by_stage_ = false;
   detail::StageKkt polish_stage_;
-  std::vector<int> polish_class_;             ///< mk: 1 equality row, 0 otherwise
   Eigen::VectorXd polish_diag_;               ///< n, the active single-entry rows' a² / δ
   Eigen::VectorXd polish_weight_;             ///< mk, 1/δ on the factorization's active rows, else 0
   Eigen::VectorXd polish_w_;                  ///< mk, workspace of polish_solve()
@@ -534,24 +534,7 @@ void AdmmSolver::build_structure() {
   use_stage_ = has_layout_ && layout_.nx + layout_.nu >= settings_.stage_solver_min_block && layout_.n() == n &&
                layout_.m() == m_ && stage_kkt_.analyze(layout_, P_scaled_, A_scaled_);
   if (!use_stage_) kkt_.analyze(K_);
-  if (use_stage_) {
-    // Row-major copy of the pattern of A (that of Ak_) for kkt_solve's A x̃: row dot products, no scatter.
-    const int nnz = a_outer[n];
-    csr_ptr_.assign(static_cast<std::size_t>(m) + 1, 0);
-    for (int p = 0; p < nnz; ++p) ++csr_ptr_[static_cast<std::size_t>(a_inner[p]) + 1];
-    for (int i = 0; i < m; ++i) csr_ptr_[i + 1] += csr_ptr_[i];
-    csr_col_.assign(static_cast<std::size_t>(nnz), 0);
-    csr_from_csc_.assign(static_cast<std::size_t>(nnz), 0);
-    csr_val_.assign(static_cast<std::size_t>(nnz), 0.0);
-    std::vector<int> next(csr_ptr_.begin(), csr_ptr_.end() - 1);
-    for (int j = 0; j < n; ++j) {
-      for (int p = a_outer[j]; p < a_outer[j + 1]; ++p) {
-        const int q = next[static_cast<std::size_t>(a_inner[p])]++;
-        csr_col_[q] = j;
-        csr_from_csc_[p] = q;
-      }
-    }
-  }
+  if (use_stage_) row_val_.assign(static_cast<std::size_t>(a_outer[n]), 0.0);
   p_check_.analyze(P_sigma_);
 
   // Step sizes from the row types.
@@ -608,7 +591,6 @@ void AdmmSolver::build_structure() {
     polish_ldl_.analyze(K_);  // also the stage path's fallback (set_polish_rows)
     if (use_stage_) {
       polish_stage_.analyze(layout_, P_scaled_, A_scaled_);
-      polish_class_.assign(static_cast<std::size_t>(m), 0);
       polish_diag_ = Eigen::VectorXd::Zero(n);
       polish_weight_ = Eigen::VectorXd::Zero(m);
       polish_w_ = Eigen::VectorXd::Zero(m);
@@ -653,7 +635,8 @@ void AdmmSolver::set_stage_rows() {
   }
   stage_kkt_.set_rows(A_scaled_, row_class_.data());
   const double* val = A_scaled_.valuePtr();
-  for (std::size_t p = 0; p < csr_from_csc_.size(); ++p) csr_val_[csr_from_csc_[p]] = val[p];
+  const std::vector<int>& pos = stage_kkt_.row_pos();
+  for (std::size_t q = 0; q < pos.size(); ++q) row_val_[q] = val[pos[q]];
 }
 
 void AdmmSolver::kkt_solve() {
@@ -678,9 +661,9 @@ void AdmmSolver::stage_reduced_solve(detail::StageKkt& kkt, const double* weight
   }
   kkt.solve_in_place(r);
   // y = W (Ā x − r_y), Ā x by rows; a row of weight 0 has y_i = −r_i.
-  const int* rp = csr_ptr_.data();
-  const int* rc = csr_col_.data();
-  const double* rv = csr_val_.data();
+  const int* rp = stage_kkt_.row_ptr().data();
+  const int* rc = stage_kkt_.row_col().data();
+  const double* rv = row_val_.data();
   for (int i = 0; i < m; ++i) {
     if (weight[i] == 0.0) {
       r[n + i] = -r[n + i];
@@ -1149,12 +1132,12 @@ bool AdmmSolver::polish(bool early) {
 void AdmmSolver::set_polish_rows() {
   polish_by_stage_ = use_stage_ && (settings_.polish || settings_.early_polish);
   for (int i = 0; polish_by_stage_ && i < mk_; ++i) {
-    if (row_type_[i] != RowType::equality && csr_ptr_[i + 1] - csr_ptr_[i] != 1) polish_by_stage_ = false;
+    const int entries = stage_kkt_.row_ptr()[i + 1] - stage_kkt_.row_ptr()[i];
+    if (row_type_[i] != RowType::equality && entries != 1) polish_by_stage_ = false;
   }
   polish_cached_ = false;
-  if (!polish_by_stage_) return;
-  for (int i = 0; i < mk_; ++i) polish_class_[i] = row_type_[i] == RowType::equality ? 1 : 0;
-  polish_stage_.set_rows(A_scaled_, polish_class_.data());
+  // The iteration's row classes (set_stage_rows): polishing weighs the equality class only.
+  if (polish_by_stage_) polish_stage_.set_rows(A_scaled_, row_class_.data());
 }
 
 void AdmmSolver::polish_solve(Eigen::VectorXd& v) {
@@ -1194,9 +1177,9 @@ AdmmSolver::PolishOutcome AdmmSolver::polish_once(bool early, bool strict) {
       polish_diag_.setZero();
       for (int i = 0; i < m; ++i) polish_weight_[i] = active_[i] != 0 ? 1.0 / delta : 0.0;
       for (int i = 0; i < m; ++i) {
-        if (active_[i] == 0 || polish_class_[i] == 1) continue;
-        const int p = csr_ptr_[i];
-        polish_diag_[csr_col_[p]] += csr_val_[p] * csr_val_[p] / delta;
+        if (active_[i] == 0 || row_type_[i] == RowType::equality) continue;
+        const int q = stage_kkt_.row_ptr()[i];
+        polish_diag_[stage_kkt_.row_col()[q]] += row_val_[q] * row_val_[q] / delta;
       }
       if (!polish_stage_.factor(P_scaled_, delta, {0.0, 1.0 / delta, 0.0}, polish_diag_.data())) {
         return PolishOutcome::failed;

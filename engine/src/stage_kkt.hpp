@@ -47,6 +47,13 @@ class StageKkt {
   /// x ← H⁻¹ x (x in the QP's variable order, size n). No allocation.
   void solve_in_place(double* x);
 
+  /// Row access to the A given to analyze(): row i's entries are p in
+  /// [row_ptr()[i], row_ptr()[i+1]), in column order, at column row_col()[p] with the value
+  /// A.valuePtr()[row_pos()[p]].
+  const std::vector<int>& row_ptr() const { return a_row_; }
+  const std::vector<int>& row_col() const { return a_col_; }
+  const std::vector<int>& row_pos() const { return a_pos_; }
+
  private:
   int index(int stage, int row, int col) const;  ///< value index of H_kk(row, col), row ≥ col
   int sub_index(int stage, int row, int col) const;  ///< value index of H_{k+1,k}(row, col)
