@@ -4,7 +4,7 @@ project(mpcstudio VERSION 0.1.0 LANGUAGES C CXX)
 option(MPCSTUDIO_BUILD_GUI "Build the interactive GLFW application" ON)
 option(MPCSTUDIO_BUILD_TESTS "Build the Catch2 test suite" ON)
 option(MPCSTUDIO_WERROR "Treat warnings as errors on project targets" ON)
-option(MPCSTUDIO_NATIVE "Optimise for the building machine's CPU (-march=native: AVX2/FMA kernels in Eigen)" ON)
+option(MPCSTUDIO_NATIVE "Optimise for the building machine's CPU (-march=native: AVX2/FMA or AVX-512 kernels)" ON)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -16,14 +16,10 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 # Every target gets the same instruction set: Eigen's fixed-size types must agree across objects.
 # The dense solvers (riccati, active-set) run about twice as fast with AVX2/FMA than with the x86-64
-# baseline (SSE2). Turn it off to build binaries that run on any x86-64 machine.
+# baseline (SSE2); where the CPU has full-width AVX-512 the small dense kernels (engine/src/dense_mv.hpp)
+# use eight-double vectors. Turn it off to build binaries that run on any x86-64 machine.
 if(MPCSTUDIO_NATIVE)
   add_compile_options(-march=native)
-  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
-    # GCC 12's AVX-512 intrinsic headers trip its own -Wuninitialized (false positive); AVX2 is
-    # where the speed is, so leave AVX-512 out on that compiler.
-    add_compile_options(-mno-avx512f)
-  endif()
 endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -45,6 +41,9 @@ function(mpcstudio_warnings target)
       # GCC 12 also reports -Warray-bounds inside its own AVX intrinsic headers when Eigen
       # vectorizes 2- and 3-vectors (false positive, fixed in GCC 13).
       target_compile_options(${target} PRIVATE -Wno-array-bounds)
+      # Its AVX-512 intrinsic headers (_mm512_undefined_pd's self-initialisation, reached through
+      # Eigen's AVX-512 packets) trip its own -W(maybe-)uninitialized the same way.
+      target_compile_options(${target} PRIVATE -Wno-uninitialized -Wno-maybe-uninitialized)
     endif()
   endif()
   if(MPCSTUDIO_WERROR)

@@ -1,6 +1,8 @@
 // The small dense kernels (engine/src/dense_mv.hpp) against Eigen's products, triangular solves
-// and Cholesky factor, on sizes that exercise every row block and tail (1..3 leftover rows,
-// 4-row and 8-row blocks, column blocks of 1..4) and on sub-blocks with a leading dimension.
+// and Cholesky factor, on sizes that exercise every row block and tail (four-lane vectors: 1..3
+// leftover rows, 4-, 8-, 12- and 16-row blocks; eight-lane vectors where the build has AVX-512:
+// 1..7 leftover rows, 8-, 16-, 24- and 32-row blocks; column blocks of 1..4) and on sub-blocks
+// with a leading dimension.
 #include <catch2/catch.hpp>
 
 #include <Eigen/Dense>
@@ -19,7 +21,7 @@ Eigen::MatrixXd lower_factor(int n) {
   return L;
 }
 
-const int kSizes[] = {1, 2, 3, 4, 5, 7, 8, 9, 12, 15, 16, 17, 23, 30, 33};
+const int kSizes[] = {1, 2, 3, 4, 5, 7, 8, 9, 12, 15, 16, 17, 23, 24, 30, 31, 33, 40, 47, 49, 57, 65};
 
 }  // namespace
 
@@ -113,6 +115,15 @@ TEST_CASE("Triangular products and solves with L and its transpose", "[dense]") 
     y = x;
     trsv_lt(n, l, ld, y.data());
     CHECK((L.transpose() * y - x).cwiseAbs().maxCoeff() <= 1e-10);
+
+    // With the inverse diagonal supplied (multiplications instead of divisions).
+    const Eigen::VectorXd inv = L.diagonal().cwiseInverse();
+    y = x;
+    trsv_ln(n, l, ld, y.data(), inv.data());
+    CHECK((L * y - x).cwiseAbs().maxCoeff() <= 1e-10);
+    y = x;
+    trsv_lt(n, l, ld, y.data(), inv.data());
+    CHECK((L.transpose() * y - x).cwiseAbs().maxCoeff() <= 1e-10);
   }
 }
 
@@ -134,11 +145,15 @@ TEST_CASE("potrf_l: in-place Cholesky factor, whole or its first columns, and a 
     for (int k : {1, 3, 4, 5}) {
       if (k >= m) continue;
       F = S;
-      REQUIRE(potrf_l(m, k, F.data(), F.rows()));
+      Eigen::VectorXd inv = Eigen::VectorXd::Constant(m, -3.0);  // -3: not written
+      REQUIRE(potrf_l(m, k, F.data(), F.rows(), nullptr, 0, 0, inv.data()));
       double err = 0.0;
       for (int j = 0; j < k; ++j)
         for (int i = j; i < m; ++i) err = std::max(err, std::abs(F(i, j) - Lref(i, j)));
       CHECK(err <= 1e-12);
+      // The inverse diagonal of the factored columns only.
+      CHECK((inv.head(k) - F.diagonal().head(k).cwiseInverse()).cwiseAbs().maxCoeff() <= 1e-15);
+      CHECK((inv.tail(m - k).array() == -3.0).all());
       CHECK(F.bottomRightCorner(m - k, m - k) == S.bottomRightCorner(m - k, m - k));
     }
 

@@ -4,8 +4,9 @@
 //
 // At these sizes the general BLAS-style kernels spend more time dispatching and packing than
 // computing; these are inlined loops on GCC/Clang vector types (four doubles: one AVX register,
-// two SSE ones without AVX): row blocks of 12, 8 or 4 accumulated in registers over the whole
-// inner dimension, up to four columns per pass, the last 1..3 rows by an overlapping block.
+// two SSE ones without AVX; eight with AVX-512): row blocks of up to three vectors accumulated in
+// registers over the whole inner dimension, up to four columns per pass, the last rows by an
+// overlapping block.
 //
 // Triangular routines read only the lower triangle of L, but the column blocks also touch the
 // strict upper triangle of each 4 x 4 diagonal block: it must hold zeros (they keep it so).
@@ -15,6 +16,9 @@
 #include <algorithm>
 #include <cmath>
 #include <type_traits>
+#if defined(__AVX512F__)
+#include <immintrin.h>
+#endif
 
 namespace mpc::detail {
 
@@ -35,11 +39,41 @@ inline void store(double& c, double r) {
 }
 
 /// Four doubles as one vector register (AVX; two SSE registers or scalars elsewhere), loaded
-/// and stored unaligned from double arrays.
+/// and stored unaligned from double arrays; eight (one AVX-512 register) where the target has
+/// AVX-512, where the row kernels below use eight-row vectors (twice the throughput per
+/// instruction, measured) and keep the four-row ones for blocks of fewer than eight rows.
 typedef double V4 __attribute__((vector_size(32)));
 typedef double V4u __attribute__((vector_size(32), aligned(8), may_alias));
+typedef double V8 __attribute__((vector_size(64)));
+typedef double V8u __attribute__((vector_size(64), aligned(8), may_alias));
 inline V4 load4(const double* p) { return *reinterpret_cast<const V4u*>(p); }
 inline void store4(double* p, V4 v) { *reinterpret_cast<V4u*>(p) = v; }
+
+#if defined(__AVX512F__)
+inline constexpr int kLanes = 8;  ///< widest vector the row kernels use
+#else
+inline constexpr int kLanes = 4;
+#endif
+
+/// W doubles (W = 4 or 8) as one vector type.
+template <int W>
+using Vec = std::conditional_t<W == 8, V8, V4>;
+template <int W>
+inline Vec<W> loadv(const double* p) {
+  if constexpr (W == 8) {
+    return *reinterpret_cast<const V8u*>(p);
+  } else {
+    return load4(p);
+  }
+}
+template <int W>
+inline void storev(double* p, Vec<W> v) {
+  if constexpr (W == 8) {
+    *reinterpret_cast<V8u*>(p) = v;
+  } else {
+    store4(p, v);
+  }
+}
 
 /// One product A · Bᵀ of the kernels below: A[0:m, 0:K] column-major (lda) and
 /// B(c, k) = b[c·bc + k·bk] (any strides: B can be a row block, a column block or the transpose
@@ -51,14 +85,14 @@ struct NtTerm {
   Idx bc = 0, bk = 0, K = 0;
 };
 
-/// acc[c][v] ±= A[i + 4v .. i + 4v + 4, :] · B(c, :)ᵀ over the whole inner dimension.
-template <int NV, int NC, bool Minus>
-inline void nt_accumulate(V4 (&acc)[NC][NV], Idx i, const NtTerm& t) {
+/// acc[c][v] ±= A[i + W·v .. i + W·v + W, :] · B(c, :)ᵀ over the whole inner dimension.
+template <int W, int NV, int NC, bool Minus>
+inline void nt_accumulate(Vec<W> (&acc)[NC][NV], Idx i, const NtTerm& t) {
   const double* __restrict ak = t.a + i;
   const double* __restrict bk = t.b;
   for (Idx k = 0; k < t.K; ++k, ak += t.lda, bk += t.bk) {
-    V4 av[NV];
-    for (int v = 0; v < NV; ++v) av[v] = load4(ak + 4 * v);
+    Vec<W> av[NV];
+    for (int v = 0; v < NV; ++v) av[v] = loadv<W>(ak + W * v);
     for (int cc = 0; cc < NC; ++cc) {
       const double bv = bk[cc * t.bc];
       for (int v = 0; v < NV; ++v) {
@@ -72,30 +106,43 @@ inline void nt_accumulate(V4 (&acc)[NC][NV], Idx i, const NtTerm& t) {
   }
 }
 
-/// Rows [i, i + 4·NV) of C[:, 0:NC] (S)= A₁ B₁ᵀ − A₂ B₂ᵀ (see below): NV·NC vector accumulators
-/// over the whole inner dimensions. With lane0 > 0 (NV = 1) only rows i + lane0.. are stored:
-/// the last rows of a block whose other rows were computed already.
-template <int NV, int NC, Store S, bool Lower>
+/// Rows [i, i + W·NV) of C[:, 0:NC] (S)= A₁ B₁ᵀ − A₂ B₂ᵀ (see below): NV·NC vector accumulators
+/// of W lanes over the whole inner dimensions. With lane0 > 0 (NV = 1) only rows i + lane0..
+/// are stored: the last rows of a block whose other rows were computed already.
+template <int W, int NV, int NC, Store S, bool Lower>
 inline void gemm_nt_rows(Idx i, const NtTerm& t1, const NtTerm& t2, double* __restrict c, Idx ldc, int lane0 = 0) {
-  V4 acc[NC][NV];
+  Vec<W> acc[NC][NV];
   for (int cc = 0; cc < NC; ++cc)
-    for (int v = 0; v < NV; ++v) acc[cc][v] = V4{0.0, 0.0, 0.0, 0.0};
-  nt_accumulate<NV, NC, false>(acc, i, t1);
-  nt_accumulate<NV, NC, true>(acc, i, t2);
+    for (int v = 0; v < NV; ++v) acc[cc][v] = Vec<W>{};
+  nt_accumulate<W, NV, NC, false>(acc, i, t1);
+  nt_accumulate<W, NV, NC, true>(acc, i, t2);
   for (int cc = 0; cc < NC; ++cc) {
     for (int v = 0; v < NV; ++v) {
-      double* cp = c + i + 4 * v + cc * ldc;
-      if ((!Lower || i + 4 * v >= cc) && lane0 == 0) {
+      double* cp = c + i + W * v + cc * ldc;
+      if ((!Lower || i + W * v >= cc) && lane0 == 0) {
         if constexpr (S == Store::assign) {
-          store4(cp, acc[cc][v]);
+          storev<W>(cp, acc[cc][v]);
         } else if constexpr (S == Store::add) {
-          store4(cp, load4(cp) + acc[cc][v]);
+          storev<W>(cp, loadv<W>(cp) + acc[cc][v]);
         } else {
-          store4(cp, load4(cp) - acc[cc][v]);
+          storev<W>(cp, loadv<W>(cp) - acc[cc][v]);
         }
       } else {
-        for (int r = lane0; r < 4; ++r) {
-          if (!Lower || i + 4 * v + r >= cc) store<S>(cp[r], acc[cc][v][r]);
+#if defined(__AVX512F__)
+        if constexpr (W == 8) {  // the rows from lane0 (and on the diagonal block, from row cc)
+          const int first = std::max<int>(lane0, Lower ? static_cast<int>(cc - (i + W * v)) : 0);
+          if (first < W) {
+            const __mmask8 keep = static_cast<__mmask8>(0xFFu << first);
+            V8 r = acc[cc][v];
+            if constexpr (S == Store::add) r = loadv<8>(cp) + r;
+            if constexpr (S == Store::sub) r = loadv<8>(cp) - r;
+            _mm512_mask_storeu_pd(cp, keep, r);
+          }
+          continue;
+        }
+#endif
+        for (int r = lane0; r < W; ++r) {
+          if (!Lower || i + W * v + r >= cc) store<S>(cp[r], acc[cc][v][r]);
         }
       }
     }
@@ -104,23 +151,42 @@ inline void gemm_nt_rows(Idx i, const NtTerm& t1, const NtTerm& t2, double* __re
 
 /// C[0:m, 0:NC] (S)= A₁ B₁ᵀ − A₂ B₂ᵀ, NC ≤ 4 columns, m rows of each A. With `lower`, only
 /// the entries C(i, c) with i ≥ c are stored (the diagonal block of a symmetric or triangular
-/// result).
+/// result). Row blocks of three, two and one vectors (NC = 1: four), the last rows by an
+/// overlapping one-vector block (rows computed twice, stored once); fewer rows than one vector
+/// of kLanes: four-lane blocks, then scalars below four rows.
 template <int NC, Store S, bool Lower>
 inline void gemm_nt(Idx m, const NtTerm& t1, const NtTerm& t2, double* __restrict c, Idx ldc) {
   Idx i = 0;
+  if constexpr (kLanes == 8) {
+    if (m >= 8) {
+      if constexpr (NC == 1) {  // a matrix-vector product: four accumulators
+        for (; i + 32 <= m; i += 32) gemm_nt_rows<8, 4, NC, S, Lower>(i, t1, t2, c, ldc);
+      }
+      if constexpr (NC >= 3) {
+        for (; i + 24 <= m; i += 24) gemm_nt_rows<8, 3, NC, S, Lower>(i, t1, t2, c, ldc);
+      }
+      for (; i + 16 <= m; i += 16) gemm_nt_rows<8, 2, NC, S, Lower>(i, t1, t2, c, ldc);
+      if (i + 8 <= m) {
+        gemm_nt_rows<8, 1, NC, S, Lower>(i, t1, t2, c, ldc);
+        i += 8;
+      }
+      if (i < m) gemm_nt_rows<8, 1, NC, S, Lower>(m - 8, t1, t2, c, ldc, static_cast<int>(8 - (m - i)));
+      return;
+    }
+  }
   if constexpr (NC == 1) {  // a matrix-vector product: four accumulators need 16 rows
-    for (; i + 16 <= m; i += 16) gemm_nt_rows<4, NC, S, Lower>(i, t1, t2, c, ldc);
+    for (; i + 16 <= m; i += 16) gemm_nt_rows<4, 4, NC, S, Lower>(i, t1, t2, c, ldc);
   }
   if constexpr (NC >= 3) {  // twelve rows: 12 accumulators (16 spill, measured)
-    for (; i + 12 <= m; i += 12) gemm_nt_rows<3, NC, S, Lower>(i, t1, t2, c, ldc);
+    for (; i + 12 <= m; i += 12) gemm_nt_rows<4, 3, NC, S, Lower>(i, t1, t2, c, ldc);
   }
-  for (; i + 8 <= m; i += 8) gemm_nt_rows<2, NC, S, Lower>(i, t1, t2, c, ldc);
+  for (; i + 8 <= m; i += 8) gemm_nt_rows<4, 2, NC, S, Lower>(i, t1, t2, c, ldc);
   if (i + 4 <= m) {
-    gemm_nt_rows<1, NC, S, Lower>(i, t1, t2, c, ldc);
+    gemm_nt_rows<4, 1, NC, S, Lower>(i, t1, t2, c, ldc);
     i += 4;
   }
   if (i < m && m >= 4) {  // last 1..3 rows: the last four rows, storing the new ones
-    gemm_nt_rows<1, NC, S, Lower>(m - 4, t1, t2, c, ldc, static_cast<int>(4 - (m - i)));
+    gemm_nt_rows<4, 1, NC, S, Lower>(m - 4, t1, t2, c, ldc, static_cast<int>(4 - (m - i)));
   } else if (i < m) {  // fewer than four rows
     const Idx rem = m - i;
     double acc[NC][3] = {};
@@ -177,39 +243,85 @@ inline void gemv_n(Idx m, Idx n, const double* __restrict a, Idx lda, const doub
   gemm_nt<1, S, false>(m, n, a, lda, x, 0, 1, y, 1);
 }
 
-/// y[0:n] (S)= A[0:m, 0:n]ᵀ x: one dot product per column, in eight partial sums per column and
-/// four columns per pass.
+/// y[0:n] (S)= A[0:m, 0:n]ᵀ x: one dot product per column, in two vectors of partial sums per
+/// column and four columns per pass. With AVX-512: sixteen rows per step, the last 1..15 rows by
+/// (masked) loads of zeros past the end, and the four columns' partial sums reduced together
+/// into one four-lane vector (a per-column horizontal sum costs more than the products at these
+/// sizes). Elsewhere: 2·kLanes rows per step, then four, then scalars.
 template <Store S>
 inline void gemv_t(Idx m, Idx n, const double* __restrict a, Idx lda, const double* __restrict x, double* __restrict y) {
-  const Idx m8 = m - m % 8, m4 = m - m % 4;
+#if defined(__AVX512F__)
+  const Idx m16 = m - m % 16;
+  const int rem = static_cast<int>(m - m16);
+  const __mmask8 k0 = static_cast<__mmask8>(rem >= 8 ? 0xFFu : (1u << rem) - 1u);
+  const __mmask8 k1 = static_cast<__mmask8>(rem > 8 ? (1u << (rem - 8)) - 1u : 0u);
+  const V8 xt0 = _mm512_maskz_loadu_pd(k0, x + m16), xt1 = _mm512_maskz_loadu_pd(k1, x + m16 + 8);
+  auto column = [&](const double* col) {
+    V8 s0 = _mm512_maskz_loadu_pd(k0, col + m16) * xt0;
+    V8 s1 = _mm512_maskz_loadu_pd(k1, col + m16 + 8) * xt1;
+    for (Idx i = 0; i < m16; i += 16) {
+      s0 += loadv<8>(col + i) * loadv<8>(x + i);
+      s1 += loadv<8>(col + i + 8) * loadv<8>(x + i + 8);
+    }
+    const V8 t = s0 + s1;
+    return V4(_mm512_castpd512_pd256(t)) + V4(_mm512_extractf64x4_pd(t, 1));
+  };
+  Idx j = 0;
+  for (; j + 4 <= n; j += 4) {
+    const double* col = a + j * lda;
+    const V4 c0 = column(col), c1 = column(col + lda), c2 = column(col + 2 * lda), c3 = column(col + 3 * lda);
+    // [Σc0, Σc1, Σc2, Σc3]: pairwise sums within 128-bit halves, then the two halves.
+    const __m256d h01 = _mm256_hadd_pd(c0, c1), h23 = _mm256_hadd_pd(c2, c3);
+    const V4 r = V4(_mm256_permute2f128_pd(h01, h23, 0x20)) + V4(_mm256_permute2f128_pd(h01, h23, 0x31));
+    if constexpr (S == Store::assign) {
+      store4(y + j, r);
+    } else if constexpr (S == Store::add) {
+      store4(y + j, load4(y + j) + r);
+    } else {
+      store4(y + j, load4(y + j) - r);
+    }
+  }
+  for (; j < n; ++j) {
+    const V4 c = column(a + j * lda);
+    store<S>(y[j], (c[0] + c[1]) + (c[2] + c[3]));
+  }
+#else
+  constexpr int W = kLanes;
+  const Idx m2 = m - m % (2 * W);
   Idx j = 0;
   auto cols = [&](auto nc_tag) {
     constexpr int NC = decltype(nc_tag)::value;
-    V4 acc[NC][2];
-    for (int cc = 0; cc < NC; ++cc) acc[cc][0] = acc[cc][1] = V4{0.0, 0.0, 0.0, 0.0};
+    Vec<W> acc[NC][2];
+    for (int cc = 0; cc < NC; ++cc) acc[cc][0] = acc[cc][1] = Vec<W>{};
     const double* col = a + j * lda;
     Idx i = 0;
-    for (; i < m8; i += 8) {
-      const V4 x0 = load4(x + i), x1 = load4(x + i + 4);
+    for (; i < m2; i += 2 * W) {
+      const Vec<W> x0 = loadv<W>(x + i), x1 = loadv<W>(x + i + W);
       for (int cc = 0; cc < NC; ++cc) {
-        acc[cc][0] += load4(col + cc * lda + i) * x0;
-        acc[cc][1] += load4(col + cc * lda + i + 4) * x1;
+        acc[cc][0] += loadv<W>(col + cc * lda + i) * x0;
+        acc[cc][1] += loadv<W>(col + cc * lda + i + W) * x1;
       }
     }
-    if (i < m4) {
+    V4 acc4[NC];
+    for (int cc = 0; cc < NC; ++cc) acc4[cc] = V4{};
+    if (i + 4 <= m) {
       const V4 x0 = load4(x + i);
-      for (int cc = 0; cc < NC; ++cc) acc[cc][0] += load4(col + cc * lda + i) * x0;
+      for (int cc = 0; cc < NC; ++cc) acc4[cc] = load4(col + cc * lda + i) * x0;
       i += 4;
     }
     for (int cc = 0; cc < NC; ++cc) {
       double t = 0.0;
       for (Idx r = i; r < m; ++r) t += col[cc * lda + r] * x[r];
-      const V4 v = acc[cc][0] + acc[cc][1];
-      store<S>(y[j + cc], ((v[0] + v[1]) + (v[2] + v[3])) + t);
+      const Vec<W> v = acc[cc][0] + acc[cc][1];
+      double sum = 0.0;
+      for (int l = 0; l < W; ++l) sum += v[l];
+      const V4 u = acc4[cc];
+      store<S>(y[j + cc], (sum + ((u[0] + u[1]) + (u[2] + u[3]))) + t);
     }
   };
   for (; j + 4 <= n; j += 4) cols(std::integral_constant<int, 4>{});
   for (; j < n; ++j) cols(std::integral_constant<int, 1>{});
+#endif
 }
 
 /// y[0:n] (S)= L x, L lower triangular n x n (column blocks of four from their diagonal).
@@ -234,21 +346,30 @@ inline void trmv_lt(Idx n, const double* __restrict l, Idx ldl, const double* __
   }
 }
 
-/// x ← L⁻¹ x (forward substitution), L lower triangular n x n with a nonzero diagonal.
-inline void trsv_ln(Idx n, const double* __restrict l, Idx ldl, double* __restrict x) {
+/// x ← L⁻¹ x (forward substitution), L lower triangular n x n with a nonzero diagonal; with
+/// inv_diag (1 / L(i, i), as potrf_l can write it) multiplications replace the divisions, which
+/// are on the substitution's dependency chain.
+inline void trsv_ln(Idx n, const double* __restrict l, Idx ldl, double* __restrict x,
+                    const double* __restrict inv_diag = nullptr) {
   for (Idx j = 0; j < n; j += 4) {
     const Idx nb = std::min<Idx>(4, n - j);
     for (Idx c = 0; c < nb; ++c) {
       const double* col = l + (j + c) * ldl;
-      x[j + c] /= col[j + c];
+      if (inv_diag) {
+        x[j + c] *= inv_diag[j + c];
+      } else {
+        x[j + c] /= col[j + c];
+      }
       for (Idx r = c + 1; r < nb; ++r) x[j + r] -= col[j + r] * x[j + c];
     }
     if (j + nb < n) gemv_n<Store::sub>(n - j - nb, nb, l + (j + nb) + j * ldl, ldl, x + j, x + j + nb);
   }
 }
 
-/// x ← L⁻ᵀ x (backward substitution), L lower triangular n x n with a nonzero diagonal.
-inline void trsv_lt(Idx n, const double* __restrict l, Idx ldl, double* __restrict x) {
+/// x ← L⁻ᵀ x (backward substitution), L lower triangular n x n with a nonzero diagonal;
+/// inv_diag as for trsv_ln.
+inline void trsv_lt(Idx n, const double* __restrict l, Idx ldl, double* __restrict x,
+                    const double* __restrict inv_diag = nullptr) {
   Idx j = n - n % 4;
   if (j == n) j -= 4;
   for (; j >= 0; j -= 4) {
@@ -258,7 +379,7 @@ inline void trsv_lt(Idx n, const double* __restrict l, Idx ldl, double* __restri
       const double* col = l + (j + c) * ldl;
       double s = x[j + c];
       for (Idx r = c + 1; r < nb; ++r) s -= col[j + r] * x[j + r];
-      x[j + c] = s / col[j + c];
+      x[j + c] = inv_diag ? s * inv_diag[j + c] : s / col[j + c];
     }
   }
 }
@@ -269,8 +390,9 @@ inline void trsv_lt(Idx n, const double* __restrict l, Idx ldl, double* __restri
 /// ncols < m: L_11 and L_21 = (W + M Mᵀ)_21 L_11⁻ᵀ, W_22 untouched — it does not get M Mᵀ).
 /// Left-looking in column blocks of four, the rank update fused into each block's update.
 /// False (W partly overwritten) at a pivot that is not positive (or NaN). The strict upper
-/// triangle is neither read nor written.
-inline bool potrf_l(Idx m, Idx ncols, double* w, Idx ldw, const double* M = nullptr, Idx ldm = 0, Idx K = 0) {
+/// triangle is neither read nor written. inv_diag (optional, ncols entries): 1 / L(j, j).
+inline bool potrf_l(Idx m, Idx ncols, double* w, Idx ldw, const double* M = nullptr, Idx ldm = 0, Idx K = 0,
+                    double* inv_diag = nullptr) {
   for (Idx j = 0; j < ncols; j += 4) {
     const Idx nb = std::min<Idx>(4, ncols - j);
     double* wj = w + j + j * ldw;  // W[j, j]
@@ -286,6 +408,7 @@ inline bool potrf_l(Idx m, Idx ncols, double* w, Idx ldw, const double* M = null
       if (!(d > 0.0)) return false;
       const double s = std::sqrt(d), inv = 1.0 / s;
       col[c] = s;
+      if (inv_diag) inv_diag[j + c] = inv;
       for (Idx i = c + 1; i < m - j; ++i) col[i] *= inv;
       for (Idx c2 = c + 1; c2 < nb; ++c2) {
         double* col2 = wj + c2 * ldw;

@@ -151,6 +151,7 @@ class RiccatiSolver final : public QpSolver {
     /// Only the lower triangle is ever written: the strict upper one stays 0, as the triangular
     /// kernels of dense_mv.hpp need.
     MatWW W;
+    VecW W_inv;  ///< 1 / diag(L) of W's factored columns: the LQ sweeps multiply instead of divide
     Eigen::LLT<MatXX> q_check;  ///< convexity check of Q_k
     Eigen::LLT<MatUU> r_check;  ///< convexity check of R_k
   };
@@ -306,6 +307,7 @@ RiccatiSolver<NX, NU, MaxX, MaxU>::RiccatiSolver(const SparseLayout& layout, con
     s.K = MatUX::Zero(nu_, nx_);
     s.BAt = MatWX::Zero(nu_ + nx_, nx_);
     s.W = MatWW::Zero(nu_ + nx_, nu_ + nx_);
+    s.W_inv = VecW::Zero(nu_ + nx_);
     // Computing once on an identity sizes each factor's storage; later compute() reuses it.
     s.H.compute(MatUU::Identity(nu_, nu_));
     s.q_check.compute(MatXX::Identity(nx_, nx_));
@@ -815,12 +817,12 @@ bool RiccatiSolver<NX, NU, MaxX, MaxU>::factor_sqrt() {
     if (k >= 1) Wxx.diagonal() += xs(D, k);
     if (k >= 1) {
       // The rank update fused into the factorization's column blocks.
-      if (!detail::potrf_l(nw, nw, s.W.data(), ldw, M_.data(), nw, nx)) return false;
+      if (!detail::potrf_l(nw, nw, s.W.data(), ldw, M_.data(), nw, nx, s.W_inv.data())) return false;
     } else {
       // At k = 0 only L_u and L_xu: q_0 is fixed, P_0 is only needed as W_xx − L_xu L_xuᵀ (for
       // dπ_0), never factored, but W_xx needs its rank update.
       detail::gemm_nt<Store::add, true>(nw, nw, nx, M_.data(), nw, M_.data(), 1, nw, s.W.data(), ldw);
-      if (!detail::potrf_l(nw, nu, s.W.data(), ldw)) return false;
+      if (!detail::potrf_l(nw, nu, s.W.data(), ldw, nullptr, 0, 0, s.W_inv.data())) return false;
     }
   }
   return true;
@@ -983,7 +985,7 @@ void RiccatiSolver<NX, NU, MaxX, MaxU>::lq_solve_sqrt() {
     lw_.head(nu) = us(grad_, k);
     lw_.tail(nx) = xs(grad_, k);
     detail::gemv_n<Store::add>(nw, nx, s.BAt.data(), nw, w_.data(), lw_.data());
-    detail::trsv_ln(nu, s.W.data(), ldw, lw_.data());  // ℓ_u = L_u⁻¹ l_u
+    detail::trsv_ln(nu, s.W.data(), ldw, lw_.data(), s.W_inv.data());  // ℓ_u = L_u⁻¹ l_u
     us(dz_, k) = lw_.head(nu);
     auto p = xs(p_, k);
     p = lw_.tail(nx);
@@ -997,7 +999,7 @@ void RiccatiSolver<NX, NU, MaxX, MaxU>::lq_solve_sqrt() {
     auto du = us(dz_, k);
     vu_ = du;
     detail::gemv_t<Store::add>(nx, nu, &s.W(nu, 0), ldw, &dz_[xi(k)], vu_.data());
-    detail::trsv_lt(nu, s.W.data(), ldw, vu_.data());
+    detail::trsv_lt(nu, s.W.data(), ldw, vu_.data(), s.W_inv.data());
     du = -vu_;
     auto dq = xs(dz_, k + 1);
     dq = -xs(r_e_, k + 1);
