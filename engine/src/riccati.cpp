@@ -273,6 +273,9 @@ class RiccatiSolver final : public QpSolver {
   Eigen::VectorXd dt_l_, dt_u_, dlam_l_, dlam_u_;  ///< n
   Eigen::VectorXd rc_l_, rc_u_;                 ///< n, complementarity residuals of this step
   Eigen::VectorXd dt_l_aff_, dt_u_aff_, dlam_l_aff_, dlam_u_aff_;  ///< n, predictor step
+  /// n: 1 / t and 1 / λ of the iterate (0 for λ on a side without a bound), set with D in
+  /// factor(): the Newton steps and the step length multiply instead of divide.
+  Eigen::VectorXd inv_tl_, inv_tu_, inv_ll_, inv_lu_;
 
   // Polishing: active-set guess (+1 upper, −1 lower, 0 none) of this and the last iteration,
   // penalty weights and the iterate kept while a polished point is tried.
@@ -328,7 +331,8 @@ RiccatiSolver<NX, NU, MaxX, MaxU>::RiccatiSolver(const SparseLayout& layout, con
   w2_ = VecX::Zero(nx_);
   for (Eigen::VectorXd* v : {&h_, &lb_, &ub_, &has_l_, &has_u_, &z_, &t_l_, &t_u_, &lam_l_, &lam_u_, &hz_, &aty_,
                              &r_d_, &r_pl_, &r_pu_, &grad_, &dz_, &dt_l_, &dt_u_, &dlam_l_, &dlam_u_, &rc_l_, &rc_u_,
-                             &dt_l_aff_, &dt_u_aff_, &dlam_l_aff_, &dlam_u_aff_, &warm_x_}) {
+                             &dt_l_aff_, &dt_u_aff_, &dlam_l_aff_, &dlam_u_aff_, &warm_x_, &inv_tl_, &inv_tu_,
+                             &inv_ll_, &inv_lu_}) {
     *v = Eigen::VectorXd::Zero(n_);
   }
   for (Eigen::VectorXd* v : {&b_, &pi_, &r_e_, &p_, &dpi_}) *v = Eigen::VectorXd::Zero(ne_);
@@ -761,8 +765,15 @@ bool RiccatiSolver<NX, NU, MaxX, MaxU>::primal_infeasible() const {
 template <int NX, int NU, int MaxX, int MaxU>
 bool RiccatiSolver<NX, NU, MaxX, MaxU>::factor() {
   // D = λ_l / t_l + λ_u / t_u, stored in dt_l_ as scratch (the Newton step overwrites it).
+  // A side without a bound has t = 1 and λ = 0: its 1 / λ is taken as 0 (its steps are 0).
   auto& D = dt_l_;
-  for (int j = 0; j < n_; ++j) D[j] = lam_l_[j] / t_l_[j] + lam_u_[j] / t_u_[j];
+  for (int j = 0; j < n_; ++j) {
+    inv_tl_[j] = 1.0 / t_l_[j];
+    inv_tu_[j] = 1.0 / t_u_[j];
+    inv_ll_[j] = has_l_[j] / (lam_l_[j] + (1.0 - has_l_[j]));
+    inv_lu_[j] = has_u_[j] / (lam_u_[j] + (1.0 - has_u_[j]));
+    D[j] = lam_l_[j] * inv_tl_[j] + lam_u_[j] * inv_tu_[j];
+  }
   return factor_d();
 }
 
@@ -950,7 +961,7 @@ void RiccatiSolver<NX, NU, MaxX, MaxU>::newton_step() {
   // LQ gradient: r_d + (r_cl + λ_l r_pl) / t_l − (r_cu + λ_u r_pu) / t_u.
   for (int j = 0; j < nx; ++j) grad_[j] = r_d_[j];
   for (int j = nx; j < n_; ++j) {
-    grad_[j] = r_d_[j] + (rc_l_[j] + lam_l_[j] * r_pl_[j]) / t_l_[j] - (rc_u_[j] + lam_u_[j] * r_pu_[j]) / t_u_[j];
+    grad_[j] = r_d_[j] + (rc_l_[j] + lam_l_[j] * r_pl_[j]) * inv_tl_[j] - (rc_u_[j] + lam_u_[j] * r_pu_[j]) * inv_tu_[j];
   }
   if (sqrt_) {
     lq_solve_sqrt();
@@ -962,8 +973,8 @@ void RiccatiSolver<NX, NU, MaxX, MaxU>::newton_step() {
   for (int j = nx; j < n_; ++j) {
     dt_l_[j] = has_l_[j] * (dz_[j] + r_pl_[j]);
     dt_u_[j] = has_u_[j] * (r_pu_[j] - dz_[j]);
-    dlam_l_[j] = -(rc_l_[j] + lam_l_[j] * dt_l_[j]) / t_l_[j];
-    dlam_u_[j] = -(rc_u_[j] + lam_u_[j] * dt_u_[j]) / t_u_[j];
+    dlam_l_[j] = -(rc_l_[j] + lam_l_[j] * dt_l_[j]) * inv_tl_[j];
+    dlam_u_[j] = -(rc_u_[j] + lam_u_[j] * dt_u_[j]) * inv_tu_[j];
   }
 }
 
@@ -1066,14 +1077,15 @@ void RiccatiSolver<NX, NU, MaxX, MaxU>::lq_solve_classic() {
 
 template <int NX, int NU, int MaxX, int MaxU>
 double RiccatiSolver<NX, NU, MaxX, MaxU>::max_step(double cap) const {
-  double a = cap;
+  // The largest α ≤ cap with t + α dt ≥ 0 and λ + α dλ ≥ 0 is 1 / max(1 / cap, −dt / t, −dλ / λ):
+  // a max-reduction of products with the inverses factor() keeps (no division per component).
+  double r = 1.0 / cap;
   for (int j = nx_; j < n_; ++j) {
-    if (dt_l_[j] < 0.0) a = std::min(a, -t_l_[j] / dt_l_[j]);
-    if (dt_u_[j] < 0.0) a = std::min(a, -t_u_[j] / dt_u_[j]);
-    if (dlam_l_[j] < 0.0) a = std::min(a, -lam_l_[j] / dlam_l_[j]);
-    if (dlam_u_[j] < 0.0) a = std::min(a, -lam_u_[j] / dlam_u_[j]);
+    const double rt = std::max(-dt_l_[j] * inv_tl_[j], -dt_u_[j] * inv_tu_[j]);
+    const double rl = std::max(-dlam_l_[j] * inv_ll_[j], -dlam_u_[j] * inv_lu_[j]);
+    r = std::max(r, std::max(rt, rl));
   }
-  return a;
+  return 1.0 / r;
 }
 
 template <int NX, int NU, int MaxX, int MaxU>
