@@ -237,10 +237,58 @@ inline void gemm_nt(Idx m, Idx n, Idx K, const double* a, Idx lda, const double*
   }
 }
 
-/// y[0:m] (S)= A[0:m, 0:n] x for a column-major A (lda): rows of y in registers over all columns.
+#if defined(__AVX512F__)
+/// Rows [i, i + 8·NV) of y (S)= A x, the last vector's rows masked by `last` (rows past m are
+/// neither read nor written): two sets of accumulators (even and odd columns) halve the FMA
+/// dependency chain.
+template <int NV, Store S>
+inline void gemv_n_rows(Idx i, __mmask8 last, Idx n, const double* __restrict a, Idx lda, const double* __restrict x,
+                        double* __restrict y) {
+  V8 acc0[NV], acc1[NV];
+  for (int v = 0; v < NV; ++v) acc0[v] = acc1[v] = V8{};
+  auto column = [&](const double* col, V8 (&acc)[NV], double xk) {
+    for (int v = 0; v < NV; ++v) {
+      const V8 av = v == NV - 1 ? V8(_mm512_maskz_loadu_pd(last, col + 8 * v)) : loadv<8>(col + 8 * v);
+      acc[v] += av * xk;
+    }
+  };
+  const double* col = a + i;
+  Idx k = 0;
+  for (; k + 2 <= n; k += 2, col += 2 * lda) {
+    column(col, acc0, x[k]);
+    column(col + lda, acc1, x[k + 1]);
+  }
+  if (k < n) column(col, acc0, x[k]);
+  for (int v = 0; v < NV; ++v) {
+    double* yp = y + i + 8 * v;
+    const __mmask8 keep = v == NV - 1 ? last : static_cast<__mmask8>(0xFF);
+    V8 r = acc0[v] + acc1[v];
+    if constexpr (S == Store::add) r = V8(_mm512_maskz_loadu_pd(keep, yp)) + r;
+    if constexpr (S == Store::sub) r = V8(_mm512_maskz_loadu_pd(keep, yp)) - r;
+    _mm512_mask_storeu_pd(yp, keep, r);
+  }
+}
+#endif
+
+/// y[0:m] (S)= A[0:m, 0:n] x for a column-major A (lda): rows of y in registers over all columns
+/// (with AVX-512: up to 32 rows per pass, the last rows by masked loads and stores).
 template <Store S>
 inline void gemv_n(Idx m, Idx n, const double* __restrict a, Idx lda, const double* __restrict x, double* __restrict y) {
+#if defined(__AVX512F__)
+  for (Idx i = 0; i < m; i += 32) {
+    const Idx rows = std::min<Idx>(32, m - i);
+    const int tail = static_cast<int>(rows % 8);
+    const __mmask8 last = static_cast<__mmask8>(tail == 0 ? 0xFFu : (1u << tail) - 1u);
+    switch ((rows + 7) / 8) {
+      case 4: gemv_n_rows<4, S>(i, last, n, a, lda, x, y); break;
+      case 3: gemv_n_rows<3, S>(i, last, n, a, lda, x, y); break;
+      case 2: gemv_n_rows<2, S>(i, last, n, a, lda, x, y); break;
+      default: gemv_n_rows<1, S>(i, last, n, a, lda, x, y); break;
+    }
+  }
+#else
   gemm_nt<1, S, false>(m, n, a, lda, x, 0, 1, y, 1);
+#endif
 }
 
 /// y[0:n] (S)= A[0:m, 0:n]ᵀ x: one dot product per column, in two vectors of partial sums per
