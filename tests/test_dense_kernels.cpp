@@ -27,7 +27,7 @@ const int kSizes[] = {1, 2, 3, 4, 5, 7, 8, 9, 12, 15, 16, 17, 23, 24, 30, 31, 33
 
 TEST_CASE("gemm_nt: C (=, +=, -=) A B^T with B as rows, columns or a transpose, and its lower triangle", "[dense]") {
   for (int m : kSizes) {
-    for (int n : {1, 2, 3, 4, 5, 9}) {
+    for (int n : {1, 2, 3, 4, 5, 7, 9, 13}) {
       for (int K : {0, 1, 3, 8, 13}) {
         // Sub-blocks of larger matrices: every kernel must honour its leading dimensions.
         Eigen::MatrixXd Abig = Eigen::MatrixXd::Random(m + 3, K + 1);
@@ -142,7 +142,7 @@ TEST_CASE("potrf_l: in-place Cholesky factor, whole or its first columns, and a 
            S.triangularView<Eigen::StrictlyUpper>().toDenseMatrix()).cwiseAbs().maxCoeff() == 0.0);
 
     // First k columns: L_11 and L_21 = W_21 L_11^-T, the trailing block left as it was.
-    for (int k : {1, 3, 4, 5}) {
+    for (int k : {1, 3, 4, 5, 8, 9}) {
       if (k >= m) continue;
       F = S;
       Eigen::VectorXd inv = Eigen::VectorXd::Constant(m, -3.0);  // -3: not written

@@ -5,8 +5,8 @@
 // At these sizes the general BLAS-style kernels spend more time dispatching and packing than
 // computing; these are inlined loops on GCC/Clang vector types (four doubles: one AVX register,
 // two SSE ones without AVX; eight with AVX-512): row blocks of up to three vectors accumulated in
-// registers over the whole inner dimension, up to four columns per pass, the last rows by an
-// overlapping block.
+// registers over the whole inner dimension, up to kCols columns per pass (eight with AVX-512,
+// else four), the last rows by an overlapping block.
 //
 // Triangular routines read only the lower triangle of L, but the column blocks also touch the
 // strict upper triangle of each 4 x 4 diagonal block: it must hold zeros (they keep it so).
@@ -54,6 +54,11 @@ inline constexpr int kLanes = 8;  ///< widest vector the row kernels use
 #else
 inline constexpr int kLanes = 4;
 #endif
+
+/// Columns per pass of the blocked kernels (gemm_nt over n columns, potrf_l's column blocks):
+/// eight with AVX-512 (3 x 8 accumulators fit its 32 registers; about twice the flop rate of
+/// four columns at 24 x 24 x 20, measured), four otherwise (sixteen registers).
+inline constexpr int kCols = kLanes == 8 ? 8 : 4;
 
 /// W doubles (W = 4 or 8) as one vector type.
 template <int W>
@@ -149,7 +154,7 @@ inline void gemm_nt_rows(Idx i, const NtTerm& t1, const NtTerm& t2, double* __re
   }
 }
 
-/// C[0:m, 0:NC] (S)= A₁ B₁ᵀ − A₂ B₂ᵀ, NC ≤ 4 columns, m rows of each A. With `lower`, only
+/// C[0:m, 0:NC] (S)= A₁ B₁ᵀ − A₂ B₂ᵀ, NC ≤ kCols columns, m rows of each A. With `lower`, only
 /// the entries C(i, c) with i ≥ c are stored (the diagonal block of a symmetric or triangular
 /// result). Row blocks of three, two and one vectors (NC = 1: four), the last rows by an
 /// overlapping one-vector block (rows computed twice, stored once); fewer rows than one vector
@@ -214,10 +219,16 @@ inline void gemm_nt(Idx m, Idx K, const double* a, Idx lda, const double* b, Idx
   gemm_nt<NC, S, Lower>(m, NtTerm{a, lda, b, bc, bk, K}, NtTerm{}, c, ldc);
 }
 
-/// C[0:m, 0:NC] (S)= A₁ B₁ᵀ − A₂ B₂ᵀ for a runtime NC in 1..4.
+/// C[0:m, 0:NC] (S)= A₁ B₁ᵀ − A₂ B₂ᵀ for a runtime NC in 1..kCols.
 template <Store S, bool Lower>
 inline void gemm_nt_cols(Idx nc, Idx m, const NtTerm& t1, const NtTerm& t2, double* c, Idx ldc) {
   switch (nc) {
+#if defined(__AVX512F__)
+    case 8: gemm_nt<8, S, Lower>(m, t1, t2, c, ldc); break;
+    case 7: gemm_nt<7, S, Lower>(m, t1, t2, c, ldc); break;
+    case 6: gemm_nt<6, S, Lower>(m, t1, t2, c, ldc); break;
+    case 5: gemm_nt<5, S, Lower>(m, t1, t2, c, ldc); break;
+#endif
     case 4: gemm_nt<4, S, Lower>(m, t1, t2, c, ldc); break;
     case 3: gemm_nt<3, S, Lower>(m, t1, t2, c, ldc); break;
     case 2: gemm_nt<2, S, Lower>(m, t1, t2, c, ldc); break;
@@ -226,13 +237,13 @@ inline void gemm_nt_cols(Idx nc, Idx m, const NtTerm& t1, const NtTerm& t2, doub
   }
 }
 
-/// C[0:m, 0:n] (S)= A[0:m, 0:K] · Bᵀ, B(c, k) = b[c·bc + k·bk], in column blocks of four. With
-/// `lower`, C is the lower triangle of a square block (rows of column block j start at j).
+/// C[0:m, 0:n] (S)= A[0:m, 0:K] · Bᵀ, B(c, k) = b[c·bc + k·bk], in column blocks of kCols.
+/// With `lower`, C is the lower triangle of a square block (rows of column block j start at j).
 template <Store S, bool Lower = false>
 inline void gemm_nt(Idx m, Idx n, Idx K, const double* a, Idx lda, const double* b, Idx bc, Idx bk, double* c, Idx ldc) {
-  for (Idx j = 0; j < n; j += 4) {
+  for (Idx j = 0; j < n; j += kCols) {
     const Idx r0 = Lower ? j : 0;
-    gemm_nt_cols<S, Lower>(std::min<Idx>(4, n - j), m - r0, NtTerm{a + r0, lda, b + j * bc, bc, bk, K}, NtTerm{},
+    gemm_nt_cols<S, Lower>(std::min<Idx>(kCols, n - j), m - r0, NtTerm{a + r0, lda, b + j * bc, bc, bk, K}, NtTerm{},
                            c + r0 + j * ldc, ldc);
   }
 }
@@ -436,13 +447,13 @@ inline void trsv_lt(Idx n, const double* __restrict l, Idx ldl, double* __restri
 /// W + M Mᵀ (W: lower triangle, ld; M: m x K column-major, ldm; K = 0: W alone): on return
 /// W[:, 0:ncols] holds the first columns of L with W + M Mᵀ = L Lᵀ (ncols = m: the whole factor;
 /// ncols < m: L_11 and L_21 = (W + M Mᵀ)_21 L_11⁻ᵀ, W_22 untouched — it does not get M Mᵀ).
-/// Left-looking in column blocks of four, the rank update fused into each block's update.
+/// Left-looking in column blocks of kCols, the rank update fused into each block's update.
 /// False (W partly overwritten) at a pivot that is not positive (or NaN). The strict upper
 /// triangle is neither read nor written. inv_diag (optional, ncols entries): 1 / L(j, j).
 inline bool potrf_l(Idx m, Idx ncols, double* w, Idx ldw, const double* M = nullptr, Idx ldm = 0, Idx K = 0,
                     double* inv_diag = nullptr) {
-  for (Idx j = 0; j < ncols; j += 4) {
-    const Idx nb = std::min<Idx>(4, ncols - j);
+  for (Idx j = 0; j < ncols; j += kCols) {
+    const Idx nb = std::min<Idx>(kCols, ncols - j);
     double* wj = w + j + j * ldw;  // W[j, j]
     // W[j:, j:j+nb] += M[j:, :] M[j:j+nb, :]ᵀ − L[j:, 0:j] L[j:j+nb, 0:j]ᵀ (lower part of the
     // diagonal block).
