@@ -460,20 +460,24 @@ inline bool potrf_l(Idx m, Idx ncols, double* w, Idx ldw, const double* M = null
     const NtTerm rank{M + j, ldm, M + j, 1, ldm, K};
     const NtTerm left{w + j, ldw, w + j, 1, ldw, j};
     gemm_nt_cols<Store::add, true>(nb, m - j, rank, left, wj, ldw);
-    // Factor the block's columns (right-looking inside the block).
+    // Factor the block's columns, right-looking inside the block. The later columns are
+    // updated with the unscaled column and 1 / d (W_c2 −= W_c W(c2, c) / d, which equals
+    // L_c L(c2, c)): the chain from one pivot to the next is then one division and an FMA, and
+    // the square root and the column's scaling by 1 / √d = √d / d run beside it.
     for (Idx c = 0; c < nb; ++c) {
       double* col = wj + c * ldw;  // column j + c from row j
       const double d = col[c];
       if (!(d > 0.0)) return false;
-      const double s = std::sqrt(d), inv = 1.0 / s;
+      const double id = 1.0 / d;
+      for (Idx c2 = c + 1; c2 < nb; ++c2) {
+        double* col2 = wj + c2 * ldw;
+        const double f = col[c2] * id;
+        for (Idx i = c2; i < m - j; ++i) col2[i] -= col[i] * f;
+      }
+      const double s = std::sqrt(d), inv = s * id;
       col[c] = s;
       if (inv_diag) inv_diag[j + c] = inv;
       for (Idx i = c + 1; i < m - j; ++i) col[i] *= inv;
-      for (Idx c2 = c + 1; c2 < nb; ++c2) {
-        double* col2 = wj + c2 * ldw;
-        const double f = col[c2];
-        for (Idx i = c2; i < m - j; ++i) col2[i] -= col[i] * f;
-      }
     }
   }
   return true;
