@@ -43,7 +43,9 @@
 // the dynamics (one LQ solve), y ← y + ρ_p (z − b), starting from the iterate's multipliers;
 // then y_j = −(H z + h + Eᵀπ)_j on the held components. The point is kept if the multipliers
 // have the right signs and it passes the termination test (slacks from z, so a violated bound
-// counts as a primal residual); otherwise the iterate is restored and the iteration goes on.
+// counts as a primal residual); otherwise the guess is corrected (wrong-signed held sides
+// released, violated free sides held) and solved again, up to kPolishCorrections times, before
+// the iterate is restored and the iteration goes on.
 // Termination and the infeasibility test are described at RiccatiSettings.
 #include "mpc/riccati.hpp"
 
@@ -88,6 +90,9 @@ constexpr int kMaxStageSize = 16;                ///< nx, nu up to this use stac
 constexpr double kPolishPenalty = 1e8;
 constexpr int kPolishSweeps = 1;
 constexpr int kPolishMaxAttempts = 4;
+/// Guess corrections per polishing attempt (wrong-signed held sides released, violated free
+/// sides held, then solved again).
+constexpr int kPolishCorrections = 2;
 constexpr double kPolishNearMu = 100.0;        ///< polish once μ < this · eps_abs (1e-4 · max(1, max λ): slower)
 
 bool all_finite(const Eigen::Ref<const Eigen::VectorXd>& v) {
@@ -894,39 +899,41 @@ bool RiccatiSolver<NX, NU, MaxX, MaxU>::polish() {
   const int nx = nx_;
   keep_iterate(false);
   const double rho = polish_rho_;
-  // D = ρ_p on the guessed components, 0 elsewhere (no barrier); y = λ_u − λ_l of the iterate.
   auto& D = dt_l_;
-  for (int j = 0; j < n_; ++j) {
-    const signed char g = guess_[static_cast<std::size_t>(j)];
-    D[j] = g != 0 ? rho : 0.0;
-    pen_[j] = g > 0 ? ub_[j] : (g < 0 ? lb_[j] : 0.0);  // the bound held
-    y_box_[j] = g > 0 ? lam_u_[j] : (g < 0 ? -lam_l_[j] : 0.0);
-  }
-  bool ok = factor_d();
-  // Augmented Lagrangian: z ← argmin f + yᵀ(z − b) + ½ ρ_p ‖z − b‖² s.t. dynamics (one exact
-  // Newton step on the quadratic), then y ← y + ρ_p (z − b), on the guessed components.
-  for (int c = 0; ok && c < kPolishSweeps; ++c) {
-    for (int j = nx; j < n_; ++j) {
-      lam_u_[j] = std::max(y_box_[j], 0.0);
-      lam_l_[j] = std::max(-y_box_[j], 0.0);
+  for (int round = 0; round <= kPolishCorrections; ++round) {
+    if (round > 0) keep_iterate(true);  // a corrected guess starts from the iterate again
+    // D = ρ_p on the guessed components, 0 elsewhere (no barrier); y = λ_u − λ_l of the iterate.
+    for (int j = 0; j < n_; ++j) {
+      const signed char g = guess_[static_cast<std::size_t>(j)];
+      D[j] = g != 0 ? rho : 0.0;
+      pen_[j] = g > 0 ? ub_[j] : (g < 0 ? lb_[j] : 0.0);  // the bound held
+      y_box_[j] = g > 0 ? lam_u_[j] : (g < 0 ? -lam_l_[j] : 0.0);
     }
-    compute_residuals();
-    for (int j = 0; j < n_; ++j) grad_[j] = r_d_[j] + D[j] * (z_[j] - pen_[j]);
-    if (sqrt_) {
-      lq_solve_sqrt();
-    } else {
-      lq_solve_classic();
+    bool ok = factor_d();
+    // Augmented Lagrangian: z ← argmin f + yᵀ(z − b) + ½ ρ_p ‖z − b‖² s.t. dynamics (one exact
+    // Newton step on the quadratic), then y ← y + ρ_p (z − b), on the guessed components.
+    for (int c = 0; ok && c < kPolishSweeps; ++c) {
+      for (int j = nx; j < n_; ++j) {
+        lam_u_[j] = std::max(y_box_[j], 0.0);
+        lam_l_[j] = std::max(-y_box_[j], 0.0);
+      }
+      compute_residuals();
+      for (int j = 0; j < n_; ++j) grad_[j] = r_d_[j] + D[j] * (z_[j] - pen_[j]);
+      if (sqrt_) {
+        lq_solve_sqrt();
+      } else {
+        lq_solve_classic();
+      }
+      z_ += dz_;
+      pi_ += dpi_;
+      for (int j = nx; j < n_; ++j) {
+        if (guess_[static_cast<std::size_t>(j)] != 0) y_box_[j] += D[j] * (z_[j] - pen_[j]);
+      }
+      ok = all_finite(z_) && all_finite(pi_);
     }
-    z_ += dz_;
-    pi_ += dpi_;
-    for (int j = nx; j < n_; ++j) {
-      if (guess_[static_cast<std::size_t>(j)] != 0) y_box_[j] += D[j] * (z_[j] - pen_[j]);
-    }
-    ok = all_finite(z_) && all_finite(pi_);
-  }
-  // The multipliers of the held components take up their stationarity residual exactly
-  // (y_j = −(H z + h + Eᵀπ)_j), so the rounding of the large penalty stays out of it.
-  if (ok) {
+    if (!ok) break;
+    // The multipliers of the held components take up their stationarity residual exactly
+    // (y_j = −(H z + h + Eᵀπ)_j), so the rounding of the large penalty stays out of it.
     for (int j = nx; j < n_; ++j) {
       lam_u_[j] = std::max(y_box_[j], 0.0);
       lam_l_[j] = std::max(-y_box_[j], 0.0);
@@ -935,20 +942,42 @@ bool RiccatiSolver<NX, NU, MaxX, MaxU>::polish() {
     for (int j = nx; j < n_; ++j) {
       if (guess_[static_cast<std::size_t>(j)] != 0) y_box_[j] -= r_d_[j];
     }
-  }
-  // The polished point: multipliers on the guessed sides with the right sign, slacks from z
-  // (a violated bound shows as a primal residual), then the usual termination test.
-  for (int j = nx; ok && j < n_; ++j) {
-    const signed char g = guess_[static_cast<std::size_t>(j)];
-    if ((g > 0 && y_box_[j] < 0.0) || (g < 0 && y_box_[j] > 0.0)) ok = false;
-    lam_u_[j] = g > 0 ? y_box_[j] : 0.0;
-    lam_l_[j] = g < 0 ? -y_box_[j] : 0.0;
-    t_l_[j] = has_l_[j] != 0.0 ? std::max(z_[j] - lb_[j], 0.0) : 1.0;
-    t_u_[j] = has_u_[j] != 0.0 ? std::max(ub_[j] - z_[j], 0.0) : 1.0;
-  }
-  if (ok) {
-    compute_residuals();
-    if (converged()) return true;
+    // The polished point: multipliers on the guessed sides with the right sign, slacks from z
+    // (a violated bound shows as a primal residual), then the usual termination test.
+    bool signs = true;
+    for (int j = nx; j < n_; ++j) {
+      const signed char g = guess_[static_cast<std::size_t>(j)];
+      if ((g > 0 && y_box_[j] < 0.0) || (g < 0 && y_box_[j] > 0.0)) signs = false;
+    }
+    if (signs) {
+      for (int j = nx; j < n_; ++j) {
+        const signed char g = guess_[static_cast<std::size_t>(j)];
+        lam_u_[j] = g > 0 ? y_box_[j] : 0.0;
+        lam_l_[j] = g < 0 ? -y_box_[j] : 0.0;
+        t_l_[j] = has_l_[j] != 0.0 ? std::max(z_[j] - lb_[j], 0.0) : 1.0;
+        t_u_[j] = has_u_[j] != 0.0 ? std::max(ub_[j] - z_[j], 0.0) : 1.0;
+      }
+      compute_residuals();
+      if (converged()) return true;
+    }
+    // Correct the guess as a primal-dual active-set step would: release the held sides whose
+    // multiplier has the wrong sign, hold the free sides the point violates (by more than
+    // eps_abs); the next round costs one more factorization instead of further iterations.
+    bool changed = false;
+    for (int j = nx; j < n_; ++j) {
+      signed char& g = guess_[static_cast<std::size_t>(j)];
+      if ((g > 0 && y_box_[j] < 0.0) || (g < 0 && y_box_[j] > 0.0)) {
+        g = 0;
+        changed = true;
+      } else if (g == 0 && has_u_[j] != 0.0 && z_[j] > ub_[j] + settings_.eps_abs) {
+        g = 1;
+        changed = true;
+      } else if (g == 0 && has_l_[j] != 0.0 && z_[j] < lb_[j] - settings_.eps_abs) {
+        g = -1;
+        changed = true;
+      }
+    }
+    if (!changed) break;
   }
   keep_iterate(true);
   compute_residuals();
