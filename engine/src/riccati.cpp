@@ -86,7 +86,7 @@ constexpr int kMaxStageSize = 16;                ///< nx, nu up to this use stac
 /// Polishing: penalty ρ_p = this · max(1, max diag H) on the guessed components, augmented-
 /// Lagrangian sweeps per attempt (one suffices: the iterate's multipliers start it close and
 /// the held components' multipliers are then recomputed exactly; more cost time, measured),
-/// attempts per solve (each costs about one iteration).
+/// attempts per solve (each costs about one iteration, and one more per guess correction).
 constexpr double kPolishPenalty = 1e8;
 constexpr int kPolishSweeps = 1;
 constexpr int kPolishMaxAttempts = 4;

@@ -63,6 +63,8 @@ struct RiccatiSettings {
   /// iterations, solve the LQ problem with those boxes held at their bounds (an augmented-
   /// Lagrangian solve on one factorization) and stop there if it passes the termination test:
   /// an exact active-set solution, often after one or two iterations in a settled closed loop.
+  /// A rejected guess is corrected (wrong-signed held sides released, violated free sides
+  /// held) and solved again, up to twice, before the iteration goes on.
   bool polish = true;
   /// Primal infeasibility test on the dual iterate, every iteration, with δy = y / ‖y‖∞:
   /// ‖Aᵀ δy‖∞ ≤ eps_prim_inf and uᵀ max(δy, 0) + lᵀ min(δy, 0) ≤ −eps_prim_inf (> 0). When the
