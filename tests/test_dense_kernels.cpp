@@ -1,8 +1,8 @@
 // The small dense kernels (engine/src/dense_mv.hpp) against Eigen's products, triangular solves
 // and Cholesky factor, on sizes that exercise every row block and tail (four-lane vectors: 1..3
 // leftover rows, 4-, 8-, 12- and 16-row blocks; eight-lane vectors where the build has AVX-512:
-// 1..7 leftover rows, 8-, 16-, 24- and 32-row blocks; column blocks of 1..4) and on sub-blocks
-// with a leading dimension.
+// 1..7 leftover rows, 8-, 16-, 24- and 32-row blocks; column blocks of 1..4, or 1..8 with
+// AVX-512) and on sub-blocks with a leading dimension.
 #include <catch2/catch.hpp>
 
 #include <Eigen/Dense>
