@@ -1022,28 +1022,28 @@ void RiccatiSolver<NX, NU, MaxX, MaxU>::lq_solve_sqrt() {
     detail::trmv_lt<Store::assign>(nx, Ln, ldl, &r_e_[xi(k + 1)], w2_.data());
     w_ = xs(p_, k + 1);
     detail::trmv_ln<Store::sub>(nx, Ln, ldl, w2_.data(), w_.data());
-    lw_.head(nu) = us(grad_, k);
-    lw_.tail(nx) = xs(grad_, k);
-    detail::gemv_n<Store::add>(nw, nx, s.BAt.data(), nw, w_.data(), lw_.data());
-    detail::trsv_ln(nu, s.W.data(), ldw, lw_.data(), s.W_inv.data());  // ℓ_u = L_u⁻¹ l_u
-    us(dz_, k) = lw_.head(nu);
-    auto p = xs(p_, k);
-    p = lw_.tail(nx);
-    detail::gemv_n<Store::sub>(nx, nu, &s.W(nu, 0), ldw, lw_.data(), p.data());  // − L_xu ℓ_u
+    // l = [g_u; g_q] + [B A]ᵀ w straight into dz's u_k and p_k (no stage-vector copies).
+    double* lu = &dz_[ui(k)];
+    double* p = &p_[xi(k)];
+    for (Idx i = 0; i < nu; ++i) lu[i] = grad_[ui(k) + i];
+    for (Idx i = 0; i < nx; ++i) p[i] = grad_[xi(k) + i];
+    detail::gemv_n<Store::add>(nu, nx, s.BAt.data(), nw, w_.data(), lu);
+    detail::gemv_n<Store::add>(nx, nx, s.BAt.data() + nu, nw, w_.data(), p);
+    detail::trsv_ln(nu, s.W.data(), ldw, lu, s.W_inv.data());   // ℓ_u = L_u⁻¹ l_u
+    detail::gemv_n<Store::sub>(nx, nu, &s.W(nu, 0), ldw, lu, p);  // − L_xu ℓ_u
   }
   // Forward sweep: dq_0 = −r_e,0; du_k = −L_u⁻ᵀ (L_xuᵀ dq_k + ℓ_u); dq_{k+1} = A dq_k + B du_k − r_e,k+1.
   dz_.head(nx) = -r_e_.head(nx);
   for (int k = 0; k < N; ++k) {
     const Stage& s = stage_[k];
     const Idx ldw = s.W.outerStride();
-    auto du = us(dz_, k);
-    vu_ = du;
-    detail::gemv_t<Store::add>(nx, nu, &s.W(nu, 0), ldw, &dz_[xi(k)], vu_.data());
-    detail::trsv_lt(nu, s.W.data(), ldw, vu_.data(), s.W_inv.data());
-    du = -vu_;
+    double* du = &dz_[ui(k)];  // holds ℓ_u from the backward sweep
+    detail::gemv_t<Store::add>(nx, nu, &s.W(nu, 0), ldw, &dz_[xi(k)], du);
+    detail::trsv_lt(nu, s.W.data(), ldw, du, s.W_inv.data());
+    for (Idx i = 0; i < nu; ++i) du[i] = -du[i];
     auto dq = xs(dz_, k + 1);
     dq = -xs(r_e_, k + 1);
-    detail::gemv_n<Store::add>(nx, nu, s.B.data(), nx, &dz_[ui(k)], dq.data());
+    detail::gemv_n<Store::add>(nx, nu, s.B.data(), nx, du, dq.data());
     detail::gemv_n<Store::add>(nx, nx, s.A.data(), nx, &dz_[xi(k)], dq.data());
   }
   // dπ_k = −(P_k dq_k + p_k): P_k = L_x L_xᵀ (k ≥ 1), P_0 = W_xx − L_xu L_xuᵀ.
