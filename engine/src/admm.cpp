@@ -121,6 +121,18 @@ std::string num(double v) {
 
 enum class RowType : signed char { free_row, inequality, equality };
 
+/// The stage solver's row classes (row_class_; StageKkt weighs each class by one factor).
+enum RowClass : int { kClassInequality = 0, kClassEquality = 1, kClassFree = 2 };
+static_assert(detail::StageKkt::kClasses == 3, "one StageKkt class per RowClass");
+
+std::array<double, detail::StageKkt::kClasses> class_weights(double inequality, double equality, double free_rows) {
+  std::array<double, detail::StageKkt::kClasses> w{};
+  w[kClassInequality] = inequality;
+  w[kClassEquality] = equality;
+  w[kClassFree] = free_rows;
+  return w;
+}
+
 RowType classify(double l, double u) {
   if (l <= -kInfinity && u >= kInfinity) return RowType::free_row;
   if (u - l <= kEqualityTolerance) return RowType::equality;
@@ -631,7 +643,9 @@ void AdmmSolver::set_rho_vector() {
 void AdmmSolver::set_stage_rows() {
   if (!use_stage_) return;
   for (int i = 0; i < mk_; ++i) {
-    row_class_[i] = row_type_[i] == RowType::inequality ? 0 : row_type_[i] == RowType::equality ? 1 : 2;
+    row_class_[i] = row_type_[i] == RowType::inequality ? kClassInequality
+                    : row_type_[i] == RowType::equality ? kClassEquality
+                                                        : kClassFree;
   }
   stage_kkt_.set_rows(A_scaled_, row_class_.data());
   const double* val = A_scaled_.valuePtr();
@@ -727,7 +741,7 @@ void AdmmSolver::factor() {
   }
   if (use_stage_) {
     // H = P̄ + σI + Āᵀ R Ā is positive definite exactly when K is quasi-definite.
-    factor_ok_ = stage_kkt_.factor(P_scaled_, settings_.sigma, {rho_, kRhoEqualityFactor * rho_, kRhoMin});
+    factor_ok_ = stage_kkt_.factor(P_scaled_, settings_.sigma, class_weights(rho_, kRhoEqualityFactor * rho_, kRhoMin));
     return;
   }
   if (!kkt_.factor(K_.valuePtr())) return;
@@ -1181,7 +1195,7 @@ AdmmSolver::PolishOutcome AdmmSolver::polish_once(bool early, bool strict) {
         const int q = stage_kkt_.row_ptr()[i];
         polish_diag_[stage_kkt_.row_col()[q]] += row_val_[q] * row_val_[q] / delta;
       }
-      if (!polish_stage_.factor(P_scaled_, delta, {0.0, 1.0 / delta, 0.0}, polish_diag_.data())) {
+      if (!polish_stage_.factor(P_scaled_, delta, class_weights(0.0, 1.0 / delta, 0.0), polish_diag_.data())) {
         return PolishOutcome::failed;
       }
     }

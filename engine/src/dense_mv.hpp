@@ -306,7 +306,7 @@ inline void gemv_n(Idx m, Idx n, const double* __restrict a, Idx lda, const doub
 /// column and four columns per pass. With AVX-512: sixteen rows per step, the last 1..15 rows by
 /// (masked) loads of zeros past the end, and the four columns' partial sums reduced together
 /// into one four-lane vector (a per-column horizontal sum costs more than the products at these
-/// sizes). Elsewhere: 2·kLanes rows per step, then four, then scalars.
+/// sizes). Elsewhere: eight rows per step, then four, then scalars.
 template <Store S>
 inline void gemv_t(Idx m, Idx n, const double* __restrict a, Idx lda, const double* __restrict x, double* __restrict y) {
 #if defined(__AVX512F__)
@@ -344,38 +344,32 @@ inline void gemv_t(Idx m, Idx n, const double* __restrict a, Idx lda, const doub
     const V4 c = column(a + j * lda);
     store<S>(y[j], (c[0] + c[1]) + (c[2] + c[3]));
   }
-#else
-  constexpr int W = kLanes;
-  const Idx m2 = m - m % (2 * W);
+#else  // four lanes
+  const Idx m8 = m - m % 8, m4 = m - m % 4;
   Idx j = 0;
   auto cols = [&](auto nc_tag) {
     constexpr int NC = decltype(nc_tag)::value;
-    Vec<W> acc[NC][2];
-    for (int cc = 0; cc < NC; ++cc) acc[cc][0] = acc[cc][1] = Vec<W>{};
+    V4 acc[NC][2];
+    for (int cc = 0; cc < NC; ++cc) acc[cc][0] = acc[cc][1] = V4{0.0, 0.0, 0.0, 0.0};
     const double* col = a + j * lda;
     Idx i = 0;
-    for (; i < m2; i += 2 * W) {
-      const Vec<W> x0 = loadv<W>(x + i), x1 = loadv<W>(x + i + W);
+    for (; i < m8; i += 8) {
+      const V4 x0 = load4(x + i), x1 = load4(x + i + 4);
       for (int cc = 0; cc < NC; ++cc) {
-        acc[cc][0] += loadv<W>(col + cc * lda + i) * x0;
-        acc[cc][1] += loadv<W>(col + cc * lda + i + W) * x1;
+        acc[cc][0] += load4(col + cc * lda + i) * x0;
+        acc[cc][1] += load4(col + cc * lda + i + 4) * x1;
       }
     }
-    V4 acc4[NC];
-    for (int cc = 0; cc < NC; ++cc) acc4[cc] = V4{};
-    if (i + 4 <= m) {
+    if (i < m4) {
       const V4 x0 = load4(x + i);
-      for (int cc = 0; cc < NC; ++cc) acc4[cc] = load4(col + cc * lda + i) * x0;
+      for (int cc = 0; cc < NC; ++cc) acc[cc][0] += load4(col + cc * lda + i) * x0;
       i += 4;
     }
     for (int cc = 0; cc < NC; ++cc) {
       double t = 0.0;
       for (Idx r = i; r < m; ++r) t += col[cc * lda + r] * x[r];
-      const Vec<W> v = acc[cc][0] + acc[cc][1];
-      double sum = 0.0;
-      for (int l = 0; l < W; ++l) sum += v[l];
-      const V4 u = acc4[cc];
-      store<S>(y[j + cc], (sum + ((u[0] + u[1]) + (u[2] + u[3]))) + t);
+      const V4 v = acc[cc][0] + acc[cc][1];
+      store<S>(y[j + cc], ((v[0] + v[1]) + (v[2] + v[3])) + t);
     }
   };
   for (; j + 4 <= n; j += 4) cols(std::integral_constant<int, 4>{});

@@ -248,7 +248,7 @@ class RiccatiSolver final : public QpSolver {
   VecU hu_;    ///< nu
   VecU vu_;    ///< nu
   MatWX M_;    ///< nw x nx, [B A]ᵀ L_{k+1}
-  VecW lw_;    ///< nw, stage gradient [g_u; g_q] + [B A]ᵀ w
+  VecW lw_;    ///< nw, [B A]ᵀ π_{k+1} in compute_residuals
   VecX w2_;    ///< nx
   bool sqrt_ = true;  ///< the last factorization is the square-root one
 
@@ -944,11 +944,12 @@ bool RiccatiSolver<NX, NU, MaxX, MaxU>::polish() {
     }
     // The polished point: multipliers on the guessed sides with the right sign, slacks from z
     // (a violated bound shows as a primal residual), then the usual termination test.
-    bool signs = true;
-    for (int j = nx; j < n_; ++j) {
+    auto wrong_sign = [&](int j) {
       const signed char g = guess_[static_cast<std::size_t>(j)];
-      if ((g > 0 && y_box_[j] < 0.0) || (g < 0 && y_box_[j] > 0.0)) signs = false;
-    }
+      return (g > 0 && y_box_[j] < 0.0) || (g < 0 && y_box_[j] > 0.0);
+    };
+    bool signs = true;
+    for (int j = nx; j < n_; ++j) signs = signs && !wrong_sign(j);
     if (signs) {
       for (int j = nx; j < n_; ++j) {
         const signed char g = guess_[static_cast<std::size_t>(j)];
@@ -966,7 +967,7 @@ bool RiccatiSolver<NX, NU, MaxX, MaxU>::polish() {
     bool changed = false;
     for (int j = nx; j < n_; ++j) {
       signed char& g = guess_[static_cast<std::size_t>(j)];
-      if ((g > 0 && y_box_[j] < 0.0) || (g < 0 && y_box_[j] > 0.0)) {
+      if (wrong_sign(j)) {
         g = 0;
         changed = true;
       } else if (g == 0 && has_u_[j] != 0.0 && z_[j] > ub_[j] + settings_.eps_abs) {
