@@ -52,7 +52,9 @@ const mpc::QpResult& solve_step(mpc::QpSolver& solver, const mpc::QpSequence& se
 }  // namespace
 
 TEST_CASE("StageKkt solves the reduced ADMM system of an MPC QP like a dense Cholesky", "[admm][stage_kkt]") {
-  const mpc::MpcProblem p = mpc::random_mpc_problem(6, 3, 5, 3);
+  // Stage blocks of 9 and 21 variables (four- and eight-lane kernel paths, their tails).
+  const auto [nx, nu] = GENERATE(std::pair{6, 3}, std::pair{14, 7});
+  const mpc::MpcProblem p = mpc::random_mpc_problem(nx, nu, 5, 3);
   const mpc::QpBuilder builder(p);
   const mpc::Qp& qp = builder.qp();
   const mpc::SparseLayout layout = builder.layout();
@@ -79,6 +81,45 @@ TEST_CASE("StageKkt solves the reduced ADMM system of an MPC QP like a dense Cho
   kkt.solve_in_place(x.data());
   CHECK((x - expected).lpNorm<Eigen::Infinity>() <= 1e-9 * std::max(1.0, expected.lpNorm<Eigen::Infinity>()));
   CHECK((H * x - b).lpNorm<Eigen::Infinity>() <= 1e-8 * std::max(1.0, b.lpNorm<Eigen::Infinity>()));
+
+  // The full system [P + σI, Aᵀ; A, −diag(1/weight)] [x; ν] = [r_x; r_z] through reduced_solve,
+  // against a dense solve of the rows of nonzero weight (a row of weight 0 has ν_i = −r_i).
+  // The weights are those of the factor: their class's ρ.
+  {
+    const int n = qp.n(), m = qp.m();
+    const Eigen::VectorXd rhs = Eigen::VectorXd::LinSpaced(n + m, 0.5, -3.0).array().cos();
+    Eigen::VectorXd sol = rhs;
+    kkt.reduced_solve(r.data(), sol.data());
+    Eigen::MatrixXd K = Eigen::MatrixXd::Zero(n + m, n + m);
+    K.topLeftCorner(n, n) = Eigen::MatrixXd(qp.P).selfadjointView<Eigen::Upper>();
+    K.topLeftCorner(n, n).diagonal().array() += sigma;
+    K.topRightCorner(n, m) = A.transpose();
+    K.bottomLeftCorner(m, n) = A;
+    K.bottomRightCorner(m, m).diagonal() = -r.cwiseInverse();
+    const Eigen::VectorXd want = K.partialPivLu().solve(rhs);
+    CHECK((sol - want).lpNorm<Eigen::Infinity>() <= 1e-8 * std::max(1.0, want.lpNorm<Eigen::Infinity>()));
+    // Weight 0 on the free class: ν_i = −r_i there, and x solves H with those rows left out.
+    std::vector<double> w0(r.data(), r.data() + m);
+    for (int i = 0; i < m; ++i) if (cls[i] == 2) w0[i] = 0.0;
+    const std::array<double, 3> wz = {w[0], w[1], 0.0};
+    REQUIRE(kkt.factor(qp.P, sigma, wz));
+    sol = rhs;
+    kkt.reduced_solve(w0.data(), sol.data());
+    Eigen::VectorXd rx = rhs.head(n);
+    Eigen::MatrixXd H0 = Eigen::MatrixXd(qp.P).selfadjointView<Eigen::Upper>();
+    H0.diagonal().array() += sigma;
+    for (int i = 0; i < m; ++i) {
+      if (w0[i] == 0.0) continue;
+      H0 += w0[i] * A.row(i).transpose() * A.row(i);
+      rx += w0[i] * rhs[n + i] * A.row(i).transpose();
+    }
+    const Eigen::VectorXd x0 = H0.llt().solve(rx);
+    CHECK((sol.head(n) - x0).lpNorm<Eigen::Infinity>() <= 1e-8 * std::max(1.0, x0.lpNorm<Eigen::Infinity>()));
+    for (int i = 0; i < m; ++i) {
+      const double want_nu = w0[i] == 0.0 ? -rhs[n + i] : w0[i] * (A.row(i).dot(x0) - rhs[n + i]);
+      CHECK(sol[n + i] == Approx(want_nu).margin(1e-7 * std::max(1.0, std::abs(want_nu))));
+    }
+  }
 
   // A row coupling q_0 and q_2 (two stages apart) does not fit the stage blocks.
   Eigen::MatrixXd A2 = Eigen::MatrixXd::Zero(qp.m() + 1, qp.n());

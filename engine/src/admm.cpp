@@ -297,11 +297,10 @@ class AdmmSolver final : public QpSolver {
   SparseLdl p_check_;
   detail::StageKkt stage_kkt_;     ///< the KKT solve over the MPC stages (use_stage_)
   /// A_scaled_'s values in stage_kkt_'s row order (use_stage_; its row_ptr(), row_col() give
-  /// the pattern): the A x̃ of kkt_solve as row dot products, no scatter.
+  /// the pattern): polishing's diagonal terms of the active one-entry rows.
   std::vector<double> row_val_;
   bool use_stage_ = false;
   std::vector<int> row_class_;     ///< mk: the stage solver's ρ class of each row
-  Eigen::VectorXd stage_w_;        ///< mk, workspace of kkt_solve()
   bool factor_ok_ = false;
   double convexity_floor_ = 0.0;   ///< −kConvexityTolerance · max(1, max |P_jj|)
 
@@ -361,7 +360,6 @@ class AdmmSolver final : public QpSolver {
   detail::StageKkt polish_stage_;
   Eigen::VectorXd polish_diag_;               ///< n, the active single-entry rows' a² / δ
   Eigen::VectorXd polish_weight_;             ///< mk, 1/δ on the factorization's active rows, else 0
-  Eigen::VectorXd polish_w_;                  ///< mk, workspace of polish_solve()
   /// v ← K̂⁻¹ v for the factorization of the last polish (polish_ldl_ or polish_stage_), whose
   /// active rows are those of active_.
   void polish_solve(Eigen::VectorXd& v);
@@ -372,7 +370,6 @@ class AdmmSolver final : public QpSolver {
   /// reduced form: (H₀ + Āᵀ W Ā) x = r_x + Āᵀ W r_y on `kkt`'s factorization, then
   /// y = W (Ā x − r_y); a row with W_i = 0 stands for the pivot −1 (polishing's inactive rows):
   /// y_i = −r_i. `w`: mk of workspace.
-  void stage_reduced_solve(detail::StageKkt& kkt, const double* weight, double* w, double* r) const;
   std::vector<double> polish_values_;         ///< nnz(K)
   std::vector<signed char> active_;           ///< mk: −1 lower, +1 upper, 0 inactive
   std::vector<signed char> active_prev_;      ///< mk: the guess at the previous check
@@ -556,7 +553,6 @@ void AdmmSolver::build_structure() {
   rho_inv_.resize(m);
   set_rho_vector();
   row_class_.assign(static_cast<std::size_t>(m), 0);
-  stage_w_ = Eigen::VectorXd::Zero(m);
   set_stage_rows();
 
   // Workspace.
@@ -605,7 +601,6 @@ void AdmmSolver::build_structure() {
       polish_stage_.analyze(layout_, P_scaled_, A_scaled_);
       polish_diag_ = Eigen::VectorXd::Zero(n);
       polish_weight_ = Eigen::VectorXd::Zero(m);
-      polish_w_ = Eigen::VectorXd::Zero(m);
     }
     set_polish_rows();
     polish_values_.assign(static_cast<std::size_t>(nnz_k), 0.0);
@@ -658,35 +653,7 @@ void AdmmSolver::kkt_solve() {
     kkt_.solve_in_place(rhs_);
     return;
   }
-  stage_reduced_solve(stage_kkt_, rho_vec_.data(), stage_w_.data(), rhs_.data());
-}
-
-void AdmmSolver::stage_reduced_solve(detail::StageKkt& kkt, const double* weight, double* w, double* r) const {
-  const int n = n_;
-  const int m = mk_;
-  const int* outer = A_scaled_.outerIndexPtr();
-  const int* inner = A_scaled_.innerIndexPtr();
-  const double* val = A_scaled_.valuePtr();
-  for (int i = 0; i < m; ++i) w[i] = weight[i] * r[n + i];
-  for (int j = 0; j < n; ++j) {
-    double s = 0.0;
-    for (int p = outer[j]; p < outer[j + 1]; ++p) s += val[p] * w[inner[p]];
-    r[j] += s;
-  }
-  kkt.solve_in_place(r);
-  // y = W (Ā x − r_y), Ā x by rows; a row of weight 0 has y_i = −r_i.
-  const int* rp = stage_kkt_.row_ptr().data();
-  const int* rc = stage_kkt_.row_col().data();
-  const double* rv = row_val_.data();
-  for (int i = 0; i < m; ++i) {
-    if (weight[i] == 0.0) {
-      r[n + i] = -r[n + i];
-      continue;
-    }
-    double s = 0.0;
-    for (int p = rp[i]; p < rp[i + 1]; ++p) s += rv[p] * r[rc[p]];
-    r[n + i] = weight[i] * (s - r[n + i]);
-  }
+  stage_kkt_.reduced_solve(rho_vec_.data(), rhs_.data());
 }
 
 void AdmmSolver::compute_scaling() {
@@ -1160,7 +1127,7 @@ void AdmmSolver::polish_solve(Eigen::VectorXd& v) {
     return;
   }
   // K̂ [x; y] = [r_x; r_y]: y_act = (Ā_act x − r_act) / δ, inactive rows −y_i = r_i.
-  stage_reduced_solve(polish_stage_, polish_weight_.data(), polish_w_.data(), v.data());
+  polish_stage_.reduced_solve(polish_weight_.data(), v.data());
 }
 
 AdmmSolver::PolishOutcome AdmmSolver::polish_once(bool early, bool strict) {

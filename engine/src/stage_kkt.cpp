@@ -1,17 +1,17 @@
 #include "stage_kkt.hpp"
 
-#include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
 
+#include "dense_mv.hpp"
+
 namespace mpc::detail {
-namespace {
-using MapMat = Eigen::Map<Eigen::MatrixXd>;
-}  // namespace
 
-int StageKkt::index(int stage, int row, int col) const { return diag_at_[stage] + col * size_[stage] + row; }
+int StageKkt::index(int stage, int row, int col) const {
+  return panel_at_[stage] + col * (size_[stage] + coupled_[stage]) + row;
+}
 
-int StageKkt::sub_index(int stage, int row, int col) const { return sub_at_[stage] + col * coupled_[stage] + row; }
+int StageKkt::sub_index(int stage, int row, int col) const { return index(stage, size_[stage] + row, col); }
 
 int StageKkt::entry(int i, int j) const {
   int si = stage_of_[i], sj = stage_of_[j];
@@ -76,7 +76,7 @@ bool StageKkt::analyze(const SparseLayout& layout, const SparseMatrix& P_upper, 
 
   // Couplings: every P entry and every pair in a row within neighbouring stages; c_k from the
   // rows of block k+1 they reach.
-  coupled_.assign(static_cast<std::size_t>(N), 0);
+  coupled_.assign(static_cast<std::size_t>(N) + 1, 0);
   auto couple = [&](int i, int j) {
     int si = stage_of_[i], sj = stage_of_[j], oi = offset_of_[i];
     if (si < sj) {
@@ -110,21 +110,69 @@ bool StageKkt::analyze(const SparseLayout& layout, const SparseMatrix& P_upper, 
     }
   }
 
-  diag_at_.assign(static_cast<std::size_t>(N) + 1, 0);
-  sub_at_.assign(static_cast<std::size_t>(N), 0);
+  panel_at_.assign(static_cast<std::size_t>(N) + 1, 0);
   int at = 0;
   for (int k = 0; k <= N; ++k) {
-    diag_at_[k] = at;
-    at += size_[k] * size_[k];
-    if (k < N) {
-      sub_at_[k] = at;
-      at += coupled_[k] * size_[k];
-    }
+    panel_at_[k] = at;
+    at += (size_[k] + coupled_[k]) * size_[k];
   }
   values_ = at;
+
+  // Dense row blocks (rows of two or more entries, by first stage) and the one-entry rows.
+  m_ = m;
+  std::vector<int> first(static_cast<std::size_t>(m), -1);
+  group_ptr_.assign(static_cast<std::size_t>(N) + 2, 0);
+  single_row_.clear();
+  single_pos_.clear();
+  single_apos_.clear();
+  empty_rows_.clear();
+  for (int i = 0; i < m; ++i) {
+    const int entries = a_row_[i + 1] - a_row_[i];
+    if (entries == 0) {
+      empty_rows_.push_back(i);
+      continue;
+    }
+    if (entries == 1) {
+      const int p = a_row_[i];
+      single_row_.push_back(i);
+      single_pos_.push_back(start_[stage_of_[a_col_[p]]] + offset_of_[a_col_[p]]);
+      single_apos_.push_back(a_pos_[p]);
+      continue;
+    }
+    int lo = N;
+    for (int p = a_row_[i]; p < a_row_[i + 1]; ++p) lo = std::min(lo, stage_of_[a_col_[p]]);
+    first[i] = lo;
+    ++group_ptr_[lo + 1];
+  }
+  for (int k = 0; k <= N; ++k) group_ptr_[k + 1] += group_ptr_[k];
+  group_rows_.assign(static_cast<std::size_t>(group_ptr_[N + 1]), 0);
+  group_slot_.assign(static_cast<std::size_t>(ao[n_]), -1);
+  group_at_.assign(static_cast<std::size_t>(N) + 1, 0);
+  at = 0;
+  for (int k = 0; k <= N; ++k) {
+    group_at_[k] = at;
+    at += (group_ptr_[k + 1] - group_ptr_[k]) * (size_[k] + coupled_[k]);
+  }
+  group_values_.assign(static_cast<std::size_t>(at), 0.0);
+  group_work_.assign(static_cast<std::size_t>(group_ptr_[N + 1]), 0.0);
+  single_val_.assign(single_row_.size(), 0.0);
+  {
+    std::vector<int> next(group_ptr_.begin(), group_ptr_.end() - 1);
+    for (int i = 0; i < m; ++i) {
+      const int k = first[i];
+      if (k < 0) continue;
+      const int g = next[k]++;
+      group_rows_[g] = i;
+      const int r = g - group_ptr_[k], rows = group_ptr_[k + 1] - group_ptr_[k];
+      for (int p = a_row_[i]; p < a_row_[i + 1]; ++p) {
+        const int col = start_[stage_of_[a_col_[p]]] + offset_of_[a_col_[p]] - start_[k];
+        group_slot_[a_pos_[p]] = group_at_[k] + col * rows + r;
+      }
+    }
+  }
+
   for (auto& g : gram_) g.assign(static_cast<std::size_t>(values_), 0.0);
   factor_.assign(static_cast<std::size_t>(values_), 0.0);
-  transposed_.assign(static_cast<std::size_t>(values_), 0.0);
   diag_inv_.assign(static_cast<std::size_t>(n_), 0.0);
   work_.assign(static_cast<std::size_t>(n_), 0.0);
   analyzed_ = true;
@@ -143,6 +191,11 @@ void StageKkt::set_rows(const SparseMatrix& A, const int* row_class) {
       for (int p2 = p1; p2 < a_row_[i + 1]; ++p2) g[entry(j1, a_col_[p2])] += v1 * av[a_pos_[p2]];
     }
   }
+  const int nnz = static_cast<int>(group_slot_.size());
+  for (int p = 0; p < nnz; ++p) {
+    if (group_slot_[p] >= 0) group_values_[group_slot_[p]] = av[p];
+  }
+  for (std::size_t s = 0; s < single_row_.size(); ++s) single_val_[s] = av[single_apos_[s]];
 }
 
 bool StageKkt::factor(const SparseMatrix& P_upper, double sigma, const std::array<double, kClasses>& weight,
@@ -162,88 +215,91 @@ bool StageKkt::factor(const SparseMatrix& P_upper, double sigma, const std::arra
     h[entry(j, j)] += diag ? sigma + diag[j] : sigma;
     for (int p = po[j]; p < po[j + 1]; ++p) h[entry(pi[p], j)] += pv[p];
   }
+  // Panel k: L_k L_kᵀ = H_kk − W_{k−1} W_{k−1}ᵀ (on the c_{k−1} leading rows) and
+  // W_k = H_{k+1,k} L_k⁻ᵀ, in one partial factor of [H_kk; H_{k+1,k}].
   for (int k = 0; k <= N_; ++k) {
-    const int b = size_[k];
-    MapMat L(h + diag_at_[k], b, b);
-    if (k > 0) {
-      const int c = coupled_[k - 1];
-      MapMat W(h + sub_at_[k - 1], c, size_[k - 1]);
-      if (c > 0) L.topLeftCorner(c, c).selfadjointView<Eigen::Lower>().rankUpdate(W, -1.0);
+    const int b = size_[k], ld = b + coupled_[k];
+    double* panel = h + panel_at_[k];
+    if (k > 0 && coupled_[k - 1] > 0) {
+      const int c = coupled_[k - 1], ldp = size_[k - 1] + c;
+      const double* W = h + panel_at_[k - 1] + size_[k - 1];
+      gemm_nt<Store::sub, true>(c, c, size_[k - 1], W, ldp, W, 1, ldp, panel, ld);
     }
-    if (Eigen::internal::llt_inplace<double, Eigen::Lower>::blocked(L) >= 0) return false;
+    if (!potrf_l(ld, b, panel, ld, nullptr, 0, 0, diag_inv_.data() + start_[k])) return false;
     for (int j = 0; j < b; ++j) {
-      if (!(L(j, j) > 0.0) || !std::isfinite(L(j, j))) return false;
-    }
-    if (k < N_ && coupled_[k] > 0) {
-      MapMat W(h + sub_at_[k], coupled_[k], b);
-      L.triangularView<Eigen::Lower>().transpose().solveInPlace<Eigen::OnTheRight>(W);
-    }
-  }
-  for (int k = 0; k <= N_; ++k) {
-    const int b = size_[k];
-    MapMat(transposed_.data() + diag_at_[k], b, b) = MapMat(h + diag_at_[k], b, b).transpose();
-    for (int j = 0; j < b; ++j) diag_inv_[start_[k] + j] = 1.0 / h[index(k, j, j)];
-    if (k < N_) {
-      const int c = coupled_[k];
-      MapMat(transposed_.data() + sub_at_[k], b, c) = MapMat(h + sub_at_[k], c, b).transpose();
+      if (!std::isfinite(panel[j * ld + j])) return false;
     }
   }
   return true;
 }
 
-void StageKkt::solve_in_place(double* x) {
-  double* __restrict w = work_.data();
-  const double* __restrict h = factor_.data();
-  const double* __restrict ht = transposed_.data();
-  const double* __restrict dinv = diag_inv_.data();
-  for (int p = 0; p < n_; ++p) w[p] = x[perm_[p]];
-  // L y = t, stage by stage: v_k ← v_k − W_{k−1} y_{k−1} on the coupled rows, then the
-  // column-oriented forward substitution with L_k.
+void StageKkt::solve_stage_order(double* t) const {
+  const double* h = factor_.data();
+  const double* dinv = diag_inv_.data();
+  // L y = t, stage by stage: v_k ← v_k − W_{k−1} y_{k−1} on the coupled rows, then L_k.
   for (int k = 0; k <= N_; ++k) {
-    const int b = size_[k];
-    double* __restrict v = w + start_[k];
-    if (k > 0) {
-      const int c = coupled_[k - 1], bp = size_[k - 1];
-      const double* __restrict W = h + sub_at_[k - 1];
-      const double* __restrict yp = w + start_[k - 1];
-      for (int j = 0; j < bp; ++j) {
-        const double a = yp[j];
-        const double* __restrict col = W + j * c;
-        for (int r = 0; r < c; ++r) v[r] -= col[r] * a;
-      }
+    const int b = size_[k], ld = b + coupled_[k];
+    double* v = t + start_[k];
+    if (k > 0 && coupled_[k - 1] > 0) {
+      const int bp = size_[k - 1], ldp = bp + coupled_[k - 1];
+      gemv_n<Store::sub>(coupled_[k - 1], bp, h + panel_at_[k - 1] + bp, ldp, t + start_[k - 1], v);
     }
-    const double* __restrict L = h + diag_at_[k];
-    for (int j = 0; j < b; ++j) {
-      const double vj = v[j] * dinv[start_[k] + j];
-      v[j] = vj;
-      const double* __restrict col = L + j * b;
-      for (int r = j + 1; r < b; ++r) v[r] -= col[r] * vj;
-    }
+    trsv_ln(b, h + panel_at_[k], ld, v, dinv + start_[k]);
   }
-  // Lᵀ x = y, backwards: v_k ← v_k − W_kᵀ x_{k+1}, then the backward substitution with the
-  // columns of L_kᵀ.
+  // Lᵀ x = y, backwards: v_k ← v_k − W_kᵀ x_{k+1}, then L_kᵀ.
   for (int k = N_; k >= 0; --k) {
-    const int b = size_[k];
-    double* __restrict v = w + start_[k];
-    if (k < N_) {
-      const int c = coupled_[k];
-      const double* __restrict Wt = ht + sub_at_[k];
-      const double* __restrict xn = w + start_[k + 1];
-      for (int r = 0; r < c; ++r) {
-        const double a = xn[r];
-        const double* __restrict col = Wt + r * b;
-        for (int j = 0; j < b; ++j) v[j] -= col[j] * a;
-      }
+    const int b = size_[k], c = coupled_[k], ld = b + c;
+    double* v = t + start_[k];
+    if (c > 0) gemv_t<Store::sub>(c, b, h + panel_at_[k] + b, ld, t + start_[k + 1], v);
+    trsv_lt(b, h + panel_at_[k], ld, v, dinv + start_[k]);
+  }
+}
+
+void StageKkt::solve_in_place(double* x) {
+  double* w = work_.data();
+  for (int p = 0; p < n_; ++p) w[p] = x[perm_[p]];
+  solve_stage_order(w);
+  for (int p = 0; p < n_; ++p) x[perm_[p]] = w[p];
+}
+
+void StageKkt::reduced_solve(const double* weight, double* r) {
+  double* t = work_.data();
+  double* g = group_work_.data();
+  const double* rz = r + n_;
+  const double* gv = group_values_.data();
+  // t = r_x + Aᵀ diag(weight) r_z, in stage order.
+  for (int p = 0; p < n_; ++p) t[p] = r[perm_[p]];
+  for (std::size_t s = 0; s < single_row_.size(); ++s) {
+    const int i = single_row_[s];
+    t[single_pos_[s]] += single_val_[s] * weight[i] * rz[i];
+  }
+  for (int k = 0; k <= N_; ++k) {
+    const int g0 = group_ptr_[k], rows = group_ptr_[k + 1] - g0;
+    if (rows == 0) continue;
+    for (int j = 0; j < rows; ++j) {
+      const int i = group_rows_[g0 + j];
+      g[g0 + j] = weight[i] * rz[i];
     }
-    const double* __restrict U = ht + diag_at_[k];
-    for (int j = b - 1; j >= 0; --j) {
-      const double xj = v[j] * dinv[start_[k] + j];
-      v[j] = xj;
-      const double* __restrict col = U + j * b;
-      for (int r = 0; r < j; ++r) v[r] -= col[r] * xj;
+    gemv_t<Store::add>(rows, size_[k] + coupled_[k], gv + group_at_[k], rows, g + g0, t + start_[k]);
+  }
+  solve_stage_order(t);
+  for (int p = 0; p < n_; ++p) r[perm_[p]] = t[p];
+  // ν = diag(weight) (A x − r_z); a row of weight 0 has ν_i = −r_i.
+  double* nu = r + n_;
+  for (std::size_t s = 0; s < single_row_.size(); ++s) {
+    const int i = single_row_[s];
+    nu[i] = weight[i] == 0.0 ? -nu[i] : weight[i] * (single_val_[s] * t[single_pos_[s]] - nu[i]);
+  }
+  for (int k = 0; k <= N_; ++k) {
+    const int g0 = group_ptr_[k], rows = group_ptr_[k + 1] - g0;
+    if (rows == 0) continue;
+    gemv_n<Store::assign>(rows, size_[k] + coupled_[k], gv + group_at_[k], rows, t + start_[k], g + g0);
+    for (int j = 0; j < rows; ++j) {
+      const int i = group_rows_[g0 + j];
+      nu[i] = weight[i] == 0.0 ? -nu[i] : weight[i] * (g[g0 + j] - nu[i]);
     }
   }
-  for (int p = 0; p < n_; ++p) x[perm_[p]] = w[p];
+  for (const int i : empty_rows_) nu[i] = weight[i] == 0.0 ? -nu[i] : -weight[i] * nu[i];
 }
 
 }  // namespace mpc::detail

@@ -13,10 +13,16 @@
 // the full KKT matrix pays indexed access on every entry of a factor of the same size).
 // H_{k+1,k} is nonzero only in the leading rows of block k+1 (the state q_{k+1} is what a
 // dynamics row shares with stage k), and W_k = H_{k+1,k} L_k⁻ᵀ has the same rows: both are
-// stored on the c_k leading rows that carry a coupling.
+// stored on the c_k leading rows that carry a coupling, under the diagonal block, as one
+// column-major panel [H_kk; H_{k+1,k}] of b_k + c_k rows; one partial Cholesky factor of the
+// panel (the dense kernels' potrf_l) gives L_k and W_k together.
 // ρ takes one value per row class (inequality, equality, free), so H = H₀ + Σ_c ρ_c G_c with
 // the class Gram matrices G_c = Σ_{i ∈ c} a_i a_iᵀ kept in the block storage: a new ρ costs an
 // assembly and a factorization, no pass over the rows.
+// The rows of A with two or more entries are kept as dense row blocks, one per stage k: the
+// rows whose first stage is k, over the columns of block k and the c_k leading ones of block
+// k+1 (contiguous in stage order), so the products with A in reduced_solve are dense
+// matrix-vector products; rows with one entry (the boxes) are a list.
 #include <array>
 #include <vector>
 
@@ -47,6 +53,12 @@ class StageKkt {
   /// x ← H⁻¹ x (x in the QP's variable order, size n). No allocation.
   void solve_in_place(double* x);
 
+  /// The full KKT system [H₀ Aᵀ; A −diag(1/weight)] [x; ν] = [r_x; r_z] through the reduced one
+  /// (weight: m entries ≥ 0, the ones the factor was made with; a row of weight 0 has ν_i = −r_i):
+  ///   x = H⁻¹ (r_x + Aᵀ diag(weight) r_z),  ν = diag(weight) (A x − r_z).
+  /// r holds [r_x; r_z] (n + m, QP order) and gets [x; ν]. No allocation.
+  void reduced_solve(const double* weight, double* r);
+
   /// Row access to the A given to analyze(): row i's entries are p in
   /// [row_ptr()[i], row_ptr()[i+1]), in column order, at column row_col()[p] with the value
   /// A.valuePtr()[row_pos()[p]].
@@ -59,29 +71,39 @@ class StageKkt {
   int sub_index(int stage, int row, int col) const;  ///< value index of H_{k+1,k}(row, col)
   /// Value index of H(i, j) for variables i, j (the lower-triangle entry), −1 if outside.
   int entry(int i, int j) const;
+  /// t (stage order) ← L⁻ᵀ L⁻¹ t.
+  void solve_stage_order(double* t) const;
 
   bool analyzed_ = false;
-  int n_ = 0, N_ = 0;
+  int n_ = 0, N_ = 0, m_ = 0;
   std::vector<int> stage_of_;    ///< n: stage of variable j
   std::vector<int> offset_of_;   ///< n: position of variable j in its stage block
   std::vector<int> perm_;        ///< n: variable at stage-order position p
   std::vector<int> size_;        ///< N+1: b_k, rows of block k
   std::vector<int> start_;       ///< N+1: first stage-order position of block k
-  std::vector<int> coupled_;     ///< N: c_k, leading rows of block k+1 coupled to block k
-  std::vector<int> diag_at_;     ///< N+1: value index of H_kk (b_k x b_k, column major)
-  std::vector<int> sub_at_;      ///< N: value index of H_{k+1,k} (c_k x b_k, column major)
+  std::vector<int> coupled_;     ///< N+1: c_k, leading rows of block k+1 coupled to block k (c_N = 0)
+  std::vector<int> panel_at_;    ///< N+1: value index of panel k ((b_k + c_k) x b_k, column major)
   int values_ = 0;               ///< size of one block storage
 
   // Row access to A: row i's entries are a_values[a_pos_[p]], columns a_col_[p], p in
   // [a_row_[i], a_row_[i+1]).
   std::vector<int> a_row_, a_col_, a_pos_;
 
+  // Dense row blocks: block k holds rows group_rows_[group_ptr_[k] .. group_ptr_[k+1]) (r_k of
+  // them) over the b_k + c_k columns from stage-order position start_[k], column major at
+  // group_at_[k]; entry p of A (CSC order) lands at group_slot_[p] (−1 for one-entry rows).
+  std::vector<int> group_ptr_, group_rows_, group_at_, group_slot_;
+  std::vector<double> group_values_;
+  std::vector<double> group_work_;  ///< sum of r_k: gathered rows
+  // One-entry rows: row single_row_[s] reads stage-order position single_pos_[s] with the
+  // value at A position single_apos_[s] (copied into single_val_ by set_rows).
+  std::vector<int> single_row_, single_pos_, single_apos_;
+  std::vector<double> single_val_;
+  std::vector<int> empty_rows_;  ///< rows without entries
+
   std::array<std::vector<double>, kClasses> gram_;  ///< G_c in block storage
-  std::vector<double> factor_;   ///< L_k in the diagonal blocks, W_k in the sub blocks
-  /// The transposes L_kᵀ (diagonal blocks, b_k x b_k) and W_kᵀ (sub blocks, b_k x c_k), column
-  /// major, and 1 / diag(L) in stage order: every loop of the solve is then a contiguous axpy.
-  std::vector<double> transposed_;
-  std::vector<double> diag_inv_;
+  std::vector<double> factor_;   ///< L_k and W_k in the panels
+  std::vector<double> diag_inv_; ///< n: 1 / diag(L) in stage order
   std::vector<double> work_;     ///< n, stage-order right-hand side
 };
 

@@ -90,8 +90,10 @@ struct AdmmSettings {
   /// reduced form P̄ + σI + Āᵀ R Ā, block tridiagonal over the stages, by a dense block
   /// Cholesky factor (O(N (nx+nu)²) per iteration) instead of the sparse LDLᵀ of the whole KKT
   /// matrix. Same iterates up to rounding; a QP whose rows couple stages further apart uses the
-  /// LDLᵀ. Measured per iteration on the random class: nx + nu = 30 −6 %, 60 −10 %; 15 +11 %.
-  int stage_solver_min_block = 20;
+  /// LDLᵀ. Measured against the LDLᵀ per iteration on the random class: nx + nu = 9 / 12 / 15
+  /// / 30 / 60: −25 / −25 / −25 / −48 / −55 % (time per step over iterations); per step on the
+  /// drone (11: one iteration and a polishing solve at the median) +8 %, Tumbller (5) +15 %.
+  int stage_solver_min_block = 12;
   /// One message per bad field, naming it ("admm.rho: must be > 0, got -1"); empty if valid.
   std::vector<std::string> validate() const;
 };
