@@ -328,10 +328,13 @@ TEST_CASE("ADMM on equality-constrained QPs matches a dense KKT solve", "[qp][ad
 }
 
 TEST_CASE("ADMM detects primal infeasibility", "[qp][admm]") {
-  // x ≥ 1 and x ≤ 0 as two rows.
+  // x ≥ 1 and x ≤ 0 as two rows; with and without Anderson acceleration (its progress test
+  // hands an infeasible problem back to the plain iterates).
   const Qp qp = make_qp(Eigen::MatrixXd::Ones(1, 1), vec({0}), Eigen::MatrixXd::Ones(2, 1), vec({1, -kInfinity}),
                         vec({kInfinity, 0}));
-  const QpResult r = solve(qp, AdmmSettings{});
+  AdmmSettings s;
+  s.anderson_memory = GENERATE(0, 10);
+  const QpResult r = solve(qp, s);
   REQUIRE(r.status == SolveStatus::primal_infeasible);
   // Certificate: Aᵀ δy ≈ 0 and uᵀ max(δy, 0) + lᵀ min(δy, 0) < 0.
   const Eigen::VectorXd& dy = r.primal_infeasibility_certificate;
@@ -838,13 +841,40 @@ double median_of(std::vector<double> v) {
 
 }  // namespace
 
-TEST_CASE("ADMM on the random MPC class: Anderson acceleration and early polishing cut the iterations "
-          "and give exact objectives",
+TEST_CASE("ADMM with Anderson acceleration needs fewer iterations to a tight tolerance", "[qp][admm]") {
+  // Random convex QPs to 1e-8 without polishing and with ρ fixed (ADMM's slow linear rate): the
+  // accelerated solves reach the same optimum (KKT conditions) in far fewer iterations than
+  // plain ADMM (2480 against 425 over the six, when written), on most of the instances.
+  int fewer = 0, total = 0;
+  long it_plain = 0, it_aa = 0;
+  for (unsigned seed = 1; seed <= 6; ++seed) {
+    const Qp qp = mpc::test::random_qp(40, 30, seed, 0.3, 0.1);
+    AdmmSettings s = tight(1e-8);
+    s.early_polish = false;
+    s.adaptive_rho = false;
+    s.anderson_memory = 0;
+    const QpResult plain = solve(qp, s);
+    s.anderson_memory = 10;
+    const QpResult aa = solve(qp, s);
+    REQUIRE(plain.status == SolveStatus::solved);
+    REQUIRE(aa.status == SolveStatus::solved);
+    check_kkt(qp, aa, 1e-6);
+    CHECK(aa.objective == Approx(plain.objective).epsilon(1e-6).margin(1e-6));
+    ++total;
+    if (aa.iterations < plain.iterations) ++fewer;
+    it_plain += plain.iterations;
+    it_aa += aa.iterations;
+  }
+  CAPTURE(it_plain, it_aa, fewer, total);
+  CHECK(it_aa < 0.7 * it_plain);
+  CHECK(fewer >= total - 1);
+}
+
+TEST_CASE("ADMM on the random MPC class: early polishing cuts the iterations and gives exact objectives",
           "[qp][admm]") {
-  AdmmSettings fast;  // the defaults: Anderson memory 10, early polishing, ρ tolerance 2
+  AdmmSettings fast;  // the defaults: early polishing, ρ tolerance 2
   fast.eps_abs = fast.eps_rel = 1e-4;
   AdmmSettings plain = fast;  // the OSQP algorithm as it is
-  plain.anderson_memory = 0;
   plain.early_polish = false;
   plain.adaptive_rho_tolerance = 5.0;
   const int steps = 20;

@@ -121,6 +121,17 @@ TEST_CASE("StageKkt solves the reduced ADMM system of an MPC QP like a dense Cho
     }
   }
 
+  // The products with the rows given to set_rows: y = A x, w = Aᵀ v.
+  {
+    const Eigen::VectorXd xv = Eigen::VectorXd::LinSpaced(qp.n(), -2.0, 1.0).array().sin();
+    const Eigen::VectorXd vv = Eigen::VectorXd::LinSpaced(qp.m(), 3.0, -1.0).array().cos();
+    Eigen::VectorXd y(qp.m()), wv(qp.n());
+    kkt.multiply(xv.data(), vv.data(), y.data(), wv.data());
+    CHECK((y - A * xv).lpNorm<Eigen::Infinity>() <= 1e-12 * std::max(1.0, (A * xv).lpNorm<Eigen::Infinity>()));
+    CHECK((wv - A.transpose() * vv).lpNorm<Eigen::Infinity>() <=
+          1e-12 * std::max(1.0, (A.transpose() * vv).lpNorm<Eigen::Infinity>()));
+  }
+
   // A row coupling q_0 and q_2 (two stages apart) does not fit the stage blocks.
   Eigen::MatrixXd A2 = Eigen::MatrixXd::Zero(qp.m() + 1, qp.n());
   A2.topRows(qp.m()) = A;
@@ -252,4 +263,49 @@ TEST_CASE("ADMM repairs a rejected early polish by active-set corrections", "[ad
     }
   }
   CHECK(corrected >= 1);
+}
+
+TEST_CASE("ADMM and IPM report an MPC QP whose initial state cannot reach the state bounds primal infeasible",
+          "[admm][ipm][infeasible]") {
+  // x̂ = 50·1, far outside the random boxes, with |u| ≤ 1e-3: q_1 = A x̂ + B u_0 cannot meet
+  // the bounds of q_1. ADMM with and without Anderson acceleration, on the stage solver and on
+  // the sparse LDLᵀ; the IPM on its sparse KKT system.
+  const mpc::MpcProblem p = mpc::random_mpc_problem(6, 3, 8, 5);
+  const mpc::QpBuilder builder(p);
+  mpc::Qp qp = builder.qp();
+  const mpc::SparseLayout L = builder.layout();
+  qp.l.head(L.nx).setConstant(50.0);
+  qp.u.head(L.nx).setConstant(50.0);
+  for (int k = 0; k < L.N; ++k) {
+    qp.l.segment(L.input_bound_row(k), L.nu).setConstant(-1e-3);
+    qp.u.segment(L.input_bound_row(k), L.nu).setConstant(1e-3);
+  }
+  auto check_certificate = [&](const mpc::QpResult& r) {
+    const Eigen::VectorXd& dy = r.primal_infeasibility_certificate;
+    REQUIRE(dy.size() == qp.m());
+    const Eigen::VectorXd Atdy = qp.A.transpose() * dy;
+    double support = 0.0;
+    for (int i = 0; i < qp.m(); ++i) support += dy[i] > 0 ? qp.u[i] * dy[i] : qp.l[i] * dy[i];
+    CHECK(Atdy.lpNorm<Eigen::Infinity>() <= 1e-3 * dy.lpNorm<Eigen::Infinity>());
+    CHECK(support < 0.0);
+  };
+  SECTION("ADMM") {
+    mpc::AdmmSettings s;
+    s.anderson_memory = GENERATE(0, 10);
+    s.stage_solver_min_block = GENERATE(0, 1000);
+    CAPTURE(s.anderson_memory, s.stage_solver_min_block);
+    auto admm = mpc::make_admm_solver(p, s);
+    admm->setup(qp);
+    const mpc::QpResult& r = admm->solve();
+    REQUIRE(r.status == mpc::SolveStatus::primal_infeasible);
+    CHECK(mpc::admm_info(*admm)->stage_solver == (s.stage_solver_min_block == 0));
+    check_certificate(r);
+  }
+  SECTION("IPM") {
+    auto ipm = mpc::make_ipm_solver(mpc::IpmSettings{});
+    ipm->setup(qp);
+    const mpc::QpResult& r = ipm->solve();
+    REQUIRE(r.status == mpc::SolveStatus::primal_infeasible);
+    check_certificate(r);
+  }
 }

@@ -221,6 +221,14 @@ class AdmmSolver final : public QpSolver {
   void kkt_solve();
   /// Row classes of the stage solver from row_type_ and its Gram matrices. No allocation.
   void set_stage_rows();
+  /// Ā x̄ and Āᵀ ȳ (scaled units): the stage blocks' dense products on the stage path, else
+  /// A_scaled_'s entries.
+  void scaled_products(const Eigen::VectorXd& xs, const Eigen::VectorXd& ys, Eigen::VectorXd& Ax,
+                       Eigen::VectorXd& Aty);
+  /// A x and Aᵀ y in the original units for x = D x̄ (xu), y = E ȳ / c (yu): on the stage path
+  /// from the scaled products (A x = E⁻¹ Ā x̄, Aᵀ y = D⁻¹ Āᵀ ȳ / c), else from A's entries.
+  void unscaled_products(const Eigen::VectorXd& xs, const Eigen::VectorXd& ys, const Eigen::VectorXd& xu,
+                         const Eigen::VectorXd& yu, Eigen::VectorXd& Ax, Eigen::VectorXd& Aty);
   /// Original-unit iterates from the scaled ones, A x, P x, Aᵀ y, the residuals and the norms
   /// entering the tolerances. No allocation.
   void compute_residuals();
@@ -656,6 +664,26 @@ void AdmmSolver::kkt_solve() {
   stage_kkt_.reduced_solve(rho_vec_.data(), rhs_.data());
 }
 
+void AdmmSolver::scaled_products(const Eigen::VectorXd& xs, const Eigen::VectorXd& ys, Eigen::VectorXd& Ax,
+                                 Eigen::VectorXd& Aty) {
+  if (use_stage_) {
+    stage_kkt_.multiply(xs.data(), ys.data(), Ax.data(), Aty.data());
+  } else {
+    multiply_both(A_scaled_, xs, ys, Ax, Aty);
+  }
+}
+
+void AdmmSolver::unscaled_products(const Eigen::VectorXd& xs, const Eigen::VectorXd& ys, const Eigen::VectorXd& xu,
+                                   const Eigen::VectorXd& yu, Eigen::VectorXd& Ax, Eigen::VectorXd& Aty) {
+  if (!use_stage_) {
+    multiply_both(Ak_, xu, yu, Ax, Aty);
+    return;
+  }
+  stage_kkt_.multiply(xs.data(), ys.data(), Ax.data(), Aty.data());
+  Ax.array() *= E_inv_.array();
+  Aty.array() *= D_inv_.array() * (1.0 / c_);
+}
+
 void AdmmSolver::compute_scaling() {
   detail::ruiz_equilibrate(qp_.P, Ak_, qp_.q, settings_.scaling_iterations, true, P_scaled_, A_scaled_, D_, E_, c_,
                            col_norm_);
@@ -815,7 +843,7 @@ void AdmmSolver::compute_residuals() {
   xu_ = D_.cwiseProduct(x_);
   zu_ = E_inv_.cwiseProduct(z_);
   yu_ = (1.0 / c_) * E_.cwiseProduct(y_);
-  multiply_both(Ak_, xu_, yu_, Ax_, Aty_);
+  unscaled_products(x_, y_, xu_, yu_, Ax_, Aty_);
   symmetric_upper_multiply(qp_.P, xu_, Px_);
   prim_res_ = mk_ == 0 ? 0.0 : (Ax_ - zu_).lpNorm<Eigen::Infinity>();
   dual_res_ = n_ == 0 ? 0.0 : (Px_ + qp_.q + Aty_).lpNorm<Eigen::Infinity>();
@@ -972,7 +1000,7 @@ void AdmmSolver::shifted_start() {
 }
 
 double AdmmSolver::start_residual() {
-  multiply_both(A_scaled_, x_, y_, Adx_, Atdy_);
+  scaled_products(x_, y_, Adx_, Atdy_);
   z_ = Adx_.cwiseMax(l_scaled_).cwiseMin(u_scaled_);
   symmetric_upper_multiply(P_scaled_, x_, Pdx_);
   const double prim = mk_ == 0 ? 0.0 : (Adx_ - z_).lpNorm<Eigen::Infinity>();
@@ -1202,7 +1230,7 @@ AdmmSolver::PolishOutcome AdmmSolver::polish_once(bool early, bool strict) {
     pol_xs_ = pol_sol_.head(n);
     for (int i = 0; i < m; ++i) pol_ys_[i] = active_[i] != 0 ? pol_sol_[n + i] : 0.0;
     symmetric_upper_multiply(P_scaled_, pol_xs_, pol_Px_);
-    multiply_both(A_scaled_, pol_xs_, pol_ys_, pol_Ax_, pol_Aty_);
+    scaled_products(pol_xs_, pol_ys_, pol_Ax_, pol_Aty_);
     pol_res_.head(n) = -q_scaled_ - pol_Px_ - pol_Aty_;
     for (int i = 0; i < m; ++i) pol_res_[n + i] = active_[i] != 0 ? pol_b_[i] - pol_Ax_[i] : pol_sol_[n + i];
     if (inf_norm(pol_res_) <= refine_floor) break;
@@ -1215,7 +1243,7 @@ AdmmSolver::PolishOutcome AdmmSolver::polish_once(bool early, bool strict) {
   // Residuals in the original units: r_p = ‖A x − Π(A x)‖∞, r_d = ‖P x + q + Aᵀ y‖∞.
   pol_x_ = D_.cwiseProduct(pol_xs_);
   pol_y_ = (1.0 / c_) * E_.cwiseProduct(pol_ys_);
-  multiply_both(Ak_, pol_x_, pol_y_, pol_Ax_, pol_Aty_);
+  unscaled_products(pol_xs_, pol_ys_, pol_x_, pol_y_, pol_Ax_, pol_Aty_);
   pol_z_ = pol_Ax_.cwiseMax(lk_).cwiseMin(uk_);
   const double prim = m == 0 ? 0.0 : (pol_Ax_ - pol_z_).lpNorm<Eigen::Infinity>();
   symmetric_upper_multiply(qp_.P, pol_x_, pol_Px_);

@@ -175,6 +175,7 @@ bool StageKkt::analyze(const SparseLayout& layout, const SparseMatrix& P_upper, 
   factor_.assign(static_cast<std::size_t>(values_), 0.0);
   diag_inv_.assign(static_cast<std::size_t>(n_), 0.0);
   work_.assign(static_cast<std::size_t>(n_), 0.0);
+  work2_.assign(static_cast<std::size_t>(n_), 0.0);
   analyzed_ = true;
   return true;
 }
@@ -300,6 +301,33 @@ void StageKkt::reduced_solve(const double* weight, double* r) {
     }
   }
   for (const int i : empty_rows_) nu[i] = weight[i] == 0.0 ? -nu[i] : -weight[i] * nu[i];
+}
+
+void StageKkt::multiply(const double* x, const double* v, double* y, double* w) {
+  double* t = work_.data();
+  double* s = work2_.data();
+  double* g = group_work_.data();
+  const double* gv = group_values_.data();
+  for (int p = 0; p < n_; ++p) {
+    t[p] = x[perm_[p]];
+    s[p] = 0.0;
+  }
+  for (std::size_t e = 0; e < single_row_.size(); ++e) {
+    const int i = single_row_[e];
+    y[i] = single_val_[e] * t[single_pos_[e]];
+    s[single_pos_[e]] += single_val_[e] * v[i];
+  }
+  for (int k = 0; k <= N_; ++k) {
+    const int g0 = group_ptr_[k], rows = group_ptr_[k + 1] - g0;
+    if (rows == 0) continue;
+    const int cols = size_[k] + coupled_[k];
+    gemv_n<Store::assign>(rows, cols, gv + group_at_[k], rows, t + start_[k], g + g0);
+    for (int j = 0; j < rows; ++j) y[group_rows_[g0 + j]] = g[g0 + j];
+    for (int j = 0; j < rows; ++j) g[g0 + j] = v[group_rows_[g0 + j]];
+    gemv_t<Store::add>(rows, cols, gv + group_at_[k], rows, g + g0, s + start_[k]);
+  }
+  for (const int i : empty_rows_) y[i] = 0.0;
+  for (int p = 0; p < n_; ++p) w[perm_[p]] = s[p];
 }
 
 }  // namespace mpc::detail

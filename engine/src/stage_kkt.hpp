@@ -59,6 +59,10 @@ class StageKkt {
   /// r holds [r_x; r_z] (n + m, QP order) and gets [x; ν]. No allocation.
   void reduced_solve(const double* weight, double* r);
 
+  /// y = A x and w = Aᵀ v for the A given to set_rows (x, w: n entries; v, y: m; QP order). No
+  /// allocation.
+  void multiply(const double* x, const double* v, double* y, double* w);
+
   /// Row access to the A given to analyze(): row i's entries are p in
   /// [row_ptr()[i], row_ptr()[i+1]), in column order, at column row_col()[p] with the value
   /// A.valuePtr()[row_pos()[p]].
@@ -105,6 +109,7 @@ class StageKkt {
   std::vector<double> factor_;   ///< L_k and W_k in the panels
   std::vector<double> diag_inv_; ///< n: 1 / diag(L) in stage order
   std::vector<double> work_;     ///< n, stage-order right-hand side
+  std::vector<double> work2_;    ///< n, stage-order product (multiply)
 };
 
 }  // namespace mpc::detail

@@ -48,8 +48,13 @@ struct AdmmSettings {
   /// g(s_k) is replaced by g(s_k) − ΔG γ, γ = argmin ‖f_k − ΔF γ‖₂ over the differences of the
   /// last anderson_memory residuals f = g(s) − s and images g (0 = off, ≥ 0). The history
   /// restarts at every solve, every ρ change and when ‖f‖₂ grows 100× above its best; the
-  /// termination test is always made on a plain ADMM iterate.
-  int anderson_memory = 10;
+  /// termination test is always made on a plain ADMM iterate. Off by default: on the binding
+  /// MPC problems the accelerated iterates move the guessed active set around, so the early
+  /// polishing (which ends most solves there) starts later: memory 10 against 0 on the random
+  /// class nx 10 / 20 / 40, median per step +20 / +45 / +50 %, Table II the same; it pays on
+  /// general QPs to tight tolerances (Maros–Meszaros at 1e-9: 45 against 41 of 137 solved;
+  /// several times fewer iterations with ρ fixed).
+  int anderson_memory = 0;
   /// At a termination check whose residuals are within early_polish_factor × the tolerances,
   /// guess the active set from (z̄, ȳ) as OSQP's polishing does (lower-active z̄_i − l̄_i < −ȳ_i,
   /// upper-active ū_i − z̄_i < ȳ_i); when the guess is the one of the previous check and not yet
