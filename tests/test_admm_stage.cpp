@@ -231,12 +231,15 @@ TEST_CASE("ADMM polishing reuses its factorization while the active rows repeat"
   }
   CHECK(reused_steps >= 3);
 
-  // New matrix values: the cached factorization is dropped, the next solve cannot reuse it.
+  // New matrix values: the cached factorization is dropped, the next solve's polishing
+  // factors anew (its attempts may reuse that new factorization).
   mpc::SparseMatrix P2 = qp.P;
   P2 *= 2.0;
   REQUIRE(solver->update_matrices(P2, qp.A));
   solver->solve();
-  CHECK(mpc::admm_info(*solver)->polish_reuses == 0);
+  const mpc::AdmmInfo& after = *mpc::admm_info(*solver);
+  REQUIRE(after.polish_attempted);
+  CHECK(after.polish_factorizations >= 1);
 }
 
 TEST_CASE("ADMM repairs a rejected early polish by active-set corrections", "[admm][polish]") {

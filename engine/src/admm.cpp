@@ -257,8 +257,9 @@ class AdmmSolver final : public QpSolver {
   /// not exact; with corrections left it is corrected instead of taken.
   /// strict (an early attempt with corrections left): accepted only as an exact point, primal
   /// residual within kPolishExact, not merely within the tolerances.
+  /// refine_iter: iterative refinement steps of the solve (the correction rounds use 0).
   enum class PolishOutcome { accepted, inexact, rejected, failed };
-  PolishOutcome polish_once(bool early, bool strict);
+  PolishOutcome polish_once(bool early, bool strict, int refine_iter);
   /// The point of the last polish_once() becomes the solution and the next solve's start.
   void take_polished();
   /// OSQP's active-set guess into active_: lower-active z̄_i − l̄_i < −ȳ_i, upper-active
@@ -1110,9 +1111,15 @@ bool AdmmSolver::polish_cache_hit() const {
 }
 
 bool AdmmSolver::polish(bool early) {
-  for (int round = 0;; ++round) {
-    const bool strict = early && round < settings_.polish_corrections;
-    const PolishOutcome outcome = polish_once(early, strict);
+  // The correction rounds decide on the unrefined point (off by O(δ)); the set that needs no
+  // correction is solved again with refinement, on the same (cached) factorization. An attempt
+  // on the cached factorization (the active rows of an earlier solve, likely right) refines at
+  // once.
+  int corrections = 0;
+  bool refine = !early || settings_.polish_corrections == 0 || polish_cache_hit();
+  for (;;) {
+    const bool strict = early && corrections < settings_.polish_corrections;
+    const PolishOutcome outcome = polish_once(early, strict, refine || !strict ? settings_.polish_refine_iter : 0);
     if (outcome == PolishOutcome::accepted) return true;
     if (outcome == PolishOutcome::failed || !strict) return false;
     // One primal-dual active-set step from the rejected point: an active row whose multiplier
@@ -1128,12 +1135,18 @@ bool AdmmSolver::polish(bool early) {
       changed = changed || a != active_[i];
       active_[i] = a;
     }
-    // Nothing to correct: the point stands or falls by the tolerances.
     if (!changed) {
+      if (!refine) {  // the same rows, refined
+        refine = true;
+        continue;
+      }
+      // Nothing to correct: the point stands or falls by the tolerances.
       if (outcome != PolishOutcome::inexact) return false;
       take_polished();
       return true;
     }
+    refine = false;
+    ++corrections;
     ++info_.polish_corrections;
   }
 }
@@ -1158,7 +1171,7 @@ void AdmmSolver::polish_solve(Eigen::VectorXd& v) {
   polish_stage_.reduced_solve(polish_weight_.data(), v.data());
 }
 
-AdmmSolver::PolishOutcome AdmmSolver::polish_once(bool early, bool strict) {
+AdmmSolver::PolishOutcome AdmmSolver::polish_once(bool early, bool strict, int refine_iter) {
   const int n = n_;
   const int m = mk_;
   const double delta = settings_.polish_delta;
@@ -1226,7 +1239,7 @@ AdmmSolver::PolishOutcome AdmmSolver::polish_once(bool early, bool strict) {
   // below the absolute tolerance (the duality gap of a polished point follows the refinement).
   const double refine_floor = std::min(kPolishRefineStop * std::max({1.0, inf_norm(q_scaled_), inf_norm(pol_b_)}),
                                        kPolishRefineTolerance * settings_.eps_abs);
-  for (int it = 0; it < settings_.polish_refine_iter; ++it) {
+  for (int it = 0; it < refine_iter; ++it) {
     pol_xs_ = pol_sol_.head(n);
     for (int i = 0; i < m; ++i) pol_ys_[i] = active_[i] != 0 ? pol_sol_[n + i] : 0.0;
     symmetric_upper_multiply(P_scaled_, pol_xs_, pol_Px_);
@@ -1456,9 +1469,14 @@ const QpResult& AdmmSolver::solve() {
       if (settings_.early_polish && early_attempts < settings_.early_polish_max) {
         if (iter >= long_solve) {
           attempt = converged(settings_.early_polish_factor) && guess_active_set();
-        } else if (polish_cached_) {
-          guess_active_set();
-          attempt = polish_cache_hit();
+        } else {
+          // A warm start's first check: its guessed set (often the last step's with a few rows
+          // changed) is tried with corrections even if that needs a factorization.
+          const bool first = settings_.warm_polish && warm && iter == 1;
+          if (first || polish_cached_) {
+            guess_active_set();
+            attempt = first || polish_cache_hit();
+          }
         }
         attempt = attempt && !(have_tried_ && active_ == active_tried_);
       }

@@ -71,6 +71,8 @@ const std::vector<Field<AdmmSettings>>& admm_fields() {
        "how near: residuals within this factor of the tolerances"},
       {"early_polish_max", &S::early_polish_max,
        "early polishing attempts per solve"},
+      {"warm_polish", &S::warm_polish,
+       "a warm-started solve tries polishing (with corrections) at its first check"},
   };
   return f;
 }

@@ -145,6 +145,7 @@ TEST_CASE("Simulator::run with noise, a Kalman filter, the pd fallback and an in
   s.controller.fallback.kind = "pd";
   s.controller.solver.admm.max_iter = 1;  // every solve stops at the limit: the pd law acts
   s.controller.solver.admm.check_interval = 1;
+  s.controller.solver.admm.early_polish = false;  // (a first-check polish would solve it)
   Scenario sc = build_scenario(s);
   sc.plant = std::make_shared<InnerLoopPlant>(sc.continuous);
   Simulator sim(sc);

@@ -68,6 +68,13 @@ struct AdmmSettings {
   bool early_polish = true;
   double early_polish_factor = 100.0;  ///< (≥ 1)
   int early_polish_max = 10;           ///< (≥ 0)
+  /// With early_polish: a warm-started solve also tries polishing at its first check (one
+  /// iteration from the warm start), on the active set guessed there, with its corrections,
+  /// whether or not the cached factorization fits. A closed loop whose active set moves by a
+  /// few rows a step is then solved by a few active-set corrections from the last step's set
+  /// instead of a long ADMM run (random class nx 10 / 20 / 40 median per step −50 / −45 / −35 %
+  /// with polish_corrections 12).
+  bool warm_polish = true;
   /// After a solved (or solved_inaccurate) ADMM run, guess the active constraints from y and
   /// solve the equality-constrained KKT system on them (OSQP's polishing); the polished point is
   /// kept only if its residuals are no larger (QpResult::polished). Off by default: a closed
@@ -79,8 +86,11 @@ struct AdmmSettings {
   /// An early polishing point rejected for its residuals or multiplier signs gets up to this many
   /// primal-dual active-set corrections (a wrong-sign active row leaves, a violated inactive row
   /// joins), each a new factorization and solve (≥ 0). On the stage path (stage_solver_min_block)
-  /// a factorization is one block Cholesky over the stages, so corrections are cheap there.
-  int polish_corrections = 6;
+  /// a factorization is one block Cholesky over the stages, so corrections are cheap there. The
+  /// correction rounds decide on the unrefined solve; the set that needs no more correction is
+  /// solved again with refinement on its factorization. 12 against 6 with warm_polish on the
+  /// random class nx 20 / 40: median per step −60 % (66 % of the steps end at the first check).
+  int polish_corrections = 12;
   /// With the MPC stage layout (make_admm_solver(problem, ...), make_solver with a problem):
   /// after update_q / update_bounds, also try the previous solution moved one stage earlier
   /// (q_k ← q_{k+1}, u_k ← u_{k+1}, duals likewise; q_N from the model) and start from the one
