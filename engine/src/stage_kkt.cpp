@@ -171,6 +171,12 @@ bool StageKkt::analyze(const SparseLayout& layout, const SparseMatrix& P_upper, 
     }
   }
 
+  p_slot_.assign(static_cast<std::size_t>(po[n_]), 0);
+  diag_slot_.assign(static_cast<std::size_t>(n_), 0);
+  for (int j = 0; j < n_; ++j) {
+    diag_slot_[j] = entry(j, j);
+    for (int p = po[j]; p < po[j + 1]; ++p) p_slot_[p] = entry(pi[p], j);
+  }
   for (auto& g : gram_) g.assign(static_cast<std::size_t>(values_), 0.0);
   factor_.assign(static_cast<std::size_t>(values_), 0.0);
   diag_inv_.assign(static_cast<std::size_t>(n_), 0.0);
@@ -201,21 +207,25 @@ void StageKkt::set_rows(const SparseMatrix& A, const int* row_class) {
 
 bool StageKkt::factor(const SparseMatrix& P_upper, double sigma, const std::array<double, kClasses>& weight,
                       const double* diag) {
-  std::fill(factor_.begin(), factor_.end(), 0.0);
+  // Σ_c weight[c] G_c in one pass over the lower part of each panel (the strict upper triangle
+  // of a diagonal block is neither read nor written), then P and the diagonal by their slots.
   double* h = factor_.data();
-  for (int c = 0; c < kClasses; ++c) {
-    if (weight[c] == 0.0) continue;
-    const double w = weight[c];
-    const double* g = gram_[c].data();
-    for (int p = 0; p < values_; ++p) h[p] += w * g[p];
+  const double w0 = weight[0], w1 = weight[1], w2 = weight[2];
+  const double* g0 = gram_[0].data();
+  const double* g1 = gram_[1].data();
+  const double* g2 = gram_[2].data();
+  static_assert(kClasses == 3);
+  for (int k = 0; k <= N_; ++k) {
+    const int b = size_[k], ld = b + coupled_[k];
+    for (int j = 0; j < b; ++j) {
+      const int a = panel_at_[k] + j * ld;
+      for (int p = a + j; p < a + ld; ++p) h[p] = w0 * g0[p] + w1 * g1[p] + w2 * g2[p];
+    }
   }
-  const int* po = P_upper.outerIndexPtr();
-  const int* pi = P_upper.innerIndexPtr();
   const double* pv = P_upper.valuePtr();
-  for (int j = 0; j < n_; ++j) {
-    h[entry(j, j)] += diag ? sigma + diag[j] : sigma;
-    for (int p = po[j]; p < po[j + 1]; ++p) h[entry(pi[p], j)] += pv[p];
-  }
+  const int nnz = static_cast<int>(p_slot_.size());
+  for (int p = 0; p < nnz; ++p) h[p_slot_[p]] += pv[p];
+  for (int j = 0; j < n_; ++j) h[diag_slot_[j]] += diag ? sigma + diag[j] : sigma;
   // Panel k: L_k L_kᵀ = H_kk − W_{k−1} W_{k−1}ᵀ (on the c_{k−1} leading rows) and
   // W_k = H_{k+1,k} L_k⁻ᵀ, in one partial factor of [H_kk; H_{k+1,k}].
   for (int k = 0; k <= N_; ++k) {

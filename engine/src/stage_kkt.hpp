@@ -46,7 +46,8 @@ class StageKkt {
   void set_rows(const SparseMatrix& A, const int* row_class);
 
   /// H = P + σI + Σ_c weight[c] G_c (+ diag(d) if `diag` is given, n entries) and its block
-  /// Cholesky factor; false if a pivot is not positive. No allocation.
+  /// Cholesky factor; false if a pivot is not positive. P must have the pattern given to
+  /// analyze(). No allocation.
   bool factor(const SparseMatrix& P_upper, double sigma, const std::array<double, kClasses>& weight,
               const double* diag = nullptr);
 
@@ -108,6 +109,8 @@ class StageKkt {
   std::array<std::vector<double>, kClasses> gram_;  ///< G_c in block storage
   std::vector<double> factor_;   ///< L_k and W_k in the panels
   std::vector<double> diag_inv_; ///< n: 1 / diag(L) in stage order
+  std::vector<int> p_slot_;      ///< nnz(P): value index of each entry of the P given to analyze()
+  std::vector<int> diag_slot_;   ///< n: value index of H(j, j)
   std::vector<double> work_;     ///< n, stage-order right-hand side
   std::vector<double> work2_;    ///< n, stage-order product (multiply)
 };
