@@ -43,6 +43,11 @@
 // gets up to polish_corrections primal-dual active-set steps: active rows with the wrong sign
 // leave, inactive rows the point violates join on the violated side, and the system is solved
 // again; an ADMM point at 1e-4 often guesses a weakly active box wrongly, and the step repairs it.
+// The correction rounds decide on the unrefined solve; the set that needs no more correction is
+// solved again with refinement on its factorization (an attempt on the cached factorization
+// refines at once). With warm_polish a warm-started solve also tries its first check's guess
+// this way when that needs a factorization: a closed loop whose active set moves by a few rows
+// per step is solved by a few corrections from the previous step's set.
 // The polishing matrix depends only on which rows are active, so its factorization is kept
 // across solves until the matrices change; an attempt on the same rows costs one solve with
 // refinement. A short (warm-started) solve therefore tries polishing at each of its checks and
@@ -375,10 +380,6 @@ class AdmmSolver final : public QpSolver {
   /// polish_stage_'s equality-row Gram matrix from A_scaled_ (after its values or the row
   /// types change).
   void set_polish_rows();
-  /// The stage path's solve of [H₀ Āᵀ; Ā −W⁻¹] [x; y] = r (in place, r = [r_x; r_y]) by its
-  /// reduced form: (H₀ + Āᵀ W Ā) x = r_x + Āᵀ W r_y on `kkt`'s factorization, then
-  /// y = W (Ā x − r_y); a row with W_i = 0 stands for the pivot −1 (polishing's inactive rows):
-  /// y_i = −r_i. `w`: mk of workspace.
   std::vector<double> polish_values_;         ///< nnz(K)
   std::vector<signed char> active_;           ///< mk: −1 lower, +1 upper, 0 inactive
   std::vector<signed char> active_prev_;      ///< mk: the guess at the previous check

@@ -119,7 +119,6 @@ bool StageKkt::analyze(const SparseLayout& layout, const SparseMatrix& P_upper, 
   values_ = at;
 
   // Dense row blocks (rows of two or more entries, by first stage) and the one-entry rows.
-  m_ = m;
   std::vector<int> first(static_cast<std::size_t>(m), -1);
   group_ptr_.assign(static_cast<std::size_t>(N) + 2, 0);
   single_row_.clear();

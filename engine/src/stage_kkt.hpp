@@ -80,7 +80,7 @@ class StageKkt {
   void solve_stage_order(double* t) const;
 
   bool analyzed_ = false;
-  int n_ = 0, N_ = 0, m_ = 0;
+  int n_ = 0, N_ = 0;
   std::vector<int> stage_of_;    ///< n: stage of variable j
   std::vector<int> offset_of_;   ///< n: position of variable j in its stage block
   std::vector<int> perm_;        ///< n: variable at stage-order position p

@@ -51,9 +51,9 @@ struct AdmmSettings {
   /// termination test is always made on a plain ADMM iterate. Off by default: on the binding
   /// MPC problems the accelerated iterates move the guessed active set around, so the early
   /// polishing (which ends most solves there) starts later: memory 10 against 0 on the random
-  /// class nx 10 / 20 / 40, median per step +20 / +45 / +50 %, Table II the same; it pays on
-  /// general QPs to tight tolerances (Maros–Meszaros at 1e-9: 45 against 41 of 137 solved;
-  /// several times fewer iterations with ρ fixed).
+  /// class nx 10 / 20 / 40, median per step +20 / +45 / +50 % (measured before warm_polish),
+  /// Table II the same; it pays on general QPs to tight tolerances (Maros–Meszaros at 1e-9: 45
+  /// against 41–42 of 137 solved; several times fewer iterations with ρ fixed).
   int anderson_memory = 0;
   /// At a termination check whose residuals are within early_polish_factor × the tolerances,
   /// guess the active set from (z̄, ȳ) as OSQP's polishing does (lower-active z̄_i − l̄_i < −ȳ_i,
@@ -72,8 +72,8 @@ struct AdmmSettings {
   /// iteration from the warm start), on the active set guessed there, with its corrections,
   /// whether or not the cached factorization fits. A closed loop whose active set moves by a
   /// few rows a step is then solved by a few active-set corrections from the last step's set
-  /// instead of a long ADMM run (random class nx 10 / 20 / 40 median per step −50 / −45 / −35 %
-  /// with polish_corrections 12).
+  /// instead of a long ADMM run (random class nx 10 / 20 / 40 median per step −45 / −40 / −37 %
+  /// with polish_corrections 12; Table II +2..5 %, its p99 lower).
   bool warm_polish = true;
   /// After a solved (or solved_inaccurate) ADMM run, guess the active constraints from y and
   /// solve the equality-constrained KKT system on them (OSQP's polishing); the polished point is
