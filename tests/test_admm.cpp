@@ -796,6 +796,7 @@ namespace {
 struct RandomReplay {
   long iterations = 0;
   int polished = 0;
+  int first_check = 0;  ///< steps ended by polishing at the first check (one iteration)
   std::vector<double> rel_err;  ///< |f − f*| / max(1, |f*|) per step
 };
 
@@ -828,6 +829,7 @@ RandomReplay replay_random_mpc(const AdmmSettings& s, int steps) {
     check_kkt(qp, r, info->polished ? 1e-7 : 5e-3);
     out.iterations += r.iterations;
     out.polished += info->polished ? 1 : 0;
+    out.first_check += info->polished && r.iterations == 1 ? 1 : 0;
     out.rel_err.push_back(std::abs(r.objective - ref.objective) / std::max(1.0, std::abs(ref.objective)));
     if (info->polished) CHECK(out.rel_err.back() <= 1e-8);
   }
@@ -868,6 +870,24 @@ TEST_CASE("ADMM with Anderson acceleration needs fewer iterations to a tight tol
   CAPTURE(it_plain, it_aa, fewer, total);
   CHECK(it_aa < 0.7 * it_plain);
   CHECK(fewer >= total - 1);
+}
+
+TEST_CASE("ADMM warm polishing ends most random-class steps at the first check, exactly", "[qp][admm]") {
+  // The boxes bind and move every step: from the first check's guess the active-set
+  // corrections reach the exact solution on most steps (19 of 20 when written; replay_random_mpc
+  // checks each polished objective to 1e-8 against the active-set solver); without the warm
+  // attempt the run goes on to the later checks.
+  AdmmSettings on;
+  on.eps_abs = on.eps_rel = 1e-4;
+  AdmmSettings off = on;
+  off.warm_polish = false;
+  const int steps = 20;
+  const RandomReplay a = replay_random_mpc(on, steps);
+  const RandomReplay b = replay_random_mpc(off, steps);
+  CAPTURE(a.first_check, b.first_check, a.iterations, b.iterations);
+  CHECK(a.first_check >= 3 * steps / 4);
+  CHECK(b.first_check <= 2);
+  CHECK(a.iterations < b.iterations / 2);
 }
 
 TEST_CASE("ADMM on the random MPC class: early polishing cuts the iterations and gives exact objectives",
