@@ -214,11 +214,19 @@ bool StageKkt::factor(const SparseMatrix& P_upper, double sigma, const std::arra
   const double* g1 = gram_[1].data();
   const double* g2 = gram_[2].data();
   static_assert(kClasses == 3);
+  // One class weighted (polishing: the equality rows alone) reads one Gram matrix.
+  const int weighted = (w0 != 0.0) + (w1 != 0.0) + (w2 != 0.0);
+  const double w_one = w0 != 0.0 ? w0 : (w1 != 0.0 ? w1 : w2);
+  const double* g_one = w0 != 0.0 ? g0 : (w1 != 0.0 ? g1 : g2);
   for (int k = 0; k <= N_; ++k) {
     const int b = size_[k], ld = b + coupled_[k];
     for (int j = 0; j < b; ++j) {
       const int a = panel_at_[k] + j * ld;
-      for (int p = a + j; p < a + ld; ++p) h[p] = w0 * g0[p] + w1 * g1[p] + w2 * g2[p];
+      if (weighted == 1) {
+        for (int p = a + j; p < a + ld; ++p) h[p] = w_one * g_one[p];
+      } else {
+        for (int p = a + j; p < a + ld; ++p) h[p] = w0 * g0[p] + w1 * g1[p] + w2 * g2[p];
+      }
     }
   }
   const double* pv = P_upper.valuePtr();
