@@ -310,9 +310,6 @@ class AdmmSolver final : public QpSolver {
   SparseLdl kkt_;
   SparseLdl p_check_;
   detail::StageKkt stage_kkt_;     ///< the KKT solve over the MPC stages (use_stage_)
-  /// A_scaled_'s values in stage_kkt_'s row order (use_stage_; its row_ptr(), row_col() give
-  /// the pattern): polishing's diagonal terms of the active one-entry rows.
-  std::vector<double> row_val_;
   bool use_stage_ = false;
   std::vector<int> row_class_;     ///< mk: the stage solver's ρ class of each row
   bool factor_ok_ = false;
@@ -553,7 +550,6 @@ void AdmmSolver::build_structure() {
   use_stage_ = has_layout_ && layout_.nx + layout_.nu >= settings_.stage_solver_min_block && layout_.n() == n &&
                layout_.m() == m_ && stage_kkt_.analyze(layout_, P_scaled_, A_scaled_);
   if (!use_stage_) kkt_.analyze(K_);
-  if (use_stage_) row_val_.assign(static_cast<std::size_t>(a_outer[n]), 0.0);
   p_check_.analyze(P_sigma_);
 
   // Step sizes from the row types.
@@ -653,9 +649,6 @@ void AdmmSolver::set_stage_rows() {
                                                         : kClassFree;
   }
   stage_kkt_.set_rows(A_scaled_, row_class_.data());
-  const double* val = A_scaled_.valuePtr();
-  const std::vector<int>& pos = stage_kkt_.row_pos();
-  for (std::size_t q = 0; q < pos.size(); ++q) row_val_[q] = val[pos[q]];
 }
 
 void AdmmSolver::kkt_solve() {
@@ -1202,7 +1195,8 @@ AdmmSolver::PolishOutcome AdmmSolver::polish_once(bool early, bool strict, int r
       for (int i = 0; i < m; ++i) {
         if (active_[i] == 0 || row_type_[i] == RowType::equality) continue;
         const int q = stage_kkt_.row_ptr()[i];
-        polish_diag_[stage_kkt_.row_col()[q]] += row_val_[q] * row_val_[q] / delta;
+        const double a = A_scaled_.valuePtr()[stage_kkt_.row_pos()[q]];
+        polish_diag_[stage_kkt_.row_col()[q]] += a * a / delta;
       }
       if (!polish_stage_.factor(P_scaled_, delta, class_weights(0.0, 1.0 / delta, 0.0), polish_diag_.data())) {
         return PolishOutcome::failed;

@@ -181,6 +181,7 @@ bool StageKkt::analyze(const SparseLayout& layout, const SparseMatrix& P_upper, 
   diag_inv_.assign(static_cast<std::size_t>(n_), 0.0);
   work_.assign(static_cast<std::size_t>(n_), 0.0);
   work2_.assign(static_cast<std::size_t>(n_), 0.0);
+  row_work_.assign(static_cast<std::size_t>(m), 0.0);
   analyzed_ = true;
   return true;
 }
@@ -280,70 +281,56 @@ void StageKkt::solve_in_place(double* x) {
   for (int p = 0; p < n_; ++p) x[perm_[p]] = w[p];
 }
 
-void StageKkt::reduced_solve(const double* weight, double* r) {
-  double* t = work_.data();
+void StageKkt::add_at(const double* v, double* s) {
   double* g = group_work_.data();
-  const double* rz = r + n_;
   const double* gv = group_values_.data();
-  // t = r_x + Aᵀ diag(weight) r_z, in stage order.
-  for (int p = 0; p < n_; ++p) t[p] = r[perm_[p]];
-  for (std::size_t s = 0; s < single_row_.size(); ++s) {
-    const int i = single_row_[s];
-    t[single_pos_[s]] += single_val_[s] * weight[i] * rz[i];
-  }
+  for (std::size_t e = 0; e < single_row_.size(); ++e) s[single_pos_[e]] += single_val_[e] * v[single_row_[e]];
   for (int k = 0; k <= N_; ++k) {
     const int g0 = group_ptr_[k], rows = group_ptr_[k + 1] - g0;
     if (rows == 0) continue;
-    for (int j = 0; j < rows; ++j) {
-      const int i = group_rows_[g0 + j];
-      g[g0 + j] = weight[i] * rz[i];
-    }
-    gemv_t<Store::add>(rows, size_[k] + coupled_[k], gv + group_at_[k], rows, g + g0, t + start_[k]);
+    for (int j = 0; j < rows; ++j) g[g0 + j] = v[group_rows_[g0 + j]];
+    gemv_t<Store::add>(rows, size_[k] + coupled_[k], gv + group_at_[k], rows, g + g0, s + start_[k]);
   }
-  solve_stage_order(t);
-  for (int p = 0; p < n_; ++p) r[perm_[p]] = t[p];
-  // ν = diag(weight) (A x − r_z); a row of weight 0 has ν_i = −r_i.
-  double* nu = r + n_;
-  for (std::size_t s = 0; s < single_row_.size(); ++s) {
-    const int i = single_row_[s];
-    nu[i] = weight[i] == 0.0 ? -nu[i] : weight[i] * (single_val_[s] * t[single_pos_[s]] - nu[i]);
-  }
+}
+
+void StageKkt::a_times(const double* t, double* y) {
+  double* g = group_work_.data();
+  const double* gv = group_values_.data();
+  for (std::size_t e = 0; e < single_row_.size(); ++e) y[single_row_[e]] = single_val_[e] * t[single_pos_[e]];
   for (int k = 0; k <= N_; ++k) {
     const int g0 = group_ptr_[k], rows = group_ptr_[k + 1] - g0;
     if (rows == 0) continue;
     gemv_n<Store::assign>(rows, size_[k] + coupled_[k], gv + group_at_[k], rows, t + start_[k], g + g0);
-    for (int j = 0; j < rows; ++j) {
-      const int i = group_rows_[g0 + j];
-      nu[i] = weight[i] == 0.0 ? -nu[i] : weight[i] * (g[g0 + j] - nu[i]);
-    }
+    for (int j = 0; j < rows; ++j) y[group_rows_[g0 + j]] = g[g0 + j];
   }
-  for (const int i : empty_rows_) nu[i] = weight[i] == 0.0 ? -nu[i] : -weight[i] * nu[i];
+  for (const int i : empty_rows_) y[i] = 0.0;
+}
+
+void StageKkt::reduced_solve(const double* weight, double* r) {
+  double* t = work_.data();
+  double* row = row_work_.data();
+  const int m = static_cast<int>(row_work_.size());
+  double* nu = r + n_;
+  // t = r_x + Aᵀ diag(weight) r_z, in stage order.
+  for (int p = 0; p < n_; ++p) t[p] = r[perm_[p]];
+  for (int i = 0; i < m; ++i) row[i] = weight[i] * nu[i];
+  add_at(row, t);
+  solve_stage_order(t);
+  for (int p = 0; p < n_; ++p) r[perm_[p]] = t[p];
+  // ν = diag(weight) (A x − r_z); a row of weight 0 has ν_i = −r_i.
+  a_times(t, row);
+  for (int i = 0; i < m; ++i) nu[i] = weight[i] == 0.0 ? -nu[i] : weight[i] * (row[i] - nu[i]);
 }
 
 void StageKkt::multiply(const double* x, const double* v, double* y, double* w) {
   double* t = work_.data();
   double* s = work2_.data();
-  double* g = group_work_.data();
-  const double* gv = group_values_.data();
   for (int p = 0; p < n_; ++p) {
     t[p] = x[perm_[p]];
     s[p] = 0.0;
   }
-  for (std::size_t e = 0; e < single_row_.size(); ++e) {
-    const int i = single_row_[e];
-    y[i] = single_val_[e] * t[single_pos_[e]];
-    s[single_pos_[e]] += single_val_[e] * v[i];
-  }
-  for (int k = 0; k <= N_; ++k) {
-    const int g0 = group_ptr_[k], rows = group_ptr_[k + 1] - g0;
-    if (rows == 0) continue;
-    const int cols = size_[k] + coupled_[k];
-    gemv_n<Store::assign>(rows, cols, gv + group_at_[k], rows, t + start_[k], g + g0);
-    for (int j = 0; j < rows; ++j) y[group_rows_[g0 + j]] = g[g0 + j];
-    for (int j = 0; j < rows; ++j) g[g0 + j] = v[group_rows_[g0 + j]];
-    gemv_t<Store::add>(rows, cols, gv + group_at_[k], rows, g + g0, s + start_[k]);
-  }
-  for (const int i : empty_rows_) y[i] = 0.0;
+  a_times(t, y);
+  add_at(v, s);
   for (int p = 0; p < n_; ++p) w[perm_[p]] = s[p];
 }
 

@@ -78,6 +78,10 @@ class StageKkt {
   int entry(int i, int j) const;
   /// t (stage order) ← L⁻ᵀ L⁻¹ t.
   void solve_stage_order(double* t) const;
+  /// s (stage order) += Aᵀ v (v: m, row order), by the one-entry rows and the dense row blocks.
+  void add_at(const double* v, double* s);
+  /// y (m, row order) = A t (t: stage order).
+  void a_times(const double* t, double* y);
 
   bool analyzed_ = false;
   int n_ = 0, N_ = 0;
@@ -113,6 +117,7 @@ class StageKkt {
   std::vector<int> diag_slot_;   ///< n: value index of H(j, j)
   std::vector<double> work_;     ///< n, stage-order right-hand side
   std::vector<double> work2_;    ///< n, stage-order product (multiply)
+  std::vector<double> row_work_; ///< m, row-order vector (reduced_solve)
 };
 
 }  // namespace mpc::detail
