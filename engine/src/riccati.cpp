@@ -703,39 +703,28 @@ void RiccatiSolver<NX, NU, MaxX, MaxU>::compute_residuals() {
       }
     }
   }
-  // Box part of Aᵀ y (y = λ_u − λ_l), r_d, box residuals and μ.
-  double comp = 0.0, cmax = 0.0, nd = 0.0, np = 0.0, ny = 0.0, naty = 0.0, nhz = 0.0, nh = 0.0, lmax = 0.0;
-  for (int j = 0; j < nx; ++j) {
-    r_d_[j] = hz_[j] + h_[j] + aty_[j];
-    nd = std::max(nd, std::abs(r_d_[j]));
-    naty = std::max(naty, std::abs(aty_[j]));
-    nhz = std::max(nhz, std::abs(hz_[j]));
-    nh = std::max(nh, std::abs(h_[j]));
-    r_pl_[j] = r_pu_[j] = 0.0;
-  }
-  for (int j = nx; j < n_; ++j) {
-    const double y = lam_u_[j] - lam_l_[j];
-    aty_[j] += y;
-    r_d_[j] = hz_[j] + h_[j] + aty_[j];
-    r_pl_[j] = has_l_[j] * (z_[j] - lb_[j] - t_l_[j]);
-    r_pu_[j] = has_u_[j] * (ub_[j] - z_[j] - t_u_[j]);
-    const double cl = lam_l_[j] * t_l_[j], cu = lam_u_[j] * t_u_[j];
-    comp += cl + cu;
-    cmax = std::max({cmax, cl, cu});
-    lmax = std::max({lmax, lam_l_[j], lam_u_[j]});
-    nd = std::max(nd, std::abs(r_d_[j]));
-    nhz = std::max(nhz, std::abs(hz_[j]));
-    nh = std::max(nh, std::abs(h_[j]));
-    np = std::max({np, std::abs(r_pl_[j]), std::abs(r_pu_[j])});
-    ny = std::max(ny, std::abs(y));
-    naty = std::max(naty, std::abs(aty_[j]));
-  }
+  // Box part of Aᵀ y (y = λ_u − λ_l), r_d, box residuals and μ, as whole-vector expressions
+  // (vectorized; a loop over the members' arrays is not: the compiler cannot rule out their
+  // aliasing): the q_0 entries have no bounds (has = 0, λ = 0, t = 1), so they add nothing to
+  // the box terms.
+  const auto lam_l = lam_l_.array(), lam_u = lam_u_.array(), t_l = t_l_.array(), t_u = t_u_.array();
+  aty_.array() += lam_u - lam_l;
+  r_d_.array() = hz_.array() + h_.array() + aty_.array();
+  r_pl_.array() = has_l_.array() * (z_.array() - lb_.array() - t_l);
+  r_pu_.array() = has_u_.array() * (ub_.array() - z_.array() - t_u);
+  const double comp = (lam_l * t_l + lam_u * t_u).sum();
+  const double cmax = std::max({0.0, (lam_l * t_l).maxCoeff(), (lam_u * t_u).maxCoeff()});
+  const double lmax = std::max({0.0, lam_l.maxCoeff(), lam_u.maxCoeff()});
+  const double nd = r_d_.lpNorm<Eigen::Infinity>();
+  const double nhz = hz_.lpNorm<Eigen::Infinity>();
+  const double nh = h_.lpNorm<Eigen::Infinity>();
+  const double np = std::max(r_pl_.lpNorm<Eigen::Infinity>(), r_pu_.lpNorm<Eigen::Infinity>());
+  const double ny = (lam_u - lam_l).abs().maxCoeff();
+  const double naty = aty_.lpNorm<Eigen::Infinity>();
   mu_ = n_constraints_ > 0 ? comp / n_constraints_ : 0.0;
   gap_ = comp;
   comp_max_ = cmax;
-  double obj = 0.0;
-  for (int j = 0; j < n_; ++j) obj += z_[j] * (0.5 * hz_[j] + h_[j]);
-  objective_ = obj;
+  objective_ = (z_.array() * (0.5 * hz_.array() + h_.array())).sum();
   norm_d_ = nd;
   norm_p_ = np;
   norm_e_ = r_e_.lpNorm<Eigen::Infinity>();
@@ -771,14 +760,11 @@ template <int NX, int NU, int MaxX, int MaxU>
 bool RiccatiSolver<NX, NU, MaxX, MaxU>::factor() {
   // D = λ_l / t_l + λ_u / t_u, stored in dt_l_ as scratch (the Newton step overwrites it).
   // A side without a bound has t = 1 and λ = 0: its 1 / λ is taken as 0 (its steps are 0).
-  auto& D = dt_l_;
-  for (int j = 0; j < n_; ++j) {
-    inv_tl_[j] = 1.0 / t_l_[j];
-    inv_tu_[j] = 1.0 / t_u_[j];
-    inv_ll_[j] = has_l_[j] / (lam_l_[j] + (1.0 - has_l_[j]));
-    inv_lu_[j] = has_u_[j] / (lam_u_[j] + (1.0 - has_u_[j]));
-    D[j] = lam_l_[j] * inv_tl_[j] + lam_u_[j] * inv_tu_[j];
-  }
+  inv_tl_.array() = t_l_.array().inverse();
+  inv_tu_.array() = t_u_.array().inverse();
+  inv_ll_.array() = has_l_.array() / (lam_l_.array() + (1.0 - has_l_.array()));
+  inv_lu_.array() = has_u_.array() / (lam_u_.array() + (1.0 - has_u_.array()));
+  dt_l_.array() = lam_l_.array() * inv_tl_.array() + lam_u_.array() * inv_tu_.array();  // D
   return factor_d();
 }
 
@@ -987,25 +973,21 @@ bool RiccatiSolver<NX, NU, MaxX, MaxU>::polish() {
 
 template <int NX, int NU, int MaxX, int MaxU>
 void RiccatiSolver<NX, NU, MaxX, MaxU>::newton_step() {
-  const int nx = nx_;
   // LQ gradient: r_d + (r_cl + λ_l r_pl) / t_l − (r_cu + λ_u r_pu) / t_u.
-  for (int j = 0; j < nx; ++j) grad_[j] = r_d_[j];
-  for (int j = nx; j < n_; ++j) {
-    grad_[j] = r_d_[j] + (rc_l_[j] + lam_l_[j] * r_pl_[j]) * inv_tl_[j] - (rc_u_[j] + lam_u_[j] * r_pu_[j]) * inv_tu_[j];
-  }
+  // (Whole-vector expressions: the q_0 entries have no bounds, r_p = r_c = 0 there, so the
+  // gradient is r_d and the box steps are 0.)
+  grad_.array() = r_d_.array() + (rc_l_.array() + lam_l_.array() * r_pl_.array()) * inv_tl_.array() -
+                  (rc_u_.array() + lam_u_.array() * r_pu_.array()) * inv_tu_.array();
   if (sqrt_) {
     lq_solve_sqrt();
   } else {
     lq_solve_classic();
   }
   // Slack and multiplier steps.
-  for (int j = 0; j < nx; ++j) dt_l_[j] = dt_u_[j] = dlam_l_[j] = dlam_u_[j] = 0.0;
-  for (int j = nx; j < n_; ++j) {
-    dt_l_[j] = has_l_[j] * (dz_[j] + r_pl_[j]);
-    dt_u_[j] = has_u_[j] * (r_pu_[j] - dz_[j]);
-    dlam_l_[j] = -(rc_l_[j] + lam_l_[j] * dt_l_[j]) * inv_tl_[j];
-    dlam_u_[j] = -(rc_u_[j] + lam_u_[j] * dt_u_[j]) * inv_tu_[j];
-  }
+  dt_l_.array() = has_l_.array() * (dz_.array() + r_pl_.array());
+  dt_u_.array() = has_u_.array() * (r_pu_.array() - dz_.array());
+  dlam_l_.array() = -(rc_l_.array() + lam_l_.array() * dt_l_.array()) * inv_tl_.array();
+  dlam_u_.array() = -(rc_u_.array() + lam_u_.array() * dt_u_.array()) * inv_tu_.array();
 }
 
 template <int NX, int NU, int MaxX, int MaxU>
@@ -1109,23 +1091,19 @@ template <int NX, int NU, int MaxX, int MaxU>
 double RiccatiSolver<NX, NU, MaxX, MaxU>::max_step(double cap) const {
   // The largest α ≤ cap with t + α dt ≥ 0 and λ + α dλ ≥ 0 is 1 / max(1 / cap, −dt / t, −dλ / λ):
   // a max-reduction of products with the inverses factor() keeps (no division per component).
-  double r = 1.0 / cap;
-  for (int j = nx_; j < n_; ++j) {
-    const double rt = std::max(-dt_l_[j] * inv_tl_[j], -dt_u_[j] * inv_tu_[j]);
-    const double rl = std::max(-dlam_l_[j] * inv_ll_[j], -dlam_u_[j] * inv_lu_[j]);
-    r = std::max(r, std::max(rt, rl));
-  }
-  return 1.0 / r;
+  const double r = (-(dt_l_.array() * inv_tl_.array()))
+                       .max(-(dt_u_.array() * inv_tu_.array()))
+                       .max(-(dlam_l_.array() * inv_ll_.array()))
+                       .max(-(dlam_u_.array() * inv_lu_.array()))
+                       .maxCoeff();
+  return 1.0 / std::max(r, 1.0 / cap);
 }
 
 template <int NX, int NU, int MaxX, int MaxU>
 double RiccatiSolver<NX, NU, MaxX, MaxU>::complementarity_at(double alpha) const {
-  double c = 0.0;
-  for (int j = nx_; j < n_; ++j) {
-    c += (lam_l_[j] + alpha * dlam_l_[j]) * (t_l_[j] + alpha * dt_l_[j]) +
-         (lam_u_[j] + alpha * dlam_u_[j]) * (t_u_[j] + alpha * dt_u_[j]);
-  }
-  return c;
+  return ((lam_l_.array() + alpha * dlam_l_.array()) * (t_l_.array() + alpha * dt_l_.array()) +
+          (lam_u_.array() + alpha * dlam_u_.array()) * (t_u_.array() + alpha * dt_u_.array()))
+      .sum();
 }
 
 template <int NX, int NU, int MaxX, int MaxU>
@@ -1247,10 +1225,8 @@ const QpResult& RiccatiSolver<NX, NU, MaxX, MaxU>::solve() {
     const double tau = std::min(std::max(tau0, 1.0 - mu_), 1.0 - kMinBoundaryGap);
     if (n_constraints_ > 0) {
       // Predictor (affine scaling, σ = 0).
-      for (int j = 0; j < n_; ++j) {
-        rc_l_[j] = lam_l_[j] * t_l_[j];
-        rc_u_[j] = lam_u_[j] * t_u_[j];
-      }
+      rc_l_.array() = lam_l_.array() * t_l_.array();
+      rc_u_.array() = lam_u_.array() * t_u_.array();
       newton_step();
       const double a_aff = max_step(1.0);
       const double mu_aff = std::max(complementarity_at(a_aff) / n_constraints_, 0.0);
@@ -1266,19 +1242,15 @@ const QpResult& RiccatiSolver<NX, NU, MaxX, MaxU>::solve() {
       dlam_l_aff_.swap(dlam_l_);
       dlam_u_aff_.swap(dlam_u_);
       // Corrector: r_c = λ t + dλ_aff dt_aff − σμ on the finite sides.
-      for (int j = 0; j < n_; ++j) {
-        rc_l_[j] = lam_l_[j] * t_l_[j] + dlam_l_aff_[j] * dt_l_aff_[j] - has_l_[j] * sigma_mu;
-        rc_u_[j] = lam_u_[j] * t_u_[j] + dlam_u_aff_[j] * dt_u_aff_[j] - has_u_[j] * sigma_mu;
-      }
+      rc_l_.array() = lam_l_.array() * t_l_.array() + dlam_l_aff_.array() * dt_l_aff_.array() - has_l_.array() * sigma_mu;
+      rc_u_.array() = lam_u_.array() * t_u_.array() + dlam_u_aff_.array() * dt_u_aff_.array() - has_u_.array() * sigma_mu;
       newton_step();
       alpha = std::min(1.0, tau * max_step(std::numeric_limits<double>::infinity()));
       // Safeguard: when the second-order term spoils the corrector (complementarity does not
       // fall along it), take the plain centred step r_c = λ t − σμ instead.
       if (complementarity_at(alpha) >= gap_) {
-        for (int j = 0; j < n_; ++j) {
-          rc_l_[j] = lam_l_[j] * t_l_[j] - has_l_[j] * sigma_mu;
-          rc_u_[j] = lam_u_[j] * t_u_[j] - has_u_[j] * sigma_mu;
-        }
+        rc_l_.array() = lam_l_.array() * t_l_.array() - has_l_.array() * sigma_mu;
+        rc_u_.array() = lam_u_.array() * t_u_.array() - has_u_.array() * sigma_mu;
         newton_step();
         alpha = std::min(1.0, tau * max_step(std::numeric_limits<double>::infinity()));
       }
