@@ -156,6 +156,10 @@ class RiccatiSolver final : public QpSolver {
     /// Only the lower triangle is ever written: the strict upper one stays 0, as the triangular
     /// kernels of dense_mv.hpp need.
     MatWW W;
+    /// nw x nw, blkdiag(R_k, Q_k) in W's layout (lower triangle, strict upper triangle 0): each
+    /// factorization starts from one copy of it (a full, vectorized copy: the triangular copies
+    /// of R and Q cost as much as the rank update's smallest blocks).
+    MatWW W0;
     VecW W_inv;  ///< 1 / diag(L) of W's factored columns: the LQ sweeps multiply instead of divide
     Eigen::LLT<MatXX> q_check;  ///< convexity check of Q_k
     Eigen::LLT<MatUU> r_check;  ///< convexity check of R_k
@@ -315,6 +319,7 @@ RiccatiSolver<NX, NU, MaxX, MaxU>::RiccatiSolver(const SparseLayout& layout, con
     s.K = MatUX::Zero(nu_, nx_);
     s.BAt = MatWX::Zero(nu_ + nx_, nx_);
     s.W = MatWW::Zero(nu_ + nx_, nu_ + nx_);
+    s.W0 = MatWW::Zero(nu_ + nx_, nu_ + nx_);
     s.W_inv = VecW::Zero(nu_ + nx_);
     // Computing once on an identity sizes each factor's storage; later compute() reuses it.
     s.H.compute(MatUU::Identity(nu_, nu_));
@@ -446,6 +451,9 @@ bool RiccatiSolver<NX, NU, MaxX, MaxU>::extract_matrices(const SparseMatrix& P_u
   for (Stage& s : stage_) {
     s.BAt.topRows(nu) = s.B.transpose();
     s.BAt.bottomRows(nx) = s.A.transpose();
+    s.W0.setZero();
+    s.W0.template topLeftCorner<NU, NU>(nu, nu).template triangularView<Eigen::Lower>() = s.R;
+    s.W0.template bottomRightCorner<NX, NX>(nx, nx).template triangularView<Eigen::Lower>() = s.Q;
   }
   double hmax = 1.0;
   for (int k = 0; k <= N; ++k) {
@@ -809,14 +817,9 @@ bool RiccatiSolver<NX, NU, MaxX, MaxU>::factor_sqrt() {
       detail::gemm_nt_cols<Store::assign, false>(nb, nw, t, detail::NtTerm{}, M_.data() + j * nw, nw);
     }
     // W_k = blkdiag(R̃, Q̃) + M Mᵀ (lower triangle only), then its Cholesky factor in place.
-    auto Wuu = s.W.template topLeftCorner<NU, NU>(nu, nu);
-    auto Wxu = s.W.template bottomLeftCorner<NX, NU>(nx, nu);
-    auto Wxx = s.W.template bottomRightCorner<NX, NX>(nx, nx);
-    Wuu.template triangularView<Lower>() = s.R;
-    Wuu.diagonal() += us(D, k);
-    Wxu.setZero();
-    Wxx.template triangularView<Lower>() = s.Q;
-    if (k >= 1) Wxx.diagonal() += xs(D, k);
+    s.W = s.W0;
+    s.W.diagonal().head(nu) += us(D, k);
+    if (k >= 1) s.W.diagonal().tail(nx) += xs(D, k);
     if (k >= 1) {
       // The rank update fused into the factorization's column blocks.
       if (!detail::potrf_l(nw, nw, s.W.data(), ldw, M_.data(), nw, nx, s.W_inv.data())) return false;
