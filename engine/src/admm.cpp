@@ -146,6 +146,14 @@ RowType classify(double l, double u) {
 
 double inf_norm(const Eigen::VectorXd& v) { return v.size() == 0 ? 0.0 : v.lpNorm<Eigen::Infinity>(); }
 
+/// max(0, max_i |v_i| over the entries that are numbers): what a loop r = std::max(r, |v_i|) from
+/// r = 0 gives, NaN entries included, as a vectorized reduction (a loop's is not, without
+/// reassociation). No allocation.
+template <typename Derived>
+double max_abs(const Eigen::ArrayBase<Derived>& v) {
+  return v.size() == 0 ? 0.0 : std::max(0.0, v.abs().template maxCoeff<Eigen::PropagateNumbers>());
+}
+
 bool all_finite(const Eigen::Ref<const Eigen::VectorXd>& v) {
   for (Eigen::Index i = 0; i < v.size(); ++i) {
     if (!std::isfinite(v[i])) return false;
@@ -177,6 +185,44 @@ void multiply_both(const SparseMatrix& M, const Eigen::VectorXd& x, const Eigen:
       s += val[p] * v[inner[p]];
     }
     w[j] = s;
+  }
+}
+
+/// The z and y steps of one iteration (the file comment) from ν: z̃ = z + R⁻¹ (ν − y), its
+/// relaxation z_r = α z̃ + (1 − α) z, z ← Π_[l,u](z_r + R⁻¹ y), y ← y + R (z_r − z). The arrays
+/// are distinct (restrict): the loop over seven of them is vectorized, where the compiler's
+/// runtime alias checks do not cover that many and the loop stayed scalar. No allocation.
+inline void update_zy(int m, double alpha, const double* __restrict nu, const double* __restrict rho,
+                      const double* __restrict rho_inv, const double* __restrict l, const double* __restrict u,
+                      double* __restrict z, double* __restrict y) {
+  for (int i = 0; i < m; ++i) {
+    const double z_tilde = z[i] + rho_inv[i] * (nu[i] - y[i]);
+    const double z_relaxed = alpha * z_tilde + (1.0 - alpha) * z[i];
+    const double zi = std::clamp(z_relaxed + rho_inv[i] * y[i], l[i], u[i]);
+    y[i] += rho[i] * (z_relaxed - zi);
+    z[i] = zi;
+  }
+}
+
+/// out_i = v_i on the active rows (active_i ≠ 0), else 0. Distinct arrays (restrict): a loop
+/// over members with a signed char array among them stays scalar. No allocation.
+inline void active_part(int m, const signed char* __restrict active, const double* __restrict v,
+                        double* __restrict out) {
+  for (int i = 0; i < m; ++i) out[i] = active[i] != 0 ? v[i] : 0.0;
+}
+
+/// δy (original units: E (y − y_prev) / c) on the polar of the recession cone of [l, u] (no
+/// positive part where u is infinite, no negative part where l is infinite), and each row's term
+/// of uᵀ max(δy, 0) + lᵀ min(δy, 0). Distinct arrays (restrict): vectorized. No allocation.
+inline void polar_difference(int m, double c, const double* __restrict e, const double* __restrict y,
+                             const double* __restrict y_prev, const double* __restrict l,
+                             const double* __restrict u, double* __restrict dy, double* __restrict support) {
+  for (int i = 0; i < m; ++i) {
+    double d = e[i] * (y[i] - y_prev[i]) / c;
+    if (u[i] >= kInfinity) d = std::min(d, 0.0);
+    if (l[i] <= -kInfinity) d = std::max(d, 0.0);
+    dy[i] = d;
+    support[i] = d > 0.0 ? u[i] * d : (d < 0.0 ? l[i] * d : 0.0);
   }
 }
 
@@ -335,6 +381,7 @@ class AdmmSolver final : public QpSolver {
   Eigen::VectorXd rhs_;                       ///< n + mk, KKT right-hand side / solution
   Eigen::VectorXd Ax_, Px_, Aty_;             ///< mk, n, n (original units)
   Eigen::VectorXd dx_, dy_;                   ///< n, mk: δx, δy (original units)
+  Eigen::VectorXd dy_support_;                ///< mk: the rows' terms of uᵀ max(δy, 0) + lᵀ min(δy, 0)
   Eigen::VectorXd Pdx_, Adx_, Atdy_;          ///< n, mk, n
   Eigen::VectorXd warm_x_, warm_y_;           ///< n, m (original units)
   Eigen::VectorXd shift_x_, shift_y_;         ///< n, m: shifted previous solution (original units)
@@ -577,6 +624,7 @@ void AdmmSolver::build_structure() {
   Aty_ = Eigen::VectorXd::Zero(n);
   dx_ = Eigen::VectorXd::Zero(n);
   dy_ = Eigen::VectorXd::Zero(m);
+  dy_support_ = Eigen::VectorXd::Zero(m);
   Pdx_ = Eigen::VectorXd::Zero(n);
   Adx_ = Eigen::VectorXd::Zero(m);
   Atdy_ = Eigen::VectorXd::Zero(n);
@@ -864,19 +912,10 @@ bool AdmmSolver::primal_infeasible() {
   if (mk_ == 0) return false;
   // δy projected onto the polar of the recession cone of [l, u]: no positive part where u is
   // infinite, no negative part where l is infinite.
-  double norm_dy = 0.0;
-  double support = 0.0;  // uᵀ max(δy, 0) + lᵀ min(δy, 0)
-  for (int i = 0; i < mk_; ++i) {
-    double d = E_[i] * (y_[i] - y_prev_[i]) / c_;
-    const bool u_inf = uk_[i] >= kInfinity;
-    const bool l_inf = lk_[i] <= -kInfinity;
-    if (u_inf) d = std::min(d, 0.0);
-    if (l_inf) d = std::max(d, 0.0);
-    dy_[i] = d;
-    norm_dy = std::max(norm_dy, std::abs(d));
-    if (d > 0.0) support += uk_[i] * d;
-    if (d < 0.0) support += lk_[i] * d;
-  }
+  polar_difference(mk_, c_, E_.data(), y_.data(), y_prev_.data(), lk_.data(), uk_.data(), dy_.data(),
+                   dy_support_.data());
+  const double norm_dy = max_abs(dy_.array());
+  const double support = dy_support_.sum();  // uᵀ max(δy, 0) + lᵀ min(δy, 0)
   if (!(norm_dy > kDivisionFloor)) return false;
   const double eps = settings_.eps_prim_inf * norm_dy;
   if (!(support < -eps)) return false;
@@ -893,13 +932,9 @@ bool AdmmSolver::primal_infeasible() {
 }
 
 bool AdmmSolver::dual_infeasible() {
-  double norm_dx = 0.0;
-  double q_dx = 0.0;
-  for (int j = 0; j < n_; ++j) {
-    dx_[j] = D_[j] * (x_[j] - x_prev_[j]);
-    norm_dx = std::max(norm_dx, std::abs(dx_[j]));
-    q_dx += qp_.q[j] * dx_[j];
-  }
+  dx_.array() = D_.array() * (x_.array() - x_prev_.array());
+  const double norm_dx = max_abs(dx_.array());
+  const double q_dx = qp_.q.dot(dx_);
   if (!(norm_dx > kDivisionFloor)) return false;
   const double eps = settings_.eps_dual_inf * norm_dx;
   if (!(q_dx < -eps)) return false;
@@ -925,23 +960,17 @@ bool AdmmSolver::dual_infeasible() {
 bool AdmmSolver::adapt_rho() {
   if (mk_ == 0) return false;
   // Residuals and norms of the scaled problem, where ρ acts: Ā x̄ = E A x, z̄,
-  // P̄ x̄ = c D P x, Āᵀ ȳ = c D Aᵀ y, q̄.
-  double prim = 0.0, norm_Ax = 0.0, norm_z = 0.0;
-  for (int i = 0; i < mk_; ++i) {
-    const double ax = E_[i] * Ax_[i];
-    prim = std::max(prim, std::abs(ax - z_[i]));
-    norm_Ax = std::max(norm_Ax, std::abs(ax));
-    norm_z = std::max(norm_z, std::abs(z_[i]));
-  }
-  double dual = 0.0, norm_Px = 0.0, norm_Aty = 0.0, norm_q = 0.0;
-  for (int j = 0; j < n_; ++j) {
-    const double px = c_ * D_[j] * Px_[j];
-    const double aty = c_ * D_[j] * Aty_[j];
-    dual = std::max(dual, std::abs(px + aty + q_scaled_[j]));
-    norm_Px = std::max(norm_Px, std::abs(px));
-    norm_Aty = std::max(norm_Aty, std::abs(aty));
-    norm_q = std::max(norm_q, std::abs(q_scaled_[j]));
-  }
+  // P̄ x̄ = c D P x, Āᵀ ȳ = c D Aᵀ y, q̄ (whole-vector reductions: vectorized).
+  const auto ax = E_.array() * Ax_.array();
+  const auto px = (c_ * D_.array()) * Px_.array();
+  const auto aty = (c_ * D_.array()) * Aty_.array();
+  const double prim = max_abs(ax - z_.array());
+  const double norm_Ax = max_abs(ax);
+  const double norm_z = max_abs(z_.array());
+  const double dual = max_abs(px + aty + q_scaled_.array());
+  const double norm_Px = max_abs(px);
+  const double norm_Aty = max_abs(aty);
+  const double norm_q = max_abs(q_scaled_.array());
   const double prim_rel = prim / (std::max(norm_Ax, norm_z) + kDivisionFloor);
   const double dual_rel = dual / (std::max({norm_Px, norm_Aty, norm_q}) + kDivisionFloor);
   double rho_new = rho_ * std::sqrt(prim_rel / (dual_rel + kDivisionFloor));
@@ -1078,19 +1107,29 @@ void AdmmSolver::anderson_step() {
 }
 
 bool AdmmSolver::guess_active_set() {
+  // Distinct arrays (restrict): a store into a signed char array may alias anything, and a loop
+  // over the members would reload their data pointers after each one.
+  const RowType* __restrict type = row_type_.data();
+  const double* __restrict y = y_.data();
+  const double* __restrict z = z_.data();
+  const double* __restrict l = l_scaled_.data();
+  const double* __restrict u = u_scaled_.data();
+  signed char* __restrict active = active_.data();
+  signed char* __restrict prev = active_prev_.data();
+  const int m = mk_;
   bool same = have_guess_;
-  for (int i = 0; i < mk_; ++i) {
+  for (int i = 0; i < m; ++i) {
     signed char a = 0;
-    if (row_type_[i] == RowType::equality) {
-      a = y_[i] >= 0.0 ? 1 : -1;
-    } else if (l_scaled_[i] > -kInfinity && z_[i] - l_scaled_[i] < -y_[i]) {
+    if (type[i] == RowType::equality) {
+      a = y[i] >= 0.0 ? 1 : -1;
+    } else if (l[i] > -kInfinity && z[i] - l[i] < -y[i]) {
       a = -1;
-    } else if (u_scaled_[i] < kInfinity && u_scaled_[i] - z_[i] < y_[i]) {
+    } else if (u[i] < kInfinity && u[i] - z[i] < y[i]) {
       a = 1;
     }
-    active_[i] = a;
-    if (row_type_[i] != RowType::equality && active_prev_[i] != a) same = false;
-    active_prev_[i] = a;
+    active[i] = a;
+    if (type[i] != RowType::equality && prev[i] != a) same = false;
+    prev[i] = a;
   }
   have_guess_ = true;
   return same;
@@ -1098,10 +1137,12 @@ bool AdmmSolver::guess_active_set() {
 
 bool AdmmSolver::polish_cache_hit() const {
   if (!polish_cached_) return false;
-  for (int i = 0; i < mk_; ++i) {
-    if ((active_[i] != 0) != (polish_rows_[i] != 0)) return false;
-  }
-  return true;
+  const signed char* __restrict active = active_.data();
+  const char* __restrict rows = polish_rows_.data();
+  const int m = mk_;
+  int differs = 0;  // no early exit: the loop is vectorized
+  for (int i = 0; i < m; ++i) differs |= (active[i] != 0) != (rows[i] != 0);
+  return !differs;
 }
 
 bool AdmmSolver::polish(bool early) {
@@ -1118,16 +1159,25 @@ bool AdmmSolver::polish(bool early) {
     if (outcome == PolishOutcome::failed || !strict) return false;
     // One primal-dual active-set step from the rejected point: an active row whose multiplier
     // has the wrong sign leaves, an inactive row the point violates joins on its violated side.
+    // (Distinct arrays, restrict: a store into active_ could alias the members' arrays.)
     bool changed = false;
-    for (int i = 0; i < mk_; ++i) {
-      if (lk_[i] == uk_[i]) continue;
-      signed char a = active_[i];
-      if (a < 0 && pol_y_[i] > 0.0) a = 0;
-      else if (a > 0 && pol_y_[i] < 0.0) a = 0;
-      else if (a == 0 && pol_Ax_[i] > uk_[i]) a = 1;
-      else if (a == 0 && pol_Ax_[i] < lk_[i]) a = -1;
-      changed = changed || a != active_[i];
-      active_[i] = a;
+    {
+      const double* __restrict l = lk_.data();
+      const double* __restrict u = uk_.data();
+      const double* __restrict y = pol_y_.data();
+      const double* __restrict ax = pol_Ax_.data();
+      signed char* __restrict active = active_.data();
+      const int m = mk_;
+      for (int i = 0; i < m; ++i) {
+        if (l[i] == u[i]) continue;
+        signed char a = active[i];
+        if (a < 0 && y[i] > 0.0) a = 0;
+        else if (a > 0 && y[i] < 0.0) a = 0;
+        else if (a == 0 && ax[i] > u[i]) a = 1;
+        else if (a == 0 && ax[i] < l[i]) a = -1;
+        changed = changed || a != active[i];
+        active[i] = a;
+      }
     }
     if (!changed) {
       if (!refine) {  // the same rows, refined
@@ -1183,7 +1233,14 @@ AdmmSolver::PolishOutcome AdmmSolver::polish_once(bool early, bool strict, int r
       active_[i] = a;
     }
   }
-  for (int i = 0; i < m; ++i) pol_b_[i] = active_[i] < 0 ? l_scaled_[i] : (active_[i] > 0 ? u_scaled_[i] : 0.0);
+  {
+    // (Distinct arrays, restrict: the loops over signed char and double members stay scalar.)
+    const signed char* __restrict active = active_.data();
+    const double* __restrict l = l_scaled_.data();
+    const double* __restrict u = u_scaled_.data();
+    double* __restrict b = pol_b_.data();
+    for (int i = 0; i < m; ++i) b[i] = active[i] < 0 ? l[i] : (active[i] > 0 ? u[i] : 0.0);
+  }
   if (polish_cache_hit()) {
     ++info_.polish_reuses;
   } else {
@@ -1191,7 +1248,11 @@ AdmmSolver::PolishOutcome AdmmSolver::polish_once(bool early, bool strict, int r
     ++info_.polish_factorizations;
     if (polish_by_stage_) {
       polish_diag_.setZero();
-      for (int i = 0; i < m; ++i) polish_weight_[i] = active_[i] != 0 ? 1.0 / delta : 0.0;
+      {
+        const signed char* __restrict active = active_.data();
+        double* __restrict weight = polish_weight_.data();
+        for (int i = 0; i < m; ++i) weight[i] = active[i] != 0 ? 1.0 / delta : 0.0;
+      }
       for (int i = 0; i < m; ++i) {
         if (active_[i] == 0 || row_type_[i] == RowType::equality) continue;
         const int q = stage_kkt_.row_ptr()[i];
@@ -1220,7 +1281,9 @@ AdmmSolver::PolishOutcome AdmmSolver::polish_once(bool early, bool strict, int r
     if (polish_ldl_.positive_pivots() != n || polish_ldl_.negative_pivots() != m) return PolishOutcome::failed;
   }
   if (!polish_cached_) {
-    for (int i = 0; i < m; ++i) polish_rows_[i] = active_[i] != 0 ? 1 : 0;
+    const signed char* __restrict active = active_.data();
+    char* __restrict rows = polish_rows_.data();
+    for (int i = 0; i < m; ++i) rows[i] = active[i] != 0 ? 1 : 0;
     polish_cached_ = true;
   }
 
@@ -1236,17 +1299,24 @@ AdmmSolver::PolishOutcome AdmmSolver::polish_once(bool early, bool strict, int r
                                        kPolishRefineTolerance * settings_.eps_abs);
   for (int it = 0; it < refine_iter; ++it) {
     pol_xs_ = pol_sol_.head(n);
-    for (int i = 0; i < m; ++i) pol_ys_[i] = active_[i] != 0 ? pol_sol_[n + i] : 0.0;
+    active_part(m, active_.data(), pol_sol_.data() + n, pol_ys_.data());
     symmetric_upper_multiply(P_scaled_, pol_xs_, pol_Px_);
     scaled_products(pol_xs_, pol_ys_, pol_Ax_, pol_Aty_);
     pol_res_.head(n) = -q_scaled_ - pol_Px_ - pol_Aty_;
-    for (int i = 0; i < m; ++i) pol_res_[n + i] = active_[i] != 0 ? pol_b_[i] - pol_Ax_[i] : pol_sol_[n + i];
+    {
+      const signed char* __restrict active = active_.data();
+      const double* __restrict b = pol_b_.data();
+      const double* __restrict ax = pol_Ax_.data();
+      const double* __restrict sol = pol_sol_.data() + n;
+      double* __restrict res = pol_res_.data() + n;
+      for (int i = 0; i < m; ++i) res[i] = active[i] != 0 ? b[i] - ax[i] : sol[i];
+    }
     if (inf_norm(pol_res_) <= refine_floor) break;
     polish_solve(pol_res_);
     pol_sol_ += pol_res_;
   }
   pol_xs_ = pol_sol_.head(n);
-  for (int i = 0; i < m; ++i) pol_ys_[i] = active_[i] != 0 ? pol_sol_[n + i] : 0.0;
+  active_part(m, active_.data(), pol_sol_.data() + n, pol_ys_.data());
 
   // Residuals in the original units: r_p = ‖A x − Π(A x)‖∞, r_d = ‖P x + q + Aᵀ y‖∞.
   pol_x_ = D_.cwiseProduct(pol_xs_);
@@ -1270,11 +1340,19 @@ AdmmSolver::PolishOutcome AdmmSolver::polish_once(bool early, bool strict, int r
     return PolishOutcome::rejected;
   }
   // y must have the sign of its active side (rows with l < u).
+  // (Every row tested, no early exit, quiet comparisons: the loop is vectorized.)
   const double sign_tol = kPolishSignTolerance * std::max(1.0, inf_norm(pol_y_));
-  for (int i = 0; i < m; ++i) {
-    if (lk_[i] == uk_[i]) continue;
-    if (active_[i] < 0 && pol_y_[i] > sign_tol) return PolishOutcome::rejected;
-    if (active_[i] > 0 && pol_y_[i] < -sign_tol) return PolishOutcome::rejected;
+  {
+    const signed char* __restrict active = active_.data();
+    const double* __restrict l = lk_.data();
+    const double* __restrict u = uk_.data();
+    const double* __restrict y = pol_y_.data();
+    int wrong = 0;
+    for (int i = 0; i < m; ++i) {
+      const int lower = active[i] < 0, upper = active[i] > 0;
+      wrong |= ((lower & std::isgreater(y[i], sign_tol)) | (upper & std::isless(y[i], -sign_tol))) & (l[i] != u[i]);
+    }
+    if (wrong) return PolishOutcome::rejected;
   }
   if (strict && !exact) return PolishOutcome::inexact;
   take_polished();
@@ -1438,13 +1516,7 @@ const QpResult& AdmmSolver::solve() {
     kkt_solve();
 
     for (int j = 0; j < n; ++j) x[j] = alpha * rhs[j] + (1.0 - alpha) * x[j];
-    for (int i = 0; i < m; ++i) {
-      const double z_tilde = z[i] + rho_inv[i] * (rhs[n + i] - y[i]);
-      const double z_relaxed = alpha * z_tilde + (1.0 - alpha) * z[i];
-      const double zi = std::clamp(z_relaxed + rho_inv[i] * y[i], l[i], u[i]);
-      y[i] += rho[i] * (z_relaxed - zi);
-      z[i] = zi;
-    }
+    update_zy(m, alpha, rhs + n, rho, rho_inv, l, u, z, y);
     residuals_current = false;
 
     if (check || adapt) {
