@@ -382,8 +382,17 @@ TEST_CASE("Riccati settings validation names the field", "[riccati]") {
 }
 
 TEST_CASE("Riccati solver handles stage sizes beyond the stack-sized blocks", "[riccati]") {
-  const int nx = 17, nu = 2, N = 4;  // the heap-sized fallback
-  const MpcProblem p = random_problem(21, nx, nu, N);
+  // nx = 17: the heap-sized fallback; nx = 10: stack-sized blocks. Dense weights and diagonal
+  // Q, R (whose products and stage matrices take the elementwise path; QN stays dense).
+  const int nx = GENERATE(17, 10);
+  const bool diagonal = GENERATE(false, true);
+  CAPTURE(nx, diagonal);
+  const int nu = 2, N = 4;
+  MpcProblem p = random_problem(21, nx, nu, N);
+  if (diagonal) {
+    p.Q = Eigen::MatrixXd(p.Q.diagonal().asDiagonal());
+    p.R = Eigen::MatrixXd(p.R.diagonal().asDiagonal());
+  }
   Eigen::VectorXd x0 = Eigen::VectorXd::Constant(nx, 0.4);
   const Qp qp = constrained_qp(p, x0);
   auto solver = mpc::make_riccati_solver(p);
@@ -391,6 +400,11 @@ TEST_CASE("Riccati solver handles stage sizes beyond the stack-sized blocks", "[
   const QpResult& r = solver->solve();
   REQUIRE(r.status == SolveStatus::solved);
   CHECK(check_kkt(qp, r, 1e-7) > 0);
+  auto ipm = mpc::make_ipm_solver();
+  REQUIRE(ipm->setup(qp) == SolveStatus::unsolved);
+  const QpResult& ri = ipm->solve();
+  REQUIRE(ri.status == SolveStatus::solved);
+  CHECK(std::abs(r.objective - ri.objective) <= 1e-7 * std::max(1.0, std::abs(ri.objective)));
 }
 
 TEST_CASE("Riccati square-root recursion falls back to the classic one on semidefinite cost-to-go Hessians",

@@ -156,11 +156,8 @@ class RiccatiSolver final : public QpSolver {
     /// Only the lower triangle is ever written: the strict upper one stays 0, as the triangular
     /// kernels of dense_mv.hpp need.
     MatWW W;
-    /// nw x nw, blkdiag(R_k, Q_k) in W's layout (lower triangle, strict upper triangle 0): each
-    /// factorization starts from one copy of it (a full, vectorized copy: the triangular copies
-    /// of R and Q cost as much as the rank update's smallest blocks).
-    MatWW W0;
     VecW W_inv;  ///< 1 / diag(L) of W's factored columns: the LQ sweeps multiply instead of divide
+    bool diagonal = false;      ///< Q_k and R_k are diagonal
     Eigen::LLT<MatXX> q_check;  ///< convexity check of Q_k
     Eigen::LLT<MatUU> r_check;  ///< convexity check of R_k
   };
@@ -216,6 +213,9 @@ class RiccatiSolver final : public QpSolver {
   void keep_iterate(bool restore);
   /// Square-root Riccati recursion (Stage::W). False if a Cholesky factor fails.
   bool factor_sqrt();
+  /// W_k's lower triangle ← blkdiag(R̃_k, Q̃_k) (Q̃_0 = Q_0; at k = N only Q̃_N): the start of
+  /// stage k's factorization.
+  void stage_start(int k);
   /// Classic Riccati recursion (Stage::P, K, H). False if some H_k is not positive definite.
   bool factor_classic();
   /// Newton step for the complementarity residuals rc_l_, rc_u_ (dz, dπ, dt, dλ).
@@ -262,6 +262,7 @@ class RiccatiSolver final : public QpSolver {
   Eigen::VectorXd lb_, ub_;        ///< n, box bounds (0 where absent; entries of q_0 always absent)
   Eigen::VectorXd has_l_, has_u_;  ///< n, 1 where the side is a constraint, else 0
   int n_constraints_ = 0;          ///< finite box sides
+  Eigen::VectorXd h_diag_;         ///< n, diagonal of P (the weights' diagonals)
 
   // Iterates (sized n for every per-variable quantity, the q_0 entries unused).
   Eigen::VectorXd z_, pi_;                      ///< n, ne
@@ -319,7 +320,6 @@ RiccatiSolver<NX, NU, MaxX, MaxU>::RiccatiSolver(const SparseLayout& layout, con
     s.K = MatUX::Zero(nu_, nx_);
     s.BAt = MatWX::Zero(nu_ + nx_, nx_);
     s.W = MatWW::Zero(nu_ + nx_, nu_ + nx_);
-    s.W0 = MatWW::Zero(nu_ + nx_, nu_ + nx_);
     s.W_inv = VecW::Zero(nu_ + nx_);
     // Computing once on an identity sizes each factor's storage; later compute() reuses it.
     s.H.compute(MatUU::Identity(nu_, nu_));
@@ -339,7 +339,7 @@ RiccatiSolver<NX, NU, MaxX, MaxU>::RiccatiSolver(const SparseLayout& layout, con
   M_ = MatWX::Zero(nu_ + nx_, nx_);
   lw_ = VecW::Zero(nu_ + nx_);
   w2_ = VecX::Zero(nx_);
-  for (Eigen::VectorXd* v : {&h_, &lb_, &ub_, &has_l_, &has_u_, &z_, &t_l_, &t_u_, &lam_l_, &lam_u_, &hz_, &aty_,
+  for (Eigen::VectorXd* v : {&h_, &h_diag_, &lb_, &ub_, &has_l_, &has_u_, &z_, &t_l_, &t_u_, &lam_l_, &lam_u_, &hz_, &aty_,
                              &r_d_, &r_pl_, &r_pu_, &grad_, &dz_, &dt_l_, &dt_u_, &dlam_l_, &dlam_u_, &rc_l_, &rc_u_,
                              &dt_l_aff_, &dt_u_aff_, &dlam_l_aff_, &dlam_u_aff_, &warm_x_, &inv_tl_, &inv_tu_,
                              &inv_ll_, &inv_lu_}) {
@@ -451,9 +451,21 @@ bool RiccatiSolver<NX, NU, MaxX, MaxU>::extract_matrices(const SparseMatrix& P_u
   for (Stage& s : stage_) {
     s.BAt.topRows(nu) = s.B.transpose();
     s.BAt.bottomRows(nx) = s.A.transpose();
-    s.W0.setZero();
-    s.W0.template topLeftCorner<NU, NU>(nu, nu).template triangularView<Eigen::Lower>() = s.R;
-    s.W0.template bottomRightCorner<NX, NX>(nx, nx).template triangularView<Eigen::Lower>() = s.Q;
+  }
+  // Diagonal weights (the usual MPC tuning; QN from the Riccati equation is dense): their
+  // products are elementwise and the stage matrices start from their diagonals, which keeps
+  // the dense Q_k, R_k out of the cache.
+  for (int k = 0; k <= N; ++k) {
+    Stage& s = stage_[k];
+    s.diagonal = true;
+    for (int c = 0; c < nx; ++c) {
+      for (int i = 0; i < nx; ++i) s.diagonal = s.diagonal && (i == c || s.Q(i, c) == 0.0);
+    }
+    for (int c = 0; k < N && c < nu; ++c) {
+      for (int i = 0; i < nu; ++i) s.diagonal = s.diagonal && (i == c || s.R(i, c) == 0.0);
+    }
+    xs(h_diag_, k) = s.Q.diagonal();
+    if (k < N) us(h_diag_, k) = s.R.diagonal();
   }
   double hmax = 1.0;
   for (int k = 0; k <= N; ++k) {
@@ -696,10 +708,18 @@ void RiccatiSolver<NX, NU, MaxX, MaxU>::compute_residuals() {
     const Idx nu = nu_, nw = nu_ + nx_;
     for (int k = 0; k <= N; ++k) {
       const Stage& s = stage_[k];
-      detail::gemv_n<Store::assign>(nx, nx, s.Q.data(), nx, &z_[xi(k)], &hz_[xi(k)]);
+      if (s.diagonal) {
+        xs(hz_, k) = xs(h_diag_, k).cwiseProduct(xs(z_, k));
+      } else {
+        detail::gemv_n<Store::assign>(nx, nx, s.Q.data(), nx, &z_[xi(k)], &hz_[xi(k)]);
+      }
       xs(aty_, k) = xs(pi_, k);
       if (k < N) {
-        detail::gemv_n<Store::assign>(nu, nu, s.R.data(), nu, &z_[ui(k)], &hz_[ui(k)]);
+        if (s.diagonal) {
+          us(hz_, k) = us(h_diag_, k).cwiseProduct(us(z_, k));
+        } else {
+          detail::gemv_n<Store::assign>(nu, nu, s.R.data(), nu, &z_[ui(k)], &hz_[ui(k)]);
+        }
         // [B_kᵀ; A_kᵀ] π_{k+1}, one product.
         detail::gemv_n<Store::assign>(nw, nx, s.BAt.data(), nw, &pi_[xi(k + 1)], lw_.data());
         xs(aty_, k) -= lw_.tail(nx);
@@ -792,17 +812,47 @@ bool RiccatiSolver<NX, NU, MaxX, MaxU>::factor_d() {
 }
 
 template <int NX, int NU, int MaxX, int MaxU>
+void RiccatiSolver<NX, NU, MaxX, MaxU>::stage_start(int k) {
+  // Diagonal weights: zeros (a whole-matrix fill, vectorized) and the diagonal. Otherwise the
+  // lower triangles of R and Q column by column over contiguous segments (Eigen's triangular
+  // assignment is not vectorized). The D_q part only for k ≥ 1 (q_0 is fixed).
+  const Idx nx = nx_, nu = nu_, nw = nu_ + nx_;
+  Stage& s = stage_[k];
+  const auto& D = dt_l_;
+  const double dq = k >= 1 ? 1.0 : 0.0;
+  if (s.diagonal) {
+    s.W.setZero();
+    auto d = s.W.diagonal();
+    if (k < N_) d.head(nu) = us(h_diag_, k) + us(D, k);
+    d.tail(nx) = xs(h_diag_, k) + dq * xs(D, k);
+    return;
+  }
+  const Idx ldw = s.W.outerStride();
+  double* __restrict w = s.W.data();
+  const double* __restrict r = s.R.data();
+  const double* __restrict q = s.Q.data();
+  for (Idx c = 0; k < N_ && c < nu; ++c) {  // (stage N has no input block)
+    double* __restrict wc = w + c * ldw;
+    for (Idx i = c; i < nu; ++i) wc[i] = r[i + c * nu];
+    for (Idx i = nu; i < nw; ++i) wc[i] = 0.0;
+    wc[c] += D[ui(k) + c];
+  }
+  for (Idx c = 0; c < nx; ++c) {
+    double* __restrict wc = w + (nu + c) * ldw + nu;
+    for (Idx i = c; i < nx; ++i) wc[i] = q[i + c * nx];
+    wc[c] += dq * D[xi(k) + c];
+  }
+}
+
+template <int NX, int NU, int MaxX, int MaxU>
 bool RiccatiSolver<NX, NU, MaxX, MaxU>::factor_sqrt() {
   using Eigen::Lower;
   using detail::Store;
   const Idx nx = nx_, nu = nu_, nw = nu_ + nx_;
   const int N = N_;
-  const auto& D = dt_l_;
   {
     Stage& s = stage_[N];
-    auto LN = s.W.template bottomRightCorner<NX, NX>(nx, nx);
-    LN.template triangularView<Lower>() = s.Q;
-    LN.diagonal() += xs(D, N);
+    stage_start(N);
     if (!detail::potrf_l(nx, nx, &s.W(nu, nu), s.W.outerStride())) return false;
   }
   for (int k = N - 1; k >= 0; --k) {
@@ -817,9 +867,7 @@ bool RiccatiSolver<NX, NU, MaxX, MaxU>::factor_sqrt() {
       detail::gemm_nt_cols<Store::assign, false>(nb, nw, t, detail::NtTerm{}, M_.data() + j * nw, nw);
     }
     // W_k = blkdiag(R̃, Q̃) + M Mᵀ (lower triangle only), then its Cholesky factor in place.
-    s.W = s.W0;
-    s.W.diagonal().head(nu) += us(D, k);
-    if (k >= 1) s.W.diagonal().tail(nx) += xs(D, k);
+    stage_start(k);
     if (k >= 1) {
       // The rank update fused into the factorization's column blocks.
       if (!detail::potrf_l(nw, nw, s.W.data(), ldw, M_.data(), nw, nx, s.W_inv.data())) return false;
