@@ -141,14 +141,14 @@ class RiccatiSolver final : public QpSolver {
  private:
   /// Per-stage data and factorization, k = 0..N (A, B, R, K, H unused at k = N).
   struct Stage {
-    MatXX A;      ///< nx x nx, dynamics
-    MatXU B;      ///< nx x nu
+    MatXX A;      ///< nx x nx, dynamics (read by the classic recursion and the fixed-size
+    MatXU B;      ///< nx x nu   products; the square-root path reads only BAt)
     MatXX Q;      ///< nx x nx, state weight (QN at k = N)
     MatUU R;      ///< nu x nu, input weight
     MatXX P;      ///< nx x nx, cost-to-go Hessian of the Newton system
     MatUX K;      ///< nu x nx, H_k⁻¹ B_kᵀ P_{k+1} A_k (the input step is −K dq − H⁻¹ h)
     Eigen::LLT<MatUU> H;  ///< Cholesky of R̃_k + B_kᵀ P_{k+1} B_k
-    MatWX BAt;    ///< nw x nx, [B_kᵀ; A_kᵀ]
+    MatWX BAt;    ///< nw x nx, [B_kᵀ; A_kᵀ] (A q + B u is its transpose's product with [u; q])
     /// nw x nw, lower Cholesky factor [L_u 0; L_xu L_x] of the stage matrix
     ///   W_k = blkdiag(R̃_k, Q̃_k) + [B_k A_k]ᵀ P_{k+1} [B_k A_k]   (square-root recursion),
     /// so L_x L_xᵀ = P_k. At k = N only L_x (Cholesky of Q̃_N); at k = 0 only L_u and L_xu are
@@ -252,7 +252,7 @@ class RiccatiSolver final : public QpSolver {
   VecU hu_;    ///< nu
   VecU vu_;    ///< nu
   MatWX M_;    ///< nw x nx, [B A]ᵀ L_{k+1}
-  VecW lw_;    ///< nw, [B A]ᵀ π_{k+1} in compute_residuals
+  VecW lw_;    ///< nw: [B A]ᵀ π_{k+1} in compute_residuals; [u_k; q_k] (or the step's) for [B A] products
   VecX w2_;    ///< nx
   bool sqrt_ = true;  ///< the last factorization is the square-root one
 
@@ -726,8 +726,9 @@ void RiccatiSolver<NX, NU, MaxX, MaxU>::compute_residuals() {
         us(aty_, k) = -lw_.head(nu);
         auto r = xs(r_e_, k + 1);
         r = xs(z_, k + 1) - xs(b_, k + 1);
-        detail::gemv_n<Store::sub>(nx, nx, s.A.data(), nx, &z_[xi(k)], r.data());
-        detail::gemv_n<Store::sub>(nx, nu, s.B.data(), nx, &z_[ui(k)], r.data());
+        lw_.head(nu) = us(z_, k);
+        lw_.tail(nx) = xs(z_, k);
+        detail::gemv_t<Store::sub>(nw, nx, s.BAt.data(), nw, lw_.data(), r.data());  // − [B A] [u; q]
       }
     }
   }
@@ -1077,8 +1078,9 @@ void RiccatiSolver<NX, NU, MaxX, MaxU>::lq_solve_sqrt() {
     for (Idx i = 0; i < nu; ++i) du[i] = -du[i];
     auto dq = xs(dz_, k + 1);
     dq = -xs(r_e_, k + 1);
-    detail::gemv_n<Store::add>(nx, nu, s.B.data(), nx, du, dq.data());
-    detail::gemv_n<Store::add>(nx, nx, s.A.data(), nx, &dz_[xi(k)], dq.data());
+    lw_.head(nu) = us(dz_, k);
+    lw_.tail(nx) = xs(dz_, k);
+    detail::gemv_t<Store::add>(nw, nx, s.BAt.data(), nw, lw_.data(), dq.data());  // + [B A] [du; dq]
   }
   // dπ_k = −(P_k dq_k + p_k): P_k = L_x L_xᵀ (k ≥ 1), P_0 = W_xx − L_xu L_xuᵀ.
   for (int k = 0; k <= N; ++k) {
