@@ -437,6 +437,71 @@ inline void trsv_lt(Idx n, const double* __restrict l, Idx ldl, double* __restri
   }
 }
 
+#if defined(__AVX512F__)
+/// The in-block step of potrf_l with AVX-512: factors a panel of nb ≤ 8 columns and mm ≥ nb
+/// rows (column-major, ld; its update already applied) in place, in registers. The 8 x 8
+/// diagonal block is one vector per column (lanes = rows): right-looking with the unscaled
+/// column and 1 / d, as in the scalar loop below; each further block of eight rows is then one
+/// vector per column solved against it (L_21 = W_21 L_11⁻ᵀ: a forward substitution over the
+/// columns with the diagonal block's entries broadcast). Replaces the scalar loop's short
+/// variable-length passes over memory (panel factor nx + nu = 30 / 60: −12 / −8 %, measured).
+/// Lanes above the diagonal are loaded as zeros and never stored. False at a pivot that is not
+/// positive (or NaN).
+inline bool potrf_panel8(Idx mm, Idx nb, double* __restrict p, Idx ld, double* __restrict inv_diag) {
+  const unsigned rows0 = mm >= 8 ? 0xFFu : (1u << mm) - 1u;
+  V8 X[8];
+  double iv[8];
+#pragma GCC unroll 8
+  for (int c = 0; c < 8; ++c) {
+    X[c] = c < nb ? V8(_mm512_maskz_loadu_pd(static_cast<__mmask8>(rows0 & (0xFFu << c)), p + c * ld)) : V8{};
+  }
+#pragma GCC unroll 8
+  for (int c = 0; c < 8; ++c) {
+    if (c < nb) {
+      const double d = X[c][c];
+      if (!(d > 0.0)) return false;
+      const double id = 1.0 / d;
+#pragma GCC unroll 8
+      for (int c2 = c + 1; c2 < 8; ++c2) {
+        if (c2 < nb) X[c2] -= X[c] * (X[c][c2] * id);
+      }
+      const double s = std::sqrt(d);
+      iv[c] = s * id;
+      X[c] *= iv[c];
+      X[c][c] = s;
+    }
+  }
+#pragma GCC unroll 8
+  for (int c = 0; c < 8; ++c) {
+    if (c < nb) {
+      _mm512_mask_storeu_pd(p + c * ld, static_cast<__mmask8>(rows0 & (0xFFu << c)), X[c]);
+      if (inv_diag) inv_diag[c] = iv[c];
+    }
+  }
+  for (Idx r = 8; r < mm; r += 8) {
+    const __mmask8 rows = mm - r >= 8 ? static_cast<__mmask8>(0xFF) : static_cast<__mmask8>((1u << (mm - r)) - 1u);
+    V8 Y[8];
+#pragma GCC unroll 8
+    for (int c = 0; c < 8; ++c) Y[c] = c < nb ? V8(_mm512_maskz_loadu_pd(rows, p + r + c * ld)) : V8{};
+#pragma GCC unroll 8
+    for (int c = 0; c < 8; ++c) {
+      if (c < nb) {
+        Y[c] *= iv[c];
+#pragma GCC unroll 8
+        for (int c2 = c + 1; c2 < 8; ++c2) {
+          if (c2 < nb) Y[c2] -= Y[c] * X[c][c2];
+        }
+      }
+    }
+#pragma GCC unroll 8
+    for (int c = 0; c < 8; ++c) {
+      if (c < nb) _mm512_mask_storeu_pd(p + r + c * ld, rows, Y[c]);
+    }
+  }
+  return true;
+}
+#endif
+
 /// In-place Cholesky factor of the first `ncols` columns of the symmetric m x m matrix
 /// W + M Mᵀ (W: lower triangle, ld; M: m x K column-major, ldm; K = 0: W alone): on return
 /// W[:, 0:ncols] holds the first columns of L with W + M Mᵀ = L Lᵀ (ncols = m: the whole factor;
@@ -454,6 +519,9 @@ inline bool potrf_l(Idx m, Idx ncols, double* w, Idx ldw, const double* M = null
     const NtTerm rank{M + j, ldm, M + j, 1, ldm, K};
     const NtTerm left{w + j, ldw, w + j, 1, ldw, j};
     gemm_nt_cols<Store::add, true>(nb, m - j, rank, left, wj, ldw);
+#if defined(__AVX512F__)
+    if (!potrf_panel8(m - j, nb, wj, ldw, inv_diag ? inv_diag + j : nullptr)) return false;
+#else
     // Factor the block's columns, right-looking inside the block. The later columns are
     // updated with the unscaled column and 1 / d (W_c2 −= W_c W(c2, c) / d, which equals
     // L_c L(c2, c)): the chain from one pivot to the next is then one division and an FMA, and
@@ -473,6 +541,7 @@ inline bool potrf_l(Idx m, Idx ncols, double* w, Idx ldw, const double* M = null
       if (inv_diag) inv_diag[j + c] = inv;
       for (Idx i = c + 1; i < m - j; ++i) col[i] *= inv;
     }
+#endif
   }
   return true;
 }
