@@ -255,6 +255,11 @@ class RiccatiSolver final : public QpSolver {
   VecW lw_;    ///< nw: [B A]ᵀ π_{k+1} in compute_residuals; [u_k; q_k] (or the step's) for [B A] products
   VecX w2_;    ///< nx
   bool sqrt_ = true;  ///< the last factorization is the square-root one
+  /// xs(pr_, k + 1) = P_{k+1} r_e,k+1 for the square-root LQ solve: it depends only on the
+  /// factorization and r_e, which the predictor and corrector share (pr_valid_; reset by a
+  /// factorization and by compute_residuals).
+  Eigen::VectorXd pr_;
+  bool pr_valid_ = false;
 
   // Problem vectors.
   Eigen::VectorXd h_;      ///< n, linear cost (the sparse q)
@@ -345,7 +350,7 @@ RiccatiSolver<NX, NU, MaxX, MaxU>::RiccatiSolver(const SparseLayout& layout, con
                              &inv_ll_, &inv_lu_}) {
     *v = Eigen::VectorXd::Zero(n_);
   }
-  for (Eigen::VectorXd* v : {&b_, &pi_, &r_e_, &p_, &dpi_}) *v = Eigen::VectorXd::Zero(ne_);
+  for (Eigen::VectorXd* v : {&b_, &pi_, &r_e_, &p_, &dpi_, &pr_}) *v = Eigen::VectorXd::Zero(ne_);
   warm_y_ = Eigen::VectorXd::Zero(m_);
   guess_.assign(static_cast<std::size_t>(n_), 0);
   last_guess_.assign(static_cast<std::size_t>(n_), 0);
@@ -683,6 +688,7 @@ void RiccatiSolver<NX, NU, MaxX, MaxU>::initialize() {
 
 template <int NX, int NU, int MaxX, int MaxU>
 void RiccatiSolver<NX, NU, MaxX, MaxU>::compute_residuals() {
+  pr_valid_ = false;
   const int nx = nx_, N = N_;
   // H z and the equality part of Aᵀ y: rows q_0 and q_{k+1} − A_k q_k − B_k u_k with multipliers π.
   // r_e = E z − b.
@@ -799,6 +805,7 @@ bool RiccatiSolver<NX, NU, MaxX, MaxU>::factor() {
 
 template <int NX, int NU, int MaxX, int MaxU>
 bool RiccatiSolver<NX, NU, MaxX, MaxU>::factor_d() {
+  pr_valid_ = false;
   // The compile-time stage shapes (the shipped robots) are fastest with the classic recursion's
   // unrolled fixed-size products; every other shape with the square-root form, which needs
   // about half the flops ([B A]ᵀ L triangular, a rank update and one Cholesky factor; random
@@ -1049,14 +1056,20 @@ void RiccatiSolver<NX, NU, MaxX, MaxU>::lq_solve_sqrt() {
   const int N = N_;
   // Backward sweep: p_N = g_N; w = P_{k+1} b_k + p_{k+1} (b_k = −r_e,k+1, P = L_x L_xᵀ);
   // l = [g_u; g_q] + [B A]ᵀ w; ℓ_u = L_u⁻¹ l_u (kept in dz's u_k); p_k = l_q − L_xu ℓ_u.
+  if (!pr_valid_) {
+    for (int k = N - 1; k >= 0; --k) {
+      const Idx ldl = stage_[k + 1].W.outerStride();
+      const double* Ln = &stage_[k + 1].W(nu, nu);
+      detail::trmv_lt<Store::assign>(nx, Ln, ldl, &r_e_[xi(k + 1)], w2_.data());
+      detail::trmv_ln<Store::assign>(nx, Ln, ldl, w2_.data(), &pr_[xi(k + 1)]);
+    }
+    pr_valid_ = true;
+  }
   xs(p_, N) = xs(grad_, N);
   for (int k = N - 1; k >= 0; --k) {
     const Stage& s = stage_[k];
-    const Idx ldw = s.W.outerStride(), ldl = stage_[k + 1].W.outerStride();
-    const double* Ln = &stage_[k + 1].W(nu, nu);
-    detail::trmv_lt<Store::assign>(nx, Ln, ldl, &r_e_[xi(k + 1)], w2_.data());
-    w_ = xs(p_, k + 1);
-    detail::trmv_ln<Store::sub>(nx, Ln, ldl, w2_.data(), w_.data());
+    const Idx ldw = s.W.outerStride();
+    w_ = xs(p_, k + 1) - xs(pr_, k + 1);
     // l = [g_u; g_q] + [B A]ᵀ w straight into dz's u_k and p_k (no stage-vector copies).
     double* lu = &dz_[ui(k)];
     double* p = &p_[xi(k)];
