@@ -194,6 +194,11 @@ class RiccatiSolver final : public QpSolver {
   void initialize();
   /// Aᵀy, H z, r_d, r_e, r_pl, r_pu and μ with their norms. No allocation.
   void compute_residuals();
+  /// Its two parts: the stage products of z and π (H z, the equality rows' part of Aᵀ y, r_e)
+  /// and the rest (the box rows' part with λ and t, r_d, the norms, μ, the objective), which
+  /// polishing recomputes alone where only λ and t changed. No allocation.
+  void stage_products();
+  void box_residuals();
   bool converged() const;
   /// The dual iterate as a Farkas certificate of box infeasibility (see RiccatiSettings).
   bool primal_infeasible() const;
@@ -274,6 +279,7 @@ class RiccatiSolver final : public QpSolver {
   Eigen::VectorXd t_l_, t_u_, lam_l_, lam_u_;   ///< n
   // Residuals.
   Eigen::VectorXd hz_, aty_, r_d_, r_e_, r_pl_, r_pu_;  ///< n, n, n, ne, n, n
+  Eigen::VectorXd atp_;  ///< n, the equality rows' part of Aᵀ y (Eᵀ π)
   double mu_ = 0.0;         ///< mean complementarity
   double gap_ = 0.0;        ///< t_lᵀλ_l + t_uᵀλ_u
   double comp_max_ = 0.0;   ///< max_i λ_i t_i
@@ -298,6 +304,7 @@ class RiccatiSolver final : public QpSolver {
   Eigen::VectorXd pen_, y_box_;                  ///< n
   double polish_rho_ = 0.0;  ///< ρ_p = kPolishPenalty · max(1, max diag(Q, R)), from extract_matrices
   Eigen::VectorXd keep_z_, keep_pi_, keep_tl_, keep_tu_, keep_ll_, keep_lu_;  ///< n, ne, n, n, n, n
+  Eigen::VectorXd keep_hz_, keep_atp_, keep_re_;  ///< n, n, ne: the iterate's stage products
 
   // Warm start.
   Eigen::VectorXd warm_x_, warm_y_;  ///< n, m
@@ -355,10 +362,12 @@ RiccatiSolver<NX, NU, MaxX, MaxU>::RiccatiSolver(const SparseLayout& layout, con
   guess_.assign(static_cast<std::size_t>(n_), 0);
   last_guess_.assign(static_cast<std::size_t>(n_), 0);
   tried_guess_.assign(static_cast<std::size_t>(n_), 0);
-  for (Eigen::VectorXd* v : {&pen_, &y_box_, &keep_z_, &keep_tl_, &keep_tu_, &keep_ll_, &keep_lu_}) {
+  for (Eigen::VectorXd* v : {&pen_, &y_box_, &keep_z_, &keep_tl_, &keep_tu_, &keep_ll_, &keep_lu_, &atp_, &keep_hz_,
+                             &keep_atp_}) {
     *v = Eigen::VectorXd::Zero(n_);
   }
   keep_pi_ = Eigen::VectorXd::Zero(ne_);
+  keep_re_ = Eigen::VectorXd::Zero(ne_);
   result_.x = Eigen::VectorXd::Zero(n_);
   result_.y = Eigen::VectorXd::Zero(m_);
   result_.primal_infeasibility_certificate = Eigen::VectorXd::Zero(m_);
@@ -688,21 +697,27 @@ void RiccatiSolver<NX, NU, MaxX, MaxU>::initialize() {
 
 template <int NX, int NU, int MaxX, int MaxU>
 void RiccatiSolver<NX, NU, MaxX, MaxU>::compute_residuals() {
+  stage_products();
+  box_residuals();
+}
+
+template <int NX, int NU, int MaxX, int MaxU>
+void RiccatiSolver<NX, NU, MaxX, MaxU>::stage_products() {
   pr_valid_ = false;
   const int nx = nx_, N = N_;
-  // H z and the equality part of Aᵀ y: rows q_0 and q_{k+1} − A_k q_k − B_k u_k with multipliers π.
-  // r_e = E z − b.
+  // H z and the equality part of Aᵀ y (atp_): rows q_0 and q_{k+1} − A_k q_k − B_k u_k with
+  // multipliers π. r_e = E z − b.
   r_e_.head(nx) = z_.head(nx) - b_.head(nx);
   if constexpr (kFixed) {
     for (int k = 0; k <= N; ++k) {
       const Stage& s = stage_[k];
       xs(hz_, k).noalias() = mul(s.Q, xs(z_, k));
-      xs(aty_, k) = xs(pi_, k);
+      xs(atp_, k) = xs(pi_, k);
       if (k < N) {
         us(hz_, k).noalias() = mul(s.R, us(z_, k));
-        xs(aty_, k).noalias() -= mul(s.A.transpose(), xs(pi_, k + 1));
-        us(aty_, k).setZero();
-        us(aty_, k).noalias() -= mul(s.B.transpose(), xs(pi_, k + 1));
+        xs(atp_, k).noalias() -= mul(s.A.transpose(), xs(pi_, k + 1));
+        us(atp_, k).setZero();
+        us(atp_, k).noalias() -= mul(s.B.transpose(), xs(pi_, k + 1));
         auto r = xs(r_e_, k + 1);
         r = xs(z_, k + 1) - xs(b_, k + 1);
         r.noalias() -= mul(s.A, xs(z_, k));
@@ -719,7 +734,7 @@ void RiccatiSolver<NX, NU, MaxX, MaxU>::compute_residuals() {
       } else {
         detail::gemv_n<Store::assign>(nx, nx, s.Q.data(), nx, &z_[xi(k)], &hz_[xi(k)]);
       }
-      xs(aty_, k) = xs(pi_, k);
+      xs(atp_, k) = xs(pi_, k);
       if (k < N) {
         if (s.diagonal) {
           us(hz_, k) = us(h_diag_, k).cwiseProduct(us(z_, k));
@@ -728,8 +743,8 @@ void RiccatiSolver<NX, NU, MaxX, MaxU>::compute_residuals() {
         }
         // [B_kᵀ; A_kᵀ] π_{k+1}, one product.
         detail::gemv_n<Store::assign>(nw, nx, s.BAt.data(), nw, &pi_[xi(k + 1)], lw_.data());
-        xs(aty_, k) -= lw_.tail(nx);
-        us(aty_, k) = -lw_.head(nu);
+        xs(atp_, k) -= lw_.tail(nx);
+        us(atp_, k) = -lw_.head(nu);
         auto r = xs(r_e_, k + 1);
         r = xs(z_, k + 1) - xs(b_, k + 1);
         lw_.head(nu) = us(z_, k);
@@ -738,12 +753,16 @@ void RiccatiSolver<NX, NU, MaxX, MaxU>::compute_residuals() {
       }
     }
   }
+}
+
+template <int NX, int NU, int MaxX, int MaxU>
+void RiccatiSolver<NX, NU, MaxX, MaxU>::box_residuals() {
   // Box part of Aᵀ y (y = λ_u − λ_l), r_d, box residuals and μ, as whole-vector expressions
   // (vectorized; a loop over the members' arrays is not: the compiler cannot rule out their
   // aliasing): the q_0 entries have no bounds (has = 0, λ = 0, t = 1), so they add nothing to
   // the box terms.
   const auto lam_l = lam_l_.array(), lam_u = lam_u_.array(), t_l = t_l_.array(), t_u = t_u_.array();
-  aty_.array() += lam_u - lam_l;
+  aty_.array() = atp_.array() + (lam_u - lam_l);
   r_d_.array() = hz_.array() + h_.array() + aty_.array();
   r_pl_.array() = has_l_.array() * (z_.array() - lb_.array() - t_l);
   r_pu_.array() = has_u_.array() * (ub_.array() - z_.array() - t_u);
@@ -943,10 +962,24 @@ template <int NX, int NU, int MaxX, int MaxU>
 bool RiccatiSolver<NX, NU, MaxX, MaxU>::polish() {
   const int nx = nx_;
   keep_iterate(false);
+  // The iterate's stage products (compute_residuals ran on it just before): each round starts
+  // from them, and the steps below that change only λ and t recompute only the box part.
+  keep_hz_ = hz_;
+  keep_atp_ = atp_;
+  keep_re_ = r_e_;
+  auto restore_products = [&] {
+    hz_ = keep_hz_;
+    atp_ = keep_atp_;
+    r_e_ = keep_re_;
+    pr_valid_ = false;
+  };
   const double rho = polish_rho_;
   auto& D = dt_l_;
   for (int round = 0; round <= kPolishCorrections; ++round) {
-    if (round > 0) keep_iterate(true);  // a corrected guess starts from the iterate again
+    if (round > 0) {  // a corrected guess starts from the iterate again
+      keep_iterate(true);
+      restore_products();
+    }
     // D = ρ_p on the guessed components, 0 elsewhere (no barrier); y = λ_u − λ_l of the iterate.
     for (int j = 0; j < n_; ++j) {
       const signed char g = guess_[static_cast<std::size_t>(j)];
@@ -962,7 +995,11 @@ bool RiccatiSolver<NX, NU, MaxX, MaxU>::polish() {
         lam_u_[j] = std::max(y_box_[j], 0.0);
         lam_l_[j] = std::max(-y_box_[j], 0.0);
       }
-      compute_residuals();
+      if (c == 0) {
+        box_residuals();  // z and π are the iterate's
+      } else {
+        compute_residuals();
+      }
       for (int j = 0; j < n_; ++j) grad_[j] = r_d_[j] + D[j] * (z_[j] - pen_[j]);
       if (sqrt_) {
         lq_solve_sqrt();
@@ -1003,7 +1040,7 @@ bool RiccatiSolver<NX, NU, MaxX, MaxU>::polish() {
         t_l_[j] = has_l_[j] != 0.0 ? std::max(z_[j] - lb_[j], 0.0) : 1.0;
         t_u_[j] = has_u_[j] != 0.0 ? std::max(ub_[j] - z_[j], 0.0) : 1.0;
       }
-      compute_residuals();
+      box_residuals();  // z and π as just computed
       if (converged()) return true;
     }
     // Correct the guess as a primal-dual active-set step would: release the held sides whose
@@ -1026,7 +1063,8 @@ bool RiccatiSolver<NX, NU, MaxX, MaxU>::polish() {
     if (!changed) break;
   }
   keep_iterate(true);
-  compute_residuals();
+  restore_products();
+  box_residuals();
   return false;
 }
 
