@@ -141,6 +141,35 @@ TEST_CASE("potrf_l: in-place Cholesky factor, whole or its first columns, and a 
     CHECK((F.triangularView<Eigen::StrictlyUpper>().toDenseMatrix() -
            S.triangularView<Eigen::StrictlyUpper>().toDenseMatrix()).cwiseAbs().maxCoeff() == 0.0);
 
+    // The diagonal blocks' inverses (written with AVX-512, where the triangular solves then
+    // multiply by them): the solves with the factor must still be exact.
+    {
+      std::vector<double> blocks(static_cast<std::size_t>(inv_blocks_size(m)), 0.0);
+      Eigen::VectorXd inv(m);
+      F = S;
+      REQUIRE(potrf_l(m, m, F.data(), F.rows(), nullptr, 0, 0, inv.data(), blocks.data()));
+      CHECK((F.triangularView<Eigen::Lower>().toDenseMatrix() - Lref).cwiseAbs().maxCoeff() <= 1e-12);
+      const Eigen::VectorXd x = Eigen::VectorXd::Random(m);
+      Eigen::VectorXd y = x;
+      trsv_ln(m, F.data(), F.rows(), y.data(), inv.data(), blocks.data());
+      CHECK((Lref * y - x).cwiseAbs().maxCoeff() <= 1e-10);
+      y = x;
+      trsv_lt(m, F.data(), F.rows(), y.data(), inv.data(), blocks.data());
+      CHECK((Lref.transpose() * y - x).cwiseAbs().maxCoeff() <= 1e-10);
+#if defined(__AVX512F__)
+      for (int j = 0; j < m; j += 8) {  // L_bb L_bb⁻¹ = I, and the second matrix is its transpose
+        const int nb = std::min(8, m - j);
+        const Eigen::Map<const Eigen::Matrix<double, 8, 8>> Bi(blocks.data() + j / 8 * kInvBlock);
+        const Eigen::Map<const Eigen::Matrix<double, 8, 8>> Bt(blocks.data() + j / 8 * kInvBlock + 64);
+        CHECK((Lref.block(j, j, nb, nb) * Bi.topLeftCorner(nb, nb) - Eigen::MatrixXd::Identity(nb, nb))
+                  .cwiseAbs()
+                  .maxCoeff() <= 1e-12);
+        CHECK((Bt - Bi.transpose()).cwiseAbs().maxCoeff() == 0.0);
+        if (nb < 8) CHECK(Bi.bottomRows(8 - nb).cwiseAbs().maxCoeff() + Bi.rightCols(8 - nb).cwiseAbs().maxCoeff() == 0.0);
+      }
+#endif
+    }
+
     // First k columns: L_11 and L_21 = W_21 L_11^-T, the trailing block left as it was.
     for (int k : {1, 3, 4, 5, 8, 9}) {
       if (k >= m) continue;
@@ -155,6 +184,18 @@ TEST_CASE("potrf_l: in-place Cholesky factor, whole or its first columns, and a 
       CHECK((inv.head(k) - F.diagonal().head(k).cwiseInverse()).cwiseAbs().maxCoeff() <= 1e-15);
       CHECK((inv.tail(m - k).array() == -3.0).all());
       CHECK(F.bottomRightCorner(m - k, m - k) == S.bottomRightCorner(m - k, m - k));
+      // A panel's factor (the first k columns) with its blocks' inverses: solves with L_11.
+      std::vector<double> blocks(static_cast<std::size_t>(inv_blocks_size(k)), 0.0);
+      F = S;
+      REQUIRE(potrf_l(m, k, F.data(), F.rows(), nullptr, 0, 0, inv.data(), blocks.data()));
+      const Eigen::MatrixXd L11 = Lref.topLeftCorner(k, k);
+      const Eigen::VectorXd x = Eigen::VectorXd::Random(k);
+      Eigen::VectorXd y = x;
+      trsv_ln(k, F.data(), F.rows(), y.data(), inv.data(), blocks.data());
+      CHECK((L11 * y - x).cwiseAbs().maxCoeff() <= 1e-10);
+      y = x;
+      trsv_lt(k, F.data(), F.rows(), y.data(), inv.data(), blocks.data());
+      CHECK((L11.transpose() * y - x).cwiseAbs().maxCoeff() <= 1e-10);
     }
 
     // With the rank update fused: the factor of S + M Mᵀ.

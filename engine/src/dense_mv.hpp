@@ -60,6 +60,15 @@ inline constexpr int kLanes = 4;
 /// four columns at 24 x 24 x 20, measured), four otherwise (sixteen registers).
 inline constexpr int kCols = kLanes == 8 ? 8 : 4;
 
+/// With AVX-512, potrf_l can also keep the inverse of each diagonal 8 x 8 block of L
+/// (`inv_blocks`), which turns the diagonal blocks of trsv_ln / trsv_lt into products instead
+/// of substitutions (no dependency chain from one entry to the next): per block of eight
+/// columns kInvBlock doubles, L11⁻¹ then (L11⁻¹)ᵀ, each 8 x 8 column-major, zero beyond the
+/// block's columns. Without AVX-512 they are not written and not read.
+inline constexpr Eigen::Index kInvBlock = 128;
+/// Doubles of inv_blocks for a factor of n columns.
+inline constexpr Eigen::Index inv_blocks_size(Eigen::Index n) { return (n + 7) / 8 * kInvBlock; }
+
 /// W doubles (W = 4 or 8) as one vector type.
 template <int W>
 using Vec = std::conditional_t<W == 8, V8, V4>;
@@ -401,9 +410,25 @@ inline void trmv_lt(Idx n, const double* __restrict l, Idx ldl, const double* __
 
 /// x ← L⁻¹ x (forward substitution), L lower triangular n x n with a nonzero diagonal; with
 /// inv_diag (1 / L(i, i), as potrf_l can write it) multiplications replace the divisions, which
-/// are on the substitution's dependency chain.
+/// are on the substitution's dependency chain; with inv_blocks (potrf_l's, AVX-512) the diagonal
+/// blocks are products with their inverses (2–3x faster at n = 8..40, measured).
 inline void trsv_ln(Idx n, const double* __restrict l, Idx ldl, double* __restrict x,
-                    const double* __restrict inv_diag = nullptr) {
+                    const double* __restrict inv_diag = nullptr, const double* __restrict inv_blocks = nullptr) {
+#if defined(__AVX512F__)
+  if (inv_blocks) {  // blocks of eight: x_b ← L_bb⁻¹ x_b (a product), then the rows below
+    for (Idx j = 0; j < n; j += 8, inv_blocks += kInvBlock) {
+      const Idx nb = std::min<Idx>(8, n - j);
+      V8 a0{}, a1{};
+      for (Idx c = 0; c < nb; c += 2) {
+        a0 += loadv<8>(inv_blocks + 8 * c) * x[j + c];
+        if (c + 1 < nb) a1 += loadv<8>(inv_blocks + 8 * (c + 1)) * x[j + c + 1];
+      }
+      _mm512_mask_storeu_pd(x + j, static_cast<__mmask8>(nb >= 8 ? 0xFFu : (1u << nb) - 1u), a0 + a1);
+      if (j + nb < n) gemv_n<Store::sub>(n - j - nb, nb, l + (j + nb) + j * ldl, ldl, x + j, x + j + nb);
+    }
+    return;
+  }
+#endif
   for (Idx j = 0; j < n; j += 4) {
     const Idx nb = std::min<Idx>(4, n - j);
     for (Idx c = 0; c < nb; ++c) {
@@ -420,9 +445,25 @@ inline void trsv_ln(Idx n, const double* __restrict l, Idx ldl, double* __restri
 }
 
 /// x ← L⁻ᵀ x (backward substitution), L lower triangular n x n with a nonzero diagonal;
-/// inv_diag as for trsv_ln.
+/// inv_diag and inv_blocks as for trsv_ln.
 inline void trsv_lt(Idx n, const double* __restrict l, Idx ldl, double* __restrict x,
-                    const double* __restrict inv_diag = nullptr) {
+                    const double* __restrict inv_diag = nullptr, const double* __restrict inv_blocks = nullptr) {
+#if defined(__AVX512F__)
+  if (inv_blocks) {  // blocks of eight from the last: the rows below, then x_b ← L_bb⁻ᵀ x_b
+    for (Idx j = n > 0 ? (n - 1) / 8 * 8 : -8; j >= 0; j -= 8) {
+      const Idx nb = std::min<Idx>(8, n - j);
+      if (j + nb < n) gemv_t<Store::sub>(n - j - nb, nb, l + (j + nb) + j * ldl, ldl, x + j + nb, x + j);
+      const double* it = inv_blocks + j / 8 * kInvBlock + 64;  // (L_bb⁻¹)ᵀ
+      V8 a0{}, a1{};
+      for (Idx c = 0; c < nb; c += 2) {
+        a0 += loadv<8>(it + 8 * c) * x[j + c];
+        if (c + 1 < nb) a1 += loadv<8>(it + 8 * (c + 1)) * x[j + c + 1];
+      }
+      _mm512_mask_storeu_pd(x + j, static_cast<__mmask8>(nb >= 8 ? 0xFFu : (1u << nb) - 1u), a0 + a1);
+    }
+    return;
+  }
+#endif
   Idx j = n - n % 4;
   if (j == n) j -= 4;
   for (; j >= 0; j -= 4) {
@@ -447,7 +488,8 @@ inline void trsv_lt(Idx n, const double* __restrict l, Idx ldl, double* __restri
 /// variable-length passes over memory (panel factor nx + nu = 30 / 60: −12 / −8 %, measured).
 /// Lanes above the diagonal are loaded as zeros and never stored. False at a pivot that is not
 /// positive (or NaN).
-inline bool potrf_panel8(Idx mm, Idx nb, double* __restrict p, Idx ld, double* __restrict inv_diag) {
+inline bool potrf_panel8(Idx mm, Idx nb, double* __restrict p, Idx ld, double* __restrict inv_diag,
+                         double* __restrict inv_block) {
   const unsigned rows0 = mm >= 8 ? 0xFFu : (1u << mm) - 1u;
   V8 X[8];
   double iv[8];
@@ -476,6 +518,28 @@ inline bool potrf_panel8(Idx mm, Idx nb, double* __restrict p, Idx ld, double* _
     if (c < nb) {
       _mm512_mask_storeu_pd(p + c * ld, static_cast<__mmask8>(rows0 & (0xFFu << c)), X[c]);
       if (inv_diag) inv_diag[c] = iv[c];
+    }
+  }
+  if (inv_block) {
+    // Rows of L11⁻¹ by forward substitution on the identity, one vector per row (lanes =
+    // columns): Y_i = (e_i − Σ_{l<i} L(i, l) Y_l) / L(i, i); stored as the columns of
+    // (L11⁻¹)ᵀ, then transposed into L11⁻¹.
+    double* __restrict yt = inv_block + 64;
+    V8 Y[8];
+#pragma GCC unroll 8
+    for (int i = 0; i < 8; ++i) {
+      V8 acc{};
+      if (i < nb) {
+        acc[i] = 1.0;
+#pragma GCC unroll 8
+        for (int l = 0; l < i; ++l) acc -= Y[l] * p[i + l * ld];
+        acc *= iv[i];
+      }
+      Y[i] = acc;
+      storev<8>(yt + 8 * i, acc);
+    }
+    for (int c = 0; c < 8; ++c) {
+      for (int r = 0; r < 8; ++r) inv_block[8 * c + r] = yt[8 * r + c];
     }
   }
   for (Idx r = 8; r < mm; r += 8) {
@@ -508,9 +572,10 @@ inline bool potrf_panel8(Idx mm, Idx nb, double* __restrict p, Idx ld, double* _
 /// ncols < m: L_11 and L_21 = (W + M Mᵀ)_21 L_11⁻ᵀ, W_22 untouched — it does not get M Mᵀ).
 /// Left-looking in column blocks of kCols, the rank update fused into each block's update.
 /// False (W partly overwritten) at a pivot that is not positive (or NaN). The strict upper
-/// triangle is neither read nor written. inv_diag (optional, ncols entries): 1 / L(j, j).
+/// triangle is neither read nor written. inv_diag (optional, ncols entries): 1 / L(j, j);
+/// inv_blocks (optional, inv_blocks_size(ncols) doubles, AVX-512 only): see kInvBlock.
 inline bool potrf_l(Idx m, Idx ncols, double* w, Idx ldw, const double* M = nullptr, Idx ldm = 0, Idx K = 0,
-                    double* inv_diag = nullptr) {
+                    double* inv_diag = nullptr, double* inv_blocks = nullptr) {
   for (Idx j = 0; j < ncols; j += kCols) {
     const Idx nb = std::min<Idx>(kCols, ncols - j);
     double* wj = w + j + j * ldw;  // W[j, j]
@@ -520,7 +585,10 @@ inline bool potrf_l(Idx m, Idx ncols, double* w, Idx ldw, const double* M = null
     const NtTerm left{w + j, ldw, w + j, 1, ldw, j};
     gemm_nt_cols<Store::add, true>(nb, m - j, rank, left, wj, ldw);
 #if defined(__AVX512F__)
-    if (!potrf_panel8(m - j, nb, wj, ldw, inv_diag ? inv_diag + j : nullptr)) return false;
+    if (!potrf_panel8(m - j, nb, wj, ldw, inv_diag ? inv_diag + j : nullptr,
+                      inv_blocks ? inv_blocks + j / 8 * kInvBlock : nullptr)) {
+      return false;
+    }
 #else
     // Factor the block's columns, right-looking inside the block. The later columns are
     // updated with the unscaled column and 1 / d (W_c2 −= W_c W(c2, c) / d, which equals

@@ -117,6 +117,13 @@ bool StageKkt::analyze(const SparseLayout& layout, const SparseMatrix& P_upper, 
     at += (size_[k] + coupled_[k]) * size_[k];
   }
   values_ = at;
+  inv_at_.assign(static_cast<std::size_t>(N) + 1, 0);
+  int inv = 0;
+  for (int k = 0; k <= N; ++k) {
+    inv_at_[k] = inv;
+    inv += static_cast<int>(inv_blocks_size(size_[k]));
+  }
+  inv_blocks_.assign(static_cast<std::size_t>(inv), 0.0);
 
   // Dense row blocks (rows of two or more entries, by first stage) and the one-entry rows.
   std::vector<int> first(static_cast<std::size_t>(m), -1);
@@ -244,7 +251,9 @@ bool StageKkt::factor(const SparseMatrix& P_upper, double sigma, const std::arra
       const double* W = h + panel_at_[k - 1] + size_[k - 1];
       gemm_nt<Store::sub, true>(c, c, size_[k - 1], W, ldp, W, 1, ldp, panel, ld);
     }
-    if (!potrf_l(ld, b, panel, ld, nullptr, 0, 0, diag_inv_.data() + start_[k])) return false;
+    if (!potrf_l(ld, b, panel, ld, nullptr, 0, 0, diag_inv_.data() + start_[k], inv_blocks_.data() + inv_at_[k])) {
+      return false;
+    }
     for (int j = 0; j < b; ++j) {
       if (!std::isfinite(panel[j * ld + j])) return false;
     }
@@ -263,14 +272,14 @@ void StageKkt::solve_stage_order(double* t) const {
       const int bp = size_[k - 1], ldp = bp + coupled_[k - 1];
       gemv_n<Store::sub>(coupled_[k - 1], bp, h + panel_at_[k - 1] + bp, ldp, t + start_[k - 1], v);
     }
-    trsv_ln(b, h + panel_at_[k], ld, v, dinv + start_[k]);
+    trsv_ln(b, h + panel_at_[k], ld, v, dinv + start_[k], inv_blocks_.data() + inv_at_[k]);
   }
   // Lᵀ x = y, backwards: v_k ← v_k − W_kᵀ x_{k+1}, then L_kᵀ.
   for (int k = N_; k >= 0; --k) {
     const int b = size_[k], c = coupled_[k], ld = b + c;
     double* v = t + start_[k];
     if (c > 0) gemv_t<Store::sub>(c, b, h + panel_at_[k] + b, ld, t + start_[k + 1], v);
-    trsv_lt(b, h + panel_at_[k], ld, v, dinv + start_[k]);
+    trsv_lt(b, h + panel_at_[k], ld, v, dinv + start_[k], inv_blocks_.data() + inv_at_[k]);
   }
 }
 

@@ -113,6 +113,10 @@ class StageKkt {
   std::array<std::vector<double>, kClasses> gram_;  ///< G_c in block storage
   std::vector<double> factor_;   ///< L_k and W_k in the panels
   std::vector<double> diag_inv_; ///< n: 1 / diag(L) in stage order
+  /// The inverses of the 8 x 8 diagonal blocks of each L_k (potrf_l's inv_blocks; with AVX-512
+  /// the stage solves multiply by them), stage k's from inv_at_[k].
+  std::vector<double> inv_blocks_;
+  std::vector<int> inv_at_;      ///< N+1
   std::vector<int> p_slot_;      ///< nnz(P): value index of each entry of the P given to analyze()
   std::vector<int> diag_slot_;   ///< n: value index of H(j, j)
   std::vector<double> work_;     ///< n, stage-order right-hand side
