@@ -408,6 +408,19 @@ inline void trmv_lt(Idx n, const double* __restrict l, Idx ldl, const double* __
   }
 }
 
+#if defined(__AVX512F__)
+/// x[0:nb] ← B x[0:nb] for one matrix of an inv_blocks entry (B 8 x 8 column-major, nb ≤ 8):
+/// the diagonal-block step of trsv_ln / trsv_lt, two accumulators over the columns.
+inline void inv_block_product(Idx nb, const double* __restrict b, double* __restrict x) {
+  V8 a0{}, a1{};
+  for (Idx c = 0; c < nb; c += 2) {
+    a0 += loadv<8>(b + 8 * c) * x[c];
+    if (c + 1 < nb) a1 += loadv<8>(b + 8 * (c + 1)) * x[c + 1];
+  }
+  _mm512_mask_storeu_pd(x, static_cast<__mmask8>(nb >= 8 ? 0xFFu : (1u << nb) - 1u), a0 + a1);
+}
+#endif
+
 /// x ← L⁻¹ x (forward substitution), L lower triangular n x n with a nonzero diagonal; with
 /// inv_diag (1 / L(i, i), as potrf_l can write it) multiplications replace the divisions, which
 /// are on the substitution's dependency chain; with inv_blocks (potrf_l's, AVX-512) the diagonal
@@ -418,12 +431,7 @@ inline void trsv_ln(Idx n, const double* __restrict l, Idx ldl, double* __restri
   if (inv_blocks) {  // blocks of eight: x_b ← L_bb⁻¹ x_b (a product), then the rows below
     for (Idx j = 0; j < n; j += 8, inv_blocks += kInvBlock) {
       const Idx nb = std::min<Idx>(8, n - j);
-      V8 a0{}, a1{};
-      for (Idx c = 0; c < nb; c += 2) {
-        a0 += loadv<8>(inv_blocks + 8 * c) * x[j + c];
-        if (c + 1 < nb) a1 += loadv<8>(inv_blocks + 8 * (c + 1)) * x[j + c + 1];
-      }
-      _mm512_mask_storeu_pd(x + j, static_cast<__mmask8>(nb >= 8 ? 0xFFu : (1u << nb) - 1u), a0 + a1);
+      inv_block_product(nb, inv_blocks, x + j);
       if (j + nb < n) gemv_n<Store::sub>(n - j - nb, nb, l + (j + nb) + j * ldl, ldl, x + j, x + j + nb);
     }
     return;
@@ -453,13 +461,7 @@ inline void trsv_lt(Idx n, const double* __restrict l, Idx ldl, double* __restri
     for (Idx j = n > 0 ? (n - 1) / 8 * 8 : -8; j >= 0; j -= 8) {
       const Idx nb = std::min<Idx>(8, n - j);
       if (j + nb < n) gemv_t<Store::sub>(n - j - nb, nb, l + (j + nb) + j * ldl, ldl, x + j + nb, x + j);
-      const double* it = inv_blocks + j / 8 * kInvBlock + 64;  // (L_bb⁻¹)ᵀ
-      V8 a0{}, a1{};
-      for (Idx c = 0; c < nb; c += 2) {
-        a0 += loadv<8>(it + 8 * c) * x[j + c];
-        if (c + 1 < nb) a1 += loadv<8>(it + 8 * (c + 1)) * x[j + c + 1];
-      }
-      _mm512_mask_storeu_pd(x + j, static_cast<__mmask8>(nb >= 8 ? 0xFFu : (1u << nb) - 1u), a0 + a1);
+      inv_block_product(nb, inv_blocks + j / 8 * kInvBlock + 64, x + j);  // (L_bb⁻¹)ᵀ
     }
     return;
   }
