@@ -51,9 +51,12 @@ function(mpcstudio_warnings target)
   endif()
 endfunction()
 
-configure_file(engine/version.hpp.in ${CMAKE_BINARY_DIR}/generated/mpc/version.hpp @ONLY)
-
+include(GNUInstallDirs)
 add_subdirectory(engine)
+add_subdirectory(models)
+# The whole engine for the front ends: the top room links every room below it.
+add_library(mpc_engine INTERFACE)
+target_link_libraries(mpc_engine INTERFACE mpc_bench)
 add_subdirectory(gui)
 add_subdirectory(headless)
 if(MPCSTUDIO_BUILD_TESTS)

@@ -12,16 +12,17 @@
 #include <optional>
 
 #include "commands.hpp"
-#include "mpc/error.hpp"
-#include "mpc/estimation_bench.hpp"
-#include "mpc/log.hpp"
-#include "mpc/metrics.hpp"
-#include "mpc/qp_bench.hpp"
-#include "mpc/qp_io.hpp"
-#include "mpc/random_mpc.hpp"
-#include "mpc/scenario.hpp"
-#include "mpc/session.hpp"
-#include "mpc/solver_factory.hpp"
+#include "mpc/io/qp_record.hpp"
+#include "mpc/common/error.hpp"
+#include "mpc/bench/estimation_bench.hpp"
+#include "mpc/common/log.hpp"
+#include "mpc/sim/metrics.hpp"
+#include "mpc/bench/qp_bench.hpp"
+#include "mpc/io/qp_io.hpp"
+#include "mpc/bench/random_mpc.hpp"
+#include "mpc/session/build_scenario.hpp"
+#include "mpc/session/session.hpp"
+#include "mpc/solvers/solver_factory.hpp"
 
 namespace mpc::cli {
 namespace {

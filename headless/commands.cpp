@@ -4,12 +4,12 @@
 #include <iostream>
 #include <sstream>
 
-#include "mpc/error.hpp"
-#include "mpc/export.hpp"
-#include "mpc/io.hpp"
-#include "mpc/scenario.hpp"
-#include "mpc/session.hpp"
-#include "mpc/store.hpp"
+#include "mpc/common/error.hpp"
+#include "mpc/io/export.hpp"
+#include "mpc/common/io.hpp"
+#include "mpc/session/build_scenario.hpp"
+#include "mpc/session/session.hpp"
+#include "mpc/session/store.hpp"
 #include "offscreen.hpp"
 
 namespace mpc::cli {

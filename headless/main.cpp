@@ -8,9 +8,9 @@
 #include "qp_commands.hpp"
 #include "replay_commands.hpp"
 #include "sweep.hpp"
-#include "mpc/error.hpp"
-#include "mpc/log.hpp"
-#include "mpc/version.hpp"
+#include "mpc/common/error.hpp"
+#include "mpc/common/log.hpp"
+#include "mpc/common/version.hpp"
 
 int main(int argc, char** argv) {
   using namespace mpc::cli;

@@ -8,12 +8,13 @@
 #include <map>
 #include <set>
 
-#include "mpc/error.hpp"
-#include "mpc/metrics.hpp"
-#include "mpc/qp_bench.hpp"
-#include "mpc/qp_io.hpp"
-#include "mpc/session.hpp"
-#include "mpc/solver_factory.hpp"
+#include "mpc/io/qp_record.hpp"
+#include "mpc/common/error.hpp"
+#include "mpc/sim/metrics.hpp"
+#include "mpc/bench/qp_bench.hpp"
+#include "mpc/io/qp_io.hpp"
+#include "mpc/session/session.hpp"
+#include "mpc/solvers/solver_factory.hpp"
 
 namespace mpc::cli {
 namespace {

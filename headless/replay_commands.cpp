@@ -4,11 +4,11 @@
 #include <iostream>
 #include <sstream>
 
-#include "mpc/error.hpp"
-#include "mpc/io.hpp"
-#include "mpc/log_replay.hpp"
-#include "mpc/scenario.hpp"
-#include "mpc/session.hpp"
+#include "mpc/common/error.hpp"
+#include "mpc/common/io.hpp"
+#include "mpc/io/log_replay.hpp"
+#include "mpc/session/build_scenario.hpp"
+#include "mpc/session/session.hpp"
 #include "offscreen.hpp"
 
 namespace mpc::cli {

@@ -15,10 +15,10 @@
 #include <iostream>
 #include <sstream>
 
-#include "mpc/error.hpp"
-#include "mpc/io.hpp"
-#include "mpc/scenario.hpp"
-#include "mpc/session.hpp"
+#include "mpc/common/error.hpp"
+#include "mpc/common/io.hpp"
+#include "mpc/session/build_scenario.hpp"
+#include "mpc/session/session.hpp"
 
 namespace mpc::cli {
 namespace {

@@ -52,8 +52,9 @@
 #include <string>
 
 #include "ballbot_planar.hpp"
-#include "mpc/error.hpp"
-#include "mpc/robot_model.hpp"
+#include "mpc/common/error.hpp"
+#include "mpc/linalg/riccati_equations.hpp"
+#include "mpc/model/robot_model.hpp"
 
 namespace mpc {
 namespace ballbot {
@@ -179,61 +180,6 @@ void open_loop_linearization(const Params& p, Eigen::Matrix4d& A, Eigen::Vector4
   B.tail<2>() = Minv.col(0);
 }
 
-/// Residual AᵀS + SA − S B R⁻¹ Bᵀ S + Q of the continuous algebraic Riccati equation.
-Eigen::MatrixXd care_residual(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& Q,
-                              const Eigen::MatrixXd& R, const Eigen::MatrixXd& S) {
-  return A.transpose() * S + S * A - S * B * R.ldlt().solve(B.transpose() * S) + Q;
-}
-
-/// Stabilizing solution S of the CARE AᵀS + SA − S B R⁻¹ Bᵀ S + Q = 0 (Q ⪰ 0, R ≻ 0).
-/// The stable invariant subspace of the Hamiltonian H = [A, −B R⁻¹ Bᵀ; −Q, −Aᵀ] is the null
-/// space of sign(H) + I, so [W12; W22 + I] S = −[W11 + I; W21] with W = sign(H), computed by
-/// the scaled Newton iteration Z ← (Z/c + c Z⁻¹)/2, c = |det Z|^(1/2n). Then Newton-Kleinman
-/// steps (K = R⁻¹BᵀS; solve the Lyapunov equation (A − BK)ᵀS + S(A − BK) + Q + KᵀRK = 0)
-/// remove the rounding of the sign iteration. Throws InputError(where) if (A, B) is not
-/// stabilizable or (A, Q) not detectable (H has eigenvalues on the imaginary axis).
-Eigen::MatrixXd solve_care(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& Q,
-                           const Eigen::MatrixXd& R, const std::string& where = "model.parameters") {
-  const Eigen::Index n = A.rows();
-  const Eigen::MatrixXd G = B * R.ldlt().solve(B.transpose());
-  Eigen::MatrixXd Z(2 * n, 2 * n);
-  Z << A, -G, -Q, -A.transpose();
-  const Eigen::MatrixXd I2 = Eigen::MatrixXd::Identity(2 * n, 2 * n);
-  bool converged = false;
-  for (int it = 0; it < 100 && !converged; ++it) {
-    Eigen::PartialPivLU<Eigen::MatrixXd> lu(Z);
-    const double det = std::abs(lu.determinant());
-    if (!(det > 0) || !std::isfinite(det))
-      throw InputError(where, "LQR design failed: the Hamiltonian is singular (not stabilizable or detectable)");
-    const double c = std::pow(det, 1.0 / static_cast<double>(2 * n));
-    const Eigen::MatrixXd Zn = 0.5 * (Z / c + c * lu.solve(I2));
-    converged = (Zn - Z).lpNorm<1>() <= 1e-13 * Zn.lpNorm<1>();
-    Z = Zn;
-  }
-  if (!converged) throw InputError(where, "LQR design failed: the sign iteration did not converge");
-  Eigen::MatrixXd lhs(2 * n, n), rhs(2 * n, n);
-  lhs << Z.topRightCorner(n, n), Z.bottomRightCorner(n, n) + Eigen::MatrixXd::Identity(n, n);
-  rhs << Z.topLeftCorner(n, n) + Eigen::MatrixXd::Identity(n, n), Z.bottomLeftCorner(n, n);
-  Eigen::MatrixXd S = lhs.colPivHouseholderQr().solve(-rhs);
-  S = 0.5 * (S + S.transpose()).eval();
-  // Newton-Kleinman polish: the Lyapunov equation as an n² linear system (n is small).
-  const Eigen::MatrixXd In = Eigen::MatrixXd::Identity(n, n);
-  for (int it = 0; it < 3; ++it) {
-    const Eigen::MatrixXd K = R.ldlt().solve(B.transpose() * S);
-    const Eigen::MatrixXd Ac = A - B * K;
-    const Eigen::MatrixXd Qk = Q + K.transpose() * R * K;
-    Eigen::MatrixXd L(n * n, n * n);  // vec(Acᵀ S + S Ac) = (I ⊗ Acᵀ + Acᵀ ⊗ I) vec(S)
-    for (Eigen::Index i = 0; i < n; ++i)
-      for (Eigen::Index j = 0; j < n; ++j) L.block(i * n, j * n, n, n) = In(i, j) * Ac.transpose() + Ac(j, i) * In;
-    const Eigen::VectorXd s = L.partialPivLu().solve(-Eigen::Map<const Eigen::VectorXd>(Qk.data(), n * n));
-    Eigen::MatrixXd Sn = Eigen::Map<const Eigen::MatrixXd>(s.data(), n, n);
-    Sn = 0.5 * (Sn + Sn.transpose()).eval();
-    if (!Sn.allFinite()) break;
-    if (care_residual(A, B, Q, R, Sn).norm() < care_residual(A, B, Q, R, S).norm()) S = Sn;
-  }
-  return S;
-}
-
 /// LQR gain K = R⁻¹ B_bbᵀ S of the balancing loop for the parameters' weights.
 Eigen::RowVector4d balancing_gain(const Params& p) {
   Eigen::Matrix4d A;
@@ -241,7 +187,7 @@ Eigen::RowVector4d balancing_gain(const Params& p) {
   open_loop_linearization(p, A, B);
   const Eigen::MatrixXd Q = p.lqr_q.asDiagonal();
   const Eigen::MatrixXd R = Eigen::MatrixXd::Constant(1, 1, p.lqr_r);
-  const Eigen::MatrixXd S = solve_care(A, B, Q, R);
+  const Eigen::MatrixXd S = solve_care(A, B, Q, R, "model.parameters");
   return (B.transpose() * S / p.lqr_r).eval();
 }
 

@@ -16,7 +16,7 @@
 #include <limits>
 
 #include "ballbot_planar.hpp"
-#include "mpc/robot_model.hpp"
+#include "mpc/model/robot_model.hpp"
 
 namespace mpc {
 namespace ballbot {

@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "mpc/robot_model.hpp"
+#include "mpc/model/robot_model.hpp"
 
 namespace mpc::ballbot {
 

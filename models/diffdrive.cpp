@@ -17,10 +17,31 @@
 #include <cmath>
 #include <numbers>
 
-#include "mpc/error.hpp"
-#include "mpc/robot_model.hpp"
+#include "mpc/common/error.hpp"
+#include "mpc/model/robot_model.hpp"
+#include "mpc/models/diffdrive.hpp"
 
 namespace mpc {
+
+void diffdrive_kinematics(const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& u,
+                          Eigen::Ref<Eigen::VectorXd> xdot) {
+  xdot(0) = u(0) * std::cos(x(2));
+  xdot(1) = u(0) * std::sin(x(2));
+  xdot(2) = u(1);
+}
+
+void diffdrive_jacobians(const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& u,
+                         Eigen::Ref<Eigen::MatrixXd> fx, Eigen::Ref<Eigen::MatrixXd> fu) {
+  const double s = std::sin(x(2)), c = std::cos(x(2));
+  fx.setZero();
+  fx(0, 2) = -u(0) * s;
+  fx(1, 2) = u(0) * c;
+  fu.setZero();
+  fu(0, 0) = c;
+  fu(1, 0) = s;
+  fu(2, 1) = 1.0;
+}
+
 namespace {
 
 constexpr const char* kChoice = "operating point chosen so the linearization is controllable (models/diffdrive.cpp)";
@@ -38,21 +59,15 @@ class DiffDrivePlant final : public Plant {
 
   void dynamics(double, const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& u,
                 Eigen::Ref<Eigen::VectorXd> xdot) const override {
-    xdot(0) = u(0) * std::cos(x(2));
-    xdot(1) = u(0) * std::sin(x(2));
-    xdot(2) = u(1);
+    diffdrive_kinematics(x, u, xdot);
   }
 
   ContinuousModel linearize() const override {
     const double s = std::sin(th0_), c = std::cos(th0_);
     ContinuousModel cm;
     cm.A = Eigen::MatrixXd::Zero(3, 3);
-    cm.A(0, 2) = -v0_ * s;
-    cm.A(1, 2) = v0_ * c;
     cm.B = Eigen::MatrixXd::Zero(3, 2);
-    cm.B(0, 0) = c;
-    cm.B(1, 0) = s;
-    cm.B(2, 1) = 1.0;
+    diffdrive_jacobians(operating_state(), operating_input(), cm.A, cm.B);
     cm.c = Eigen::VectorXd::Zero(3);
     cm.c(0) = v0_ * th0_ * s;
     cm.c(1) = -v0_ * th0_ * c;

@@ -38,8 +38,8 @@
 #include <cmath>
 #include <limits>
 
-#include "mpc/error.hpp"
-#include "mpc/robot_model.hpp"
+#include "mpc/common/error.hpp"
+#include "mpc/model/robot_model.hpp"
 
 namespace mpc {
 namespace {

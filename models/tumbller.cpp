@@ -21,8 +21,8 @@
 #include <string>
 #include <vector>
 
-#include "mpc/error.hpp"
-#include "mpc/robot_model.hpp"
+#include "mpc/common/error.hpp"
+#include "mpc/model/robot_model.hpp"
 
 namespace mpc {
 namespace {

@@ -2,7 +2,7 @@
 // Sessions built in code, so engine tests do not depend on the YAML reader.
 #include <cmath>
 
-#include "mpc/session.hpp"
+#include "mpc/session/session.hpp"
 
 namespace mpc::test {
 

@@ -5,13 +5,13 @@
 #include <cmath>
 #include <random>
 
-#include "mpc/active_set.hpp"
-#include "mpc/admm.hpp"
-#include "mpc/condensed.hpp"
-#include "mpc/controller.hpp"
-#include "mpc/error.hpp"
-#include "mpc/qp_builder.hpp"
-#include "mpc/scenario.hpp"
+#include "mpc/solvers/active_set.hpp"
+#include "mpc/solvers/admm.hpp"
+#include "mpc/qp/condensed.hpp"
+#include "mpc/control/controller.hpp"
+#include "mpc/common/error.hpp"
+#include "mpc/qp/qp_builder.hpp"
+#include "mpc/session/build_scenario.hpp"
 #include "session_fixtures.hpp"
 
 namespace {
@@ -230,7 +230,7 @@ TEST_CASE("Active set in the Tumbller closed loop: hot starts while the active s
   cs.hot_start = false;
   mpc::MpcController cold(p, mpc::make_active_set_solver(p, cs));
   REQUIRE(hot.setup_status() == SolveStatus::unsolved);
-  auto ref = mpc::make_reference(sc.session.reference, sc.problem.model.state_names, nu);
+  auto ref = mpc::make_reference(sc.reference, sc.problem.model.state_names, nu);
   Eigen::MatrixXd xr(nx, N + 1), ur(nu, N);
   Eigen::VectorXd x = Eigen::VectorXd::Zero(nx);
   x(0) = -0.3;  // start off the reference: the input and velocity bounds engage

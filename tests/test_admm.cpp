@@ -9,14 +9,15 @@
 #include <string>
 #include <vector>
 
-#include "mpc/active_set.hpp"
-#include "mpc/admm.hpp"
-#include "mpc/error.hpp"
-#include "mpc/qp.hpp"
-#include "mpc/qp_io.hpp"
-#include "mpc/random_mpc.hpp"
-#include "mpc/scenario.hpp"
-#include "mpc/solver_factory.hpp"
+#include "mpc/io/qp_record.hpp"
+#include "mpc/solvers/active_set.hpp"
+#include "mpc/solvers/admm.hpp"
+#include "mpc/common/error.hpp"
+#include "mpc/qp/qp.hpp"
+#include "mpc/io/qp_io.hpp"
+#include "mpc/bench/random_mpc.hpp"
+#include "mpc/session/build_scenario.hpp"
+#include "mpc/solvers/solver_factory.hpp"
 #include "session_fixtures.hpp"
 #include "test_helpers.hpp"
 

@@ -4,13 +4,14 @@
 #include <Eigen/Dense>
 #include <cmath>
 
-#include "../engine/src/stage_kkt.hpp"
-#include "mpc/admm.hpp"
-#include "mpc/ipm.hpp"
-#include "mpc/qp_builder.hpp"
-#include "mpc/qp_io.hpp"
-#include "mpc/random_mpc.hpp"
-#include "mpc/scenario.hpp"
+#include "../engine/solvers/src/stage_kkt.hpp"
+#include "mpc/io/qp_record.hpp"
+#include "mpc/solvers/admm.hpp"
+#include "mpc/solvers/ipm.hpp"
+#include "mpc/qp/qp_builder.hpp"
+#include "mpc/io/qp_io.hpp"
+#include "mpc/bench/random_mpc.hpp"
+#include "mpc/session/build_scenario.hpp"
 #include "session_fixtures.hpp"
 
 namespace {

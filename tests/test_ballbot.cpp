@@ -5,9 +5,11 @@
 #include <numbers>
 #include <string>
 
-#include "mpc/robot_model.hpp"
-#include "mpc/scenario.hpp"
-#include "mpc/session.hpp"
+#include "mpc/linalg/riccati_equations.hpp"
+#include "mpc/models/builtin.hpp"
+#include "mpc/model/robot_model.hpp"
+#include "mpc/session/build_scenario.hpp"
+#include "mpc/session/session.hpp"
 #include "test_helpers.hpp"
 
 // The model file's helpers (defined in models/ballbot.cpp, which has no header of its own).
@@ -19,10 +21,6 @@ Eigen::Vector2d friction(const ModelParameters& p, double theta_dot);
 Eigen::Vector4d open_loop_dynamics(const ModelParameters& p, const Eigen::Vector4d& x, double tau);
 double energy(const ModelParameters& p, const Eigen::Vector4d& x);
 void open_loop_linearization(const ModelParameters& p, Eigen::Matrix4d& A, Eigen::Vector4d& B);
-Eigen::MatrixXd care_residual(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& Q,
-                              const Eigen::MatrixXd& R, const Eigen::MatrixXd& S);
-Eigen::MatrixXd solve_care(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& Q,
-                           const Eigen::MatrixXd& R, const std::string& where = "model.parameters");
 Eigen::RowVector4d balancing_gain(const ModelParameters& p);
 double balancing_torque(const Eigen::RowVector4d& K, double torque_limit, const Eigen::Ref<const Eigen::VectorXd>& u_hat,
                         const Eigen::Ref<const Eigen::VectorXd>& x);
@@ -35,7 +33,7 @@ using namespace mpc;
 
 namespace {
 
-ModelParameters defaults() { return ModelRegistry::builtin().get("ballbot").default_parameters(); }
+ModelParameters defaults() { return builtin_models().get("ballbot").default_parameters(); }
 
 /// RK4 steps of the open-loop model with a constant torque.
 Eigen::Vector4d rk4(const ModelParameters& p, Eigen::Vector4d x, double tau, double h, int steps) {
@@ -76,7 +74,7 @@ TEST_CASE("ballbot parameters come from Table I", "[ballbot][models]") {
   CHECK(p.get("body_inertia") == 3.0);
   CHECK(p.get("coulomb_friction") == 0.0);  // friction off by default, as in the paper's model
   CHECK(p.get("viscous_friction") == 0.0);
-  const RobotModel& m = ModelRegistry::builtin().get("ballbot");
+  const RobotModel& m = builtin_models().get("ballbot");
   CHECK(m.default_session == "ballbot_step.yaml");
   CHECK(m.state_names == std::vector<std::string>{"theta", "phi", "theta_dot", "phi_dot"});
   CHECK(m.input_names == std::vector<std::string>{"theta_sp", "phi_sp", "theta_dot_sp", "phi_dot_sp"});
@@ -144,7 +142,7 @@ TEST_CASE("unforced frictionless ballbot conserves energy; the torque's power is
 }
 
 TEST_CASE("closed-loop plant with setpoints equal to the state is the unforced ballbot", "[ballbot]") {
-  const RobotModel& m = ModelRegistry::builtin().get("ballbot");
+  const RobotModel& m = builtin_models().get("ballbot");
   const auto plant = m.make_plant(m.default_parameters());
   const Eigen::VectorXd x = Eigen::Vector4d(1.0, 0.3, -0.4, 0.8);
   Eigen::VectorXd f(4);
@@ -155,8 +153,8 @@ TEST_CASE("closed-loop plant with setpoints equal to the state is the unforced b
 TEST_CASE("CARE solver matches the scalar closed form", "[ballbot][lqr]") {
   for (double a : {-2.0, 0.0, 3.0}) {
     const double b = 2.0, q = 5.0, r = 0.5;
-    const Eigen::MatrixXd S = ballbot::solve_care(Eigen::MatrixXd::Constant(1, 1, a), Eigen::MatrixXd::Constant(1, 1, b),
-                                                  Eigen::MatrixXd::Constant(1, 1, q), Eigen::MatrixXd::Constant(1, 1, r));
+    const Eigen::MatrixXd S = mpc::solve_care(Eigen::MatrixXd::Constant(1, 1, a), Eigen::MatrixXd::Constant(1, 1, b),
+                                                  Eigen::MatrixXd::Constant(1, 1, q), Eigen::MatrixXd::Constant(1, 1, r), "test");
     // 2 a s − b² s² / r + q = 0, stabilizing root s = r (a + sqrt(a² + b² q / r)) / b².
     CHECK(S(0, 0) == Approx(r * (a + std::sqrt(a * a + b * b * q / r)) / (b * b)).epsilon(1e-12));
   }
@@ -174,8 +172,8 @@ TEST_CASE("balancing gain is the LQR solution and stabilizes the open-loop linea
           .asDiagonal();
   const double rw = p.get("lqr_r");
   const Eigen::MatrixXd R = Eigen::MatrixXd::Constant(1, 1, rw);
-  const Eigen::MatrixXd S = ballbot::solve_care(A, B, Q, R);
-  const Eigen::MatrixXd res = ballbot::care_residual(A, B, Q, R, S);
+  const Eigen::MatrixXd S = mpc::solve_care(A, B, Q, R, "test");
+  const Eigen::MatrixXd res = mpc::care_residual(A, B, Q, R, S);
   INFO("S =\n" << S << "\nresidual =\n" << res);
   CHECK(res.cwiseAbs().maxCoeff() < 1e-9 * S.cwiseAbs().maxCoeff());
   CHECK((S - S.transpose()).cwiseAbs().maxCoeff() < 1e-9 * S.cwiseAbs().maxCoeff());
@@ -215,7 +213,7 @@ TEST_CASE("balancing gain is the LQR solution and stabilizes the open-loop linea
 }
 
 TEST_CASE("ballbot plant is the closed balancing loop of eq. 20-21", "[ballbot][models]") {
-  const RobotModel& m = ModelRegistry::builtin().get("ballbot");
+  const RobotModel& m = builtin_models().get("ballbot");
   const ModelParameters params = m.default_parameters();
   const auto plant = m.make_plant(params);
   const ModelParameters& p = params;

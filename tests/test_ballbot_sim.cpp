@@ -9,8 +9,9 @@
 #include <string>
 #include <vector>
 
-#include "mpc/integrator.hpp"
-#include "mpc/robot_model.hpp"
+#include "mpc/models/builtin.hpp"
+#include "mpc/model/integrator.hpp"
+#include "mpc/model/robot_model.hpp"
 
 // The model file's helpers (defined in models/ballbot.cpp).
 namespace mpc::ballbot {
@@ -23,8 +24,8 @@ using namespace mpc;
 
 namespace {
 
-const RobotModel& planar() { return ModelRegistry::builtin().get("ballbot"); }
-const RobotModel& model3d() { return ModelRegistry::builtin().get("ballbot3d"); }
+const RobotModel& planar() { return builtin_models().get("ballbot"); }
+const RobotModel& model3d() { return builtin_models().get("ballbot3d"); }
 
 /// The sampled inner loop as a simulator runs it: every inner_period the actuator is computed
 /// from the held command, saturated and held while RK4 (4 substeps) integrates sim_dynamics.

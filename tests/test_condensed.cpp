@@ -5,11 +5,11 @@
 #include <cmath>
 #include <random>
 
-#include "mpc/active_set.hpp"
-#include "mpc/admm.hpp"
-#include "mpc/condensed.hpp"
-#include "mpc/error.hpp"
-#include "mpc/qp_builder.hpp"
+#include "mpc/solvers/active_set.hpp"
+#include "mpc/solvers/admm.hpp"
+#include "mpc/qp/condensed.hpp"
+#include "mpc/common/error.hpp"
+#include "mpc/qp/qp_builder.hpp"
 #include "test_helpers.hpp"
 
 namespace {

@@ -7,7 +7,7 @@
 
 #include <Eigen/Dense>
 
-#include "../engine/src/dense_mv.hpp"
+#include "mpc/linalg/dense_mv.hpp"
 
 using namespace mpc::detail;
 

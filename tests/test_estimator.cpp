@@ -6,10 +6,11 @@
 #include <cmath>
 #include <numbers>
 
-#include "mpc/error.hpp"
-#include "mpc/estimation_bench.hpp"
-#include "mpc/estimator.hpp"
-#include "mpc/robot_model.hpp"
+#include "mpc/models/builtin.hpp"
+#include "mpc/common/error.hpp"
+#include "mpc/bench/estimation_bench.hpp"
+#include "mpc/estimation/estimator.hpp"
+#include "mpc/model/robot_model.hpp"
 
 using namespace mpc;
 
@@ -286,7 +287,7 @@ TEST_CASE("gate verdicts: range, rate since the last accepted sample, NaN, Mahal
 }
 
 TEST_CASE("differential drive model: registry, controllable linearization, EKF", "[estimator][models][diffdrive]") {
-  const RobotModel& model = ModelRegistry::builtin().get("diffdrive");
+  const RobotModel& model = builtin_models().get("diffdrive");
   CHECK(model.default_session == "diffdrive_goal.yaml");
   CHECK(model.nx() == 3);
   CHECK(model.nu() == 2);

@@ -15,12 +15,12 @@
 #include <string>
 #include <vector>
 
-#include "mpc/error.hpp"
-#include "mpc/export.hpp"
-#include "mpc/scenario.hpp"
-#include "mpc/session.hpp"
-#include "mpc/solver_factory.hpp"
-#include "mpc/version.hpp"
+#include "mpc/common/error.hpp"
+#include "mpc/io/export.hpp"
+#include "mpc/session/build_scenario.hpp"
+#include "mpc/session/session.hpp"
+#include "mpc/solvers/solver_factory.hpp"
+#include "mpc/common/version.hpp"
 
 namespace fs = std::filesystem;
 
@@ -38,8 +38,8 @@ class NamesOnlyRobot : public mpc::RobotModel {
 /// Two states (position, velocity), one input; no robot, so the model name comes from the session.
 mpc::Scenario toy_scenario() {
   mpc::Scenario s;
-  s.session.name = "toy_session";
-  s.session.model = "toy";
+  s.name = "toy_session";
+  s.model = "toy";
   mpc::LinearModel& m = s.problem.model;
   m.dt = 0.1;
   m.A.resize(2, 2);
@@ -64,13 +64,13 @@ mpc::Scenario toy_scenario() {
 /// Three states, two inputs, awkward numbers and names that are not C identifiers.
 mpc::Scenario odd_scenario(const mpc::RobotModel* robot) {
   mpc::Scenario s;
-  s.session.name = "odd \"session\"";
-  s.session.model = "ignored-when-robot-is-set";
+  s.name = "odd \"session\"";
+  s.model = "ignored-when-robot-is-set";
   s.robot = robot;
-  s.session.controller.solver.admm.rho = 0.3;
-  s.session.controller.solver.admm.max_iter = 1234;
-  s.session.controller.solver.admm.warm_start = false;
-  s.session.controller.solver.admm.adaptive_rho_tolerance = 7.5;
+  s.solver.admm.rho = 0.3;
+  s.solver.admm.max_iter = 1234;
+  s.solver.admm.warm_start = false;
+  s.solver.admm.adaptive_rho_tolerance = 7.5;
   mpc::LinearModel& m = s.problem.model;
   m.dt = 1.0 / 3.0;
   m.A.resize(3, 3);
@@ -154,7 +154,7 @@ void check_json(const mpc::Scenario& s, const std::vector<std::string>& state_na
   check_json_vector(j["x_max"], s.problem.x_max);
   check_json_vector(j["u_min"], s.problem.u_min);
   check_json_vector(j["u_max"], s.problem.u_max);
-  const auto& admm = s.session.controller.solver.admm;
+  const auto& admm = s.solver.admm;
   CHECK(j["solver"]["name"] == "admm");
   CHECK(j["solver"]["settings"]["rho"].get<double>() == admm.rho);
   CHECK(j["solver"]["settings"]["max_iter"] == admm.max_iter);
@@ -431,7 +431,7 @@ void check_c_values(const std::map<std::string, std::string>& out, const mpc::Sc
   CHECK(num(out, "INF") == mpc::kExportInfinity);
   CHECK(out.at("VERSION") == mpc::kVersion);
   CHECK(out.at("SOLVER") == "admm");
-  const auto& admm = s.session.controller.solver.admm;
+  const auto& admm = s.solver.admm;
   CHECK(num(out, "RHO") == admm.rho);
   CHECK(num(out, "MAX_ITER") == admm.max_iter);
   CHECK(num(out, "WARM_START") == (admm.warm_start ? 1 : 0));
@@ -493,7 +493,7 @@ TEST_CASE("ROS YAML export has the ROS 2 layout and reads back exactly", "[expor
     for (const auto& c : y.comments) inf_note = inf_note || c.find(".inf") != std::string::npos;
     CHECK(inf_note);
     CHECK(yaml_strings(y.values.at("mpc_studio_version")) == std::vector<std::string>{mpc::kVersion});
-    CHECK(yaml_strings(y.values.at("model"))[0] == (s.robot ? s.robot->name : s.session.model));
+    CHECK(yaml_strings(y.values.at("model"))[0] == (s.robot ? s.robot->name : s.model));
     CHECK(yaml_real(y.values.at("dt")) == s.problem.model.dt);
     CHECK(std::stoi(y.values.at("horizon")) == s.problem.horizon);
     CHECK(std::stoi(y.values.at("nx")) == s.problem.nx());
@@ -518,7 +518,7 @@ TEST_CASE("ROS YAML export has the ROS 2 layout and reads back exactly", "[expor
     check_yaml_vector(y, "u_min", s.problem.u_min);
     check_yaml_vector(y, "u_max", s.problem.u_max);
     CHECK(yaml_real(y.values.at("infinity")) == mpc::kExportInfinity);
-    const auto& admm = s.session.controller.solver.admm;
+    const auto& admm = s.solver.admm;
     CHECK(yaml_strings(y.values.at("solver.name"))[0] == "admm");
     CHECK(yaml_real(y.values.at("solver.rho")) == admm.rho);
     CHECK(std::stoi(y.values.at("solver.max_iter")) == admm.max_iter);
@@ -636,16 +636,16 @@ TEST_CASE("every solver's whole settings table reaches all three formats", "[exp
   const auto robot = odd_robot();
   for (const std::string& name : mpc::solver_names()) {
     mpc::Scenario s = odd_scenario(robot.get());
-    s.session.controller.solver.name = name;
+    s.solver.name = name;
     // Move every setting off its default (a boolean flips, a number changes), so a writer that
     // printed defaults instead of the session's values would be caught.
-    for (const mpc::SettingInfo& info : mpc::solver_settings(s.session.controller.solver)) {
+    for (const mpc::SettingInfo& info : mpc::solver_settings(s.solver)) {
       const double changed = info.type == mpc::SettingType::boolean ? (info.value != 0 ? 0.0 : 1.0)
                              : info.type == mpc::SettingType::integer ? info.value + 3.0
                                                                      : info.value * 1.5 + 0.25;
-      mpc::set_solver_setting(s.session.controller.solver, info.name, changed);
+      mpc::set_solver_setting(s.solver, info.name, changed);
     }
-    const auto settings = mpc::solver_settings(s.session.controller.solver);
+    const auto settings = mpc::solver_settings(s.solver);
     INFO("solver " << name);
     REQUIRE_FALSE(settings.empty());
 

@@ -14,10 +14,11 @@
 #include "app.hpp"
 #include "backend.hpp"
 #include "gui_state.hpp"
-#include "mpc/error.hpp"
-#include "mpc/scenario.hpp"
-#include "mpc/session.hpp"
-#include "mpc/store.hpp"
+#include "mpc/models/builtin.hpp"
+#include "mpc/common/error.hpp"
+#include "mpc/session/build_scenario.hpp"
+#include "mpc/session/session.hpp"
+#include "mpc/session/store.hpp"
 #include "offscreen.hpp"
 #include "panels.hpp"
 #include "plot.hpp"
@@ -286,7 +287,7 @@ namespace {
 /// Every registered model whose default session is shipped in sessions/.
 std::vector<std::pair<std::string, std::string>> shipped_default_sessions() {
   std::vector<std::pair<std::string, std::string>> out;
-  const mpc::ModelRegistry& reg = mpc::ModelRegistry::builtin();
+  const mpc::ModelRegistry& reg = mpc::builtin_models();
   for (const std::string& name : reg.names()) {
     const mpc::RobotModel* m = reg.find(name);
     const std::string path = mpc::test::source_path("sessions/" + m->default_session);
@@ -321,7 +322,7 @@ TEST_CASE("shipped sessions are grouped by the model they run, with each model's
   const std::string dir = mpc::test::source_path("sessions");
   const std::vector<mpc::gui::SessionEntry> entries = mpc::gui::scan_sessions(dir);
   REQUIRE(entries.size() >= 4);
-  const std::vector<std::string> models = mpc::ModelRegistry::builtin().names();
+  const std::vector<std::string> models = mpc::builtin_models().names();
   const std::vector<mpc::gui::ModelGroup> groups = mpc::gui::group_sessions(entries, models);
   REQUIRE(groups.size() >= models.size());
   for (std::size_t i = 0; i < models.size(); ++i) CHECK(groups[i].model == models[i]);  // registry order
@@ -437,14 +438,14 @@ TEST_CASE("re-simulation on a worker thread shows the last good run until the ne
   mpc::gui::refresh_run(state);
   mpc::gui::finish_pending_run(state);
   REQUIRE(state.run != nullptr);
-  CHECK(state.run->scenario.session.model == "quadrotor");
+  CHECK(state.run->scenario.model == "quadrotor");
   mpc::gui::remove_log_sink();
 }
 
 TEST_CASE("the robot view is chosen by model name, else by state names", "[gui][robot]") {
   using mpc::gui::RobotViewKind;
   using mpc::gui::select_robot_view;
-  const mpc::ModelRegistry& reg = mpc::ModelRegistry::builtin();
+  const mpc::ModelRegistry& reg = mpc::builtin_models();
   const std::map<std::string, RobotViewKind> expected = {{"tumbller", RobotViewKind::cart_pole},
                                                          {"ballbot", RobotViewKind::ballbot},
                                                          {"ballbot3d", RobotViewKind::ballbot3d},
@@ -532,7 +533,7 @@ TEST_CASE("ballbot pose: the ball rolls by r (theta + phi) and the body leans by
 }
 
 TEST_CASE("reference kinds come from the engine and switching kind gives a valid reference", "[gui][reference]") {
-  const mpc::RobotModel& tumbller = mpc::ModelRegistry::builtin().get("tumbller");
+  const mpc::RobotModel& tumbller = mpc::builtin_models().get("tumbller");
   const auto sine = mpc::gui::reference_kind_ui("sine");
   CHECK(sine.known);
   CHECK(sine.uses_state);
@@ -555,7 +556,7 @@ TEST_CASE("reference kinds come from the engine and switching kind gives a valid
   // make_reference accepts it.
   for (const auto& [model, path] : shipped_default_sessions()) {
     const mpc::Session s = mpc::load_session(path);
-    const mpc::RobotModel& m = mpc::ModelRegistry::builtin().get(model);
+    const mpc::RobotModel& m = mpc::builtin_models().get(model);
     for (const std::string& kind : mpc::reference_kinds()) {
       INFO(model << " -> " << kind);
       const mpc::ReferenceConfig c = mpc::gui::switch_reference_kind(s.reference, kind, m.state_names, m.nu(), s.source_dir);
@@ -568,7 +569,7 @@ TEST_CASE("reference kinds come from the engine and switching kind gives a valid
     }
   }
   // A path kind on the quadrotor picks its position states.
-  const mpc::RobotModel& quad = mpc::ModelRegistry::builtin().get("quadrotor");
+  const mpc::RobotModel& quad = mpc::builtin_models().get("quadrotor");
   const mpc::Session drone = mpc::load_session(mpc::test::source_path("sessions/drone_step.yaml"));
   for (const char* kind : {"circle", "spiral"}) {
     if (!mpc::gui::reference_kind_ui(kind).known) continue;

@@ -10,8 +10,8 @@
 #include "app.hpp"
 #include "backend.hpp"
 #include "gui_state.hpp"
-#include "mpc/error.hpp"
-#include "mpc/session.hpp"
+#include "mpc/common/error.hpp"
+#include "mpc/session/session.hpp"
 #include "solver_panel_model.hpp"
 #include "test_helpers.hpp"
 
@@ -295,7 +295,7 @@ TEST_CASE("studio re-runs on a riccati setting edit and keeps the last good run 
   REQUIRE(mpc::gui::apply_solver_setting(sc, "eps_gap", 1e-6));  // what the row's slider does
   frame();
   CHECK(state.revision == 2);
-  CHECK(state.run->scenario.session.controller.solver.riccati.eps_gap == 1e-6);
+  CHECK(state.run->scenario.solver.riccati.eps_gap == 1e-6);
   mpc::gui::write_png(last, (std::filesystem::temp_directory_path() / "mpcstudio_solver_panel_riccati.png").string());
 
   // An ADMM setting has no effect on a riccati run: no re-simulation.
@@ -320,6 +320,6 @@ TEST_CASE("studio re-runs on a riccati setting edit and keeps the last good run 
   frame();
   CHECK(state.revision == 3);
   CHECK(state.run_error.empty());
-  CHECK(state.run->scenario.session.controller.solver.riccati.step_fraction == mpc::RiccatiSettings{}.step_fraction);
+  CHECK(state.run->scenario.solver.riccati.step_fraction == mpc::RiccatiSettings{}.step_fraction);
   backend->shutdown();
 }

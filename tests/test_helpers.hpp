@@ -4,7 +4,7 @@
 #include <random>
 #include <string>
 
-#include "mpc/qp.hpp"
+#include "mpc/qp/qp.hpp"
 
 namespace mpc::test {
 

@@ -2,7 +2,7 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 
-#include "mpc/integrator.hpp"
+#include "mpc/model/integrator.hpp"
 
 using namespace mpc;
 

@@ -12,12 +12,12 @@
 #include <string>
 #include <vector>
 
-#include "mpc/admm.hpp"
-#include "mpc/error.hpp"
-#include "mpc/ipm.hpp"
-#include "mpc/qp.hpp"
-#include "mpc/qp_builder.hpp"
-#include "mpc/scenario.hpp"
+#include "mpc/solvers/admm.hpp"
+#include "mpc/common/error.hpp"
+#include "mpc/solvers/ipm.hpp"
+#include "mpc/qp/qp.hpp"
+#include "mpc/qp/qp_builder.hpp"
+#include "mpc/session/build_scenario.hpp"
 #include "session_fixtures.hpp"
 #include "test_helpers.hpp"
 

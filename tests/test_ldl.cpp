@@ -1,11 +1,12 @@
 // Sparse LDLᵀ of quasi-definite matrices: solves, refactorization, ordering, inertia.
 #include <catch2/catch.hpp>
 
+#include <Eigen/Dense>
 #include <random>
 #include <vector>
 
-#include "mpc/error.hpp"
-#include "mpc/ldl.hpp"
+#include "mpc/common/error.hpp"
+#include "mpc/linalg/ldl.hpp"
 
 namespace {
 

@@ -2,8 +2,8 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 
-#include "mpc/error.hpp"
-#include "mpc/linear_model.hpp"
+#include "mpc/common/error.hpp"
+#include "mpc/model/linear_model.hpp"
 
 using namespace mpc;
 

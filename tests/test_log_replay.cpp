@@ -8,10 +8,10 @@
 #include <random>
 #include <unistd.h>
 
-#include "mpc/error.hpp"
-#include "mpc/estimator.hpp"
-#include "mpc/log.hpp"
-#include "mpc/log_replay.hpp"
+#include "mpc/common/error.hpp"
+#include "mpc/estimation/estimator.hpp"
+#include "mpc/common/log.hpp"
+#include "mpc/io/log_replay.hpp"
 
 using namespace mpc;
 

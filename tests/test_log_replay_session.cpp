@@ -6,12 +6,12 @@
 #include <functional>
 #include <sstream>
 
-#include "mpc/error.hpp"
-#include "mpc/io.hpp"
-#include "mpc/log.hpp"
-#include "mpc/log_replay.hpp"
-#include "mpc/scenario.hpp"
-#include "mpc/session.hpp"
+#include "mpc/common/error.hpp"
+#include "mpc/common/io.hpp"
+#include "mpc/common/log.hpp"
+#include "mpc/io/log_replay.hpp"
+#include "mpc/session/build_scenario.hpp"
+#include "mpc/session/session.hpp"
 #include "test_helpers.hpp"
 
 namespace {
@@ -190,13 +190,14 @@ TEST_CASE("bad logs: clear errors or counts, never a crash", "[log-replay][bad-i
   CHECK(rc.x_hat.allFinite());
 
   // A session without an estimator cannot replay.
-  mpc::Session none = sc.session;
+  const mpc::Session replay_session = mpc::load_session(source_path("sessions/tumbller_replay.yaml"));
+  mpc::Session none = replay_session;
   none.estimator.kind = "none";
   const mpc::Log log = shipped_log();
   const std::string e3 = error_of([&] { (void)mpc::replay_log(log, mpc::build_scenario(none)); });
   CHECK_THAT(e3, Catch::Contains("estimator.kind"));
   // A different time column name.
-  mpc::Session tname = sc.session;
+  mpc::Session tname = replay_session;
   tname.estimator.log.time = "time";
   CHECK_THAT(error_of([&] { (void)mpc::replay_log(log, mpc::build_scenario(tname)); }),
              Catch::Contains("time column is 't'"));

@@ -5,10 +5,10 @@
 #include <cmath>
 #include <random>
 
-#include "mpc/controller.hpp"
-#include "mpc/error.hpp"
-#include "mpc/loop_estimator.hpp"
-#include "mpc/scenario.hpp"
+#include "mpc/control/controller.hpp"
+#include "mpc/common/error.hpp"
+#include "mpc/sim/loop_estimator.hpp"
+#include "mpc/session/build_scenario.hpp"
 #include "session_fixtures.hpp"
 
 namespace {

@@ -6,9 +6,9 @@
 
 #include <cmath>
 
-#include "mpc/error.hpp"
-#include "mpc/estimation_bench.hpp"
-#include "mpc/estimator.hpp"
+#include "mpc/common/error.hpp"
+#include "mpc/bench/estimation_bench.hpp"
+#include "mpc/estimation/estimator.hpp"
 
 using namespace mpc;
 

@@ -3,13 +3,14 @@
 #include <string>
 #include <vector>
 
-#include "mpc/error.hpp"
-#include "mpc/robot_model.hpp"
+#include "mpc/models/builtin.hpp"
+#include "mpc/common/error.hpp"
+#include "mpc/model/robot_model.hpp"
 
 using namespace mpc;
 
 TEST_CASE("every model's linearization matches finite differences", "[models]") {
-  const auto& reg = ModelRegistry::builtin();
+  const auto& reg = builtin_models();
   REQUIRE(!reg.names().empty());
   for (const auto& name : reg.names()) {
     INFO("model " << name);
@@ -35,7 +36,7 @@ TEST_CASE("every model's linearization matches finite differences", "[models]") 
 }
 
 TEST_CASE("Tumbller linearization has the cart-pole structure", "[models][tumbller]") {
-  const RobotModel& model = ModelRegistry::builtin().get("tumbller");
+  const RobotModel& model = builtin_models().get("tumbller");
   const auto P = model.default_parameters();
   const double M = P.get("cart_mass"), m = P.get("pendulum_mass"), I = P.get("pendulum_inertia"),
                l = P.get("com_distance"), g = P.get("gravity");
@@ -49,7 +50,7 @@ TEST_CASE("Tumbller linearization has the cart-pole structure", "[models][tumbll
 }
 
 TEST_CASE("model registry and parameters report bad names", "[models][bad-input]") {
-  const auto& reg = ModelRegistry::builtin();
+  const auto& reg = builtin_models();
   CHECK(reg.find("nope") == nullptr);
   CHECK_THROWS_WITH(reg.get("nope"), Catch::Contains("model.name") && Catch::Contains("tumbller"));
   auto P = reg.get("tumbller").default_parameters();
@@ -60,7 +61,7 @@ TEST_CASE("model registry and parameters report bad names", "[models][bad-input]
 }
 
 TEST_CASE("every model's simulation structure is consistent", "[models]") {
-  const auto& reg = ModelRegistry::builtin();
+  const auto& reg = builtin_models();
   for (const auto& name : reg.names()) {
     INFO("model " << name);
     const RobotModel& model = reg.get(name);
@@ -92,7 +93,7 @@ TEST_CASE("every model's simulation structure is consistent", "[models]") {
 }
 
 TEST_CASE("Tumbller motor voltage output V = R_r / (2 k_T) u", "[models][tumbller]") {
-  const RobotModel& model = ModelRegistry::builtin().get("tumbller");
+  const RobotModel& model = builtin_models().get("tumbller");
   auto P = model.default_parameters();
   const auto plant = model.make_plant(P);
   REQUIRE(plant->output_names() == std::vector<std::string>{"motor_voltage"});

@@ -2,7 +2,7 @@
 // Riccati (LQR) solution as a second method.
 #include <catch2/catch.hpp>
 
-#include "mpc/qp_builder.hpp"
+#include "mpc/qp/qp_builder.hpp"
 
 using namespace mpc;
 

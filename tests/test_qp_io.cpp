@@ -10,12 +10,13 @@
 #include <string>
 #include <unistd.h>
 
-#include "mpc/admm.hpp"
-#include "mpc/controller.hpp"
-#include "mpc/error.hpp"
-#include "mpc/qp_bench.hpp"
-#include "mpc/qp_io.hpp"
-#include "mpc/scenario.hpp"
+#include "mpc/io/qp_record.hpp"
+#include "mpc/solvers/admm.hpp"
+#include "mpc/control/controller.hpp"
+#include "mpc/common/error.hpp"
+#include "mpc/bench/qp_bench.hpp"
+#include "mpc/io/qp_io.hpp"
+#include "mpc/session/build_scenario.hpp"
 #include "session_fixtures.hpp"
 #include "test_helpers.hpp"
 

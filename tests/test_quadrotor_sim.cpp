@@ -4,14 +4,15 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 
-#include "mpc/integrator.hpp"
-#include "mpc/robot_model.hpp"
+#include "mpc/models/builtin.hpp"
+#include "mpc/model/integrator.hpp"
+#include "mpc/model/robot_model.hpp"
 
 using namespace mpc;
 
 namespace {
 
-const RobotModel& quad() { return ModelRegistry::builtin().get("quadrotor"); }
+const RobotModel& quad() { return builtin_models().get("quadrotor"); }
 
 /// Sampled inner loop: every inner_period the PD computes the actuator from the held command,
 /// saturated to the actuator bounds and held while RK4 integrates sim_dynamics. Calls

@@ -7,9 +7,9 @@
 #include <cmath>
 #include <memory>
 
-#include "mpc/active_set.hpp"
-#include "mpc/qp_builder.hpp"
-#include "mpc/random_mpc.hpp"
+#include "mpc/solvers/active_set.hpp"
+#include "mpc/qp/qp_builder.hpp"
+#include "mpc/bench/random_mpc.hpp"
 
 namespace {
 

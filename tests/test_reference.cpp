@@ -6,8 +6,8 @@
 #include <fstream>
 #include <map>
 
-#include "mpc/error.hpp"
-#include "mpc/reference.hpp"
+#include "mpc/common/error.hpp"
+#include "mpc/sim/reference.hpp"
 
 using namespace mpc;
 

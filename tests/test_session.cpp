@@ -8,9 +8,9 @@
 #include <limits>
 #include <random>
 
-#include "mpc/error.hpp"
-#include "mpc/io.hpp"
-#include "mpc/session.hpp"
+#include "mpc/common/error.hpp"
+#include "mpc/common/io.hpp"
+#include "mpc/session/session.hpp"
 #include "session_fixtures.hpp"
 #include "test_helpers.hpp"
 

@@ -5,8 +5,8 @@
 #include <filesystem>
 #include <map>
 
-#include "mpc/scenario.hpp"
-#include "mpc/session.hpp"
+#include "mpc/session/build_scenario.hpp"
+#include "mpc/session/session.hpp"
 #include "test_helpers.hpp"
 
 using namespace mpc;

@@ -1,8 +1,8 @@
 // Closed loop: MPC controller + simulator + metrics on the Tumbller.
 #include <catch2/catch.hpp>
 
-#include "mpc/log.hpp"
-#include "mpc/scenario.hpp"
+#include "mpc/common/log.hpp"
+#include "mpc/session/build_scenario.hpp"
 #include "session_fixtures.hpp"
 
 using namespace mpc;

@@ -5,8 +5,8 @@
 #include <cmath>
 #include <sstream>
 
-#include "mpc/error.hpp"
-#include "mpc/scenario.hpp"
+#include "mpc/common/error.hpp"
+#include "mpc/session/build_scenario.hpp"
 #include "session_fixtures.hpp"
 #include "test_helpers.hpp"
 
@@ -211,7 +211,7 @@ TEST_CASE("an inner period that does not divide the control period is refused", 
   CHECK(inner_updates_per_period(*sc.plant, 0.002) == 1);
   CHECK_THROWS_AS(inner_updates_per_period(*sc.plant, 0.001), InputError);
   // With the ideal inner loop the period does not matter.
-  sc.session.simulation.inner_loop = false;
+  sc.simulation.inner_loop = false;
   CHECK_NOTHROW(Simulator(sc));
 }
 
@@ -348,11 +348,11 @@ TEST_CASE("the pd fallback applies u_ref − K (x̂ − r), clamped, on every fa
 
   // The default gain is the LQR gain of the MPC model: it matches the Riccati recursion and
   // stabilises A − B K.
-  REQUIRE(sc.fallback_gain.rows() == 1);
-  REQUIRE(sc.fallback_gain.cols() == 4);
+  REQUIRE(sc.fallback.K.rows() == 1);
+  REQUIRE(sc.fallback.K.cols() == 4);
   const Eigen::MatrixXd K_iter = riccati_iteration_gain(p.model, p.Q, p.R);
-  CHECK((sc.fallback_gain - K_iter).cwiseAbs().maxCoeff() < 1e-6 * (1 + K_iter.cwiseAbs().maxCoeff()));
-  const Eigen::MatrixXd Acl = p.model.A - p.model.B * sc.fallback_gain;
+  CHECK((sc.fallback.K - K_iter).cwiseAbs().maxCoeff() < 1e-6 * (1 + K_iter.cwiseAbs().maxCoeff()));
+  const Eigen::MatrixXd Acl = p.model.A - p.model.B * sc.fallback.K;
   CHECK(Acl.eigenvalues().cwiseAbs().maxCoeff() < 1.0);
 
   Simulator sim(sc);
@@ -363,7 +363,7 @@ TEST_CASE("the pd fallback applies u_ref − K (x̂ − r), clamped, on every fa
     if (!tr.fallback[k]) continue;
     ++marked;
     CHECK(!is_success(tr.status[k]));
-    const double u_pd = -(sc.fallback_gain * (tr.x_hat.col(k) - tr.x_ref.col(k)))(0);
+    const double u_pd = -(sc.fallback.K * (tr.x_hat.col(k) - tr.x_ref.col(k)))(0);
     CHECK(tr.u(0, k) == Approx(std::clamp(u_pd, p.u_min(0), p.u_max(0))).margin(1e-12));
   }
   CHECK(marked == tr.steps());  // one ADMM iteration never converges
@@ -376,9 +376,9 @@ TEST_CASE("the pd fallback applies u_ref − K (x̂ − r), clamped, on every fa
 
   // An explicit gain is used as given (here a quarter of the LQR gain).
   Session given = s;
-  given.controller.fallback.gain = 0.25 * sc.fallback_gain;
+  given.controller.fallback.gain = 0.25 * sc.fallback.K;
   const Scenario sc2 = build_scenario(given);
-  CHECK(sc2.fallback_gain == given.controller.fallback.gain);
+  CHECK(sc2.fallback.K == given.controller.fallback.gain);
   Simulator sim2(sc2);
   const Trace& tr2 = sim2.run();
   for (int k = 0; k < 20; ++k) {
@@ -390,12 +390,12 @@ TEST_CASE("the pd fallback applies u_ref − K (x̂ − r), clamped, on every fa
 
 TEST_CASE("the hold fallback keeps shifting the last plan", "[simulator][fallback]") {
   const Scenario sc = build_scenario(short_tumbller(0.1));
-  MpcController ctl(sc.problem, make_solver(sc.session.controller.solver, &sc.problem));
+  MpcController ctl(sc.problem, make_solver(sc.solver, &sc.problem));
   CHECK(ctl.fallback_law().kind == FallbackLaw::Kind::hold);
   FallbackLaw bad;
   bad.kind = FallbackLaw::Kind::pd;
   bad.K = Eigen::MatrixXd::Zero(2, 4);
-  check_input_error([&] { MpcController c(sc.problem, make_solver(sc.session.controller.solver), bad); },
+  check_input_error([&] { MpcController c(sc.problem, make_solver(sc.solver), bad); },
                     "controller.fallback.gain", "expected a 1x4 matrix (one row per input), got a 2x4 matrix");
 }
 
@@ -417,7 +417,7 @@ TEST_CASE("decoupled MPCs on the quadrotor's planes give the coupled MPC's traje
   s.controller.solver.name = "active-set";  // exact: both runs solve their QPs to machine precision
   const Scenario coupled = build_scenario(s);
   Scenario split = coupled;
-  split.session.controller.decoupled = true;
+  split.decoupled = true;
   split.plant = std::make_shared<SubsystemPlant>(coupled.plant, quadrotor_planes());
 
   Simulator a(coupled), b(split);
@@ -447,7 +447,7 @@ TEST_CASE("controller.decoupled is refused for coupled or undeclared subsystems"
   s.controller.decoupled = false;
   const Scenario base = build_scenario(s);
   Scenario sc = base;
-  sc.session.controller.decoupled = true;
+  sc.decoupled = true;
   // phi and theta swapped between the planes: A couples x to theta.
   sc.plant = std::make_shared<SubsystemPlant>(
       base.plant, std::vector<Plant::Subsystem>{{"x", {0, 3, 6}, {1}}, {"y", {1, 4, 7}, {0}}, {"z", {2, 5}, {2}}});
@@ -455,14 +455,14 @@ TEST_CASE("controller.decoupled is refused for coupled or undeclared subsystems"
                     "the model's subsystems are coupled through A(");
   // Weights that couple the planes.
   sc = base;
-  sc.session.controller.decoupled = true;
+  sc.decoupled = true;
   sc.plant = std::make_shared<SubsystemPlant>(base.plant, quadrotor_planes());
   sc.problem.Q(0, 1) = sc.problem.Q(1, 0) = 1.0;
   check_input_error([&] { Simulator sim(sc); }, "controller.decoupled",
                     "Q(0,1) = 1 couples the subsystems 'x plane' and 'y plane'");
   // Not a partition.
   sc = base;
-  sc.session.controller.decoupled = true;
+  sc.decoupled = true;
   sc.plant = std::make_shared<SubsystemPlant>(
       base.plant, std::vector<Plant::Subsystem>{{"x plane", {0, 3, 7}, {1}}, {"y plane", {1, 4, 6}, {0}}});
   check_input_error([&] { Simulator sim(sc); }, "controller.decoupled", "state 2 belongs to none");

@@ -11,12 +11,13 @@
 #include <string>
 #include <vector>
 
-#include "mpc/qp_bench.hpp"
-#include "mpc/qp_io.hpp"
-#include "mpc/random_mpc.hpp"
-#include "mpc/scenario.hpp"
-#include "mpc/session.hpp"
-#include "mpc/solver_factory.hpp"
+#include "mpc/io/qp_record.hpp"
+#include "mpc/bench/qp_bench.hpp"
+#include "mpc/io/qp_io.hpp"
+#include "mpc/bench/random_mpc.hpp"
+#include "mpc/session/build_scenario.hpp"
+#include "mpc/session/session.hpp"
+#include "mpc/solvers/solver_factory.hpp"
 #include "session_fixtures.hpp"
 #include "test_helpers.hpp"
 

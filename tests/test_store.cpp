@@ -13,9 +13,9 @@
 #include <regex>
 #include <thread>
 
-#include "mpc/error.hpp"
-#include "mpc/io.hpp"
-#include "mpc/store.hpp"
+#include "mpc/common/error.hpp"
+#include "mpc/common/io.hpp"
+#include "mpc/session/store.hpp"
 
 using namespace mpc;
 using Catch::Matchers::Contains;

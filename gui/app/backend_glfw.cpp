@@ -10,7 +10,7 @@
 
 #include "backend.hpp"
 #include "backend_glfw.hpp"
-#include "mpc/error.hpp"
+#include "mpc/common/error.hpp"
 
 namespace mpc::gui {
 

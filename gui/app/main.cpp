@@ -7,8 +7,8 @@
 #include "app.hpp"
 #include "backend_glfw.hpp"
 #include "gui_state.hpp"
-#include "mpc/error.hpp"
-#include "mpc/session.hpp"
+#include "mpc/common/error.hpp"
+#include "mpc/session/session.hpp"
 #include "session_catalog.hpp"
 
 int main(int argc, char** argv) {

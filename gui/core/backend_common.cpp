@@ -8,7 +8,7 @@
 #include <filesystem>
 
 #include "backend.hpp"
-#include "mpc/error.hpp"
+#include "mpc/common/error.hpp"
 
 namespace mpc::gui {
 

@@ -8,8 +8,9 @@
 #include <cmath>
 #include <filesystem>
 
-#include "mpc/error.hpp"
-#include "mpc/robot_model.hpp"
+#include "mpc/models/builtin.hpp"
+#include "mpc/common/error.hpp"
+#include "mpc/model/robot_model.hpp"
 
 namespace mpc::gui {
 
@@ -188,7 +189,7 @@ void refresh_catalog(GuiState& state, bool force) {
   if (state.catalog_scanned && !force) return;
   state.catalog_scanned = true;
   if (state.sessions_dir.empty()) state.sessions_dir = find_sessions_dir();
-  state.catalog = group_sessions(scan_sessions(state.sessions_dir), ModelRegistry::builtin().names());
+  state.catalog = group_sessions(scan_sessions(state.sessions_dir), builtin_models().names());
 }
 
 int cursor_step(const GuiState& state, const Trace& trace) {

@@ -13,11 +13,11 @@
 #include <utility>
 #include <vector>
 
-#include "mpc/log.hpp"
-#include "mpc/metrics.hpp"
-#include "mpc/scenario.hpp"
-#include "mpc/session.hpp"
-#include "mpc/trace.hpp"
+#include "mpc/common/log.hpp"
+#include "mpc/sim/metrics.hpp"
+#include "mpc/session/build_scenario.hpp"
+#include "mpc/session/session.hpp"
+#include "mpc/sim/trace.hpp"
 #include "plot.hpp"
 #include "session_catalog.hpp"
 

@@ -8,9 +8,10 @@
 
 #include "app.hpp"
 #include "backend.hpp"
-#include "mpc/error.hpp"
-#include "mpc/robot_model.hpp"
-#include "mpc/scenario.hpp"
+#include "mpc/models/builtin.hpp"
+#include "mpc/common/error.hpp"
+#include "mpc/model/robot_model.hpp"
+#include "mpc/session/build_scenario.hpp"
 #include "panels.hpp"
 
 namespace mpc::gui {
@@ -27,7 +28,7 @@ struct LogSinkGuard {
 
 /// The registered model whose state and input names match the trace (for axis units).
 const RobotModel* robot_for(const Trace& trace) {
-  const ModelRegistry& registry = ModelRegistry::builtin();
+  const ModelRegistry& registry = builtin_models();
   for (const std::string& name : registry.names()) {
     const RobotModel* m = registry.find(name);
     if (m != nullptr && m->state_names == trace.state_names && m->input_names == trace.input_names) return m;

@@ -3,9 +3,9 @@
 // Same panels and plots as the window.
 #include <string>
 
-#include "mpc/mpc_problem.hpp"
-#include "mpc/session.hpp"
-#include "mpc/trace.hpp"
+#include "mpc/qp/mpc_problem.hpp"
+#include "mpc/session/session.hpp"
+#include "mpc/sim/trace.hpp"
 
 namespace mpc::gui {
 

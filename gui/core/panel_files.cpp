@@ -7,10 +7,10 @@
 #include <filesystem>
 #include <sstream>
 
-#include "mpc/error.hpp"
-#include "mpc/export.hpp"
-#include "mpc/io.hpp"
-#include "mpc/store.hpp"
+#include "mpc/common/error.hpp"
+#include "mpc/io/export.hpp"
+#include "mpc/common/io.hpp"
+#include "mpc/session/store.hpp"
 #include "panels.hpp"
 
 namespace mpc::gui {

@@ -109,7 +109,7 @@ void draw_metrics_panel(GuiState& state, const StudioRun* run, const PanelRect& 
   }
 
   ImGui::Spacing();
-  ImGui::TextDisabled("Solver (%s)", run->scenario.session.controller.solver.name.c_str());
+  ImGui::TextDisabled("Solver (%s)", run->scenario.solver.name.c_str());
   if (ImGui::BeginTable("solver", 4, kTableFlags)) {
     ImGui::TableSetupColumn("", ImGuiTableColumnFlags_WidthStretch, 1.3f);
     ImGui::TableSetupColumn("median", ImGuiTableColumnFlags_WidthStretch, 1.0f);

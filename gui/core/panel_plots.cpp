@@ -12,7 +12,7 @@
 #include <cstdio>
 #include <limits>
 
-#include "mpc/robot_model.hpp"
+#include "mpc/model/robot_model.hpp"
 #include "panels.hpp"
 #include "plot.hpp"
 

@@ -582,7 +582,7 @@ void draw_robot_panel(GuiState& state, const StudioRun* run, const PanelRect& re
     return;
   }
   const Trace& tr = run->trace;
-  const std::string model = run->scenario.robot != nullptr ? run->scenario.robot->name : run->scenario.session.model;
+  const std::string model = run->scenario.robot != nullptr ? run->scenario.robot->name : run->scenario.model;
   const RobotViewKind kind = select_robot_view(model, tr.state_names);
   const Canvas cv = begin_canvas("##robot_canvas");
   switch (kind) {

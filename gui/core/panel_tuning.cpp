@@ -12,7 +12,8 @@
 #include <limits>
 #include <string>
 
-#include "mpc/robot_model.hpp"
+#include "mpc/models/builtin.hpp"
+#include "mpc/model/robot_model.hpp"
 #include "panels.hpp"
 #include "reference_edit.hpp"
 #include "solver_panel_model.hpp"
@@ -205,7 +206,7 @@ void label(const char* text) {
 void section_pickers(GuiState& state) {
   refresh_catalog(state);
   const Session& s = state.session;
-  const ModelRegistry& registry = ModelRegistry::builtin();
+  const ModelRegistry& registry = builtin_models();
   const RobotModel* robot = registry.find(s.model);
   std::string to_load;
 
@@ -272,7 +273,7 @@ void section_pickers(GuiState& state) {
 void section_header(GuiState& state) {
   section_pickers(state);
   const Session& s = state.session;
-  const RobotModel* robot = ModelRegistry::builtin().find(s.model);
+  const RobotModel* robot = builtin_models().find(s.model);
   ImGui::TextUnformatted(s.name.empty() ? "(unnamed session)" : s.name.c_str());
   const char* title = robot != nullptr && !robot->title.empty() ? robot->title.c_str() : s.model.c_str();
   ImGui::SameLine();
@@ -745,7 +746,7 @@ void draw_tuning_panel(GuiState& state, const PanelRect& rect) {
     ImGui::End();
     return;
   }
-  const RobotModel* robot = ModelRegistry::builtin().find(state.session.model);
+  const RobotModel* robot = builtin_models().find(state.session.model);
   section_header(state);
   ImGui::Spacing();
   section_weights(state, robot);

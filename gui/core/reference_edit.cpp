@@ -3,7 +3,7 @@
 
 #include <algorithm>
 
-#include "mpc/error.hpp"
+#include "mpc/common/error.hpp"
 
 namespace mpc::gui {
 

@@ -5,7 +5,7 @@
 #include <string>
 #include <vector>
 
-#include "mpc/reference.hpp"
+#include "mpc/sim/reference.hpp"
 
 namespace mpc::gui {
 

@@ -6,8 +6,9 @@
 #include <algorithm>
 #include <filesystem>
 
-#include "mpc/robot_model.hpp"
-#include "mpc/session.hpp"
+#include "mpc/models/builtin.hpp"
+#include "mpc/model/robot_model.hpp"
+#include "mpc/session/session.hpp"
 
 #ifndef MPCSTUDIO_SOURCE_DIR
 #define MPCSTUDIO_SOURCE_DIR ""
@@ -44,7 +45,7 @@ bool same_file(const std::string& a, const std::string& b) {
 std::vector<ModelGroup> group_sessions(const std::vector<SessionEntry>& entries,
                                        const std::vector<std::string>& model_names) {
   std::vector<ModelGroup> groups;
-  const ModelRegistry& registry = ModelRegistry::builtin();
+  const ModelRegistry& registry = builtin_models();
   for (const std::string& name : model_names) {
     ModelGroup g;
     g.model = name;

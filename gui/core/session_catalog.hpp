@@ -26,7 +26,7 @@ struct ModelGroup {
 };
 
 /// Groups `entries` by model: one group per name in `model_names` (registry order, titles and
-/// default session files from ModelRegistry::builtin(), also for models without a session), then
+/// default session files from builtin_models(), also for models without a session), then
 /// one group ("") with the sessions whose model is not in `model_names`, if any.
 std::vector<ModelGroup> group_sessions(const std::vector<SessionEntry>& entries,
                                        const std::vector<std::string>& model_names);

@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "mpc/solver_factory.hpp"
+#include "mpc/solvers/solver_factory.hpp"
 
 namespace mpc::gui {
 

@@ -2,7 +2,7 @@
 // A small random convex QP for the allocation tests (this binary has no test helpers).
 #include <random>
 
-#include "mpc/qp.hpp"
+#include "mpc/qp/qp.hpp"
 
 namespace mpc::test {
 

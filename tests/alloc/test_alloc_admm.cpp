@@ -7,9 +7,9 @@
 
 #include "alloc_counter.hpp"
 #include "alloc_qp.hpp"
-#include "mpc/admm.hpp"
-#include "mpc/qp_builder.hpp"
-#include "mpc/random_mpc.hpp"
+#include "mpc/solvers/admm.hpp"
+#include "mpc/qp/qp_builder.hpp"
+#include "mpc/bench/random_mpc.hpp"
 
 TEST_CASE("ADMM update_q, update_bounds, warm_start and solve allocate nothing", "[alloc][admm]") {
   const mpc::Qp qp = mpc::test::small_qp(20, 15, 1);

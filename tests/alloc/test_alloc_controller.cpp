@@ -3,13 +3,13 @@
 
 #include "../session_fixtures.hpp"
 #include "alloc_counter.hpp"
-#include "mpc/scenario.hpp"
+#include "mpc/session/build_scenario.hpp"
 
 using namespace mpc;
 
 TEST_CASE("MpcController::step allocates nothing after setup", "[alloc][controller]") {
   const Scenario sc = build_scenario(test::tumbller_sine_session());
-  MpcController ctl(sc.problem, make_solver(sc.session.controller.solver));
+  MpcController ctl(sc.problem, make_solver(sc.solver));
   const int nx = sc.problem.nx(), nu = sc.problem.nu(), N = sc.problem.horizon;
   Eigen::VectorXd x = Eigen::VectorXd::Zero(nx);
   Eigen::MatrixXd xr = Eigen::MatrixXd::Zero(nx, N + 1), ur = Eigen::MatrixXd::Zero(nu, N);
@@ -49,7 +49,7 @@ TEST_CASE("Simulator::run with the nonlinear plant allocates nothing", "[alloc][
   CHECK(c.count() == 0);
 }
 
-#include "mpc/integrator.hpp"
+#include "mpc/model/integrator.hpp"
 
 TEST_CASE("integrators allocate nothing per call", "[alloc][integrator]") {
   const double w = 3.0;
@@ -162,7 +162,7 @@ TEST_CASE("Simulator::run with decoupled MPCs allocates nothing", "[alloc][sim]"
   Session s = load_session(std::string(MPC_SOURCE_DIR) + "/sessions/drone_step.yaml");
   s.simulation.duration = 1.0;
   Scenario sc = build_scenario(s);
-  sc.session.controller.decoupled = true;
+  sc.decoupled = true;
   sc.plant = std::make_shared<PlanesPlant>(sc.plant);
   Simulator sim(sc);
   REQUIRE(sim.decoupled() != nullptr);

@@ -6,8 +6,8 @@
 #include <cmath>
 
 #include "alloc_counter.hpp"
-#include "mpc/estimation_bench.hpp"
-#include "mpc/estimator.hpp"
+#include "mpc/bench/estimation_bench.hpp"
+#include "mpc/estimation/estimator.hpp"
 
 using namespace mpc;
 

@@ -5,7 +5,7 @@
 
 #include "alloc_counter.hpp"
 #include "alloc_qp.hpp"
-#include "mpc/ipm.hpp"
+#include "mpc/solvers/ipm.hpp"
 
 TEST_CASE("IPM update_q, update_bounds, warm_start and solve allocate nothing", "[alloc][ipm]") {
   const mpc::Qp qp = mpc::test::small_qp(20, 15, 1, true);

@@ -5,7 +5,7 @@
 #include <random>
 
 #include "alloc_counter.hpp"
-#include "mpc/ldl.hpp"
+#include "mpc/linalg/ldl.hpp"
 
 namespace {
 

@@ -5,7 +5,7 @@
 #include <fstream>
 
 #include "alloc_counter.hpp"
-#include "mpc/reference.hpp"
+#include "mpc/sim/reference.hpp"
 
 using namespace mpc;
 

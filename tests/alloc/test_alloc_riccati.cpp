@@ -8,8 +8,8 @@
 #include <string>
 
 #include "alloc_counter.hpp"
-#include "mpc/qp_builder.hpp"
-#include "mpc/riccati.hpp"
+#include "mpc/qp/qp_builder.hpp"
+#include "mpc/solvers/riccati.hpp"
 
 namespace {
 

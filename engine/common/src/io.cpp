@@ -1,0 +1,139 @@
+// Atomic file writes and whole-file reads (see mpc/io.hpp).
+#include "mpc/common/io.hpp"
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cerrno>
+#include <cstring>
+#include <filesystem>
+#include <random>
+
+#include "mpc/common/error.hpp"
+
+namespace mpc {
+namespace {
+
+std::string errno_text(int err) { return std::strerror(err); }
+
+/// Closes a descriptor on scope exit unless released.
+class Fd {
+ public:
+  explicit Fd(int fd) : fd_(fd) {}
+  ~Fd() {
+    if (fd_ >= 0) ::close(fd_);
+  }
+  Fd(const Fd&) = delete;
+  Fd& operator=(const Fd&) = delete;
+  int get() const { return fd_; }
+  /// Closes now and reports the close error (0 on success).
+  int close_now() {
+    int err = 0;
+    if (fd_ >= 0 && ::close(fd_) != 0) err = errno;
+    fd_ = -1;
+    return err;
+  }
+
+ private:
+  int fd_;
+};
+
+/// Writes the whole buffer, retrying partial writes and EINTR. Returns 0 or errno.
+int write_all(int fd, const char* data, std::size_t size) {
+  while (size > 0) {
+    const ssize_t n = ::write(fd, data, size);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      return errno;
+    }
+    data += n;
+    size -= static_cast<std::size_t>(n);
+  }
+  return 0;
+}
+
+/// A name next to `path` that no other writer (thread or process) uses at the same time.
+std::string temp_name(const std::string& path) {
+  static std::atomic<unsigned long> counter{0};
+  static const unsigned long salt = std::random_device{}();
+  return path + ".tmp." + std::to_string(::getpid()) + "." + std::to_string(salt) + "." +
+         std::to_string(counter.fetch_add(1));
+}
+
+}  // namespace
+
+void write_file_atomic(const std::string& path, const std::string& content) {
+  if (path.empty()) throw InputError(path, "cannot write: empty file name");
+  const auto fail = [&](const std::string& what, int err) {
+    throw InputError(path, "cannot write (" + what + "): " + errno_text(err));
+  };
+
+  // Keep the permissions of a file being replaced; a new file gets 0666 minus the umask.
+  struct stat old_stat {};
+  const bool replacing = ::stat(path.c_str(), &old_stat) == 0;
+  if (replacing && S_ISDIR(old_stat.st_mode)) throw InputError(path, "cannot write: it is a directory");
+
+  std::string tmp;
+  int fd = -1;
+  for (int attempt = 0; attempt < 16 && fd < 0; ++attempt) {
+    tmp = temp_name(path);
+    fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+    if (fd < 0 && errno != EEXIST) fail("creating a temporary file in the same folder", errno);
+  }
+  if (fd < 0) fail("creating a temporary file in the same folder", EEXIST);
+
+  Fd file(fd);
+  const auto fail_and_remove = [&](const std::string& what, int err) {
+    file.close_now();
+    ::unlink(tmp.c_str());
+    fail(what, err);
+  };
+  if (replacing && ::fchmod(file.get(), old_stat.st_mode & 07777) != 0) fail_and_remove("setting permissions", errno);
+  if (int err = write_all(file.get(), content.data(), content.size())) fail_and_remove("writing", err);
+  if (::fsync(file.get()) != 0) fail_and_remove("flushing to disk", errno);
+  if (int err = file.close_now()) {
+    ::unlink(tmp.c_str());
+    fail("closing", err);
+  }
+  if (::rename(tmp.c_str(), path.c_str()) != 0) {
+    const int err = errno;
+    ::unlink(tmp.c_str());
+    fail("renaming the temporary file over it", err);
+  }
+
+  // Make the rename itself durable. Best effort: the new content is already in place.
+  std::string dir = std::filesystem::path(path).parent_path().string();
+  if (dir.empty()) dir = ".";
+  const int dir_fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (dir_fd >= 0) {
+    ::fsync(dir_fd);
+    ::close(dir_fd);
+  }
+}
+
+std::string read_file(const std::string& path) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) throw InputError(path, "cannot open: " + errno_text(errno));
+  Fd file(fd);
+  struct stat st {};
+  if (::fstat(fd, &st) != 0) throw InputError(path, "cannot open: " + errno_text(errno));
+  if (S_ISDIR(st.st_mode)) throw InputError(path, "cannot open: it is a directory");
+
+  std::string content;
+  if (S_ISREG(st.st_mode) && st.st_size > 0) content.reserve(static_cast<std::size_t>(st.st_size));
+  char buffer[65536];
+  for (;;) {
+    const ssize_t n = ::read(fd, buffer, sizeof buffer);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      throw InputError(path, "cannot read: " + errno_text(errno));
+    }
+    if (n == 0) break;
+    content.append(buffer, static_cast<std::size_t>(n));
+  }
+  return content;
+}
+
+}  // namespace mpc

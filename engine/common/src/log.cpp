@@ -1,0 +1,21 @@
+#include "mpc/common/log.hpp"
+
+#include <mutex>
+
+namespace mpc {
+namespace {
+std::mutex g_mutex;
+LogSink g_sink;
+}  // namespace
+
+void set_log_sink(LogSink sink) {
+  std::lock_guard<std::mutex> lock(g_mutex);
+  g_sink = std::move(sink);
+}
+
+void log(LogLevel level, const std::string& message) {
+  std::lock_guard<std::mutex> lock(g_mutex);
+  if (g_sink) g_sink(level, message);
+}
+
+}  // namespace mpc

@@ -1,0 +1,565 @@
+// QP sequence folders: Matrix Market reading (with file:line errors) and writing (17 digits).
+#include "mpc/io/qp_io.hpp"
+
+#include <algorithm>
+#include <cctype>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string_view>
+#include <system_error>
+#include <vector>
+
+#include "mpc/common/error.hpp"
+#include "mpc/common/io.hpp"
+
+namespace mpc {
+namespace {
+
+namespace fs = std::filesystem;
+
+// ---------------------------------------------------------------------------------------------
+// Reading
+
+struct Entry {
+  int row = 0, col = 0;  // 0-based
+  double value = 0.0;
+  int line = 0;
+};
+
+struct Parsed {
+  bool coordinate = true;
+  bool symmetric = false;
+  long long rows = 0, cols = 0;
+  int size_line = 0;
+  std::vector<Entry> entries;  // coordinate
+  Eigen::MatrixXd dense;       // array
+};
+
+std::string at(const std::string& path, int line) { return path + ":" + std::to_string(line); }
+
+std::string lower(std::string s) {
+  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+
+std::vector<std::string_view> split(std::string_view line) {
+  std::vector<std::string_view> out;
+  std::size_t i = 0;
+  while (i < line.size()) {
+    while (i < line.size() && std::isspace(static_cast<unsigned char>(line[i]))) ++i;
+    const std::size_t b = i;
+    while (i < line.size() && !std::isspace(static_cast<unsigned char>(line[i]))) ++i;
+    if (i > b) out.push_back(line.substr(b, i - b));
+  }
+  return out;
+}
+
+bool parse_double(std::string_view s, double& v) {
+  if (!s.empty() && s.front() == '+') s.remove_prefix(1);
+  const auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+  return ec == std::errc() && p == s.data() + s.size();
+}
+
+bool parse_integer(std::string_view s, long long& v) {
+  if (!s.empty() && s.front() == '+') s.remove_prefix(1);
+  const auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
+  return ec == std::errc() && p == s.data() + s.size();
+}
+
+std::string number_word(std::size_t k) { return k == 1 ? "number" : "numbers"; }
+
+std::string fmt(double v) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+
+std::string short_fmt(double v) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
+
+/// Parses the whole file. `allow_infinite`: array values may be ±inf (bounds); coordinate
+/// values must always be finite. NaN is always an error.
+Parsed parse(const std::string& text, const std::string& path, bool allow_infinite) {
+  Parsed out;
+  const std::string header_help =
+      "expected the header '%%MatrixMarket matrix coordinate real general' (or 'symmetric', or 'array real "
+      "general')";
+  std::size_t pos = 0;
+  int line_no = 0;
+  auto next_line = [&](std::string_view& line) {
+    if (pos >= text.size()) return false;
+    std::size_t end = text.find('\n', pos);
+    if (end == std::string::npos) end = text.size();
+    line = std::string_view(text).substr(pos, end - pos);
+    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+    pos = end + 1;
+    ++line_no;
+    return true;
+  };
+
+  std::string_view line;
+  if (!next_line(line)) throw InputError(at(path, 1), "empty file; " + header_help);
+  {
+    const auto tok = split(line);
+    if (tok.size() != 5 || lower(std::string(tok[0])) != "%%matrixmarket" || lower(std::string(tok[1])) != "matrix")
+      throw InputError(at(path, 1), header_help + ", got '" + std::string(line) + "'");
+    const std::string format = lower(std::string(tok[2])), field = lower(std::string(tok[3])),
+                      symmetry = lower(std::string(tok[4]));
+    if (format != "coordinate" && format != "array")
+      throw InputError(at(path, 1), "format '" + std::string(tok[2]) + "' is not supported (coordinate or array)");
+    if (field != "real" && field != "integer" && field != "double")
+      throw InputError(at(path, 1), "field '" + std::string(tok[3]) + "' is not supported (real or integer)");
+    out.coordinate = format == "coordinate";
+    if (symmetry == "symmetric" && out.coordinate) {
+      out.symmetric = true;
+    } else if (symmetry != "general") {
+      throw InputError(at(path, 1), "symmetry '" + std::string(tok[4]) + "' is not supported (" +
+                                        (out.coordinate ? "general or symmetric" : "general") + ")");
+    }
+  }
+
+  // Size line: the first line that is neither a comment nor blank.
+  std::vector<std::string_view> tok;
+  for (;;) {
+    if (!next_line(line)) throw InputError(at(path, line_no + 1), "unexpected end of file: expected the size line");
+    tok = split(line);
+    if (!tok.empty() && tok[0].front() != '%') break;
+  }
+  out.size_line = line_no;
+  const std::size_t n_size = out.coordinate ? 3 : 2;
+  if (tok.size() != n_size)
+    throw InputError(at(path, line_no), "size line: expected " + std::to_string(n_size) + " numbers (" +
+                                            (out.coordinate ? "rows columns entries" : "rows columns") + "), got " +
+                                            std::to_string(tok.size()));
+  long long sizes[3] = {0, 0, 0};
+  for (std::size_t k = 0; k < n_size; ++k) {
+    if (!parse_integer(tok[k], sizes[k]) || sizes[k] < 0)
+      throw InputError(at(path, line_no), "size line: '" + std::string(tok[k]) + "' is not a non-negative integer");
+  }
+  out.rows = sizes[0];
+  out.cols = sizes[1];
+  constexpr long long kMaxDim = 2'000'000'000;
+  if (out.rows > kMaxDim || out.cols > kMaxDim) throw InputError(at(path, line_no), "size line: dimension too large");
+  if (out.symmetric && out.rows != out.cols)
+    throw InputError(at(path, line_no), "a symmetric matrix must be square, got " + std::to_string(out.rows) + " x " +
+                                            std::to_string(out.cols));
+  const long long expected = out.coordinate ? sizes[2] : out.rows * out.cols;
+  if (out.coordinate && expected > out.rows * out.cols)
+    throw InputError(at(path, line_no), "size line: " + std::to_string(expected) + " entries do not fit in " +
+                                            std::to_string(out.rows) + " x " + std::to_string(out.cols));
+  if (out.coordinate) {
+    out.entries.reserve(static_cast<std::size_t>(expected));
+  } else {
+    out.dense.resize(out.rows, out.cols);
+  }
+
+  const std::size_t n_tok = out.coordinate ? 3 : 1;
+  long long count = 0;
+  while (next_line(line)) {
+    tok = split(line);
+    if (tok.empty() || tok[0].front() == '%') continue;
+    if (count == expected)
+      throw InputError(at(path, line_no), "more entries than the " + std::to_string(expected) + " the size line (line " +
+                                              std::to_string(out.size_line) + ") declares");
+    if (tok.size() != n_tok)
+      throw InputError(at(path, line_no), "expected " + std::to_string(n_tok) + " " + number_word(n_tok) + ", got " +
+                                              std::to_string(tok.size()));
+    double v = 0.0;
+    const std::string_view vs = tok[n_tok - 1];
+    if (!parse_double(vs, v)) throw InputError(at(path, line_no), "'" + std::string(vs) + "' is not a number");
+    if (std::isnan(v)) throw InputError(at(path, line_no), "value is NaN");
+    if (std::isinf(v) && (out.coordinate || !allow_infinite))
+      throw InputError(at(path, line_no), "value '" + std::string(vs) + "' is not finite");
+    if (out.coordinate) {
+      long long ij[2];
+      const char* what[2] = {"row", "column"};
+      const long long lim[2] = {out.rows, out.cols};
+      for (int k = 0; k < 2; ++k) {
+        if (!parse_integer(tok[static_cast<std::size_t>(k)], ij[k]))
+          throw InputError(at(path, line_no), std::string(what[k]) + " index '" + std::string(tok[static_cast<std::size_t>(k)]) +
+                                                  "' is not an integer");
+        if (ij[k] < 1 || ij[k] > lim[k])
+          throw InputError(at(path, line_no), std::string(what[k]) + " index " + std::to_string(ij[k]) + " out of range 1.." +
+                                                  std::to_string(lim[k]));
+      }
+      out.entries.push_back({static_cast<int>(ij[0] - 1), static_cast<int>(ij[1] - 1), v, line_no});
+    } else {
+      out.dense(static_cast<Eigen::Index>(count % out.rows), static_cast<Eigen::Index>(count / out.rows)) = v;
+    }
+    ++count;
+  }
+  if (count < expected)
+    throw InputError(at(path, line_no + 1), "unexpected end of file: expected " + std::to_string(expected) +
+                                                " entries, got " + std::to_string(count));
+  return out;
+}
+
+/// Compressed CSC from entries (any order). Duplicates are errors naming both lines.
+SparseMatrix to_csc(long long rows, long long cols, std::vector<Entry> entries, const std::string& path,
+                    const char* duplicate_hint = "") {
+  std::stable_sort(entries.begin(), entries.end(),
+                   [](const Entry& a, const Entry& b) { return a.col != b.col ? a.col < b.col : a.row < b.row; });
+  for (std::size_t k = 1; k < entries.size(); ++k) {
+    const Entry& a = entries[k - 1];
+    const Entry& b = entries[k];
+    if (a.row == b.row && a.col == b.col) {
+      const Entry& later = a.line > b.line ? a : b;
+      const Entry& earlier = a.line > b.line ? b : a;
+      throw InputError(at(path, later.line), "duplicate entry (" + std::to_string(later.row + 1) + ", " +
+                                                 std::to_string(later.col + 1) + "), also on line " +
+                                                 std::to_string(earlier.line) + duplicate_hint);
+    }
+  }
+  SparseMatrix M(static_cast<Eigen::Index>(rows), static_cast<Eigen::Index>(cols));
+  M.resizeNonZeros(static_cast<Eigen::Index>(entries.size()));
+  int* outer = M.outerIndexPtr();
+  int* inner = M.innerIndexPtr();
+  double* values = M.valuePtr();
+  std::fill(outer, outer + cols + 1, 0);
+  for (const Entry& e : entries) ++outer[e.col + 1];
+  for (long long j = 0; j < cols; ++j) outer[j + 1] += outer[j];
+  for (std::size_t k = 0; k < entries.size(); ++k) {
+    inner[k] = entries[k].row;
+    values[k] = entries[k].value;
+  }
+  return M;
+}
+
+Parsed parse_file(const std::string& path, bool allow_infinite) { return parse(read_file(path), path, allow_infinite); }
+
+MatrixMarket to_public(Parsed p, const std::string& path) {
+  MatrixMarket m;
+  m.coordinate = p.coordinate;
+  m.symmetric = p.symmetric;
+  if (p.coordinate) {
+    m.sparse = to_csc(p.rows, p.cols, std::move(p.entries), path);
+  } else {
+    m.dense = std::move(p.dense);
+  }
+  return m;
+}
+
+SparseMatrix upper_from_parsed(Parsed p, const std::string& path) {
+  if (!p.coordinate) throw InputError(at(path, 1), "P must be a 'coordinate' matrix");
+  if (p.rows != p.cols)
+    throw InputError(at(path, p.size_line),
+                     "P must be square, got " + std::to_string(p.rows) + " x " + std::to_string(p.cols));
+  if (p.symmetric) {
+    // Either triangle: each entry (i, j) goes to (min, max). Both (i, j) and (j, i) is a duplicate.
+    for (Entry& e : p.entries)
+      if (e.row > e.col) std::swap(e.row, e.col);
+    return to_csc(p.rows, p.cols, std::move(p.entries), path,
+                  " (a 'symmetric' file stores one triangle; write 'general' to store both)");
+  }
+  // General: both triangles must agree; the upper one is kept.
+  std::vector<Entry> all = p.entries;
+  SparseMatrix full = to_csc(p.rows, p.cols, std::move(all), path);
+  auto value_at = [&](int i, int j, bool& found) {
+    const int* inner = full.innerIndexPtr();
+    const int b = full.outerIndexPtr()[j], e = full.outerIndexPtr()[j + 1];
+    const int* it = std::lower_bound(inner + b, inner + e, i);
+    found = it != inner + e && *it == i;
+    return found ? full.valuePtr()[it - inner] : 0.0;
+  };
+  std::vector<Entry> upper;
+  upper.reserve(p.entries.size());
+  for (const Entry& e : p.entries) {
+    if (e.row == e.col) {
+      upper.push_back(e);
+      continue;
+    }
+    bool found = false;
+    const double mirror = value_at(e.col, e.row, found);
+    const double tol = 1e-10 * std::max(std::abs(e.value), std::abs(mirror));
+    if (std::abs(e.value - mirror) > tol) {
+      const std::string here = "P(" + std::to_string(e.row + 1) + ", " + std::to_string(e.col + 1) + ") = " + fmt(e.value);
+      const std::string there = "P(" + std::to_string(e.col + 1) + ", " + std::to_string(e.row + 1) + ")";
+      throw InputError(at(path, e.line), "not symmetric: " + here + " but " + there +
+                                             (found ? " = " + fmt(mirror) : " is not stored"));
+    }
+    if (e.row < e.col) upper.push_back(e);
+  }
+  return to_csc(p.rows, p.cols, std::move(upper), path);
+}
+
+Eigen::MatrixXd dense_from_parsed(Parsed p, const std::string& path) {
+  if (!p.coordinate) return std::move(p.dense);
+  if (p.symmetric) throw InputError(at(path, 1), "expected an 'array' (or 'general') matrix, got 'symmetric'");
+  to_csc(p.rows, p.cols, p.entries, path);  // reports duplicates
+  Eigen::MatrixXd D = Eigen::MatrixXd::Zero(p.rows, p.cols);
+  for (const Entry& e : p.entries) D(e.row, e.col) = e.value;
+  return D;
+}
+
+double canonical_bound(double v) { return v >= kInfinity ? kInfiniteBound : (v <= -kInfinity ? -kInfiniteBound : v); }
+
+std::string join(const std::string& dir, const char* file) { return (fs::path(dir) / file).string(); }
+
+std::string trim(std::string_view s) {
+  while (!s.empty() && std::isspace(static_cast<unsigned char>(s.front()))) s.remove_prefix(1);
+  while (!s.empty() && std::isspace(static_cast<unsigned char>(s.back()))) s.remove_suffix(1);
+  return std::string(s);
+}
+
+std::string comment_lines(const std::string& comment) {
+  std::string out;
+  std::size_t b = 0;
+  while (b < comment.size()) {
+    std::size_t e = comment.find('\n', b);
+    if (e == std::string::npos) e = comment.size();
+    out += "% " + comment.substr(b, e - b) + "\n";
+    b = e + 1;
+  }
+  return out;
+}
+
+void append_number(std::string& s, double v) {
+  char buf[40];
+  const int k = std::snprintf(buf, sizeof buf, "%.17g", v);
+  s.append(buf, static_cast<std::size_t>(k));
+}
+
+}  // namespace
+
+// -------------------------------------------------------------------------------------------------
+
+MatrixMarket parse_matrix_market(const std::string& text, const std::string& path) {
+  return to_public(parse(text, path, true), path);
+}
+
+MatrixMarket read_matrix_market(const std::string& path) { return to_public(parse_file(path, true), path); }
+
+std::pair<long long, long long> read_matrix_market_size(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw InputError(path, "cannot open");
+  // Header, then comments and blank lines, then the size line; the entries are not read.
+  std::string line;
+  int line_no = 0;
+  while (std::getline(in, line)) {
+    ++line_no;
+    const auto tok = split(line);
+    if (line_no == 1 || tok.empty() || tok[0].front() == '%') continue;
+    long long r = 0, c = 0;
+    if (tok.size() < 2 || !parse_integer(tok[0], r) || !parse_integer(tok[1], c) || r < 0 || c < 0)
+      throw InputError(at(path, line_no), "size line: expected 'rows columns ...', got '" + line + "'");
+    return {r, c};
+  }
+  throw InputError(at(path, line_no + 1), "unexpected end of file: expected the size line");
+}
+
+SparseMatrix read_symmetric_upper(const std::string& path) { return upper_from_parsed(parse_file(path, false), path); }
+
+std::string format_matrix_market(const SparseMatrix& M, bool symmetric, const std::string& comment) {
+  std::vector<Entry> entries;
+  entries.reserve(static_cast<std::size_t>(M.nonZeros()));
+  for (int j = 0; j < M.outerSize(); ++j)
+    for (SparseMatrix::InnerIterator it(M, j); it; ++it) {
+      int i = static_cast<int>(it.row()), jj = static_cast<int>(it.col());
+      if (symmetric && i > jj)
+        throw InputError("qp.P", "a symmetric matrix is written from its upper triangle; entry (" + std::to_string(i) +
+                                     ", " + std::to_string(jj) + ") is below the diagonal");
+      if (symmetric) std::swap(i, jj);  // upper (i ≤ j) stored as lower (j, i)
+      entries.push_back({i, jj, it.value(), 0});
+    }
+  if (symmetric)
+    std::stable_sort(entries.begin(), entries.end(),
+                     [](const Entry& a, const Entry& b) { return a.col != b.col ? a.col < b.col : a.row < b.row; });
+  std::string s = std::string("%%MatrixMarket matrix coordinate real ") + (symmetric ? "symmetric" : "general") + "\n";
+  s += comment_lines(comment);
+  s += std::to_string(M.rows()) + " " + std::to_string(M.cols()) + " " + std::to_string(entries.size()) + "\n";
+  s.reserve(s.size() + entries.size() * 40);
+  for (const Entry& e : entries) {
+    s += std::to_string(e.row + 1);
+    s += ' ';
+    s += std::to_string(e.col + 1);
+    s += ' ';
+    append_number(s, e.value);
+    s += '\n';
+  }
+  return s;
+}
+
+std::string format_matrix_market(const Eigen::MatrixXd& M, const std::string& comment) {
+  std::string s = "%%MatrixMarket matrix array real general\n";
+  s += comment_lines(comment);
+  s += std::to_string(M.rows()) + " " + std::to_string(M.cols()) + "\n";
+  s.reserve(s.size() + static_cast<std::size_t>(M.size()) * 25);
+  for (Eigen::Index j = 0; j < M.cols(); ++j)
+    for (Eigen::Index i = 0; i < M.rows(); ++i) {
+      append_number(s, M(i, j));
+      s += '\n';
+    }
+  return s;
+}
+
+void QpSequence::select_step(int k) {
+  if (k < 0 || k >= steps())
+    throw InputError("qp_sequence.step", "step " + std::to_string(k) + " out of range 0.." + std::to_string(steps() - 1));
+  first.q = q.col(k);
+  first.l = l.col(k);
+  first.u = u.col(k);
+}
+
+QpSequence load_qp_sequence(const std::string& dir) {
+  if (!fs::is_directory(dir)) throw InputError(dir, "not a folder (expected P.mtx, A.mtx, q.mtx, l.mtx, u.mtx)");
+  QpSequence seq;
+  const std::string pP = join(dir, "P.mtx"), pA = join(dir, "A.mtx"), pq = join(dir, "q.mtx"), pl = join(dir, "l.mtx"),
+                    pu = join(dir, "u.mtx");
+  seq.first.P = read_symmetric_upper(pP);
+  {
+    Parsed a = parse_file(pA, false);
+    if (!a.coordinate) throw InputError(at(pA, 1), "A must be a 'coordinate' matrix");
+    if (a.symmetric) throw InputError(at(pA, 1), "A must be 'general', got 'symmetric'");
+    seq.first.A = to_csc(a.rows, a.cols, std::move(a.entries), pA);
+  }
+  seq.q = dense_from_parsed(parse_file(pq, false), pq);
+  seq.l = dense_from_parsed(parse_file(pl, true), pl);
+  seq.u = dense_from_parsed(parse_file(pu, true), pu);
+
+  const Eigen::Index n = seq.first.P.rows(), m = seq.first.A.rows();
+  auto size_error = [](const std::string& path, const std::string& what) { throw InputError(path, what); };
+  if (seq.first.A.cols() != n)
+    size_error(pA, "expected " + std::to_string(n) + " columns (P is " + std::to_string(n) + " x " + std::to_string(n) +
+                       "), got " + std::to_string(seq.first.A.cols()));
+  if (seq.q.rows() != n) size_error(pq, "expected " + std::to_string(n) + " rows, got " + std::to_string(seq.q.rows()));
+  if (seq.l.rows() != m) size_error(pl, "expected " + std::to_string(m) + " rows (A's), got " + std::to_string(seq.l.rows()));
+  if (seq.u.rows() != m) size_error(pu, "expected " + std::to_string(m) + " rows (A's), got " + std::to_string(seq.u.rows()));
+  const Eigen::Index K = std::max({seq.q.cols(), seq.l.cols(), seq.u.cols()});
+  if (K == 0) size_error(pq, "no steps (0 columns)");
+  for (auto [M, path] : {std::pair{&seq.q, &pq}, std::pair{&seq.l, &pl}, std::pair{&seq.u, &pu}}) {
+    if (M->cols() == K) continue;
+    if (M->cols() != 1)
+      size_error(*path, "expected " + std::to_string(K) + " columns (one per step) or 1, got " + std::to_string(M->cols()));
+    const Eigen::VectorXd c = M->col(0);
+    *M = c.replicate(1, K);
+  }
+  seq.l = seq.l.unaryExpr(&canonical_bound);
+  seq.u = seq.u.unaryExpr(&canonical_bound);
+  for (Eigen::Index k = 0; k < K; ++k)
+    for (Eigen::Index i = 0; i < m; ++i) {
+      const double lo = seq.l(i, k), hi = seq.u(i, k);
+      const std::string where = "column " + std::to_string(k + 1) + ", row " + std::to_string(i + 1);
+      if (lo >= kInfinity) size_error(pl, where + ": lower bound is +infinite (" + short_fmt(lo) + ")");
+      if (hi <= -kInfinity) size_error(pu, where + ": upper bound is -infinite (" + short_fmt(hi) + ")");
+      if (lo > hi) size_error(pl, where + ": l = " + fmt(lo) + " exceeds u = " + fmt(hi));
+    }
+
+  // Optional files.
+  const std::string pr = join(dir, "README.txt"), pm = join(dir, "meta.txt");
+  if (fs::exists(pr)) seq.readme = read_file(pr);
+  seq.name = fs::path(dir).lexically_normal().filename().string();
+  if (seq.name.empty()) seq.name = fs::path(dir).lexically_normal().parent_path().filename().string();
+  if (fs::exists(pm)) {
+    const std::string text = read_file(pm);
+    std::size_t b = 0;
+    int line_no = 0;
+    while (b < text.size()) {
+      std::size_t e = text.find('\n', b);
+      if (e == std::string::npos) e = text.size();
+      const std::string line = trim(std::string_view(text).substr(b, e - b));
+      b = e + 1;
+      ++line_no;
+      if (line.empty() || line[0] == '#' || line[0] == '%') continue;
+      const auto eq = line.find('=');
+      if (eq == std::string::npos) throw InputError(at(pm, line_no), "expected 'key = value', got '" + line + "'");
+      const std::string key = trim(std::string_view(line).substr(0, eq));
+      const std::string value = trim(std::string_view(line).substr(eq + 1));
+      if (key == "r") {
+        if (!parse_double(value, seq.objective_constant) || !std::isfinite(seq.objective_constant))
+          throw InputError(at(pm, line_no), "r: expected a finite number, got '" + value + "'");
+      } else if (key == "name") {
+        if (!value.empty()) seq.name = value;
+      } else if (key == "n" || key == "m") {
+        long long v = 0;
+        if (!parse_integer(value, v)) throw InputError(at(pm, line_no), key + ": expected an integer, got '" + value + "'");
+        const long long actual = key == "n" ? n : m;
+        if (v != actual)
+          throw InputError(at(pm, line_no), key + " = " + value + " but the matrices give " + std::to_string(actual));
+      }
+    }
+  }
+  seq.first.q = seq.q.col(0);
+  seq.first.l = seq.l.col(0);
+  seq.first.u = seq.u.col(0);
+  try {
+    seq.first.validate();
+  } catch (const InputError& e) {
+    throw InputError(dir, e.what());
+  }
+  return seq;
+}
+
+void write_qp_sequence(const std::string& dir, const QpSequence& seq) {
+  const Eigen::Index n = seq.first.P.rows(), m = seq.first.A.rows();
+  if (seq.first.P.cols() != n || seq.first.A.cols() != n || seq.q.rows() != n || seq.l.rows() != m ||
+      seq.u.rows() != m || seq.l.cols() != seq.q.cols() || seq.u.cols() != seq.q.cols())
+    throw InputError("qp_sequence", "inconsistent sizes: P " + std::to_string(seq.first.P.rows()) + " x " +
+                                        std::to_string(seq.first.P.cols()) + ", A " + std::to_string(m) + " x " +
+                                        std::to_string(seq.first.A.cols()) + ", q/l/u " + std::to_string(seq.q.rows()) +
+                                        "/" + std::to_string(seq.l.rows()) + "/" + std::to_string(seq.u.rows()) +
+                                        " rows");
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) throw InputError(dir, "cannot create folder: " + ec.message());
+  const std::string what = "minimize 1/2 x'Px + q'x + r  s.t.  l <= A x <= u";
+  write_file_atomic(join(dir, "P.mtx"), format_matrix_market(seq.first.P, true, seq.name + ": " + what +
+                                                                                   "\nP stored as lower triangle (symmetric)"));
+  write_file_atomic(join(dir, "A.mtx"), format_matrix_market(seq.first.A, false, seq.name + ": " + what));
+  const std::string per_step = "one column per step";
+  write_file_atomic(join(dir, "q.mtx"), format_matrix_market(seq.q, seq.name + ": q, " + per_step));
+  write_file_atomic(join(dir, "l.mtx"),
+                    format_matrix_market(Eigen::MatrixXd(seq.l.unaryExpr(&canonical_bound)),
+                                         seq.name + ": l, " + per_step + "; -1e30 means -infinity"));
+  write_file_atomic(join(dir, "u.mtx"),
+                    format_matrix_market(Eigen::MatrixXd(seq.u.unaryExpr(&canonical_bound)),
+                                         seq.name + ": u, " + per_step + "; 1e30 means +infinity"));
+  std::string meta;
+  if (!seq.name.empty()) meta += "name = " + seq.name + "\n";
+  meta += "n = " + std::to_string(n) + "\nm = " + std::to_string(m) + "\nsteps = " + std::to_string(seq.q.cols()) +
+          "\nnnz_P_upper = " + std::to_string(seq.first.P.nonZeros()) +
+          "\nnnz_A = " + std::to_string(seq.first.A.nonZeros()) + "\nr = " + fmt(seq.objective_constant) +
+          "\ninfinity = 1e+30\n";
+  write_file_atomic(join(dir, "meta.txt"), meta);
+  if (!seq.readme.empty()) write_file_atomic(join(dir, "README.txt"), seq.readme);
+}
+
+std::string describe_mpc_layout(const SparseLayout& L, const std::vector<std::string>& state_names,
+                                const std::vector<std::string>& input_names) {
+  auto names = [](const std::vector<std::string>& v, int count, const char* fallback) {
+    std::string s;
+    for (int i = 0; i < count; ++i) {
+      if (i) s += ", ";
+      s += i < static_cast<int>(v.size()) ? v[static_cast<std::size_t>(i)] : fallback + std::to_string(i);
+    }
+    return s;
+  };
+  auto range = [](int b, int len) { return "[" + std::to_string(b) + ", " + std::to_string(b + len - 1) + "]"; };
+  const std::string xs = names(state_names, L.nx, "x"), us = names(input_names, L.nu, "u");
+  std::string s;
+  s += "Sparse MPC QP: minimize 1/2 x'Px + q'x  s.t.  l <= A x <= u  (indices below are 0-based).\n";
+  s += "nx = " + std::to_string(L.nx) + " (" + xs + "), nu = " + std::to_string(L.nu) + " (" + us +
+       "), N = " + std::to_string(L.N) + ", n = " + std::to_string(L.n()) + ", m = " + std::to_string(L.m()) + "\n\n";
+  s += "Variables x = [q_0, ..., q_N, u_0, ..., u_{N-1}]:\n";
+  for (int k = 0; k <= L.N; ++k) s += "  x" + range(L.state(k), L.nx) + " = q_" + std::to_string(k) + " (" + xs + ")\n";
+  for (int k = 0; k < L.N; ++k) s += "  x" + range(L.input(k), L.nu) + " = u_" + std::to_string(k) + " (" + us + ")\n";
+  s += "\nRows of A (l = u on equality rows):\n";
+  s += "  rows" + range(0, L.nx) + ": q_0 = x_hat (initial state; l = u = the step's state estimate)\n";
+  for (int k = 0; k < L.N; ++k)
+    s += "  rows" + range((k + 1) * L.nx, L.nx) + ": q_" + std::to_string(k + 1) + " - A q_" + std::to_string(k) +
+         " - B u_" + std::to_string(k) + " = c (dynamics)\n";
+  for (int k = 1; k <= L.N; ++k)
+    s += "  rows" + range(L.state_bound_row(k), L.nx) + ": x_min <= q_" + std::to_string(k) + " <= x_max\n";
+  for (int k = 0; k < L.N; ++k)
+    s += "  rows" + range(L.input_bound_row(k), L.nu) + ": u_min <= u_" + std::to_string(k) + " <= u_max\n";
+  s += "\nP = blkdiag(Q, ..., Q, QN, R, ..., R); q = -(Q r_0, ..., Q r_{N-1}, QN r_N, R u_ref_0, ...):\n"
+       "1/2 x'Px + q'x is half the tracking cost up to a constant. Bounds of magnitude 1e30 are infinite.\n";
+  return s;
+}
+
+}  // namespace mpc

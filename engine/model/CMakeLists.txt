@@ -1,0 +1,3 @@
+# model: continuous and discrete linear models, ZOH/Euler discretization, the Plant interface
+# (nonlinear dynamics, linearization, inner loops), the model registry, ODE integrators.
+mpc_add_room(model DEPS linalg)

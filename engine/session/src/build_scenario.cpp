@@ -1,0 +1,100 @@
+// A session resolved against the shipped models (see build_scenario.hpp).
+#include "mpc/session/build_scenario.hpp"
+
+#include <cstdio>
+#include <limits>
+
+#include "mpc/common/error.hpp"
+#include "mpc/common/log.hpp"
+#include "mpc/models/builtin.hpp"
+
+namespace mpc {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+/// The fallback the session asks for; pd without a gain takes the LQR gain of the MPC model.
+FallbackLaw fallback_law(const FallbackConfig& f, const MpcProblem& p) {
+  FallbackLaw law;
+  if (f.kind != "pd") return law;
+  law.kind = FallbackLaw::Kind::pd;
+  law.K = f.gain.size() > 0 ? f.gain : lqr_gain(p.model.A, p.model.B, p.Q, p.R);
+  return law;
+}
+
+}  // namespace
+
+Scenario build_scenario(const Session& session) {
+  Scenario s;
+  s.name = session.name;
+  s.model = session.model;
+  s.robot = &builtin_models().get(session.model, "model.name");
+  s.parameters = s.robot->default_parameters();
+  for (const auto& [name, value] : session.parameters) s.parameters.set(name, value);
+  s.plant = s.robot->make_plant(s.parameters);
+  s.continuous = s.plant->linearize();
+  s.continuous.state_names = s.robot->state_names;
+  s.continuous.input_names = s.robot->input_names;
+
+  const ControllerConfig& c = session.controller;
+  const int nx = s.robot->nx(), nu = s.robot->nu();
+  MpcProblem& p = s.problem;
+  p.model = discretize_zoh(s.continuous, c.dt);
+  p.horizon = c.horizon;
+  p.Q = c.Q;
+  p.QN = c.QN;
+  p.R = c.R;
+  p.x_min = vector_or_fill(c.state_min, nx, -kInf);
+  p.x_max = vector_or_fill(c.state_max, nx, kInf);
+  p.u_min = vector_or_fill(c.input_min, nu, -kInf);
+  p.u_max = vector_or_fill(c.input_max, nu, kInf);
+  p.validate();
+
+  const auto& x0 = session.simulation.initial_state;
+  if (!x0.empty() && static_cast<int>(x0.size()) != nx)
+    throw InputError("simulation.initial_state", "expected " + std::to_string(nx) + " entries, got " +
+                                                     std::to_string(x0.size()));
+  s.x0 = x0.empty() ? Eigen::VectorXd::Zero(nx) : vector_or_fill(x0, nx, 0.0);
+  if (session.simulation.plant != "linear" && session.simulation.plant != "nonlinear")
+    throw InputError("simulation.plant", "expected 'linear' or 'nonlinear', got '" + session.simulation.plant + "'");
+  if (!(session.simulation.duration > 0))
+    throw InputError("simulation.duration", "must be > 0");
+
+  if (session.simulation.plant == "nonlinear" && session.simulation.inner_loop)
+    inner_updates_per_period(*s.plant, c.dt);  // throws for a period that does not divide dt
+  if (c.decoupled) decouple_problem(p, subsystem_indices(*s.plant));  // throws when coupled
+  s.solver = c.solver;
+  s.fallback = fallback_law(c.fallback, p);
+  s.decoupled = c.decoupled;
+  s.reference = session.reference;
+  s.source_dir = session.source_dir;
+  s.estimator = session.estimator;
+  s.simulation = session.simulation;
+
+  s.unconstrained_radius = unconstrained_spectral_radius(p);
+  if (s.unconstrained_radius >= 1.0) {
+    char buf[320];
+    std::snprintf(buf, sizeof buf,
+                  "the unconstrained MPC loop has spectral radius %.4f >= 1: it diverges even with no "
+                  "constraint active. Raise the terminal weight QN (a QN smaller than Q is a known cause) "
+                  "or lengthen the horizon.",
+                  s.unconstrained_radius);
+    s.warnings.emplace_back(buf);
+  }
+  if ((p.QN - p.Q).diagonal().minCoeff() < 0)
+    s.warnings.emplace_back("QN has a diagonal entry below Q's: a terminal weight smaller than the stage weight "
+                            "often destabilises short horizons.");
+  for (const auto& w : s.warnings) log_warning(w);
+  return s;
+}
+
+RunResult run_session(const Session& session) {
+  const Scenario scenario = build_scenario(session);
+  Simulator sim(scenario);
+  RunResult r;
+  r.trace = sim.run();
+  r.metrics = compute_metrics(r.trace, scenario.problem);
+  return r;
+}
+
+}  // namespace mpc

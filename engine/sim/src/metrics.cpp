@@ -1,0 +1,115 @@
+#include "mpc/sim/metrics.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+namespace mpc {
+
+double percentile(std::vector<double> v, double p) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const double pos = std::clamp(p, 0.0, 1.0) * static_cast<double>(v.size() - 1);
+  const auto lo = static_cast<std::size_t>(std::floor(pos));
+  const std::size_t hi = std::min(lo + 1, v.size() - 1);
+  return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
+}
+
+Metrics compute_metrics(const Trace& tr, const MpcProblem& p) {
+  constexpr double kTol = 1e-6;
+  Metrics m;
+  m.state_names = tr.state_names;
+  m.input_names = tr.input_names;
+  m.steps = tr.steps();
+  const int nx = tr.nx, nu = tr.nu, S = tr.steps();
+  m.rmse = Eigen::VectorXd::Zero(nx);
+  m.max_abs_error = Eigen::VectorXd::Zero(nx);
+  m.max_abs_u = Eigen::VectorXd::Zero(nu);
+  m.estimation_rmse = Eigen::VectorXd::Zero(nx);
+  const bool have_x_hat = tr.x_hat.rows() == nx && tr.x_hat.cols() == S;
+  std::vector<double> us, its;
+  for (int k = 0; k < S; ++k) {
+    const Eigen::VectorXd e = tr.x.col(k) - tr.x_ref.col(k);
+    m.rmse += e.cwiseAbs2();
+    m.max_abs_error = m.max_abs_error.cwiseMax(e.cwiseAbs());
+    m.max_abs_u = m.max_abs_u.cwiseMax(tr.u.col(k).cwiseAbs());
+    if (have_x_hat) m.estimation_rmse += (tr.x.col(k) - tr.x_hat.col(k)).cwiseAbs2();
+    if (static_cast<std::size_t>(k) < tr.dropped.size() && tr.dropped[static_cast<std::size_t>(k)]) ++m.dropped_samples;
+    double sv = 0, iv = 0;
+    for (int i = 0; i < nx; ++i) sv = std::max({sv, tr.x(i, k) - p.x_max(i), p.x_min(i) - tr.x(i, k)});
+    for (int i = 0; i < nu; ++i) iv = std::max({iv, tr.u(i, k) - p.u_max(i), p.u_min(i) - tr.u(i, k)});
+    if (sv > kTol) ++m.state_violations;
+    if (iv > kTol) ++m.input_violations;
+    m.max_state_violation = std::max(m.max_state_violation, sv);
+    m.max_input_violation = std::max(m.max_input_violation, iv);
+    if (tr.fallback[k]) ++m.fallbacks;
+    if (!is_success(tr.status[k])) ++m.failed_solves;
+    us.push_back(tr.solve_us(k));
+    its.push_back(tr.iterations(k));
+  }
+  if (S > 0) {
+    m.rmse = (m.rmse / S).cwiseSqrt();
+    m.estimation_rmse = (m.estimation_rmse / S).cwiseSqrt();
+  }
+  m.solve_us_median = percentile(us, 0.5);
+  m.solve_us_p99 = percentile(us, 0.99);
+  m.solve_us_max = us.empty() ? 0.0 : *std::max_element(us.begin(), us.end());
+  m.iterations_median = percentile(its, 0.5);
+  m.iterations_max = S ? tr.iterations.maxCoeff() : 0;
+  return m;
+}
+
+std::string metrics_to_json(const Metrics& m) {
+  nlohmann::ordered_json j;
+  j["steps"] = m.steps;
+  for (std::size_t i = 0; i < m.state_names.size(); ++i) {
+    j["rmse"][m.state_names[i]] = m.rmse(i);
+    j["max_abs_error"][m.state_names[i]] = m.max_abs_error(i);
+  }
+  for (std::size_t i = 0; i < m.state_names.size() && static_cast<Eigen::Index>(i) < m.estimation_rmse.size(); ++i)
+    j["estimation_rmse"][m.state_names[i]] = m.estimation_rmse(i);
+  for (std::size_t i = 0; i < m.input_names.size(); ++i) j["max_abs_u"][m.input_names[i]] = m.max_abs_u(i);
+  j["constraint_violations"] = {{"state_steps", m.state_violations},
+                                {"state_max", m.max_state_violation},
+                                {"input_steps", m.input_violations},
+                                {"input_max", m.max_input_violation}};
+  j["dropped_samples"] = m.dropped_samples;
+  j["fallbacks"] = m.fallbacks;
+  j["failed_solves"] = m.failed_solves;
+  j["solve_time_us"] = {{"median", m.solve_us_median}, {"p99", m.solve_us_p99}, {"max", m.solve_us_max}};
+  j["iterations"] = {{"median", m.iterations_median}, {"max", m.iterations_max}};
+  return j.dump(2);
+}
+
+std::string metrics_table(const Metrics& m) {
+  std::ostringstream o;
+  char buf[256];
+  std::snprintf(buf, sizeof buf, "%-14s %12s %12s %12s\n", "state", "rmse", "max |err|", "est. rmse");
+  o << buf;
+  for (std::size_t i = 0; i < m.state_names.size(); ++i) {
+    const double est = static_cast<Eigen::Index>(i) < m.estimation_rmse.size() ? m.estimation_rmse(i) : 0.0;
+    std::snprintf(buf, sizeof buf, "%-14s %12.5g %12.5g %12.5g\n", m.state_names[i].c_str(), m.rmse(i),
+                  m.max_abs_error(i), est);
+    o << buf;
+  }
+  std::snprintf(buf, sizeof buf, "%-14s %12s\n", "input", "max |u|");
+  o << buf;
+  for (std::size_t i = 0; i < m.input_names.size(); ++i) {
+    std::snprintf(buf, sizeof buf, "%-14s %12.5g\n", m.input_names[i].c_str(), m.max_abs_u(i));
+    o << buf;
+  }
+  std::snprintf(buf, sizeof buf,
+                "steps %d | state violations %d (max %.3g) | input violations %d (max %.3g) | fallbacks %d | "
+                "failed solves %d | dropped samples %d\n",
+                m.steps, m.state_violations, m.max_state_violation, m.input_violations, m.max_input_violation,
+                m.fallbacks, m.failed_solves, m.dropped_samples);
+  o << buf;
+  std::snprintf(buf, sizeof buf, "solve time [us] median %.1f  p99 %.1f  max %.1f | iterations median %.0f  max %d\n",
+                m.solve_us_median, m.solve_us_p99, m.solve_us_max, m.iterations_median, m.iterations_max);
+  o << buf;
+  return o.str();
+}
+
+}  // namespace mpc
