@@ -1,0 +1,1 @@
+mpc_add_room(high DEPS low)

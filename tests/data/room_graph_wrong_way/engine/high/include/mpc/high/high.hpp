@@ -1,0 +1,2 @@
+#pragma once
+namespace mpc { inline int high() { return 1; } }

@@ -1,0 +1,1 @@
+target_link_libraries(mpc_models PUBLIC mpc_low)
