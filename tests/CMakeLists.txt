@@ -7,8 +7,7 @@ add_executable(mpcstudio_tests main.cpp ${MPC_TEST_SOURCES})
 target_link_libraries(mpcstudio_tests PRIVATE mpc_engine mpc_gui_core Catch2::Catch2 nlohmann_json::nlohmann_json)
 target_compile_definitions(mpcstudio_tests PRIVATE
   MPC_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  MPC_BINARY_DIR="${PROJECT_BINARY_DIR}"
-  MPC_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared")
+  MPC_BINARY_DIR="${PROJECT_BINARY_DIR}")
 mpcstudio_warnings(mpcstudio_tests)
 catch_discover_tests(mpcstudio_tests WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 
@@ -53,7 +52,7 @@ add_test(NAME cli.qp_dump
   COMMAND mpcstudio-headless qp-dump sessions/tumbller_sine.yaml ${CMAKE_CURRENT_BINARY_DIR}/qp_dump_tumbller --steps 20
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 add_test(NAME cli.testset_small
-  COMMAND mpcstudio-headless testset ${PROJECT_SOURCE_DIR}/../shared/qp-testsets/maros_meszaros --filter "^HS(21|35|51|76)$" --solver ipm --eps 1e-6
+  COMMAND mpcstudio-headless testset tests/data/maros_meszaros --filter "^HS(21|35|51|76)$" --solver ipm --eps 1e-6
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(cli.testset_small PROPERTIES PASS_REGULAR_EXPRESSION "4/4")
 add_test(NAME cli.bench_estimation

@@ -580,7 +580,7 @@ TEST_CASE("IPM on the Tumbller MPC QP agrees with ADMM", "[ipm]") {
 }
 
 TEST_CASE("IPM solves small Maros-Meszaros problems to their optima", "[ipm]") {
-  const std::string root = std::string(MPC_SHARED_DIR) + "/qp-testsets/maros_meszaros";
+  const std::string root = mpc::test::maros_meszaros_dir();
   const std::string name = GENERATE(as<std::string>{}, "HS21", "HS35", "HS51", "HS76", "HS118", "QAFIRO", "DUAL1",
                                     "QPCBLEND", "GENHS28", "TAME", "ZECEVIC2", "LOTSCHD");
   CAPTURE(name);
@@ -720,7 +720,7 @@ TEST_CASE("IPM solves degenerate LPs with duplicated equalities and a free varia
 TEST_CASE("IPM meets the absolute 1e-6 criterion on degenerate Maros-Meszaros problems", "[ipm]") {
   // LPs and near-LPs where the dual residual used to blow up once μ fell below 1e-8 (QADLITTL,
   // QSCAGR7) or that stalled at max_iter (PRIMALC1, PRIMALC8).
-  const std::string root = std::string(MPC_SHARED_DIR) + "/qp-testsets/maros_meszaros";
+  const std::string root = mpc::test::maros_meszaros_dir();
   const std::string name = GENERATE(as<std::string>{}, "QADLITTL", "QSCAGR7", "PRIMALC1", "PRIMALC8");
   CAPTURE(name);
   double r_const = 0.0;

@@ -44,8 +44,7 @@ struct TempDir {
   }
 };
 
-std::string shared_path(const std::string& rel) { return std::string(MPC_SHARED_DIR) + "/" + rel; }
-const std::string kMaros = shared_path("qp-testsets/maros_meszaros");
+const std::string kMaros = mpc::test::maros_meszaros_dir();
 
 template <class Derived>
 bool same_bits(const Eigen::DenseBase<Derived>& a, const Eigen::DenseBase<Derived>& b) {
@@ -482,9 +481,10 @@ TEST_CASE("HS21 solved by ADMM meets the test-set criterion and the known optimu
   CHECK(list_testset(kMaros, "^HS21$", 5).size() == 1);
   CHECK_THAT(error_of([&] { list_testset(kMaros, "(", 0); }), Catch::Contains("--filter"));
 
-  // The OSQP baseline file: 137 problems at two tolerances; OSQP solved HS21 within 1e-6.
+  // The OSQP baseline file: every problem of the folder at two tolerances; OSQP solved HS21
+  // within 1e-6.
   const auto base = read_osqp_baseline(kMaros + "/osqp_baseline.csv");
-  CHECK(base.size() == 274);
+  CHECK(base.size() == 2 * list_testset(kMaros, "", 0).size());
   bool found = false;
   for (const auto& b : base)
     if (b.problem == "HS21" && b.eps == 1e-6) {
