@@ -435,7 +435,54 @@ TEST_CASE("decoupled MPCs on the quadrotor's planes give the coupled MPC's traje
   CHECK(ta.x.row(0).maxCoeff() > 0.9);  // the step in x happened
   const Metrics mb = compute_metrics(tb, split.problem);
   CHECK(mb.failed_solves == 0);
-  for (int k = 0; k < tb.steps(); ++k) CHECK(tb.iterations(k) >= 0);
+  CHECK(compute_metrics(ta, coupled.problem).failed_solves == 0);
+
+  // Active-set iterations are working-set changes (adds + drops), each solve hot-started from the
+  // last step's working set, which holds exactly the constraints at their bounds (one exactly on
+  // a bound outside the set is a coincidence of measure zero). A plan input that reaches a bound
+  // at step k from strictly inside at step k - 1 (same stage), or leaves one, is added or dropped
+  // at step k: at least one change, coupled or decoupled.
+  const MpcProblem& p = coupled.problem;
+  auto on_bound = [&](double u, int i) {
+    return std::abs(u - p.u_min(i)) <= 1e-9 * std::max(1.0, std::abs(p.u_min(i))) ||
+           std::abs(u - p.u_max(i)) <= 1e-9 * std::max(1.0, std::abs(p.u_max(i)));
+  };
+  auto inside = [&](double u, int i) { return u - p.u_min(i) > 1e-6 && p.u_max(i) - u > 1e-6; };
+  auto bound_changes = [&](const Trace& tr, int k) {
+    const auto prev = tr.predicted_inputs(k - 1), cur = tr.predicted_inputs(k);
+    for (int j = 0; j < p.horizon; ++j)
+      for (int i = 0; i < p.nu(); ++i) {
+        if (inside(prev(i, j), i) && on_bound(cur(i, j), i)) return true;
+        if (on_bound(prev(i, j), i) && inside(cur(i, j), i)) return true;
+      }
+    return false;
+  };
+  int changing = 0;
+  for (int k = 1; k < tb.steps(); ++k) {
+    CAPTURE(k, ta.iterations(k), tb.iterations(k));
+    if (bound_changes(ta, k)) CHECK(ta.iterations(k) >= 1);
+    if (bound_changes(tb, k)) {
+      CHECK(tb.iterations(k) >= 1);
+      ++changing;
+    }
+  }
+  CHECK(changing > 0);  // the step in x drives planned inputs onto their bounds and off again
+
+  // A decoupled step's iterations are its parts' summed. The parts' last solves are the last
+  // step's: rerun the split loop to end at the last step with changes and compare there.
+  int k_last = -1;
+  for (int k = 0; k < tb.steps(); ++k)
+    if (tb.iterations(k) > 0) k_last = k;
+  REQUIRE(k_last >= 0);
+  Scenario upto = split;
+  upto.session.simulation.duration = (k_last + 1) * s.controller.dt;
+  Simulator c(upto);
+  const Trace& tc = c.run();
+  REQUIRE(tc.steps() == k_last + 1);
+  CHECK(tc.iterations == tb.iterations.head(k_last + 1));
+  int parts_sum = 0;
+  for (int i = 0; i < c.decoupled()->parts(); ++i) parts_sum += c.decoupled()->part(i).last_step().iterations;
+  CHECK(tc.iterations(k_last) == parts_sum);
 }
 
 TEST_CASE("controller.decoupled is refused for coupled or undeclared subsystems", "[simulator][decoupled]") {
