@@ -7,7 +7,8 @@ add_executable(mpcstudio_tests main.cpp ${MPC_TEST_SOURCES})
 target_link_libraries(mpcstudio_tests PRIVATE mpc_engine mpc_gui_core Catch2::Catch2 nlohmann_json::nlohmann_json)
 target_compile_definitions(mpcstudio_tests PRIVATE
   MPC_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  MPC_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  MPC_BINARY_DIR="${PROJECT_BINARY_DIR}"
+  MPC_C_COMPILER="${CMAKE_C_COMPILER}")
 mpcstudio_warnings(mpcstudio_tests)
 catch_discover_tests(mpcstudio_tests WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 

@@ -331,7 +331,15 @@ std::string read_file(const fs::path& p) {
   return ss.str();
 }
 
-bool have_cc() { return std::system("command -v cc > /dev/null 2>&1") == 0; }
+/// The project's C compiler (CMAKE_C_COMPILER), quoted for the shell. The C header is built
+/// with it as a user's firmware build would; a missing compiler fails the tests that need it.
+std::string c_compiler() {
+  const std::string cc = MPC_C_COMPILER;
+  INFO("C compiler: '" << cc << "' (CMAKE_C_COMPILER)");
+  REQUIRE(!cc.empty());
+  REQUIRE(fs::exists(cc));
+  return "'" + cc + "'";
+}
 
 /// A C99 program that prints every exported value as "<label> <value>" lines.
 std::string c_program(const std::string& p, const std::string& P, const std::string& extra) {
@@ -375,15 +383,15 @@ std::string c_program(const std::string& p, const std::string& P, const std::str
   return c.str();
 }
 
-/// Compiles header + program with cc -std=c99 -Wall -Werror -pedantic, runs it and returns
-/// its output lines as label -> value.
+/// Compiles header + program with the C compiler (-std=c99 -Wall -Werror -pedantic), runs it
+/// and returns its output lines as label -> value.
 std::map<std::string, std::string> compile_and_run(const std::string& header, const std::string& program) {
   TempDir dir;
   write_file(dir.path / "controller.h", header);
   write_file(dir.path / "main.c", program);
   const std::string q = "'" + dir.path.string() + "'";
-  const std::string compile =
-      "cc -std=c99 -Wall -Wextra -Werror -pedantic -o " + q + "/prog " + q + "/main.c > " + q + "/cc.log 2>&1";
+  const std::string compile = c_compiler() + " -std=c99 -Wall -Wextra -Werror -pedantic -o " + q + "/prog " + q +
+                              "/main.c > " + q + "/cc.log 2>&1";
   const int rc = std::system(compile.c_str());
   INFO("header:\n" << header);
   INFO("compiler output:\n" << read_file(dir.path / "cc.log"));
@@ -534,11 +542,6 @@ TEST_CASE("ROS YAML node name is an option", "[export]") {
 }
 
 TEST_CASE("C header compiles as C99 and holds the scenario's values", "[export]") {
-  if (!have_cc()) {
-    WARN("no cc on PATH: C header compile test skipped");
-    SUCCEED();
-    return;
-  }
   SECTION("toy model, default prefix") {
     const mpc::Scenario s = toy_scenario();
     const std::string header = mpc::export_c_header(s);
@@ -582,13 +585,11 @@ TEST_CASE("exports of the Tumbller session read back exactly", "[export]") {
   check_yaml_matrix(y, "A", s.problem.model.A);
   check_yaml_vector(y, "x_min", s.problem.x_min);
   CHECK(yaml_strings(y.values.at("state_units")) == s.robot->state_units);
-  if (have_cc()) {
-    const std::string extra = "  printf(\"IDX %d %d\\n\", MPC_STATE_THETA_DOT, MPC_INPUT_F);\n";
-    const auto out = compile_and_run(mpc::export_c_header(s), c_program("mpc", "MPC", extra));
-    check_c_values(out, s);
-    CHECK(out.at("IDX") == "3 0");
-    CHECK(out.at("STATE[1]") == "x_dot|m/s");
-  }
+  const std::string extra = "  printf(\"IDX %d %d\\n\", MPC_STATE_THETA_DOT, MPC_INPUT_F);\n";
+  const auto out = compile_and_run(mpc::export_c_header(s), c_program("mpc", "MPC", extra));
+  check_c_values(out, s);
+  CHECK(out.at("IDX") == "3 0");
+  CHECK(out.at("STATE[1]") == "x_dot|m/s");
 }
 
 TEST_CASE("export_controller dispatches on the format", "[export]") {
