@@ -20,103 +20,139 @@ target_compile_definitions(mpcstudio_alloc_tests PRIVATE MPC_SOURCE_DIR="${PROJE
 mpcstudio_warnings(mpcstudio_alloc_tests)
 catch_discover_tests(mpcstudio_alloc_tests WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 
-# The command line as a user runs it.
-add_test(NAME cli.run_default_session
-  COMMAND mpcstudio-headless run sessions/tumbller_sine.yaml --json ${CMAKE_CURRENT_BINARY_DIR}/cli_metrics.json
-          --csv ${CMAKE_CURRENT_BINARY_DIR}/cli_trace.csv
-  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-set_tests_properties(cli.run_default_session PROPERTIES PASS_REGULAR_EXPRESSION "fallbacks 0 \\| failed solves 0")
-add_test(NAME cli.bad_session_is_refused
-  COMMAND mpcstudio-headless run ${CMAKE_CURRENT_SOURCE_DIR}/data/bad_horizon.yaml
-  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-set_tests_properties(cli.bad_session_is_refused PROPERTIES WILL_FAIL TRUE)
-add_test(NAME cli.bad_session_names_the_key
-  COMMAND mpcstudio-headless run ${CMAKE_CURRENT_SOURCE_DIR}/data/bad_horizon.yaml
-  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-set_tests_properties(cli.bad_session_names_the_key PROPERTIES PASS_REGULAR_EXPRESSION "controller.horizon")
-add_test(NAME cli.export_c_header
-  COMMAND mpcstudio-headless export sessions/tumbller_sine.yaml --format c-header -o ${CMAKE_CURRENT_BINARY_DIR}/tumbller.h
-  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-add_test(NAME cli.bench_runs
-  COMMAND mpcstudio-headless bench --horizons 10 --repeats 1
-  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-set_tests_properties(cli.bench_runs PROPERTIES PASS_REGULAR_EXPRESSION "solve med")
-add_test(NAME cli.bench_qp_dir
-  COMMAND mpcstudio-headless bench --qp-dir tests/data/qp_small --repeats 1 --solver admm ipm
-  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-set_tests_properties(cli.bench_qp_dir PROPERTIES PASS_REGULAR_EXPRESSION "failures")
-add_test(NAME cli.bench_random_class
-  COMMAND mpcstudio-headless bench random --random-nx 4 --random-steps 10 --repeats 1
-  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-set_tests_properties(cli.bench_random_class PROPERTIES PASS_REGULAR_EXPRESSION "nx4 +active-set +10 +10")
-add_test(NAME cli.qp_dump
-  COMMAND mpcstudio-headless qp-dump sessions/tumbller_sine.yaml ${CMAKE_CURRENT_BINARY_DIR}/qp_dump_tumbller --steps 20
-  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-add_test(NAME cli.testset_small
-  COMMAND mpcstudio-headless testset tests/data/maros_meszaros --filter "^HS(21|35|51|76)$" --solver ipm --eps 1e-6
-  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-set_tests_properties(cli.testset_small PROPERTIES PASS_REGULAR_EXPRESSION "4/4")
-add_test(NAME cli.bench_estimation
-  COMMAND mpcstudio-headless bench estimation
-  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-set_tests_properties(cli.bench_estimation PROPERTIES PASS_REGULAR_EXPRESSION "MHE")
+# The command line as a user runs it. Each test runs tests/cli_check.cmake, which requires the
+# exit code (EXIT, default 0; 2 for bad input), every MATCH regex on stdout + stderr, none of the
+# FORBID ones, and FILE_MATCH regexes on files the command writes (see the script's header).
+function(mpc_cli_test name)
+  add_test(NAME ${name}
+    COMMAND ${CMAKE_COMMAND} -P ${CMAKE_CURRENT_SOURCE_DIR}/cli_check.cmake -- ${ARGN}
+    WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+endfunction()
+set(CLI $<TARGET_FILE:mpcstudio-headless>)
+set(OUT ${CMAKE_CURRENT_BINARY_DIR})
+# A number as printf's %f / %g / %e write it (no groups: CMake's regexes allow only nine).
+set(NUM "-?[0-9][0-9.e+-]*")
+
+mpc_cli_test(cli.run_default_session
+  MATCH "Tumbller sine tracking \\(sessions/tumbller_sine.yaml\\): [1-9][0-9]* steps of 0.01 s, N = 20"
+  MATCH "fallbacks 0 \\| failed solves 0"
+  FILE_MATCH ${OUT}/cli_metrics.json "\"failed_solves\": 0"
+  FILE_MATCH ${OUT}/cli_trace.csv "^t,"
+  RUN ${CLI} run sessions/tumbller_sine.yaml --json ${OUT}/cli_metrics.json --csv ${OUT}/cli_trace.csv)
+mpc_cli_test(cli.bad_session_is_refused
+  EXIT 2
+  MATCH "error: controller.horizon: expected an integer >= 1, got 0 \\(tests/data/bad_horizon.yaml, line 11"
+  RUN ${CLI} run tests/data/bad_horizon.yaml)
+mpc_cli_test(cli.export_c_header
+  MATCH "wrote [^\n]*tumbller.h \\(c-header\\)"
+  FILE_MATCH ${OUT}/tumbller.h "#define MPC_NX 4\n"
+  FILE_MATCH ${OUT}/tumbller.h "#define MPC_NU 1\n"
+  FILE_MATCH ${OUT}/tumbller.h "#define MPC_N 20\n"
+  RUN ${CLI} export sessions/tumbller_sine.yaml --format c-header -o ${OUT}/tumbller.h)
+# bench (suite all) with small sizes: the Table II cases at N = 10, the random class at nx 4 and a
+# session's closed loop. Every replay row: no failed step and every step within the solver's
+# accuracy goal ('fail' and 'inacc' 0; whether a timing goal is met depends on the machine); the
+# six rows with a goal counted; the session's whole-run row without failed solves.
+set(STATS " +${NUM} +${NUM} +${NUM} +${NUM} +${NUM} +[0-9]+ +[0-9]+ +0 +${NUM} +0 ")
+set(BENCH_RUNS_CHECKS "")
+foreach(solver admm ipm riccati active-set)
+  list(APPEND BENCH_RUNS_CHECKS
+    MATCH "\ndrone +${solver} +10 +[1-9][0-9]*${STATS}"
+    MATCH "\ntumbller +${solver} +10 +[1-9][0-9]*${STATS}"
+    MATCH "\nnx4 +${solver} +10 +5${STATS}")
+endforeach()
+mpc_cli_test(cli.bench_runs
+  ${BENCH_RUNS_CHECKS}
+  MATCH "\ngoals: [0-9]+ met, [0-9]+ not met \\(of 6 rows with a goal\\)"
+  MATCH "\ntumbller_sine +[a-z-]+ +20 +[1-9][0-9]* +${NUM} +${NUM} +${NUM} +${NUM} +[0-9]+ +[0-9]+ +0\n"
+  RUN ${CLI} bench --horizons 10 --repeats 1 --random-nx 4 --random-steps 5 --session sessions/tumbller_sine.yaml)
+# bench --qp-dir: the sequence's sizes, and a row per solver with at least one iteration per
+# step and no failed step (the exit code is 1 when a step fails).
+mpc_cli_test(cli.bench_qp_dir
+  MATCH "\\(double_integrator_N3\\): n = 11, m = 17, nnz\\(P upper\\) = 11, nnz\\(A\\) = 32, 3 steps, 1 repeats"
+  MATCH "\nadmm +${NUM} +${NUM} +${NUM} +${NUM} +[1-9][0-9]* +[1-9][0-9]* +0\n"
+  MATCH "\nipm +${NUM} +${NUM} +${NUM} +${NUM} +[1-9][0-9]* +[1-9][0-9]* +0\n"
+  FORBID "solved inaccurate|setup:"
+  RUN ${CLI} bench --qp-dir tests/data/qp_small --repeats 1 --solver admm ipm)
+# bench random: the class at nx 4, 10 steps, a row per solver without failures or inaccurate steps.
+mpc_cli_test(cli.bench_random_class
+  MATCH "random[^\n]*: n [0-9]+, m [0-9]+, 10 steps"
+  MATCH "\nnx4 +admm +10 +10${STATS}"
+  MATCH "\nnx4 +ipm +10 +10${STATS}"
+  MATCH "\nnx4 +riccati +10 +10${STATS}"
+  MATCH "\nnx4 +active-set +10 +10${STATS}"
+  RUN ${CLI} bench random --random-nx 4 --random-steps 10 --repeats 1)
+mpc_cli_test(cli.qp_dump
+  MATCH "qp-dump: sessions/tumbller_sine.yaml -> [^\n]*: 20 steps, n = [1-9][0-9]*, m = [1-9][0-9]*"
+  FILE_MATCH ${OUT}/qp_dump_tumbller/meta.txt "steps = 20\n"
+  FILE_MATCH ${OUT}/qp_dump_tumbller/q.mtx "\n[1-9][0-9]* 20\n"
+  RUN ${CLI} qp-dump sessions/tumbller_sine.yaml ${OUT}/qp_dump_tumbller --steps 20)
+# testset on the committed Maros-Meszaros problems: all four solved to 1e-6 at their known
+# optima (tests/data/maros_meszaros/optima.csv), and OSQP's baseline rows of the same four.
+mpc_cli_test(cli.testset_small
+  MATCH "testset: tests/data/maros_meszaros: 4 problems matching"
+  MATCH "\nHS21 +2 +3 +ipm +1e-06 +solved +[1-9][0-9]* +${NUM} +-99.9(6|59999)[0-9]* [^\n]* yes\n"
+  MATCH "\nHS35 +3 +4 +ipm +1e-06 +solved +[1-9][0-9]* +${NUM} +0.1111(1|0999)[0-9]* [^\n]* yes\n"
+  MATCH "\nHS51 +5 +8 +ipm +1e-06 +solved +[1-9][0-9]* +${NUM} +(-?[0-9.]+e-(0[7-9]|[1-9][0-9])|0) [^\n]* yes\n"
+  MATCH "\nHS76 +4 +7 +ipm +1e-06 +solved +[1-9][0-9]* +${NUM} +-4.6818(18|17)[0-9]* [^\n]* yes\n"
+  MATCH "\nipm +1e-06 +4/4 +100.0% +4 +0 +0 +0 +0 +0 +0 "
+  MATCH "OSQP 1.0.0 baseline at eps_abs = eps_rel = 1e-06 on these 4 problems"
+  RUN ${CLI} testset tests/data/maros_meszaros --filter "^HS(21|35|51|76)$" --solver ipm --eps 1e-6 --verbose)
+# bench estimation: Figure 3 (the tilt KF beats the complementary filter: KF/CF below 1 at every
+# noise level) and Table III (MHE at horizons 6, 8, 10 with 33, 43, 53 variables, no failed
+# solve; mean position errors below 0.05 m, half the measurement noise, for them and the
+# kinematic KF; the robot ends within 0.1 m of its goal).
+set(TILT " +0.[0-9]+ +0.[0-9]+ +0.[0-9][0-9]\n")
+set(T3 " +0.0[0-4][0-9]+ +0.0[0-4][0-9]+ +[0-9]+.[0-9]+ +[0-9]+.[0-9]")
+mpc_cli_test(cli.bench_estimation
+  MATCH "\n +0.020${TILT} +0.050${TILT} +0.100${TILT} +0.200${TILT}"
+  MATCH "final distance to goal 0.0[0-9]+ m\n"
+  MATCH "\nMHE +6 +33${T3} +[1-9][0-9]* +0\n"
+  MATCH "\nMHE +8 +43${T3} +[1-9][0-9]* +0\n"
+  MATCH "\nMHE +10 +53${T3} +[1-9][0-9]* +0\n"
+  MATCH "\nKKF +[0-9]+ +6${T3} +[0-9]+ +0\n"
+  RUN ${CLI} bench estimation)
 # sweep: a short Tumbller horizon sweep prints one row per value and the verdict; a bad key is
 # refused with exit code 2 and names the key.
-add_test(NAME cli.sweep_horizon
-  COMMAND mpcstudio-headless sweep sessions/tumbller_sine.yaml --param controller.horizon --from 15 --to 25 --steps 3
-          --set simulation.duration=2 --csv ${CMAKE_CURRENT_BINARY_DIR}/cli_sweep.csv
-  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-set_tests_properties(cli.sweep_horizon PROPERTIES PASS_REGULAR_EXPRESSION
-  "\n +15 \\| (yes|no ) \\|[^\n]*\n +20 \\| (yes|no ) \\|[^\n]*\n +25 \\| (yes|no ) \\|[^\n]*\n\nlargest value tracked: ")
-add_test(NAME cli.sweep_bad_key_exit_code
-  COMMAND sh -c "\"$0\" sweep sessions/tumbller_sine.yaml --param controller.horzon --from 1 --to 2 --steps 2; test $? -eq 2"
-          $<TARGET_FILE:mpcstudio-headless>
-  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-add_test(NAME cli.sweep_bad_key_names_it
-  COMMAND mpcstudio-headless sweep sessions/tumbller_sine.yaml --param controller.horzon --from 1 --to 2 --steps 2
-  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-set_tests_properties(cli.sweep_bad_key_names_it PROPERTIES PASS_REGULAR_EXPRESSION "error: controller.horzon: unknown key")
-add_test(NAME cli.sweep_bad_set_names_it
-  COMMAND mpcstudio-headless sweep sessions/tumbller_sine.yaml --param controller.horizon --from 15 --to 20 --steps 2
-          --set simulation.durration=2
-  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-set_tests_properties(cli.sweep_bad_set_names_it PROPERTIES PASS_REGULAR_EXPRESSION "error: simulation.durration: unknown key")
+mpc_cli_test(cli.sweep_horizon
+  MATCH "\n +15 \\| (yes|no ) \\|[^\n]*\n +20 \\| (yes|no ) \\|[^\n]*\n +25 \\| (yes|no ) \\|[^\n]*\n\nlargest value tracked: "
+  FILE_MATCH ${OUT}/cli_sweep.csv "\n15,[^\n]*\n20,[^\n]*\n25,"
+  RUN ${CLI} sweep sessions/tumbller_sine.yaml --param controller.horizon --from 15 --to 25 --steps 3
+          --set simulation.duration=2 --csv ${OUT}/cli_sweep.csv)
+mpc_cli_test(cli.sweep_bad_key_is_refused
+  EXIT 2
+  MATCH "error: controller.horzon: unknown key"
+  RUN ${CLI} sweep sessions/tumbller_sine.yaml --param controller.horzon --from 1 --to 2 --steps 2)
+mpc_cli_test(cli.sweep_bad_set_is_refused
+  EXIT 2
+  MATCH "error: simulation.durration: unknown key"
+  RUN ${CLI} sweep sessions/tumbller_sine.yaml --param controller.horizon --from 15 --to 20 --steps 2
+          --set simulation.durration=2)
 
 # Log replay (sessions/logs/, tests/data/bad_logs/): replay-log and make-log as a user runs them.
-add_test(NAME cli.replay_log_tumbller_imu
-  COMMAND mpcstudio-headless replay-log sessions/logs/tumbller_imu.csv --session sessions/tumbller_replay.yaml
-          --csv ${CMAKE_CURRENT_BINARY_DIR}/replay_tumbller_imu.csv --plot ${CMAKE_CURRENT_BINARY_DIR}/replay_tumbller_imu.png
-  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-set_tests_properties(cli.replay_log_tumbller_imu PROPERTIES
-  PASS_REGULAR_EXPRESSION "dropped samples 22 \\(missing 0, gated 22\\).*rms diff (0|[0-9.]+e-(0[4-9]|[1-9][0-9])) N")
-add_test(NAME cli.make_log
-  COMMAND mpcstudio-headless make-log sessions/tumbller_replay.yaml ${CMAKE_CURRENT_BINARY_DIR}/made_log.csv --seed 3 --duration 2
-  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-set_tests_properties(cli.make_log PROPERTIES PASS_REGULAR_EXPRESSION "200 samples, seed 3.*corrupted samples")
-add_test(NAME cli.replay_log_missing_column_fails
-  COMMAND mpcstudio-headless replay-log tests/data/bad_logs/missing_column.csv --session sessions/tumbller_replay.yaml
-  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-set_tests_properties(cli.replay_log_missing_column_fails PROPERTIES WILL_FAIL TRUE)
-add_test(NAME cli.replay_log_missing_column_message
-  COMMAND mpcstudio-headless replay-log tests/data/bad_logs/missing_column.csv --session sessions/tumbller_replay.yaml
-  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-set_tests_properties(cli.replay_log_missing_column_message PROPERTIES
-  PASS_REGULAR_EXPRESSION "missing_column.csv:1: column 'theta_acc' not in the log \\(mapped by estimator.log.measurement\\[1\\]\\)")
-add_test(NAME cli.replay_log_nonmonotonic_time_fails
-  COMMAND mpcstudio-headless replay-log tests/data/bad_logs/nonmonotonic_time.csv --session sessions/tumbller_replay.yaml
-  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-set_tests_properties(cli.replay_log_nonmonotonic_time_fails PROPERTIES WILL_FAIL TRUE)
-add_test(NAME cli.replay_log_nonmonotonic_time_message
-  COMMAND mpcstudio-headless replay-log tests/data/bad_logs/nonmonotonic_time.csv --session sessions/tumbller_replay.yaml
-  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-set_tests_properties(cli.replay_log_nonmonotonic_time_message PROPERTIES
-  PASS_REGULAR_EXPRESSION "nonmonotonic_time.csv:16: column 1 't': time must increase")
-add_test(NAME cli.replay_log_nan_values_counted
-  COMMAND mpcstudio-headless replay-log tests/data/bad_logs/nan_values.csv --session sessions/tumbller_replay.yaml
-  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-set_tests_properties(cli.replay_log_nan_values_counted PROPERTIES
-  PASS_REGULAR_EXPRESSION "dropped samples 4 \\(missing 2, gated 2\\) \\| missing values 3 \\| held inputs 1")
-add_test(NAME cli.replay_log_truncated_flagged
-  COMMAND mpcstudio-headless replay-log tests/data/bad_logs/truncated.csv --session sessions/tumbller_replay.yaml
-  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
-set_tests_properties(cli.replay_log_truncated_flagged PROPERTIES PASS_REGULAR_EXPRESSION "truncated last line: yes")
+mpc_cli_test(cli.replay_log_tumbller_imu
+  MATCH "dropped samples 22 \\(missing 0, gated 22\\)"
+  MATCH "rms diff (0|[0-9.]+e-(0[4-9]|[1-9][0-9])) N"
+  MATCH "mpc fallbacks 0\n"
+  FILE_MATCH ${OUT}/replay_tumbller_imu.csv "^t,"
+  RUN ${CLI} replay-log sessions/logs/tumbller_imu.csv --session sessions/tumbller_replay.yaml
+          --csv ${OUT}/replay_tumbller_imu.csv --plot ${OUT}/replay_tumbller_imu.png)
+mpc_cli_test(cli.make_log
+  MATCH "200 samples, seed 3"
+  MATCH "\ncorrupted samples [0-9]+"
+  FILE_MATCH ${OUT}/made_log.csv "^t,"
+  RUN ${CLI} make-log sessions/tumbller_replay.yaml ${OUT}/made_log.csv --seed 3 --duration 2)
+mpc_cli_test(cli.replay_log_missing_column_is_refused
+  EXIT 2
+  MATCH "missing_column.csv:1: column 'theta_acc' not in the log \\(mapped by estimator.log.measurement\\[1\\]\\)"
+  RUN ${CLI} replay-log tests/data/bad_logs/missing_column.csv --session sessions/tumbller_replay.yaml)
+mpc_cli_test(cli.replay_log_nonmonotonic_time_is_refused
+  EXIT 2
+  MATCH "nonmonotonic_time.csv:16: column 1 't': time must increase"
+  RUN ${CLI} replay-log tests/data/bad_logs/nonmonotonic_time.csv --session sessions/tumbller_replay.yaml)
+mpc_cli_test(cli.replay_log_nan_values_counted
+  MATCH "dropped samples 4 \\(missing 2, gated 2\\) \\| missing values 3 \\| held inputs 1"
+  RUN ${CLI} replay-log tests/data/bad_logs/nan_values.csv --session sessions/tumbller_replay.yaml)
+mpc_cli_test(cli.replay_log_truncated_flagged
+  MATCH "truncated last line: yes"
+  RUN ${CLI} replay-log tests/data/bad_logs/truncated.csv --session sessions/tumbller_replay.yaml)
