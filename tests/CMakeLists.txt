@@ -156,3 +156,16 @@ mpc_cli_test(cli.replay_log_nan_values_counted
 mpc_cli_test(cli.replay_log_truncated_flagged
   MATCH "truncated last line: yes"
   RUN ${CLI} replay-log tests/data/bad_logs/truncated.csv --session sessions/tumbller_replay.yaml)
+
+# The engine's rooms: this tree's includes follow the declared links, and the checker refuses a
+# tree whose lower room includes an upper room's header.
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+mpc_cli_test(rooms.graph_follows_the_links
+  MATCH "\n +0 +common +<- -\n"
+  MATCH "\n +[0-9]+ +bench +<- io\n"
+  FORBID "room-graph:"
+  RUN ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/room-graph)
+mpc_cli_test(rooms.wrong_way_include_is_refused
+  EXIT 1
+  MATCH "engine/low/src/low.cpp: includes mpc/high/ but low does not link high"
+  RUN ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/room-graph --root ${CMAKE_CURRENT_SOURCE_DIR}/data/room_graph_wrong_way)
