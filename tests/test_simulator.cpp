@@ -475,7 +475,7 @@ TEST_CASE("decoupled MPCs on the quadrotor's planes give the coupled MPC's traje
     if (tb.iterations(k) > 0) k_last = k;
   REQUIRE(k_last >= 0);
   Scenario upto = split;
-  upto.session.simulation.duration = (k_last + 1) * s.controller.dt;
+  upto.simulation.duration = (k_last + 1) * s.controller.dt;
   Simulator c(upto);
   const Trace& tc = c.run();
   REQUIRE(tc.steps() == k_last + 1);
