@@ -4,7 +4,7 @@
 // and trace) tied to a revision. The schema is versioned and migrated; every write is a
 // transaction; a corrupt or foreign file is refused with an InputError and left untouched.
 //
-// Schema version 1 (engine/src/store.cpp holds the migration steps, one per version):
+// Schema version 1 (engine/session/src/store.cpp holds the migration steps, one per version):
 //   meta(key TEXT PRIMARY KEY, value TEXT)   'application' = 'mpcstudio', 'schema_version'
 //   sessions(id INTEGER PRIMARY KEY, name TEXT UNIQUE, created TEXT)
 //   revisions(id INTEGER PRIMARY KEY, session_id -> sessions, parent_id NULL -> revisions,

@@ -1,0 +1,550 @@
+// Reading session files: the YAML tree read into a Session (types, sizes, unknown keys), and
+// errors located in the text (file, line, column).
+//
+// [SECTION] Reading the YAML tree
+// [SECTION] Sections of the file
+// [SECTION] Locating an error in the file
+// [SECTION] Public functions
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <limits>
+#include <set>
+
+#include "mpc/common/error.hpp"
+#include "mpc/common/io.hpp"
+#include "mpc/model/robot_model.hpp"
+#include "mpc/models/builtin.hpp"
+#include "mpc/session/session.hpp"
+#include "session_yaml.hpp"
+
+namespace mpc {
+
+using namespace session_yaml;
+
+namespace session_yaml {
+
+bool present(const YAML::Node& node) { return node.IsDefined() && !node.IsNull(); }
+
+std::string describe(const YAML::Node& node) {
+  if (!node.IsDefined() || node.IsNull()) return "nothing";
+  if (node.IsSequence()) return "a list";
+  if (node.IsMap()) return "a mapping";
+  return "'" + node.Scalar() + "'";
+}
+
+}  // namespace session_yaml
+
+namespace {
+
+// -----------------------------------------------------------------------------------------
+// [SECTION] Reading the YAML tree
+// -----------------------------------------------------------------------------------------
+
+/// Throws for duplicate keys, keys that are not plain names and (if `allowed` is not empty)
+/// keys not in `allowed`.
+void check_keys(const YAML::Node& map, const std::string& path, const std::vector<std::string>& allowed) {
+  std::set<std::string> seen;
+  for (auto it = map.begin(); it != map.end(); ++it) {
+    if (!it->first.IsScalar()) {
+      throw InputError(path, "keys must be plain names, got " + describe(it->first) + " as a key");
+    }
+    const std::string key = it->first.Scalar();
+    if (!seen.insert(key).second) {
+      throw InputError(child_path(path, key), "duplicate key; keep one of them");
+    }
+    if (!allowed.empty() && std::find(allowed.begin(), allowed.end(), key) == allowed.end()) {
+      throw InputError(child_path(path, key), "unknown key; expected one of " + join(allowed));
+    }
+  }
+}
+
+YAML::Node require_map(const YAML::Node& node, const std::string& path, const std::string& hint) {
+  if (!node.IsMap()) throw InputError(path, "expected a mapping (" + hint + "), got " + describe(node));
+  return node;
+}
+
+YAML::Node required(const YAML::Node& map, const std::string& key, const std::string& path, const std::string& hint) {
+  const YAML::Node node = map[key];
+  if (!present(node)) throw InputError(child_path(path, key), "missing; expected " + hint);
+  return node;
+}
+
+double to_double(const YAML::Node& node, const std::string& path) {
+  double v = 0.0;
+  if (!node.IsScalar() || !parse_double(node.Scalar(), v)) {
+    throw InputError(path, "expected a number, got " + describe(node));
+  }
+  return v;
+}
+
+long long to_integer(const YAML::Node& node, const std::string& path) {
+  long long v = 0;
+  if (!node.IsScalar() || !parse_integer(node.Scalar(), v)) {
+    throw InputError(path, "expected an integer, got " + describe(node));
+  }
+  return v;
+}
+
+int to_int(const YAML::Node& node, const std::string& path) {
+  const long long v = to_integer(node, path);
+  if (v < std::numeric_limits<int>::min() || v > std::numeric_limits<int>::max()) {
+    throw InputError(path, "integer out of range, got " + describe(node));
+  }
+  return static_cast<int>(v);
+}
+
+bool to_bool(const YAML::Node& node, const std::string& path) {
+  bool v = false;
+  if (!node.IsScalar() || !YAML::convert<bool>::decode(node, v)) {
+    throw InputError(path, "expected true or false, got " + describe(node));
+  }
+  return v;
+}
+
+std::string to_string(const YAML::Node& node, const std::string& path) {
+  if (!node.IsScalar()) throw InputError(path, "expected a text value, got " + describe(node));
+  return node.Scalar();
+}
+
+/// A list of n numbers (±.inf allowed; NaN is rejected later by validation).
+std::vector<double> to_vector(const YAML::Node& node, const std::string& path, const std::vector<std::string>& names,
+                              const std::string& what) {
+  const std::size_t n = names.size();
+  if (!node.IsSequence()) {
+    throw InputError(path, "expected a list of " + entries_hint(n, names, what) + ", got " + describe(node));
+  }
+  if (node.size() != n) {
+    throw InputError(path, "expected " + entries_hint(n, names, what) + ", got " + std::to_string(node.size()));
+  }
+  std::vector<double> out(n);
+  for (std::size_t i = 0; i < n; ++i) out[i] = to_double(node[i], index_path(path, i));
+  return out;
+}
+
+/// A weight: a diagonal list of n numbers or a full matrix written as n rows of n.
+Eigen::MatrixXd to_weight(const YAML::Node& node, const std::string& path, const std::vector<std::string>& names,
+                          const std::string& what) {
+  const std::size_t n = names.size();
+  const std::string hint = weight_hint(n, names, what);
+  if (!node.IsSequence()) throw InputError(path, "expected " + hint + ", got " + describe(node));
+  std::size_t rows = 0;
+  for (std::size_t i = 0; i < node.size(); ++i) rows += node[i].IsSequence() ? 1 : 0;
+  const Eigen::Index dim = static_cast<Eigen::Index>(n);
+  if (rows == 0) {  // diagonal list
+    if (node.size() != n) throw InputError(path, "expected " + hint + ", got " + std::to_string(node.size()));
+    Eigen::MatrixXd m = Eigen::MatrixXd::Zero(dim, dim);
+    for (std::size_t i = 0; i < n; ++i) {
+      const auto k = static_cast<Eigen::Index>(i);
+      m(k, k) = to_double(node[i], index_path(path, i));
+    }
+    return m;
+  }
+  if (rows != node.size()) {
+    throw InputError(path, "mixes numbers and rows; write either a diagonal list of " + entries_hint(n, names, what) +
+                               " or " + std::to_string(n) + " rows of " + std::to_string(n));
+  }
+  if (node.size() != n) {
+    throw InputError(path, "expected " + hint + ", got a matrix with " + std::to_string(node.size()) + " rows");
+  }
+  Eigen::MatrixXd m(dim, dim);
+  for (std::size_t i = 0; i < n; ++i) {
+    const YAML::Node row = node[i];
+    const std::string row_path = index_path(path, i);
+    if (row.size() != n) {
+      throw InputError(row_path, "expected " + std::to_string(n) + " entries in each row of a " + std::to_string(n) +
+                                     "x" + std::to_string(n) + " matrix, got " + std::to_string(row.size()));
+    }
+    for (std::size_t j = 0; j < n; ++j) {
+      m(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = to_double(row[j], index_path(row_path, j));
+    }
+  }
+  return m;
+}
+
+/// A list of text values (names).
+std::vector<std::string> to_names(const YAML::Node& node, const std::string& path, const std::string& hint) {
+  if (!node.IsSequence()) throw InputError(path, "expected a list of " + hint + ", got " + describe(node));
+  std::vector<std::string> out;
+  for (std::size_t i = 0; i < node.size(); ++i) out.push_back(to_string(node[i], index_path(path, i)));
+  return out;
+}
+
+/// A rows x cols matrix written as `rows` lists of `cols` numbers (a gain: one row per input).
+Eigen::MatrixXd to_matrix(const YAML::Node& node, const std::string& path, const std::vector<std::string>& row_names,
+                          const std::string& row_what, const std::vector<std::string>& col_names,
+                          const std::string& col_what) {
+  const std::size_t rows = row_names.size(), cols = col_names.size();
+  const std::string shape =
+      std::to_string(rows) + "x" + std::to_string(cols) + " matrix (one row per " + row_what + ")";
+  if (!node.IsSequence()) throw InputError(path, "expected a " + shape + ", got " + describe(node));
+  bool any_row = false;
+  for (std::size_t i = 0; i < node.size(); ++i) any_row = any_row || node[i].IsSequence();
+  if (!any_row && node.size() > 0) {
+    throw InputError(path, "expected a " + shape + ", got a flat list of " + std::to_string(node.size()) +
+                               " numbers; write each row as a list, e.g. [[" + join(col_names) + "]]");
+  }
+  if (node.size() != rows) {
+    throw InputError(
+        path, "expected a " + shape + ", got " + std::to_string(node.size()) + (node.size() == 1 ? " row" : " rows"));
+  }
+  Eigen::MatrixXd m(static_cast<Eigen::Index>(rows), static_cast<Eigen::Index>(cols));
+  for (std::size_t i = 0; i < rows; ++i) {
+    const std::string row_path = index_path(path, i);
+    if (!node[i].IsSequence()) {
+      throw InputError(row_path, "expected a row of " + entries_hint(cols, col_names, col_what) + " (" + row_what +
+                                     " " + row_names[i] + "), got " + describe(node[i]));
+    }
+    const std::vector<double> row = to_vector(node[i], row_path, col_names, col_what);
+    for (std::size_t j = 0; j < cols; ++j) {
+      m(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = row[j];
+    }
+  }
+  return m;
+}
+
+// -----------------------------------------------------------------------------------------
+// [SECTION] Sections of the file
+// -----------------------------------------------------------------------------------------
+
+void read_version(const YAML::Node& root, Session& s) {
+  const YAML::Node node = root["version"];
+  if (!present(node)) return;  // files without a version are read as the current one
+  const long long v = to_integer(node, "version");
+  if (v < 1) throw InputError("version", "expected a positive integer, got " + describe(node));
+  if (v > kSessionVersion) {
+    throw InputError("version", "unsupported session version " + std::to_string(v) + " (this build reads " +
+                                    std::to_string(kSessionVersion) + "); upgrade MPC Studio");
+  }
+  // Older versions would be upgraded here, one branch per version. Version 1 is the first.
+  s.version = static_cast<int>(v);
+}
+
+const RobotModel& read_model(const YAML::Node& root, Session& s) {
+  const YAML::Node model = require_map(
+      required(root, "model", "", "model: {name: <robot>}; known robots: " + join(builtin_models().names())), "model",
+      "name and optional parameters");
+  check_keys(model, "model", kModelKeys);
+  s.model = to_string(required(model, "name", "model", "a robot name, one of " + join(builtin_models().names())),
+                      "model.name");
+  const RobotModel& robot = builtin_models().get(s.model, "model.name");
+  const YAML::Node params = model["parameters"];
+  if (present(params)) {
+    require_map(params, "model.parameters", "parameter: value pairs");
+    const std::vector<std::string> names = parameter_names(robot);
+    check_keys(params, "model.parameters", names);
+    for (auto it = params.begin(); it != params.end(); ++it) {
+      const std::string name = it->first.Scalar();
+      s.parameters[name] = to_double(it->second, "model.parameters." + name);
+    }
+  }
+  return robot;
+}
+
+void read_solver(const YAML::Node& node, SolverConfig& solver) {
+  const std::string path = "controller.solver";
+  require_map(node, path, "name and settings");
+  check_keys(node, path, kSolverKeys);
+  if (present(node["name"])) solver.name = to_string(node["name"], path + ".name");
+  const YAML::Node settings = node["settings"];
+  if (!present(settings)) return;
+  const std::string spath = path + ".settings";
+  require_map(settings, spath, "setting: value pairs");
+  // The selected solver's settings table decides which keys exist and their types.
+  std::vector<std::string> keys;
+  for (const auto& info : solver_settings(solver)) keys.push_back(info.name);
+  if (keys.empty()) return;  // unknown solver name: reported by validate_solver with the known names
+  check_keys(settings, spath, keys);
+  for (const auto& info : solver_settings(solver)) {
+    const YAML::Node v = settings[info.name];
+    if (!present(v)) continue;
+    const std::string key = spath + "." + info.name;
+    double value = 0;
+    switch (info.type) {
+      case SettingType::real:
+        value = to_double(v, key);
+        break;
+      case SettingType::integer:
+        value = to_int(v, key);
+        break;
+      case SettingType::boolean:
+        value = to_bool(v, key) ? 1.0 : 0.0;
+        break;
+    }
+    set_solver_setting(solver, info.name, value);
+  }
+}
+
+void read_controller(const YAML::Node& root, const RobotModel& robot, ControllerConfig& c) {
+  const YAML::Node node = require_map(required(root, "controller", "", "controller: {dt, horizon, Q, QN, R}"),
+                                      "controller", "dt, horizon, Q, QN, R, bounds, solver");
+  check_keys(node, "controller", kControllerKeys);
+  c.dt = to_double(required(node, "dt", "controller", "the control period in seconds (> 0), e.g. dt: 0.01"),
+                   "controller.dt");
+  c.horizon = to_int(required(node, "horizon", "controller", "the prediction horizon N (an integer >= 1)"),
+                     "controller.horizon");
+  const std::string q_hint = weight_hint(robot.state_names.size(), robot.state_names, "state");
+  const std::string r_hint = weight_hint(robot.input_names.size(), robot.input_names, "input");
+  c.Q = to_weight(required(node, "Q", "controller", "the state weight: " + q_hint), "controller.Q", robot.state_names,
+                  "state");
+  c.QN = to_weight(required(node, "QN", "controller", "the terminal state weight: " + q_hint), "controller.QN",
+                   robot.state_names, "state");
+  c.R = to_weight(required(node, "R", "controller", "the input weight: " + r_hint), "controller.R", robot.input_names,
+                  "input");
+  const YAML::Node bounds = node["bounds"];
+  if (present(bounds)) {
+    const std::string path = "controller.bounds";
+    require_map(bounds, path, "state_min, state_max, input_min, input_max; each optional");
+    check_keys(bounds, path, kBoundsKeys);
+    const auto read = [&](const char* key, std::vector<double>& out, const std::vector<std::string>& names,
+                          const char* what) {
+      if (present(bounds[key])) out = to_vector(bounds[key], path + "." + key, names, what);
+    };
+    read("state_min", c.state_min, robot.state_names, "state");
+    read("state_max", c.state_max, robot.state_names, "state");
+    read("input_min", c.input_min, robot.input_names, "input");
+    read("input_max", c.input_max, robot.input_names, "input");
+  }
+  if (present(node["solver"])) read_solver(node["solver"], c.solver);
+  const YAML::Node fallback = node["fallback"];
+  if (present(fallback)) {
+    const std::string path = "controller.fallback";
+    require_map(fallback, path, "kind: hold | pd, and for pd an optional gain");
+    check_keys(fallback, path, kFallbackKeys);
+    if (present(fallback["kind"])) c.fallback.kind = to_string(fallback["kind"], path + ".kind");
+    if (present(fallback["gain"])) {
+      c.fallback.gain =
+          to_matrix(fallback["gain"], path + ".gain", robot.input_names, "input", robot.state_names, "state");
+    }
+  }
+  if (present(node["decoupled"])) c.decoupled = to_bool(node["decoupled"], "controller.decoupled");
+}
+
+void read_reference(const YAML::Node& root, const RobotModel& robot, ReferenceConfig& r) {
+  const YAML::Node node = root["reference"];
+  if (!present(node)) return;
+  require_map(node, "reference", "kind, state, base and the kind's parameters");
+  check_keys(node, "reference", {});
+  for (auto it = node.begin(); it != node.end(); ++it) {
+    const std::string key = it->first.Scalar();
+    const std::string path = "reference." + key;
+    if (!present(it->second)) continue;
+    if (key == "kind") {
+      r.kind = to_string(it->second, path);
+    } else if (key == "state") {
+      r.state = to_string(it->second, path);
+    } else if (key == "states") {
+      r.states = to_names(it->second, path, "state names (" + join(robot.state_names) + ")");
+    } else if (key == "file") {
+      r.file = to_string(it->second, path);
+    } else if (key == "base") {
+      r.base = to_vector(it->second, path, robot.state_names, "state");
+    } else {
+      if (!it->second.IsScalar()) {
+        throw InputError(path, "expected a number (reference parameters are numbers), got " + describe(it->second));
+      }
+      r.params[key] = to_double(it->second, path);
+    }
+  }
+}
+
+void read_estimator(const YAML::Node& root, const RobotModel& robot, EstimatorConfig& e) {
+  const YAML::Node node = root["estimator"];
+  if (!present(node)) return;
+  require_map(node, "estimator", "kind, measured, measurement_noise, process_noise, initial_std, ...");
+  check_keys(node, "estimator", kEstimatorKeys);
+  if (present(node["kind"])) e.kind = to_string(node["kind"], "estimator.kind");
+  if (present(node["measured"])) {
+    e.measured = to_names(node["measured"], "estimator.measured", "state names (" + join(robot.state_names) + ")");
+    check_measured(e.measured, robot);
+  }
+  const std::vector<std::string> ynames = measured_names(e, robot);
+  const auto read = [&](const char* key, std::vector<double>& out, const std::vector<std::string>& names,
+                        const char* what) {
+    if (present(node[key])) out = to_vector(node[key], std::string("estimator.") + key, names, what);
+  };
+  read("measurement_noise", e.measurement_noise, ynames, "measured state");
+  read("process_noise", e.process_noise, robot.state_names, "state");
+  read("initial_std", e.initial_std, robot.state_names, "state");
+  read("initial_error", e.initial_error, robot.state_names, "state");
+  if (present(node["horizon"])) e.horizon = to_int(node["horizon"], "estimator.horizon");
+  if (present(node["gate_probability"])) {
+    e.gate_probability = to_double(node["gate_probability"], "estimator.gate_probability");
+  }
+  const YAML::Node log = node["log"];
+  if (present(log)) {
+    const std::string path = "estimator.log";
+    require_map(log, path, "time, measurement, input: the logged column names");
+    check_keys(log, path, kLogKeys);
+    if (present(log["time"])) e.log.time = to_string(log["time"], path + ".time");
+    if (present(log["measurement"])) {
+      e.log.measurement = to_names(log["measurement"], path + ".measurement",
+                                   "column names (one per measured state: " + join(ynames) + ")");
+    }
+    if (present(log["input"])) {
+      e.log.input =
+          to_names(log["input"], path + ".input", "column names (one per input: " + join(robot.input_names) + ")");
+    }
+  }
+}
+
+void read_simulation(const YAML::Node& root, const RobotModel& robot, SimulationConfig& sim) {
+  const YAML::Node node = root["simulation"];
+  if (!present(node)) return;
+  require_map(node, "simulation", "duration, plant, initial_state, seed, substeps, inner_loop, disturbance");
+  check_keys(node, "simulation", kSimulationKeys);
+  if (present(node["duration"])) sim.duration = to_double(node["duration"], "simulation.duration");
+  if (present(node["plant"])) sim.plant = to_string(node["plant"], "simulation.plant");
+  if (present(node["initial_state"])) {
+    sim.initial_state = to_vector(node["initial_state"], "simulation.initial_state", robot.state_names, "state");
+  }
+  if (present(node["seed"])) {
+    const long long seed = to_integer(node["seed"], "simulation.seed");
+    if (seed < 0 || seed > static_cast<long long>(std::numeric_limits<unsigned>::max())) {
+      throw InputError("simulation.seed", "expected an integer from 0 to " +
+                                              std::to_string(std::numeric_limits<unsigned>::max()) + ", got " +
+                                              describe(node["seed"]));
+    }
+    sim.seed = static_cast<unsigned>(seed);
+  }
+  if (present(node["substeps"])) sim.substeps = to_int(node["substeps"], "simulation.substeps");
+  if (present(node["inner_loop"])) sim.inner_loop = to_bool(node["inner_loop"], "simulation.inner_loop");
+  const YAML::Node dist = node["disturbance"];
+  if (present(dist)) {
+    const std::string path = "simulation.disturbance";
+    require_map(dist, path, "input_offset, input_std, state_std; each optional");
+    check_keys(dist, path, kDisturbanceKeys);
+    DisturbanceConfig& d = sim.disturbance;
+    const auto read = [&](const char* key, std::vector<double>& out, const std::vector<std::string>& names,
+                          const char* what) {
+      if (present(dist[key])) out = to_vector(dist[key], path + "." + key, names, what);
+    };
+    read("input_offset", d.input_offset, robot.input_names, "input");
+    read("input_std", d.input_std, robot.input_names, "input");
+    read("state_std", d.state_std, robot.state_names, "state");
+  }
+}
+
+Session read_tree(const YAML::Node& root) {
+  Session s;
+  read_version(root, s);  // first: a newer file may use keys this build does not know
+  check_keys(root, "", kTopKeys);
+  if (present(root["name"])) s.name = to_string(root["name"], "name");
+  if (present(root["description"])) s.description = to_string(root["description"], "description");
+  const RobotModel& robot = read_model(root, s);
+  read_controller(root, robot, s.controller);
+  read_reference(root, robot, s.reference);
+  read_estimator(root, robot, s.estimator);
+  read_simulation(root, robot, s.simulation);
+  return s;
+}
+
+// -----------------------------------------------------------------------------------------
+// [SECTION] Locating an error in the file
+// -----------------------------------------------------------------------------------------
+
+/// The mark of the node a key path ("controller.bounds.state_min[1]") names, or of the deepest
+/// node on the way that exists.
+YAML::Mark find_mark(const YAML::Node& root, const std::string& path) {
+  YAML::Node cur;
+  cur.reset(root);
+  YAML::Mark best = root.Mark();
+  std::size_t pos = 0;
+  while (pos < path.size()) {
+    std::size_t end = path.find_first_of(".[", pos);
+    if (end == std::string::npos) end = path.size();
+    const std::string key = path.substr(pos, end - pos);
+    if (!key.empty()) {
+      if (!cur.IsMap()) return best;
+      bool found = false;
+      for (auto it = cur.begin(); it != cur.end(); ++it) {
+        if (it->first.IsScalar() && it->first.Scalar() == key) {
+          best = present(it->second) ? it->second.Mark() : it->first.Mark();
+          cur.reset(it->second);
+          found = true;
+          break;
+        }
+      }
+      if (!found) return best;
+    }
+    pos = end;
+    while (pos < path.size() && path[pos] == '[') {
+      const std::size_t close = path.find(']', pos);
+      if (close == std::string::npos) return best;
+      long long index = 0;
+      if (!parse_integer(path.substr(pos + 1, close - pos - 1), index) || !cur.IsSequence() || index < 0 ||
+          static_cast<std::size_t>(index) >= cur.size()) {
+        return best;
+      }
+      const YAML::Node next = static_cast<const YAML::Node&>(cur)[static_cast<std::size_t>(index)];
+      best = next.Mark();
+      cur.reset(next);
+      pos = close + 1;
+    }
+    if (pos < path.size() && path[pos] == '.') ++pos;
+  }
+  return best;
+}
+
+std::string location(const std::string& source, const YAML::Mark& mark) {
+  if (mark.is_null()) return " (in " + source + ")";
+  return " (" + source + ", line " + std::to_string(mark.line + 1) + ", column " + std::to_string(mark.column + 1) +
+         ")";
+}
+
+/// The same error with the file name and position appended to the message.
+InputError locate(const InputError& e, const YAML::Node& root, const std::string& source) {
+  std::string text = e.what();
+  if (!e.where().empty() && text.rfind(e.where() + ": ", 0) == 0) text = text.substr(e.where().size() + 2);
+  return InputError(e.where(), text + location(source, find_mark(root, e.where())));
+}
+
+}  // namespace
+
+Session session_yaml::read_session_tree(const YAML::Node& root) {
+  Session s = read_tree(root);
+  validate_session(s);
+  return s;
+}
+
+// -----------------------------------------------------------------------------------------
+// [SECTION] Public functions
+// -----------------------------------------------------------------------------------------
+
+YAML::Node session_yaml::load_session_tree(const std::string& yaml_text, const std::string& source) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(yaml_text);
+  } catch (const YAML::Exception& e) {
+    throw InputError(source, "YAML syntax error at line " + std::to_string(e.mark.line + 1) + ", column " +
+                                 std::to_string(e.mark.column + 1) + ": " + e.msg + "; fix the file's syntax");
+  }
+  if (!present(root)) {
+    throw InputError(source, "the session is empty; expected at least model: and controller: sections");
+  }
+  if (!root.IsMap()) {
+    throw InputError(source,
+                     "expected key: value pairs at the top level (" + join(kTopKeys) + "), got " + describe(root));
+  }
+  return root;
+}
+
+Session parse_session(const std::string& yaml_text, const std::string& source) {
+  const YAML::Node root = load_session_tree(yaml_text, source);
+  try {
+    return read_session_tree(root);
+  } catch (const InputError& e) {
+    throw locate(e, root, source);
+  } catch (const YAML::Exception& e) {
+    throw InputError(source, std::string("cannot read the session: ") + e.what());
+  }
+}
+
+Session load_session(const std::string& path) {
+  Session s = parse_session(read_file(path), path);
+  s.source_dir = std::filesystem::path(path).parent_path().string();
+  return s;
+}
+
+}  // namespace mpc
