@@ -17,6 +17,7 @@
 #include "mpc/model/robot_model.hpp"
 #include "mpc/models/builtin.hpp"
 #include "mpc/session/session.hpp"
+#include "mpc/session/session_keys.hpp"
 #include "session_yaml.hpp"
 
 namespace mpc {
@@ -447,42 +448,35 @@ Session read_tree(const YAML::Node& root) {
 /// The mark of the node a key path ("controller.bounds.state_min[1]") names, or of the deepest
 /// node on the way that exists.
 YAML::Mark find_mark(const YAML::Node& root, const std::string& path) {
+  YAML::Mark best = root.Mark();
+  std::vector<KeyStep> steps;
+  try {
+    steps = parse_key_path(path);
+  } catch (const InputError&) {
+    return best;
+  }
   YAML::Node cur;
   cur.reset(root);
-  YAML::Mark best = root.Mark();
-  std::size_t pos = 0;
-  while (pos < path.size()) {
-    std::size_t end = path.find_first_of(".[", pos);
-    if (end == std::string::npos) end = path.size();
-    const std::string key = path.substr(pos, end - pos);
-    if (!key.empty()) {
+  for (const KeyStep& step : steps) {
+    YAML::Node next;
+    if (!step.key.empty()) {
       if (!cur.IsMap()) return best;
       bool found = false;
       for (auto it = cur.begin(); it != cur.end(); ++it) {
-        if (it->first.IsScalar() && it->first.Scalar() == key) {
+        if (it->first.IsScalar() && it->first.Scalar() == step.key) {
           best = present(it->second) ? it->second.Mark() : it->first.Mark();
-          cur.reset(it->second);
+          next.reset(it->second);
           found = true;
           break;
         }
       }
       if (!found) return best;
-    }
-    pos = end;
-    while (pos < path.size() && path[pos] == '[') {
-      const std::size_t close = path.find(']', pos);
-      if (close == std::string::npos) return best;
-      long long index = 0;
-      if (!parse_integer(path.substr(pos + 1, close - pos - 1), index) || !cur.IsSequence() || index < 0 ||
-          static_cast<std::size_t>(index) >= cur.size()) {
-        return best;
-      }
-      const YAML::Node next = static_cast<const YAML::Node&>(cur)[static_cast<std::size_t>(index)];
+    } else {
+      if (!cur.IsSequence() || step.index >= cur.size()) return best;
+      next.reset(static_cast<const YAML::Node&>(cur)[step.index]);
       best = next.Mark();
-      cur.reset(next);
-      pos = close + 1;
     }
-    if (pos < path.size() && path[pos] == '.') ++pos;
+    cur.reset(next);
   }
   return best;
 }
