@@ -11,7 +11,7 @@ add_library(mpc_gui_core STATIC ${MPC_GUI_CORE_SOURCES})
 target_include_directories(mpc_gui_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/core)
 target_include_directories(mpc_gui_core SYSTEM PUBLIC /usr/include/imgui /usr/include/stb)
 target_link_libraries(mpc_gui_core PUBLIC mpc_engine ${IMGUI_LIB} ${STB_LIB} Freetype::Freetype
-  PkgConfig::OSMESA OpenGL::GL PRIVATE yaml-cpp Threads::Threads)
+  PkgConfig::OSMESA OpenGL::GL PRIVATE Threads::Threads)
 # The shipped sessions/ are found next to the executable's build tree, else in this source tree.
 target_compile_definitions(mpc_gui_core PRIVATE MPCSTUDIO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 mpcstudio_warnings(mpc_gui_core)

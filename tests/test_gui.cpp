@@ -16,6 +16,7 @@
 #include "gui_state.hpp"
 #include "mpc/models/builtin.hpp"
 #include "mpc/common/error.hpp"
+#include "mpc/common/io.hpp"
 #include "mpc/session/build_scenario.hpp"
 #include "mpc/session/session.hpp"
 #include "mpc/session/store.hpp"
@@ -380,6 +381,29 @@ TEST_CASE("shipped sessions are grouped by the model they run, with each model's
   CHECK(std::filesystem::exists(std::filesystem::path(found) / "tumbller_sine.yaml"));
   CHECK(std::filesystem::exists(mpc::gui::resolve_session_path("sessions/drone_step.yaml", exe)));
   CHECK(mpc::gui::scan_sessions("/nonexistent-folder").empty());
+}
+
+TEST_CASE("a session file the engine refuses is listed with its name, model and the reason", "[gui][catalog]") {
+  const auto dir = std::filesystem::temp_directory_path() / "mpcstudio_gui_catalog";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const auto write = [&](const char* file, const std::string& text) { mpc::write_file_atomic((dir / file).string(), text); };
+  write("hover.yaml", "name: Hover\nmodel: {name: hovercraft}\ncontroller: {dt: 0.01}\n");
+  write("bare.yaml", "model: tumbller\n");
+  write("broken.yaml", "model: [\n");
+  const std::vector<mpc::gui::SessionEntry> entries = mpc::gui::scan_sessions(dir.string());
+  REQUIRE(entries.size() == 3);
+  CHECK(entries[0].file == "bare.yaml");
+  CHECK(entries[0].model == "tumbller");  // a bare model name still groups the file
+  CHECK(entries[1].file == "broken.yaml");
+  CHECK(entries[1].model.empty());
+  CHECK(entries[1].name == "broken");  // the file stem
+  CHECK(entries[2].file == "hover.yaml");
+  CHECK(entries[2].model == "hovercraft");
+  CHECK(entries[2].name == "hover");
+  for (const auto& e : entries) CHECK_FALSE(e.error.empty());
+  CHECK_THAT(entries[2].error, Catch::Matchers::Contains("model.name"));
+  std::filesystem::remove_all(dir);
 }
 
 TEST_CASE("loading a session from the picker resets the run; a bad file keeps the current one", "[gui][catalog]") {

@@ -842,3 +842,19 @@ TEST_CASE("bad closed-loop values are refused at their key path", "[session][clo
   s.simulation.disturbance.state_std = {1};
   CHECK_THROWS_WITH(validate_session(s), Contains("simulation.disturbance.state_std: expected 4 entries"));
 }
+
+TEST_CASE("a session's label is read without checking the rest", "[session]") {
+  const SessionLabel label = read_session_label(kBase);
+  CHECK(label.name == "Tumbller sine tracking");
+  CHECK(label.model == "tumbller");
+  CHECK(label.description == "inline test session");
+  const SessionLabel unknown = read_session_label("name: Hover\nmodel: {name: hovercraft}\ncontroller: 3\n");
+  CHECK(unknown.name == "Hover");
+  CHECK(unknown.model == "hovercraft");
+  CHECK(unknown.description.empty());
+  CHECK(read_session_label("model: tumbller").model == "tumbller");
+  CHECK(read_session_label("name: [a, b]\nmodel: {name: [x]}").name.empty());
+  CHECK(read_session_label("name: [a, b]\nmodel: {name: [x]}").model.empty());
+  CHECK(read_session_label("model: [").model.empty());  // not YAML
+  CHECK(read_session_label("- 1").name.empty());         // not a mapping
+}

@@ -1,11 +1,10 @@
 // Shipped sessions for the pickers: finding the folder, reading each file's model, grouping.
 #include "session_catalog.hpp"
 
-#include <yaml-cpp/yaml.h>
-
 #include <algorithm>
 #include <filesystem>
 
+#include "mpc/common/io.hpp"
 #include "mpc/models/builtin.hpp"
 #include "mpc/model/robot_model.hpp"
 #include "mpc/session/session.hpp"
@@ -20,17 +19,14 @@ namespace fs = std::filesystem;
 
 namespace {
 
-/// model.name of a session text that load_session refused (a model not registered yet, a bad
-/// value elsewhere); "" when the YAML itself does not parse.
+/// model.name of a session file that load_session refused (a model not registered yet, a bad
+/// value elsewhere); "" when the file cannot be read or the YAML itself does not parse.
 std::string model_name_of(const std::string& path) {
   try {
-    const YAML::Node root = YAML::LoadFile(path);
-    const YAML::Node model = root["model"];
-    if (model && model.IsScalar()) return model.as<std::string>();
-    if (model && model.IsMap() && model["name"] && model["name"].IsScalar()) return model["name"].as<std::string>();
+    return read_session_label(read_file(path)).model;
   } catch (const std::exception&) {
+    return "";
   }
-  return "";
 }
 
 bool same_file(const std::string& a, const std::string& b) {

@@ -535,6 +535,22 @@ Session parse_session(const std::string& yaml_text, const std::string& source) {
   }
 }
 
+SessionLabel read_session_label(const std::string& yaml_text) {
+  SessionLabel label;
+  try {
+    const YAML::Node root = YAML::Load(yaml_text);
+    if (!root.IsMap()) return label;
+    const auto text = [](const YAML::Node& n) { return n.IsDefined() && n.IsScalar() ? n.Scalar() : std::string(); };
+    label.name = text(root["name"]);
+    label.description = text(root["description"]);
+    const YAML::Node model = root["model"];
+    label.model = model.IsDefined() && model.IsMap() ? text(model["name"]) : text(model);
+  } catch (const YAML::Exception&) {
+    return SessionLabel{};
+  }
+  return label;
+}
+
 Session load_session(const std::string& path) {
   Session s = parse_session(read_file(path), path);
   s.source_dir = std::filesystem::path(path).parent_path().string();

@@ -71,6 +71,16 @@ struct Session {
 /// against the registered model); throws InputError naming the key path.
 Session parse_session(const std::string& yaml_text, const std::string& source = "session");
 Session load_session(const std::string& path);
+/// What a session text says about itself, for pickers that list files a full parse may refuse.
+struct SessionLabel {
+  std::string name;
+  std::string model;  ///< model.name (or a bare `model: <name>`)
+  std::string description;
+};
+/// The name, model and description of a session text, read without checking anything else.
+/// Each is "" when absent or not a text value; all are "" when the text is not a YAML mapping.
+/// Never throws for bad text.
+SessionLabel read_session_label(const std::string& yaml_text);
 /// Checks values and sizes against the model; throws InputError naming the key path.
 void validate_session(const Session& s);
 /// YAML text that parse_session reads back to an equal Session: the canonical layout, every
