@@ -98,40 +98,50 @@ int cmd_qp_bench(const QpBenchArgs& a) {
   return failures > 0 ? 1 : 0;
 }
 
-int cmd_testset(const TestsetArgs& a) {
+namespace {
+
+ToleranceMode tolerance_mode(const TestsetArgs& a) {
   check_solver_names(a.solvers);
   if (a.eps.empty()) throw InputError("--eps", "give at least one tolerance");
   for (double e : a.eps)
     if (!(e > 0)) throw InputError("--eps", "tolerances must be > 0");
   if (!(a.time_limit >= 0)) throw InputError("--time-limit", "must be >= 0 (0 = none)");
-  ToleranceMode mode;
-  if (a.tolerance == "absolute")
-    mode = ToleranceMode::absolute;
-  else if (a.tolerance == "osqp-baseline")
-    mode = ToleranceMode::osqp_baseline;
-  else
-    throw InputError("--tolerance", "expected 'absolute' or 'osqp-baseline', got '" + a.tolerance + "'");
+  if (a.tolerance == "absolute") return ToleranceMode::absolute;
+  if (a.tolerance == "osqp-baseline") return ToleranceMode::osqp_baseline;
+  throw InputError("--tolerance", "expected 'absolute' or 'osqp-baseline', got '" + a.tolerance + "'");
+}
 
+/// The solvers that take a general QP (the structured ones are skipped with a note).
+std::vector<std::string> general_solvers(const std::vector<std::string>& names) {
   std::vector<std::string> solvers;
-  for (const auto& name : a.solvers) {
+  for (const auto& name : names) {
     if (solver_needs_structure(name))
       std::printf("%s needs an MPC problem's structure, which a test-set QP does not have: skipped\n", name.c_str());
     else
       solvers.push_back(name);
   }
   if (solvers.empty()) throw InputError("--solver", "no solver that takes a general QP (e.g. admm, ipm)");
-  const auto problems = list_testset(a.dir, a.filter, a.max_size);
-  std::printf("testset: %s: %zu problems%s%s, time limit %.3g s per solve, tolerance mode %s\n", a.dir.c_str(),
-              problems.size(), a.filter.empty() ? "" : (" matching /" + a.filter + "/").c_str(),
-              a.max_size > 0 ? (" with n + m <= " + std::to_string(a.max_size)).c_str() : "", a.time_limit,
-              to_string(mode));
-  if (problems.empty()) return 0;
-  if (a.verbose)
-    std::printf("%-10s %7s %7s %-8s %6s %-18s %8s %10s %16s %9s %9s %9s %s\n", "problem", "n", "m", "solver", "eps",
-                "status", "iter", "time [s]", "objective", "prim res", "dual res", "gap", "ok");
+  return solvers;
+}
 
+void print_testset_row(const TestsetResult& r, const std::string& solver, double eps) {
+  if (!r.error.empty()) {
+    std::printf("%-10s %7d %7d %-8s %6s error: %s\n", r.name.c_str(), r.n, r.m, solver.c_str(), eps_str(eps).c_str(),
+                r.error.c_str());
+  } else {
+    std::printf("%-10s %7d %7d %-8s %6s %-18s %8d %10.4g %16.9g %9.2e %9.2e %9.2e %s\n", r.name.c_str(), r.n, r.m,
+                solver.c_str(), eps_str(eps).c_str(), to_string(r.status), r.iterations, r.time_s, r.objective,
+                r.prim_res, r.dual_res, r.gap, r.success_at(eps) ? "yes" : "no");
+  }
+  std::fflush(stdout);
+}
+
+/// One solve per problem, solver and tolerance (a problem that does not load is a row with its
+/// error); `names` collects the problems' names.
+std::vector<TestsetResult> solve_testset(const TestsetArgs& a, const std::vector<TestsetProblem>& problems,
+                                         const std::vector<std::string>& solvers, ToleranceMode mode,
+                                         std::set<std::string>& names) {
   std::vector<TestsetResult> results;
-  std::set<std::string> names;
   for (const auto& p : problems) {
     QpSequence seq;
     std::string error;
@@ -157,27 +167,21 @@ int cmd_testset(const TestsetArgs& a) {
           r.error = error;
         }
         r.name = p.name;
-        if (a.verbose) {
-          if (!r.error.empty()) {
-            std::printf("%-10s %7d %7d %-8s %6s error: %s\n", r.name.c_str(), r.n, r.m, solver.c_str(),
-                        eps_str(eps).c_str(), r.error.c_str());
-          } else {
-            std::printf("%-10s %7d %7d %-8s %6s %-18s %8d %10.4g %16.9g %9.2e %9.2e %9.2e %s\n", r.name.c_str(), r.n,
-                        r.m, solver.c_str(), eps_str(eps).c_str(), to_string(r.status), r.iterations, r.time_s,
-                        r.objective, r.prim_res, r.dual_res, r.gap, r.success_at(eps) ? "yes" : "no");
-          }
-          std::fflush(stdout);
-        }
+        if (a.verbose) print_testset_row(r, solver, eps);
         results.push_back(std::move(r));
       }
     }
   }
+  return results;
+}
 
-  // Summary per solver and tolerance.
+/// Success rate and status counts per solver and tolerance.
+void print_testset_summary(const std::vector<TestsetResult>& results, const std::vector<std::string>& solvers,
+                           const std::vector<double>& tolerances) {
   std::printf("\n%-8s %6s %9s %8s %7s %7s %7s %7s %7s %7s %7s %18s\n", "solver", "eps", "success", "rate", "solved",
               "inacc.", "maxit", "timeout", "p.inf", "d.inf", "other", "median time [s]");
   for (const auto& solver : solvers)
-    for (double eps : a.eps) {
+    for (double eps : tolerances) {
       int total = 0, success = 0, solved = 0, inaccurate = 0, maxit = 0, timeout = 0, pinf = 0, dinf = 0, other = 0;
       std::vector<double> times;
       for (const auto& r : results) {
@@ -203,36 +207,59 @@ int cmd_testset(const TestsetArgs& a) {
     }
   std::printf("success = status solved and primal residual, dual residual and duality gap all <= eps (absolute,\n"
               "as qpbenchmark counts); median time over the successes (setup + solve).\n");
+}
 
-  // The OSQP baseline of this folder (the Maros–Meszaros set ships one), on the same problems.
-  const fs::path baseline = fs::path(a.dir) / "osqp_baseline.csv";
-  if (fs::exists(baseline)) {
-    const auto rows = read_osqp_baseline(baseline.string());
-    std::set<double> base_eps;
-    for (const auto& b : rows) base_eps.insert(b.eps);
-    for (double be : base_eps) {
-      int count = 0, solved = 0;
-      std::map<double, int> meets;  // our tolerances' criteria applied to OSQP's results
-      std::vector<double> times;
-      for (const auto& b : rows) {
-        if (b.eps != be || !names.count(b.problem)) continue;
-        ++count;
-        if (b.status == "solved") {
-          ++solved;
-          times.push_back(b.run_time);
-        }
-        for (double e : a.eps) meets[e] += b.success_at(e) ? 1 : 0;
+/// The OSQP baseline of the folder (the Maros–Meszaros set ships one) on the same problems, with
+/// our tolerances' criteria applied to OSQP's results. Nothing when the folder has none.
+void print_osqp_baseline(const std::string& dir, const std::set<std::string>& names,
+                         const std::vector<double>& tolerances) {
+  const fs::path baseline = fs::path(dir) / "osqp_baseline.csv";
+  if (!fs::exists(baseline)) return;
+  const auto rows = read_osqp_baseline(baseline.string());
+  std::set<double> base_eps;
+  for (const auto& b : rows) base_eps.insert(b.eps);
+  for (double be : base_eps) {
+    int count = 0, solved = 0;
+    std::map<double, int> meets;
+    std::vector<double> times;
+    for (const auto& b : rows) {
+      if (b.eps != be || !names.count(b.problem)) continue;
+      ++count;
+      if (b.status == "solved") {
+        ++solved;
+        times.push_back(b.run_time);
       }
-      if (count == 0) continue;
-      std::printf("OSQP 1.0.0 baseline at eps_abs = eps_rel = %s on these %d problems: solved %d, median run time "
-                  "(solved) %.4g s; meets the criterion at",
-                  eps_str(be).c_str(), count, solved, median(times));
-      for (double e : a.eps) std::printf(" %s: %d", eps_str(e).c_str(), meets[e]);
-      std::printf("\n");
+      for (double e : tolerances) meets[e] += b.success_at(e) ? 1 : 0;
     }
-    std::printf("(OSQP ran with polishing, max_iter 10000, 10 s limit; use --tolerance osqp-baseline --eps 1e-4 1e-6 "
-                "to give our solvers the same tolerances.)\n");
+    if (count == 0) continue;
+    std::printf("OSQP 1.0.0 baseline at eps_abs = eps_rel = %s on these %d problems: solved %d, median run time "
+                "(solved) %.4g s; meets the criterion at",
+                eps_str(be).c_str(), count, solved, median(times));
+    for (double e : tolerances) std::printf(" %s: %d", eps_str(e).c_str(), meets[e]);
+    std::printf("\n");
   }
+  std::printf("(OSQP ran with polishing, max_iter 10000, 10 s limit; use --tolerance osqp-baseline --eps 1e-4 1e-6 "
+              "to give our solvers the same tolerances.)\n");
+}
+
+}  // namespace
+
+int cmd_testset(const TestsetArgs& a) {
+  const ToleranceMode mode = tolerance_mode(a);
+  const std::vector<std::string> solvers = general_solvers(a.solvers);
+  const auto problems = list_testset(a.dir, a.filter, a.max_size);
+  std::printf("testset: %s: %zu problems%s%s, time limit %.3g s per solve, tolerance mode %s\n", a.dir.c_str(),
+              problems.size(), a.filter.empty() ? "" : (" matching /" + a.filter + "/").c_str(),
+              a.max_size > 0 ? (" with n + m <= " + std::to_string(a.max_size)).c_str() : "", a.time_limit,
+              to_string(mode));
+  if (problems.empty()) return 0;
+  if (a.verbose)
+    std::printf("%-10s %7s %7s %-8s %6s %-18s %8s %10s %16s %9s %9s %9s %s\n", "problem", "n", "m", "solver", "eps",
+                "status", "iter", "time [s]", "objective", "prim res", "dual res", "gap", "ok");
+  std::set<std::string> names;
+  const std::vector<TestsetResult> results = solve_testset(a, problems, solvers, mode, names);
+  print_testset_summary(results, solvers, a.eps);
+  print_osqp_baseline(a.dir, names, a.eps);
   return 0;
 }
 
