@@ -35,6 +35,105 @@ void count_row(const char* label, int count, const char* detail) {
   ImGui::TextDisabled("%s", detail);
 }
 
+/// RMSE and max |e| per state.
+void tracking_table(const Metrics& m) {
+  ImGui::TextDisabled("Tracking (%d steps)", m.steps);
+  if (!ImGui::BeginTable("tracking", 3, kTableFlags)) return;
+  ImGui::TableSetupColumn("state", ImGuiTableColumnFlags_WidthStretch, 1.2f);
+  ImGui::TableSetupColumn("RMSE", ImGuiTableColumnFlags_WidthStretch, 1.0f);
+  ImGui::TableSetupColumn("max |e|", ImGuiTableColumnFlags_WidthStretch, 1.0f);
+  ImGui::TableHeadersRow();
+  for (Eigen::Index i = 0; i < m.rmse.size(); ++i) {
+    ImGui::TableNextRow();
+    ImGui::TableNextColumn();
+    const auto ii = static_cast<std::size_t>(i);
+    ImGui::TextUnformatted(ii < m.state_names.size() ? m.state_names[ii].c_str() : "?");
+    value_cell("%.4g", m.rmse(i));
+    value_cell("%.4g", i < m.max_abs_error.size() ? m.max_abs_error(i) : 0.0);
+  }
+  ImGui::EndTable();
+}
+
+/// Max |u| per input next to its bound (the larger magnitude of the two).
+void inputs_table(const Metrics& m, const MpcProblem& p) {
+  if (!ImGui::BeginTable("inputs", 3, kTableFlags)) return;
+  ImGui::TableSetupColumn("input", ImGuiTableColumnFlags_WidthStretch, 1.2f);
+  ImGui::TableSetupColumn("max |u|", ImGuiTableColumnFlags_WidthStretch, 1.0f);
+  ImGui::TableSetupColumn("bound", ImGuiTableColumnFlags_WidthStretch, 1.0f);
+  ImGui::TableHeadersRow();
+  for (Eigen::Index j = 0; j < m.max_abs_u.size(); ++j) {
+    ImGui::TableNextRow();
+    ImGui::TableNextColumn();
+    const auto jj = static_cast<std::size_t>(j);
+    ImGui::TextUnformatted(jj < m.input_names.size() ? m.input_names[jj].c_str() : "?");
+    value_cell("%.4g", m.max_abs_u(j));
+    const double b = j < p.u_max.size() && j < p.u_min.size() ? std::max(std::abs(p.u_min(j)), std::abs(p.u_max(j)))
+                                                               : INFINITY;
+    if (b < 1e19)
+      value_cell("%.4g", b);
+    else {
+      ImGui::TableNextColumn();
+      ImGui::TextDisabled("none");
+    }
+  }
+  ImGui::EndTable();
+}
+
+void violations_table(const Metrics& m) {
+  ImGui::TextDisabled("Constraints and failures");
+  if (!ImGui::BeginTable("violations", 3, kTableFlags)) return;
+  ImGui::TableSetupColumn("what", ImGuiTableColumnFlags_WidthStretch, 1.6f);
+  ImGui::TableSetupColumn("steps", ImGuiTableColumnFlags_WidthStretch, 0.6f);
+  ImGui::TableSetupColumn("detail", ImGuiTableColumnFlags_WidthStretch, 1.2f);
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "max %.3g", m.max_state_violation);
+  count_row("state violations", m.state_violations, m.state_violations > 0 ? buf : "");
+  std::snprintf(buf, sizeof buf, "max %.3g", m.max_input_violation);
+  count_row("input violations", m.input_violations, m.input_violations > 0 ? buf : "");
+  count_row("fallback steps", m.fallbacks, "");
+  count_row("failed solves", m.failed_solves, "");
+  ImGui::EndTable();
+}
+
+/// Solve time median / p99 / max and iterations.
+void solver_table(const Metrics& m, const std::string& solver) {
+  ImGui::TextDisabled("Solver (%s)", solver.c_str());
+  if (!ImGui::BeginTable("solver", 4, kTableFlags)) return;
+  ImGui::TableSetupColumn("", ImGuiTableColumnFlags_WidthStretch, 1.3f);
+  ImGui::TableSetupColumn("median", ImGuiTableColumnFlags_WidthStretch, 1.0f);
+  ImGui::TableSetupColumn("p99", ImGuiTableColumnFlags_WidthStretch, 1.0f);
+  ImGui::TableSetupColumn("max", ImGuiTableColumnFlags_WidthStretch, 1.0f);
+  ImGui::TableHeadersRow();
+  ImGui::TableNextRow();
+  ImGui::TableNextColumn();
+  ImGui::TextUnformatted("solve [\xc2\xb5s]");
+  value_cell("%.1f", m.solve_us_median);
+  value_cell("%.1f", m.solve_us_p99);
+  value_cell("%.1f", m.solve_us_max);
+  ImGui::TableNextRow();
+  ImGui::TableNextColumn();
+  ImGui::TextUnformatted("iterations");
+  value_cell("%.0f", m.iterations_median);
+  ImGui::TableNextColumn();
+  ImGui::TextDisabled("-");
+  value_cell("%.0f", static_cast<double>(m.iterations_max));
+  ImGui::EndTable();
+}
+
+/// The control step at the time cursor: its solve status, iterations, time and fallback.
+void cursor_step_line(GuiState& state, const Trace& tr) {
+  const int k = cursor_step(state, tr);
+  ImGui::Spacing();
+  ImGui::TextDisabled("At the cursor: step %d, t = %.2f s", k, tr.t(k));
+  const auto kk = static_cast<std::size_t>(k);
+  const SolveStatus st = kk < tr.status.size() ? tr.status[kk] : SolveStatus::unsolved;
+  ImGui::TextColored(is_success(st) ? kGood : kBad, "%s", to_string(st));
+  ImGui::SameLine();
+  ImGui::Text("%d it, %.1f \xc2\xb5s%s", k < tr.iterations.size() ? tr.iterations(k) : 0,
+              k < tr.solve_us.size() ? tr.solve_us(k) : 0.0,
+              kk < tr.fallback.size() && tr.fallback[kk] != 0 ? ", fallback" : "");
+}
+
 }  // namespace
 
 void draw_metrics_panel(GuiState& state, const StudioRun* run, const PanelRect& rect) {
@@ -48,102 +147,14 @@ void draw_metrics_panel(GuiState& state, const StudioRun* run, const PanelRect& 
     ImGui::End();
     return;
   }
-  const Metrics& m = run->metrics;
-  const Trace& tr = run->trace;
-
-  ImGui::TextDisabled("Tracking (%d steps)", m.steps);
-  if (ImGui::BeginTable("tracking", 3, kTableFlags)) {
-    ImGui::TableSetupColumn("state", ImGuiTableColumnFlags_WidthStretch, 1.2f);
-    ImGui::TableSetupColumn("RMSE", ImGuiTableColumnFlags_WidthStretch, 1.0f);
-    ImGui::TableSetupColumn("max |e|", ImGuiTableColumnFlags_WidthStretch, 1.0f);
-    ImGui::TableHeadersRow();
-    for (Eigen::Index i = 0; i < m.rmse.size(); ++i) {
-      ImGui::TableNextRow();
-      ImGui::TableNextColumn();
-      const auto ii = static_cast<std::size_t>(i);
-      ImGui::TextUnformatted(ii < m.state_names.size() ? m.state_names[ii].c_str() : "?");
-      value_cell("%.4g", m.rmse(i));
-      value_cell("%.4g", i < m.max_abs_error.size() ? m.max_abs_error(i) : 0.0);
-    }
-    ImGui::EndTable();
-  }
+  tracking_table(run->metrics);
   ImGui::Spacing();
-  if (ImGui::BeginTable("inputs", 3, kTableFlags)) {
-    ImGui::TableSetupColumn("input", ImGuiTableColumnFlags_WidthStretch, 1.2f);
-    ImGui::TableSetupColumn("max |u|", ImGuiTableColumnFlags_WidthStretch, 1.0f);
-    ImGui::TableSetupColumn("bound", ImGuiTableColumnFlags_WidthStretch, 1.0f);
-    ImGui::TableHeadersRow();
-    const MpcProblem& p = run->scenario.problem;
-    for (Eigen::Index j = 0; j < m.max_abs_u.size(); ++j) {
-      ImGui::TableNextRow();
-      ImGui::TableNextColumn();
-      const auto jj = static_cast<std::size_t>(j);
-      ImGui::TextUnformatted(jj < m.input_names.size() ? m.input_names[jj].c_str() : "?");
-      value_cell("%.4g", m.max_abs_u(j));
-      const double b = j < p.u_max.size() && j < p.u_min.size() ? std::max(std::abs(p.u_min(j)), std::abs(p.u_max(j)))
-                                                                 : INFINITY;
-      if (b < 1e19)
-        value_cell("%.4g", b);
-      else {
-        ImGui::TableNextColumn();
-        ImGui::TextDisabled("none");
-      }
-    }
-    ImGui::EndTable();
-  }
-
+  inputs_table(run->metrics, run->scenario.problem);
   ImGui::Spacing();
-  ImGui::TextDisabled("Constraints and failures");
-  if (ImGui::BeginTable("violations", 3, kTableFlags)) {
-    ImGui::TableSetupColumn("what", ImGuiTableColumnFlags_WidthStretch, 1.6f);
-    ImGui::TableSetupColumn("steps", ImGuiTableColumnFlags_WidthStretch, 0.6f);
-    ImGui::TableSetupColumn("detail", ImGuiTableColumnFlags_WidthStretch, 1.2f);
-    char buf[64];
-    std::snprintf(buf, sizeof buf, "max %.3g", m.max_state_violation);
-    count_row("state violations", m.state_violations, m.state_violations > 0 ? buf : "");
-    std::snprintf(buf, sizeof buf, "max %.3g", m.max_input_violation);
-    count_row("input violations", m.input_violations, m.input_violations > 0 ? buf : "");
-    count_row("fallback steps", m.fallbacks, "");
-    count_row("failed solves", m.failed_solves, "");
-    ImGui::EndTable();
-  }
-
+  violations_table(run->metrics);
   ImGui::Spacing();
-  ImGui::TextDisabled("Solver (%s)", run->scenario.solver.name.c_str());
-  if (ImGui::BeginTable("solver", 4, kTableFlags)) {
-    ImGui::TableSetupColumn("", ImGuiTableColumnFlags_WidthStretch, 1.3f);
-    ImGui::TableSetupColumn("median", ImGuiTableColumnFlags_WidthStretch, 1.0f);
-    ImGui::TableSetupColumn("p99", ImGuiTableColumnFlags_WidthStretch, 1.0f);
-    ImGui::TableSetupColumn("max", ImGuiTableColumnFlags_WidthStretch, 1.0f);
-    ImGui::TableHeadersRow();
-    ImGui::TableNextRow();
-    ImGui::TableNextColumn();
-    ImGui::TextUnformatted("solve [\xc2\xb5s]");
-    value_cell("%.1f", m.solve_us_median);
-    value_cell("%.1f", m.solve_us_p99);
-    value_cell("%.1f", m.solve_us_max);
-    ImGui::TableNextRow();
-    ImGui::TableNextColumn();
-    ImGui::TextUnformatted("iterations");
-    value_cell("%.0f", m.iterations_median);
-    ImGui::TableNextColumn();
-    ImGui::TextDisabled("-");
-    value_cell("%.0f", static_cast<double>(m.iterations_max));
-    ImGui::EndTable();
-  }
-
-  if (tr.steps() > 0) {
-    const int k = cursor_step(state, tr);
-    ImGui::Spacing();
-    ImGui::TextDisabled("At the cursor: step %d, t = %.2f s", k, tr.t(k));
-    const auto kk = static_cast<std::size_t>(k);
-    const SolveStatus st = kk < tr.status.size() ? tr.status[kk] : SolveStatus::unsolved;
-    ImGui::TextColored(is_success(st) ? kGood : kBad, "%s", to_string(st));
-    ImGui::SameLine();
-    ImGui::Text("%d it, %.1f \xc2\xb5s%s", k < tr.iterations.size() ? tr.iterations(k) : 0,
-                k < tr.solve_us.size() ? tr.solve_us(k) : 0.0,
-                kk < tr.fallback.size() && tr.fallback[kk] != 0 ? ", fallback" : "");
-  }
+  solver_table(run->metrics, run->scenario.solver.name);
+  if (run->trace.steps() > 0) cursor_step_line(state, run->trace);
   ImGui::End();
 }
 

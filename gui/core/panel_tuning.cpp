@@ -433,13 +433,7 @@ bool real_setting_widget(GuiState& state, const std::string& key, const SettingR
   return changed;
 }
 
-/// The selected solver and its settings, row by row from the engine's table
-/// (mpc::solver_settings): reals on a log slider, integers in a field (at least 0), on/off
-/// settings as checkboxes. Rows off their default are highlighted with a reset button; the
-/// messages SolverConfig::validate() gives for a setting are shown under its row.
-void section_solver(GuiState& state) {
-  if (!ImGui::CollapsingHeader("Solver", ImGuiTreeNodeFlags_DefaultOpen)) return;
-  SolverConfig& sc = state.session.controller.solver;
+void solver_combo(SolverConfig& sc) {
   label("solver");
   if (ImGui::BeginCombo("##solver", sc.name.c_str())) {
     for (const std::string& n : solver_names()) {
@@ -449,8 +443,10 @@ void section_solver(GuiState& state) {
     ImGui::EndCombo();
   }
   tooltip_if_hovered("QP solver of the closed loop; the rows below are its settings");
+}
 
-  const SolverPanelModel model = solver_panel_model(sc);
+/// The "<solver> settings" title and its Defaults button.
+void settings_title(SolverConfig& sc, const SolverPanelModel& model) {
   ImGui::AlignTextToFramePadding();
   ImGui::TextDisabled("%s settings", sc.name.c_str());
   if (!model.rows.empty()) {
@@ -461,77 +457,95 @@ void section_solver(GuiState& state) {
     ImGui::EndDisabled();
     tooltip_if_hovered(("Every setting of " + sc.name + " back to its default").c_str());
   }
+}
+
+/// Messages in the error color, wrapped.
+void error_lines(const std::vector<std::string>& messages) {
+  if (messages.empty()) return;
+  ImGui::PushStyleColor(ImGuiCol_Text, kErrorColor);
+  for (const std::string& m : messages) ImGui::TextWrapped("%s", m.c_str());
+  ImGui::PopStyleColor();
+}
+
+/// The widget of one setting by its type; returns true when `v` changed.
+bool setting_widget(GuiState& state, const SolverConfig& sc, const SettingRow& row, const std::string& tip,
+                    double& v) {
+  switch (row.setting.type) {
+    case SettingType::real:
+      return real_setting_widget(state, "solver." + sc.name + "." + row.setting.name, row, tip, v);
+    case SettingType::integer: {
+      // A typed number applies on Enter (typing 4000 would otherwise re-run the loop with 4,
+      // 40 and 400 on the way); the - and + buttons apply at once.
+      int i = static_cast<int>(v);
+      const bool entered = ImGui::InputInt("##v", &i, 1, 10, ImGuiInputTextFlags_EnterReturnsTrue);
+      if (entered) v = std::max(i, 0);
+      tooltip_if_hovered((tip + "\nType a value and press Enter; - and + apply at once.").c_str());
+      return entered;
+    }
+    case SettingType::boolean: {
+      bool b = v != 0.0;
+      const bool clicked = ImGui::Checkbox("##v", &b);
+      if (clicked) v = b ? 1.0 : 0.0;
+      tooltip_if_hovered(tip.c_str());
+      return clicked;
+    }
+  }
+  return false;
+}
+
+/// One setting: its name (red with problems, highlighted off its default), its widget, a reset
+/// button off the default, and the messages validate() gives for it.
+void setting_row(GuiState& state, SolverConfig& sc, const SettingRow& row, float name_w) {
+  const std::string& name = row.setting.name;
+  ImGui::PushID(name.c_str());
+  const bool zero_checkbox =
+      row.setting.type == SettingType::real && (row.default_value == 0.0 || row.setting.value == 0.0);
+  const std::string tip = setting_tip(row, zero_checkbox);
+  ImGui::AlignTextToFramePadding();
+  if (!row.problems.empty())
+    ImGui::TextColored(kErrorColor, "%s", name.c_str());
+  else if (!row.is_default())
+    ImGui::TextColored(kWarnColor, "%s", name.c_str());
+  else
+    ImGui::TextUnformatted(name.c_str());
+  tooltip_if_hovered(tip.c_str());
+  ImGui::SameLine(name_w);
+  const ImGuiStyle& style = ImGui::GetStyle();
+  const float reset_w =
+      row.is_default() ? 0.0f : ImGui::CalcTextSize("x").x + style.FramePadding.x * 2 + style.ItemSpacing.x;
+  ImGui::BeginGroup();
+  ImGui::PushItemWidth(-FLT_MIN - reset_w);
+  double v = row.setting.value;
+  const bool changed = setting_widget(state, sc, row, tip, v);
+  ImGui::PopItemWidth();
+  ImGui::EndGroup();
+  if (changed) apply_solver_setting(sc, name, v);
+  if (!row.is_default()) {
+    ImGui::SameLine();
+    if (ImGui::SmallButton("x")) apply_solver_setting(sc, name, row.default_value);
+    tooltip_if_hovered("Back to the default");
+  }
+  error_lines(row.problems);
+  ImGui::PopID();
+}
+
+/// The selected solver and its settings, row by row from the engine's table
+/// (mpc::solver_settings): reals on a log slider, integers in a field (at least 0), on/off
+/// settings as checkboxes. Rows off their default are highlighted with a reset button; the
+/// messages SolverConfig::validate() gives for a setting are shown under its row.
+void section_solver(GuiState& state) {
+  if (!ImGui::CollapsingHeader("Solver", ImGuiTreeNodeFlags_DefaultOpen)) return;
+  SolverConfig& sc = state.session.controller.solver;
+  solver_combo(sc);
+  const SolverPanelModel model = solver_panel_model(sc);
+  settings_title(sc, model);
 
   float name_w = 96.0f;
   for (const SettingRow& row : model.rows)
     name_w = std::max(name_w, ImGui::CalcTextSize(row.setting.name.c_str()).x + 14.0f);
   name_w = std::min(name_w, 170.0f);
-  for (const SettingRow& row : model.rows) {
-    const std::string& name = row.setting.name;
-    ImGui::PushID(name.c_str());
-    const bool zero_checkbox = row.setting.type == SettingType::real && (row.default_value == 0.0 || row.setting.value == 0.0);
-    const std::string tip = setting_tip(row, zero_checkbox);
-    ImGui::AlignTextToFramePadding();
-    if (!row.problems.empty())
-      ImGui::TextColored(kErrorColor, "%s", name.c_str());
-    else if (!row.is_default())
-      ImGui::TextColored(kWarnColor, "%s", name.c_str());
-    else
-      ImGui::TextUnformatted(name.c_str());
-    tooltip_if_hovered(tip.c_str());
-    ImGui::SameLine(name_w);
-    const ImGuiStyle& style = ImGui::GetStyle();
-    const float reset_w =
-        row.is_default() ? 0.0f : ImGui::CalcTextSize("x").x + style.FramePadding.x * 2 + style.ItemSpacing.x;
-    ImGui::BeginGroup();
-    ImGui::PushItemWidth(-FLT_MIN - reset_w);
-    double v = row.setting.value;
-    bool changed = false;
-    switch (row.setting.type) {
-      case SettingType::real:
-        changed = real_setting_widget(state, "solver." + sc.name + "." + name, row, tip, v);
-        break;
-      case SettingType::integer: {
-        // A typed number applies on Enter (typing 4000 would otherwise re-run the loop with 4,
-        // 40 and 400 on the way); the - and + buttons apply at once.
-        int i = static_cast<int>(v);
-        if (ImGui::InputInt("##v", &i, 1, 10, ImGuiInputTextFlags_EnterReturnsTrue)) {
-          v = std::max(i, 0);
-          changed = true;
-        }
-        tooltip_if_hovered((tip + "\nType a value and press Enter; - and + apply at once.").c_str());
-        break;
-      }
-      case SettingType::boolean: {
-        bool b = v != 0.0;
-        if (ImGui::Checkbox("##v", &b)) {
-          v = b ? 1.0 : 0.0;
-          changed = true;
-        }
-        tooltip_if_hovered(tip.c_str());
-        break;
-      }
-    }
-    ImGui::PopItemWidth();
-    ImGui::EndGroup();
-    if (changed) apply_solver_setting(sc, name, v);
-    if (!row.is_default()) {
-      ImGui::SameLine();
-      if (ImGui::SmallButton("x")) apply_solver_setting(sc, name, row.default_value);
-      tooltip_if_hovered("Back to the default");
-    }
-    if (!row.problems.empty()) {
-      ImGui::PushStyleColor(ImGuiCol_Text, kErrorColor);
-      for (const std::string& m : row.problems) ImGui::TextWrapped("%s", m.c_str());
-      ImGui::PopStyleColor();
-    }
-    ImGui::PopID();
-  }
-  if (!model.other_problems.empty()) {
-    ImGui::PushStyleColor(ImGuiCol_Text, kErrorColor);
-    for (const std::string& m : model.other_problems) ImGui::TextWrapped("%s", m.c_str());
-    ImGui::PopStyleColor();
-  }
+  for (const SettingRow& row : model.rows) setting_row(state, sc, row, name_w);
+  error_lines(model.other_problems);
   if (!model.valid()) {
     ImGui::PushStyleColor(ImGuiCol_Text, ImGui::GetStyle().Colors[ImGuiCol_TextDisabled]);
     ImGui::TextWrapped("The solver rejects these settings; the plots show the last good run.");
@@ -553,12 +567,8 @@ bool state_combo(const char* id, std::string& value, const std::vector<std::stri
   return changed;
 }
 
-void section_reference(GuiState& state, const RobotModel* robot) {
-  if (!ImGui::CollapsingHeader("Reference", ImGuiTreeNodeFlags_DefaultOpen)) return;
-  ReferenceConfig& r = state.session.reference;
-  const std::vector<std::string>& names = robot != nullptr ? robot->state_names : kNoNames;
-  const int nu = robot != nullptr ? robot->nu() : 0;
-
+/// The kind combo (switching keeps what fits the new kind) with the kind's summary.
+void reference_kind_combo(GuiState& state, ReferenceConfig& r, const std::vector<std::string>& names, int nu) {
   label("kind");
   if (ImGui::BeginCombo("##ref_kind", r.kind.c_str())) {
     for (const std::string& k : reference_kinds())
@@ -567,13 +577,10 @@ void section_reference(GuiState& state, const RobotModel* robot) {
     ImGui::EndCombo();
   }
   tooltip_if_hovered("Reference kind (kinds and parameters as the engine defines them)");
-  const ReferenceKindUi info = reference_kind_ui(r.kind);
-  if (!info.summary.empty()) {
-    ImGui::SameLine();
-    ImGui::TextDisabled("(?)");
-    tooltip_if_hovered((info.summary + (info.drives.empty() ? "" : "\nDrives: " + info.drives)).c_str());
-  }
+}
 
+/// The driven state, states or file, as far as the kind reads them (or the session sets them).
+void reference_driven(ReferenceConfig& r, const ReferenceKindUi& info, const std::vector<std::string>& names) {
   if (info.uses_state || !r.state.empty()) {
     label("state");
     state_combo("##ref_state", r.state, names);
@@ -598,75 +605,97 @@ void section_reference(GuiState& state, const RobotModel* robot) {
     if (ImGui::InputText("##ref_file", buf, sizeof buf, ImGuiInputTextFlags_EnterReturnsTrue)) r.file = buf;
     tooltip_if_hovered("CSV file: time column first, then one column per driven state (relative to the session file); Enter applies");
   }
+}
+
+/// One parameter: an on/off checkbox unless required (off = the kind's default; the value is
+/// parked), and a drag over its value.
+void reference_param_row(GuiState& state, ReferenceConfig& r, const ReferenceParamInfo& p) {
+  const std::string& key = p.name;
+  ImGui::PushID(key.c_str());
+  const auto it = r.params.find(key);
+  bool set = it != r.params.end();
+  ImGui::AlignTextToFramePadding();
+  ImGui::TextUnformatted(key.c_str());
+  const std::string tip = p.description + (p.unit.empty() ? "" : " [" + p.unit + "]") + (p.required ? " (required)" : "");
+  tooltip_if_hovered(tip.c_str());
+  ImGui::SameLine(96.0f);
+  if (!p.required) {
+    if (ImGui::Checkbox("##set", &set)) {
+      if (set) {
+        const auto pk = state.parked.find("ref." + key);
+        r.params[key] = pk != state.parked.end() ? pk->second : 1.0;
+      } else {
+        state.parked["ref." + key] = it->second;
+        r.params.erase(key);
+      }
+    }
+    tooltip_if_hovered("Unchecked: the kind's default");
+    ImGui::SameLine();
+  }
+  ImGui::SetNextItemWidth(-FLT_MIN);
+  const auto cur = r.params.find(key);
+  if (cur != r.params.end()) {
+    double v = cur->second;
+    const std::string format = p.unit.empty() ? std::string("%.4g") : "%.4g " + p.unit;
+    if (ImGui::DragScalar("##v", ImGuiDataType_Double, &v, static_cast<float>(std::max(std::abs(v) * 0.005, 1e-3)),
+                          nullptr, nullptr, format.c_str()) && std::isfinite(v))
+      cur->second = v;
+    tooltip_if_hovered(tip.c_str());
+  } else {
+    ImGui::AlignTextToFramePadding();
+    ImGui::TextDisabled("default");
+  }
+  ImGui::PopID();
+}
+
+/// The base values of the states the reference does not drive.
+void reference_base(ReferenceConfig& r, const RobotModel* robot, const std::vector<std::string>& names) {
+  if (names.empty() || !ImGui::TreeNode("Base values (states not driven)")) return;
+  if (ImGui::BeginTable("##ref_base", 2, ImGuiTableFlags_SizingFixedFit)) {
+    ImGui::TableSetupColumn("name", ImGuiTableColumnFlags_WidthFixed, name_column_width(names, static_cast<int>(names.size()), "x"));
+    ImGui::TableSetupColumn("value", ImGuiTableColumnFlags_WidthStretch);
+    for (std::size_t i = 0; i < names.size(); ++i) {
+      ImGui::PushID(static_cast<int>(i));
+      ImGui::TableNextRow();
+      ImGui::TableNextColumn();
+      ImGui::AlignTextToFramePadding();
+      ImGui::TextUnformatted(names[i].c_str());
+      ImGui::TableNextColumn();
+      double v = i < r.base.size() ? r.base[i] : 0.0;
+      const std::string unit = robot != nullptr ? unit_or_empty(robot->state_units, static_cast<int>(i)) : std::string();
+      const std::string format = unit.empty() ? std::string("%.4g") : "%.4g " + unit;
+      ImGui::SetNextItemWidth(-FLT_MIN);
+      if (ImGui::DragScalar("##b", ImGuiDataType_Double, &v, 0.005f, nullptr, nullptr, format.c_str()) && std::isfinite(v)) {
+        if (r.base.size() != names.size()) r.base.resize(names.size(), 0.0);
+        r.base[i] = v;
+      }
+      ImGui::PopID();
+    }
+    ImGui::EndTable();
+  }
+  ImGui::TreePop();
+}
+
+void section_reference(GuiState& state, const RobotModel* robot) {
+  if (!ImGui::CollapsingHeader("Reference", ImGuiTreeNodeFlags_DefaultOpen)) return;
+  ReferenceConfig& r = state.session.reference;
+  const std::vector<std::string>& names = robot != nullptr ? robot->state_names : kNoNames;
+  reference_kind_combo(state, r, names, robot != nullptr ? robot->nu() : 0);
+  const ReferenceKindUi info = reference_kind_ui(r.kind);
+  if (!info.summary.empty()) {
+    ImGui::SameLine();
+    ImGui::TextDisabled("(?)");
+    tooltip_if_hovered((info.summary + (info.drives.empty() ? "" : "\nDrives: " + info.drives)).c_str());
+  }
+  reference_driven(r, info, names);
 
   // Parameters the kind takes (mpc::reference_kind_info()) and any others the session sets.
   std::vector<ReferenceParamInfo> params = info.params;
   for (const auto& kv : r.params)
     if (std::none_of(params.begin(), params.end(), [&](const ReferenceParamInfo& p) { return p.name == kv.first; }))
       params.push_back({kv.first, "", false, "not a parameter of this kind"});
-  for (const ReferenceParamInfo& p : params) {
-    const std::string& key = p.name;
-    ImGui::PushID(key.c_str());
-    const auto it = r.params.find(key);
-    bool set = it != r.params.end();
-    ImGui::AlignTextToFramePadding();
-    ImGui::TextUnformatted(key.c_str());
-    const std::string tip = p.description + (p.unit.empty() ? "" : " [" + p.unit + "]") + (p.required ? " (required)" : "");
-    tooltip_if_hovered(tip.c_str());
-    ImGui::SameLine(96.0f);
-    if (!p.required) {
-      if (ImGui::Checkbox("##set", &set)) {
-        if (set) {
-          const auto pk = state.parked.find("ref." + key);
-          r.params[key] = pk != state.parked.end() ? pk->second : 1.0;
-        } else {
-          state.parked["ref." + key] = it->second;
-          r.params.erase(key);
-        }
-      }
-      tooltip_if_hovered("Unchecked: the kind's default");
-      ImGui::SameLine();
-    }
-    ImGui::SetNextItemWidth(-FLT_MIN);
-    const auto cur = r.params.find(key);
-    if (cur != r.params.end()) {
-      double v = cur->second;
-      const std::string format = p.unit.empty() ? std::string("%.4g") : "%.4g " + p.unit;
-      if (ImGui::DragScalar("##v", ImGuiDataType_Double, &v, static_cast<float>(std::max(std::abs(v) * 0.005, 1e-3)),
-                            nullptr, nullptr, format.c_str()) && std::isfinite(v))
-        cur->second = v;
-      tooltip_if_hovered(tip.c_str());
-    } else {
-      ImGui::AlignTextToFramePadding();
-      ImGui::TextDisabled("default");
-    }
-    ImGui::PopID();
-  }
-  if (!names.empty() && ImGui::TreeNode("Base values (states not driven)")) {
-    if (ImGui::BeginTable("##ref_base", 2, ImGuiTableFlags_SizingFixedFit)) {
-      ImGui::TableSetupColumn("name", ImGuiTableColumnFlags_WidthFixed, name_column_width(names, static_cast<int>(names.size()), "x"));
-      ImGui::TableSetupColumn("value", ImGuiTableColumnFlags_WidthStretch);
-      for (std::size_t i = 0; i < names.size(); ++i) {
-        ImGui::PushID(static_cast<int>(i));
-        ImGui::TableNextRow();
-        ImGui::TableNextColumn();
-        ImGui::AlignTextToFramePadding();
-        ImGui::TextUnformatted(names[i].c_str());
-        ImGui::TableNextColumn();
-        double v = i < r.base.size() ? r.base[i] : 0.0;
-        const std::string unit = robot != nullptr ? unit_or_empty(robot->state_units, static_cast<int>(i)) : std::string();
-        const std::string format = unit.empty() ? std::string("%.4g") : "%.4g " + unit;
-        ImGui::SetNextItemWidth(-FLT_MIN);
-        if (ImGui::DragScalar("##b", ImGuiDataType_Double, &v, 0.005f, nullptr, nullptr, format.c_str()) && std::isfinite(v)) {
-          if (r.base.size() != names.size()) r.base.resize(names.size(), 0.0);
-          r.base[i] = v;
-        }
-        ImGui::PopID();
-      }
-      ImGui::EndTable();
-    }
-    ImGui::TreePop();
-  }
+  for (const ReferenceParamInfo& p : params) reference_param_row(state, r, p);
+  reference_base(r, robot, names);
 }
 
 void section_simulation(GuiState& state) {
