@@ -124,6 +124,12 @@ std::vector<double> to_vector(const YAML::Node& node, const std::string& path, c
   return out;
 }
 
+/// `map[key]` read as a list of one number per name, when the key is present.
+void read_list(const YAML::Node& map, const char* key, const std::string& path, std::vector<double>& out,
+               const std::vector<std::string>& names, const char* what) {
+  if (present(map[key])) out = to_vector(map[key], child_path(path, key), names, what);
+}
+
 /// A weight: a diagonal list of n numbers or a full matrix written as n rows of n.
 Eigen::MatrixXd to_weight(const YAML::Node& node, const std::string& path, const std::vector<std::string>& names,
                           const std::string& what) {
@@ -298,14 +304,10 @@ void read_controller(const YAML::Node& root, const RobotModel& robot, Controller
     const std::string path = "controller.bounds";
     require_map(bounds, path, "state_min, state_max, input_min, input_max; each optional");
     check_keys(bounds, path, kBoundsKeys);
-    const auto read = [&](const char* key, std::vector<double>& out, const std::vector<std::string>& names,
-                          const char* what) {
-      if (present(bounds[key])) out = to_vector(bounds[key], path + "." + key, names, what);
-    };
-    read("state_min", c.state_min, robot.state_names, "state");
-    read("state_max", c.state_max, robot.state_names, "state");
-    read("input_min", c.input_min, robot.input_names, "input");
-    read("input_max", c.input_max, robot.input_names, "input");
+    read_list(bounds, "state_min", path, c.state_min, robot.state_names, "state");
+    read_list(bounds, "state_max", path, c.state_max, robot.state_names, "state");
+    read_list(bounds, "input_min", path, c.input_min, robot.input_names, "input");
+    read_list(bounds, "input_max", path, c.input_max, robot.input_names, "input");
   }
   if (present(node["solver"])) read_solver(node["solver"], c.solver);
   const YAML::Node fallback = node["fallback"];
@@ -361,14 +363,10 @@ void read_estimator(const YAML::Node& root, const RobotModel& robot, EstimatorCo
     check_measured(e.measured, robot);
   }
   const std::vector<std::string> ynames = measured_names(e, robot);
-  const auto read = [&](const char* key, std::vector<double>& out, const std::vector<std::string>& names,
-                        const char* what) {
-    if (present(node[key])) out = to_vector(node[key], std::string("estimator.") + key, names, what);
-  };
-  read("measurement_noise", e.measurement_noise, ynames, "measured state");
-  read("process_noise", e.process_noise, robot.state_names, "state");
-  read("initial_std", e.initial_std, robot.state_names, "state");
-  read("initial_error", e.initial_error, robot.state_names, "state");
+  read_list(node, "measurement_noise", "estimator", e.measurement_noise, ynames, "measured state");
+  read_list(node, "process_noise", "estimator", e.process_noise, robot.state_names, "state");
+  read_list(node, "initial_std", "estimator", e.initial_std, robot.state_names, "state");
+  read_list(node, "initial_error", "estimator", e.initial_error, robot.state_names, "state");
   if (present(node["horizon"])) e.horizon = to_int(node["horizon"], "estimator.horizon");
   if (present(node["gate_probability"])) {
     e.gate_probability = to_double(node["gate_probability"], "estimator.gate_probability");
@@ -417,13 +415,9 @@ void read_simulation(const YAML::Node& root, const RobotModel& robot, Simulation
     require_map(dist, path, "input_offset, input_std, state_std; each optional");
     check_keys(dist, path, kDisturbanceKeys);
     DisturbanceConfig& d = sim.disturbance;
-    const auto read = [&](const char* key, std::vector<double>& out, const std::vector<std::string>& names,
-                          const char* what) {
-      if (present(dist[key])) out = to_vector(dist[key], path + "." + key, names, what);
-    };
-    read("input_offset", d.input_offset, robot.input_names, "input");
-    read("input_std", d.input_std, robot.input_names, "input");
-    read("state_std", d.state_std, robot.state_names, "state");
+    read_list(dist, "input_offset", path, d.input_offset, robot.input_names, "input");
+    read_list(dist, "input_std", path, d.input_std, robot.input_names, "input");
+    read_list(dist, "state_std", path, d.state_std, robot.state_names, "state");
   }
 }
 
