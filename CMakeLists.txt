@@ -54,9 +54,11 @@ endfunction()
 include(GNUInstallDirs)
 add_subdirectory(engine)
 add_subdirectory(models)
-# The whole engine for the front ends: the top room links every room below it.
+# The whole engine for the front ends: the top room links every room below it. Installed and
+# exported as MpcStudio::engine with every room (cmake/MpcStudioInstall.cmake).
 add_library(mpc_engine INTERFACE)
 target_link_libraries(mpc_engine INTERFACE mpc_bench)
+include(cmake/MpcStudioInstall.cmake)
 add_subdirectory(gui)
 add_subdirectory(headless)
 if(MPCSTUDIO_BUILD_TESTS)

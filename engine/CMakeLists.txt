@@ -7,6 +7,9 @@
 # <room>/src. Only the include folders of a room and of the rooms it links are on its include
 # path, so a header included the wrong way does not build. scripts/room-graph checks the same
 # from the sources and prints the graph.
+#
+# Each room is installed as lib/libmpcstudio_<room>.a with its headers under include/mpc/<room>/
+# and exported as MpcStudio::<room> (cmake/MpcStudioInstall.cmake writes the package).
 
 # mpc_add_room(NAME [DEPS room...] [PRIVATE_DEPS target...] [SOURCES file...])
 function(mpc_add_room room)
@@ -25,6 +28,8 @@ function(mpc_add_room room)
   target_link_libraries(mpc_${room} PUBLIC ${_deps} PRIVATE ${R_PRIVATE_DEPS})
   mpcstudio_warnings(mpc_${room})
   set_property(GLOBAL APPEND PROPERTY MPC_ROOMS mpc_${room})
+  install(TARGETS mpc_${room} EXPORT MpcStudioTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+  install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 endfunction()
 
 add_subdirectory(common)

@@ -1,5 +1,5 @@
 file(GLOB MPC_HEADLESS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 add_executable(mpcstudio-headless ${MPC_HEADLESS_SOURCES})
 target_link_libraries(mpcstudio-headless PRIVATE mpc_engine mpc_gui_core CLI11::CLI11)
-target_compile_definitions(mpcstudio-headless PRIVATE MPCSTUDIO_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 mpcstudio_warnings(mpcstudio-headless)
+install(TARGETS mpcstudio-headless RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

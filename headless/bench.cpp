@@ -23,16 +23,15 @@
 #include "mpc/session/build_scenario.hpp"
 #include "mpc/session/session.hpp"
 #include "mpc/solvers/solver_factory.hpp"
+#include "session_catalog.hpp"
 
 namespace mpc::cli {
 namespace {
 
 constexpr double kFrameBudgetMs = 16.0;  // re-simulation must fit in one GUI frame
 
-std::string shipped(const std::string& rel) {
-  if (std::filesystem::exists(rel)) return rel;
-  return std::string(MPCSTUDIO_SOURCE_DIR) + "/" + rel;
-}
+/// A shipped file ("sessions/..."): here, else beside the installed or built executable.
+std::string shipped(const std::string& rel) { return gui::resolve_session_path(rel); }
 
 struct Row {
   double solve_med, solve_p99, iter_med, iter_max, run_med, rebuild_med;

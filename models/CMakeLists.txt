@@ -34,3 +34,5 @@ target_include_directories(mpc_models
 target_link_libraries(mpc_models PUBLIC mpc_model)
 mpcstudio_warnings(mpc_models)
 set_property(GLOBAL APPEND PROPERTY MPC_ROOMS mpc_models)
+install(TARGETS mpc_models EXPORT MpcStudioTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

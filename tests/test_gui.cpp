@@ -406,6 +406,26 @@ TEST_CASE("a session file the engine refuses is listed with its name, model and 
   std::filesystem::remove_all(dir);
 }
 
+TEST_CASE("an installed executable finds the installed sessions folder", "[gui][catalog]") {
+  // <prefix>/bin/mpcstudio and <prefix>/share/mpcstudio/sessions, as `cmake --install` lays them
+  // out; run from a folder without sessions/ of its own.
+  namespace fs = std::filesystem;
+  const fs::path prefix = fs::path(MPC_BINARY_DIR) / "tests" / "install_layout";
+  const fs::path sessions = prefix / "share" / "mpcstudio" / "sessions";
+  fs::remove_all(prefix);
+  fs::create_directories(prefix / "bin");
+  fs::create_directories(sessions);
+  fs::copy_file(mpc::test::source_path("sessions/drone_step.yaml"), sessions / "drone_step.yaml");
+  const std::string exe = (prefix / "bin" / "mpcstudio").string();
+  const fs::path cwd = fs::current_path();
+  fs::current_path(prefix);
+  const std::string found = mpc::gui::find_sessions_dir(exe);
+  const std::string resolved = mpc::gui::resolve_session_path("sessions/drone_step.yaml", exe);
+  fs::current_path(cwd);
+  CHECK(found == sessions.string());
+  CHECK(resolved == (sessions / "drone_step.yaml").string());
+}
+
 TEST_CASE("loading a session from the picker resets the run; a bad file keeps the current one", "[gui][catalog]") {
   mpc::gui::GuiState state;
   mpc::gui::init_gui_state(state, default_session(), "sessions/tumbller_sine.yaml");

@@ -12,6 +12,9 @@
 #ifndef MPCSTUDIO_SOURCE_DIR
 #define MPCSTUDIO_SOURCE_DIR ""
 #endif
+#ifndef MPCSTUDIO_SESSIONS_FROM_BINDIR
+#define MPCSTUDIO_SESSIONS_FROM_BINDIR "../share/mpcstudio/sessions"
+#endif
 
 namespace mpc::gui {
 
@@ -100,6 +103,9 @@ std::string find_sessions_dir(const std::string& exe_path) {
     dir = fs::path(exe_path);
   }
   dir = dir.parent_path();
+  // An installed executable: <prefix>/bin/../share/mpcstudio/sessions.
+  const fs::path installed = (dir / MPCSTUDIO_SESSIONS_FROM_BINDIR).lexically_normal();
+  if (!dir.empty() && fs::is_directory(installed, ec)) return installed.string();
   for (int up = 0; up < 5 && !dir.empty(); ++up, dir = dir.parent_path()) {
     if (fs::is_directory(dir / "sessions", ec)) return (dir / "sessions").string();
     if (dir == dir.parent_path()) break;

@@ -36,9 +36,10 @@ std::vector<ModelGroup> group_sessions(const std::vector<SessionEntry>& entries,
 /// directory gives an empty list.
 std::vector<SessionEntry> scan_sessions(const std::string& dir);
 
-/// The shipped sessions folder: `sessions/` in the working directory, else next to the source
-/// tree the executable was built from (up to four levels above `exe_path`'s folder), else the
-/// source tree this library was compiled in. "" when none exists.
+/// The shipped sessions folder: `sessions/` in the working directory, else the installed one
+/// beside `exe_path` (<prefix>/bin/.. → <prefix>/share/mpcstudio/sessions), else next to the
+/// source tree the executable was built from (up to four levels above `exe_path`'s folder), else
+/// the source tree this library was compiled in. "" when none exists.
 std::string find_sessions_dir(const std::string& exe_path = "/proc/self/exe");
 
 /// `path` itself when it exists; else, for a relative path, the same path under the folder that
