@@ -9,7 +9,11 @@
 #include "mpc/models/builtin.hpp"
 #include "mpc/common/error.hpp"
 #include "mpc/bench/estimation_bench.hpp"
+#include "mpc/estimation/discrete_model.hpp"
+#include "mpc/estimation/ekf.hpp"
 #include "mpc/estimation/estimator.hpp"
+#include "mpc/estimation/kalman.hpp"
+#include "mpc/estimation/tilt.hpp"
 #include "mpc/model/robot_model.hpp"
 
 using namespace mpc;

@@ -9,7 +9,7 @@
 #include <unistd.h>
 
 #include "mpc/common/error.hpp"
-#include "mpc/estimation/estimator.hpp"
+#include "mpc/estimation/kalman.hpp"
 #include "mpc/common/log.hpp"
 #include "mpc/io/log_replay.hpp"
 

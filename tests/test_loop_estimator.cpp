@@ -7,6 +7,7 @@
 
 #include "mpc/control/controller.hpp"
 #include "mpc/common/error.hpp"
+#include "mpc/estimation/kalman.hpp"
 #include "mpc/sim/loop_estimator.hpp"
 #include "mpc/session/build_scenario.hpp"
 #include "session_fixtures.hpp"

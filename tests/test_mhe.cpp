@@ -8,7 +8,9 @@
 
 #include "mpc/common/error.hpp"
 #include "mpc/bench/estimation_bench.hpp"
-#include "mpc/estimation/estimator.hpp"
+#include "mpc/estimation/discrete_model.hpp"
+#include "mpc/estimation/kalman.hpp"
+#include "mpc/estimation/mhe.hpp"
 
 using namespace mpc;
 

@@ -7,7 +7,12 @@
 
 #include "alloc_counter.hpp"
 #include "mpc/bench/estimation_bench.hpp"
+#include "mpc/estimation/discrete_model.hpp"
+#include "mpc/estimation/ekf.hpp"
 #include "mpc/estimation/estimator.hpp"
+#include "mpc/estimation/kalman.hpp"
+#include "mpc/estimation/mhe.hpp"
+#include "mpc/estimation/tilt.hpp"
 
 using namespace mpc;
 

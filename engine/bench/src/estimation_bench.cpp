@@ -9,6 +9,8 @@
 
 #include "mpc/solvers/admm.hpp"
 #include "mpc/common/error.hpp"
+#include "mpc/estimation/kalman.hpp"
+#include "mpc/estimation/tilt.hpp"
 #include "mpc/models/diffdrive.hpp"
 
 namespace mpc {

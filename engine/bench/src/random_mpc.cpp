@@ -11,7 +11,6 @@
 #include "mpc/solvers/active_set.hpp"
 #include "mpc/common/error.hpp"
 #include "mpc/bench/estimation_bench.hpp"
-#include "mpc/estimation/estimator.hpp"
 #include "mpc/qp/qp_builder.hpp"
 
 namespace mpc {

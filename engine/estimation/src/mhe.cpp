@@ -3,7 +3,7 @@
 #include <cmath>
 
 #include "mpc/common/error.hpp"
-#include "mpc/estimation/estimator.hpp"
+#include "mpc/estimation/mhe.hpp"
 
 namespace mpc {
 

@@ -7,6 +7,11 @@
 #include <sstream>
 
 #include "mpc/common/error.hpp"
+#include "mpc/estimation/discrete_model.hpp"
+#include "mpc/estimation/ekf.hpp"
+#include "mpc/estimation/kalman.hpp"
+#include "mpc/estimation/mhe.hpp"
+#include "mpc/linalg/riccati_equations.hpp"
 #include "mpc/sim/scenario.hpp"
 
 namespace mpc {

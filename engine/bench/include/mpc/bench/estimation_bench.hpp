@@ -11,7 +11,8 @@
 #include <vector>
 
 #include "mpc/common/random.hpp"
-#include "mpc/estimation/estimator.hpp"
+#include "mpc/estimation/discrete_model.hpp"
+#include "mpc/estimation/mhe.hpp"
 #include "mpc/solvers/solver_factory.hpp"
 
 namespace mpc {

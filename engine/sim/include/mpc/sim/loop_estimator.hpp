@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "mpc/estimation/estimator.hpp"
+#include "mpc/solvers/solver_factory.hpp"
 
 namespace mpc {
 
