@@ -198,19 +198,36 @@ void SparseLdl::analyze(const SparseMatrix& K_upper, const std::vector<int>& per
 }
 
 void SparseLdl::analyze_with_permutation(const SparseMatrix& K) {
-  const int n = static_cast<int>(K.cols());
-  const int nnz = static_cast<int>(K.nonZeros());
-  const auto un = static_cast<std::size_t>(n);
-  n_ = n;
+  const auto un = static_cast<std::size_t>(K.cols());
+  n_ = static_cast<int>(K.cols());
   analyzed_ = false;
   factored_ = false;
   positive_pivots_ = negative_pivots_ = 0;
+  k_outer_.assign(K.outerIndexPtr(), K.outerIndexPtr() + n_ + 1);
+  k_inner_.assign(K.innerIndexPtr(), K.innerIndexPtr() + K.nonZeros());
+  permute_pattern(K);
+  const std::vector<int> counts = elimination_tree();
+  choose_method(counts);
+  d_.assign(un, 0.0);
+  d_inv_.assign(un, 0.0);
+  work_x_.assign(un, 0.0);
+  sn_first_.clear();
+  if (method_ == Method::supernodal) {
+    release_simplicial();
+    analyze_supernodal(counts);
+  } else {
+    release_supernodal();
+    analyze_simplicial(counts);
+  }
+  analyzed_ = true;
+}
 
+void SparseLdl::permute_pattern(const SparseMatrix& K) {
+  const int n = n_;
+  const int nnz = static_cast<int>(K.nonZeros());
+  const auto un = static_cast<std::size_t>(n);
   const int* k_outer = K.outerIndexPtr();
   const int* k_inner = K.innerIndexPtr();
-  k_outer_.assign(k_outer, k_outer + n + 1);
-  k_inner_.assign(k_inner, k_inner + nnz);
-
   iperm_.assign(un, 0);
   for (int k = 0; k < n; ++k) iperm_[static_cast<std::size_t>(perm_[static_cast<std::size_t>(k)])] = k;
 
@@ -227,23 +244,24 @@ void SparseLdl::analyze_with_permutation(const SparseMatrix& K) {
   c_inner_.assign(static_cast<std::size_t>(nnz), 0);
   c_values_.assign(static_cast<std::size_t>(nnz), 0.0);
   k_to_c_.assign(static_cast<std::size_t>(nnz), 0);
-  {
-    std::vector<int> next(c_outer_.begin(), c_outer_.end() - 1);
-    for (int j = 0; j < n; ++j) {
-      for (int p = k_outer[j]; p < k_outer[j + 1]; ++p) {
-        const int ci = iperm_[static_cast<std::size_t>(k_inner[p])];
-        const int cj = iperm_[static_cast<std::size_t>(j)];
-        const int col = std::max(ci, cj);
-        const int slot = next[static_cast<std::size_t>(col)]++;
-        c_inner_[static_cast<std::size_t>(slot)] = std::min(ci, cj);
-        k_to_c_[static_cast<std::size_t>(p)] = slot;
-      }
+  std::vector<int> next(c_outer_.begin(), c_outer_.end() - 1);
+  for (int j = 0; j < n; ++j) {
+    for (int p = k_outer[j]; p < k_outer[j + 1]; ++p) {
+      const int ci = iperm_[static_cast<std::size_t>(k_inner[p])];
+      const int cj = iperm_[static_cast<std::size_t>(j)];
+      const int col = std::max(ci, cj);
+      const int slot = next[static_cast<std::size_t>(col)]++;
+      c_inner_[static_cast<std::size_t>(slot)] = std::min(ci, cj);
+      k_to_c_[static_cast<std::size_t>(p)] = slot;
     }
   }
+}
 
-  // Elimination tree and column counts of L. Row k of L has a nonzero in every column met on
-  // the tree paths from the rows i < k of column k of C up to k; each path stops at the first
-  // node already visited for this row.
+std::vector<int> SparseLdl::elimination_tree() {
+  // Row k of L has a nonzero in every column met on the tree paths from the rows i < k of
+  // column k of C up to k; each path stops at the first node already visited for this row.
+  const int n = n_;
+  const auto un = static_cast<std::size_t>(n);
   parent_.assign(un, -1);
   work_flag_.assign(un, -1);
   std::vector<int> counts(un, 0);
@@ -259,12 +277,16 @@ void SparseLdl::analyze_with_permutation(const SparseMatrix& K) {
       }
     }
   }
+  return counts;
+}
+
+void SparseLdl::choose_method(const std::vector<int>& counts) {
   double work = 0.0;
   long long total = 0;
-  for (int j = 0; j < n; ++j) {
-    const double c = counts[static_cast<std::size_t>(j)];
+  for (const int count : counts) {
+    const double c = count;
     work += c * c;
-    total += counts[static_cast<std::size_t>(j)];
+    total += count;
   }
   nnz_l_ = static_cast<int>(total);
   method_ = requested_method_;
@@ -272,62 +294,75 @@ void SparseLdl::analyze_with_permutation(const SparseMatrix& K) {
     const bool large = work >= kSupernodalWork && work >= kSupernodalColumn * static_cast<double>(total);
     method_ = large ? Method::supernodal : Method::simplicial;
   }
-  d_.assign(un, 0.0);
-  d_inv_.assign(un, 0.0);
-  work_x_.assign(un, 0.0);
-  sn_first_.clear();
+}
 
-  if (method_ == Method::supernodal) {
-    l_outer_.clear();
-    l_rows_.clear();
-    l_values_.clear();
-    work_y_.clear();
-    work_stack_.clear();
-    work_fill_.clear();
-    analyze_supernodal(counts);
-  } else {
-    l_outer_.assign(un + 1, 0);
-    for (int j = 0; j < n; ++j) {
-      l_outer_[static_cast<std::size_t>(j) + 1] = l_outer_[static_cast<std::size_t>(j)] + counts[static_cast<std::size_t>(j)];
-    }
-    const auto nnz_l = static_cast<std::size_t>(l_outer_[un]);
-    l_rows_.assign(nnz_l, 0);
-    l_values_.assign(nnz_l, 0.0);
-    work_y_.assign(un, 0.0);
-    work_stack_.assign(un, 0);
-    work_fill_.assign(un, 0);
-    sn_row_ptr_.clear();
-    sn_rows_.clear();
-    sn_val_ptr_.clear();
-    sn_values_.clear();
-    super_of_.clear();
-    sn_k_ptr_.clear();
-    sn_k_dest_.clear();
-    sn_k_src_.clear();
-    sn_rowmap_.clear();
-    sn_head_.clear();
-    sn_link_.clear();
-    sn_next_row_.clear();
-    sn_relmap_.clear();
-    sn_update_.clear();
-    sn_coef_.clear();
-  }
-  analyzed_ = true;
+void SparseLdl::analyze_simplicial(const std::vector<int>& counts) {
+  const auto un = static_cast<std::size_t>(n_);
+  l_outer_.assign(un + 1, 0);
+  for (std::size_t j = 0; j < un; ++j) l_outer_[j + 1] = l_outer_[j] + counts[j];
+  const auto nnz_l = static_cast<std::size_t>(l_outer_[un]);
+  l_rows_.assign(nnz_l, 0);
+  l_values_.assign(nnz_l, 0.0);
+  work_y_.assign(un, 0.0);
+  work_stack_.assign(un, 0);
+  work_fill_.assign(un, 0);
+}
+
+void SparseLdl::release_simplicial() {
+  l_outer_.clear();
+  l_rows_.clear();
+  l_values_.clear();
+  work_y_.clear();
+  work_stack_.clear();
+  work_fill_.clear();
+}
+
+void SparseLdl::release_supernodal() {
+  sn_row_ptr_.clear();
+  sn_rows_.clear();
+  sn_val_ptr_.clear();
+  sn_values_.clear();
+  super_of_.clear();
+  sn_k_ptr_.clear();
+  sn_k_dest_.clear();
+  sn_k_src_.clear();
+  sn_rowmap_.clear();
+  sn_head_.clear();
+  sn_link_.clear();
+  sn_next_row_.clear();
+  sn_relmap_.clear();
+  sn_update_.clear();
+  sn_coef_.clear();
 }
 
 void SparseLdl::analyze_supernodal(const std::vector<int>& counts) {
-  const int n = n_;
-  const auto un = static_cast<std::size_t>(n);
-  auto cnt = [&](int j) { return counts[static_cast<std::size_t>(j)]; };
-  auto par = [&](int j) { return parent_[static_cast<std::size_t>(j)]; };
+  partition_supernodes(counts);
+  supernode_rows(counts);
+  map_values_to_supernodes();
+  size_supernodal_workspace();
+}
 
-  // Maximal supernodes: column j joins column j − 1 when j is its parent and
-  // |L_{*,j−1}| = |L_{*,j}| + 1, i.e. struct(j − 1) = {j} ∪ struct(j).
+namespace {
+
+/// Fundamental supernodes, as the first column of each and n at the end: column j joins column
+/// j − 1 when j is its parent and |L_{*,j−1}| = |L_{*,j}| + 1, i.e. struct(j − 1) = {j} ∪ struct(j).
+std::vector<int> fundamental_supernodes(const std::vector<int>& parent, const std::vector<int>& counts) {
+  const int n = static_cast<int>(counts.size());
   std::vector<int> first;
   for (int j = 0; j < n; ++j) {
-    if (j == 0 || !(par(j - 1) == j && cnt(j - 1) == cnt(j) + 1)) first.push_back(j);
+    const auto uj = static_cast<std::size_t>(j);
+    if (j == 0 || !(parent[uj - 1] == j && counts[uj - 1] == counts[uj] + 1)) first.push_back(j);
   }
   first.push_back(n);
+  return first;
+}
+
+}  // namespace
+
+void SparseLdl::partition_supernodes(const std::vector<int>& counts) {
+  const int n = n_;
+  auto cnt = [&](int j) { return counts[static_cast<std::size_t>(j)]; };
+  const std::vector<int> first = fundamental_supernodes(parent_, counts);
 
   // Relaxed amalgamation: a group [f, l) absorbs the next supernode [l, t) when l is the parent
   // of column l − 1 (then struct(l − 1) ⊆ [l, t) ∪ struct(t − 1)) and the explicit zeros of the
@@ -342,7 +377,7 @@ void SparseLdl::analyze_supernodal(const std::vector<int>& counts) {
       const int tl = first[t + 1];
       double ttrue = 0.0;
       for (int j = tf; j < tl; ++j) ttrue += cnt(j) + 1;
-      if (par(tf - 1) == tf) {
+      if (parent_[static_cast<std::size_t>(tf - 1)] == tf) {
         const double w = tl - gf;
         const double slots = 0.5 * w * (w + 1.0) + w * cnt(tl - 1);
         const double zeros = (slots - gtrue - ttrue) / slots;
@@ -357,35 +392,36 @@ void SparseLdl::analyze_supernodal(const std::vector<int>& counts) {
     }
     sn_first_.push_back(n);
   }
-  const int S = static_cast<int>(sn_first_.size()) - 1;
-  const auto uS = static_cast<std::size_t>(std::max(S, 0));
-  super_of_.assign(un, 0);
-  for (int s = 0; s < S; ++s) {
+  super_of_.assign(static_cast<std::size_t>(n), 0);
+  for (int s = 0; s < supernodes(); ++s) {
     for (int j = sn_first_[static_cast<std::size_t>(s)]; j < sn_first_[static_cast<std::size_t>(s) + 1]; ++j) {
       super_of_[static_cast<std::size_t>(j)] = s;
     }
   }
+}
 
-  // Rows of supernode s: its columns, then struct(l − 1) of its last column, collected by the
-  // row-pattern walk (row k visits exactly the columns j < k with L_kj ≠ 0, in increasing k).
+void SparseLdl::supernode_rows(const std::vector<int>& counts) {
+  const int n = n_;
+  const int S = supernodes();
+  const auto uS = static_cast<std::size_t>(S);
   sn_row_ptr_.assign(uS + 1, 0);
   sn_val_ptr_.assign(uS + 1, 0);
-  for (int s = 0; s < S; ++s) {
-    const auto us = static_cast<std::size_t>(s);
+  for (std::size_t us = 0; us < uS; ++us) {
     const int w = sn_first_[us + 1] - sn_first_[us];
-    const int nr = w + cnt(sn_first_[us + 1] - 1);
+    const int nr = w + counts[static_cast<std::size_t>(sn_first_[us + 1] - 1)];
     sn_row_ptr_[us + 1] = sn_row_ptr_[us] + nr;
     sn_val_ptr_[us + 1] = sn_val_ptr_[us] + static_cast<std::size_t>(nr) * static_cast<std::size_t>(w);
   }
   sn_rows_.assign(static_cast<std::size_t>(sn_row_ptr_[uS]), 0);
   std::vector<int> next(uS, 0);
-  for (int s = 0; s < S; ++s) {
-    const auto us = static_cast<std::size_t>(s);
+  for (std::size_t us = 0; us < uS; ++us) {
     int pos = sn_row_ptr_[us];
     for (int j = sn_first_[us]; j < sn_first_[us + 1]; ++j) sn_rows_[static_cast<std::size_t>(pos++)] = j;
     next[us] = pos;
   }
-  work_flag_.assign(un, -1);
+  // The row-pattern walk of elimination_tree() again: row k visits exactly the columns j < k
+  // with L_kj ≠ 0, in increasing k, so each supernode's last column collects its rows in order.
+  work_flag_.assign(static_cast<std::size_t>(n), -1);
   for (int k = 0; k < n; ++k) {
     work_flag_[static_cast<std::size_t>(k)] = k;
     for (int p = c_outer_[static_cast<std::size_t>(k)]; p < c_outer_[static_cast<std::size_t>(k) + 1]; ++p) {
@@ -396,12 +432,16 @@ void SparseLdl::analyze_supernodal(const std::vector<int>& counts) {
         if (i == sn_first_[static_cast<std::size_t>(s) + 1] - 1) {
           sn_rows_[static_cast<std::size_t>(next[static_cast<std::size_t>(s)]++)] = k;
         }
-        i = par(i);
+        i = parent_[static_cast<std::size_t>(i)];
       }
     }
   }
+}
 
-  // Where each value of K lands: entry (i, k) of C, i ≤ k, is L-block entry (k, i).
+void SparseLdl::map_values_to_supernodes() {
+  const int n = n_;
+  const auto uS = static_cast<std::size_t>(supernodes());
+  // Where each value of C lands: entry (i, k) of C, i ≤ k, is L-block entry (k, i).
   const std::size_t nnz = k_to_c_.size();
   std::vector<std::size_t> c_to_sn(nnz, 0);
   for (int k = 0; k < n; ++k) {
@@ -430,15 +470,17 @@ void SparseLdl::analyze_supernodal(const std::vector<int>& counts) {
   for (std::size_t s = 0; s < uS; ++s) sn_k_ptr_[s + 1] += sn_k_ptr_[s];
   sn_k_dest_.assign(nnz, 0);
   sn_k_src_.assign(nnz, 0);
-  {
-    std::vector<int> fillp(sn_k_ptr_.begin(), sn_k_ptr_.end() - 1);
-    for (std::size_t p = 0; p < nnz; ++p) {
-      const auto e = static_cast<std::size_t>(fillp[static_cast<std::size_t>(owner[p])]++);
-      sn_k_dest_[e] = c_to_sn[static_cast<std::size_t>(k_to_c_[p])];
-      sn_k_src_[e] = static_cast<int>(p);
-    }
+  std::vector<int> fillp(sn_k_ptr_.begin(), sn_k_ptr_.end() - 1);
+  for (std::size_t p = 0; p < nnz; ++p) {
+    const auto e = static_cast<std::size_t>(fillp[static_cast<std::size_t>(owner[p])]++);
+    sn_k_dest_[e] = c_to_sn[static_cast<std::size_t>(k_to_c_[p])];
+    sn_k_src_[e] = static_cast<int>(p);
   }
+}
 
+void SparseLdl::size_supernodal_workspace() {
+  const int S = supernodes();
+  const auto uS = static_cast<std::size_t>(S);
   // Largest descendant update block, by a dry run of the update lists of factor_supernodal().
   sn_head_.assign(uS, -1);
   sn_link_.assign(uS, -1);
@@ -458,29 +500,15 @@ void SparseLdl::analyze_supernodal(const std::vector<int>& counts) {
       int q = p;
       while (q < nrd && rd[q] < l) ++q;
       max_update = std::max(max_update, static_cast<std::size_t>(nrd - p) * static_cast<std::size_t>(q - p));
-      sn_next_row_[ud] = q;
-      if (q < nrd) {
-        const auto t = static_cast<std::size_t>(super_of_[static_cast<std::size_t>(rd[q])]);
-        sn_link_[ud] = sn_head_[t];
-        sn_head_[t] = d;
-      }
+      queue_update(d, q);
       d = dn;
     }
-    const int w = l - sn_first_[us];
-    const int nr = sn_row_ptr_[us + 1] - sn_row_ptr_[us];
-    if (w < nr) {
-      const auto t = static_cast<std::size_t>(super_of_[static_cast<std::size_t>(sn_rows_[static_cast<std::size_t>(sn_row_ptr_[us] + w)])]);
-      sn_next_row_[us] = w;
-      sn_link_[us] = sn_head_[t];
-      sn_head_[t] = s;
-    }
+    queue_update(s, l - sn_first_[us]);
   }
   sn_values_.assign(sn_val_ptr_[uS], 0.0);
-  sn_relmap_.assign(un, 0);
+  sn_relmap_.assign(static_cast<std::size_t>(n_), 0);
   int max_rows = 1;
-  for (int s = 0; s < S; ++s) {
-    max_rows = std::max(max_rows, sn_row_ptr_[static_cast<std::size_t>(s) + 1] - sn_row_ptr_[static_cast<std::size_t>(s)]);
-  }
+  for (std::size_t us = 0; us < uS; ++us) max_rows = std::max(max_rows, sn_row_ptr_[us + 1] - sn_row_ptr_[us]);
   sn_rowmap_.assign(static_cast<std::size_t>(max_rows), 0);
   sn_update_.assign(max_update, 0.0);
   sn_coef_.assign(4 * static_cast<std::size_t>(kBlockK), 0.0);
@@ -579,104 +607,118 @@ bool SparseLdl::factor_simplicial() {
 }
 
 bool SparseLdl::factor_supernodal(const double* K_values) {
+  std::fill(sn_head_.begin(), sn_head_.end(), -1);
+  for (int s = 0; s < supernodes(); ++s) {
+    assemble_supernode(s, K_values);
+    update_from_descendants(s);
+    if (!factor_supernode(s)) return false;
+    queue_update(s, sn_first_[static_cast<std::size_t>(s) + 1] - sn_first_[static_cast<std::size_t>(s)]);
+  }
+  return true;
+}
+
+void SparseLdl::queue_update(int d, int p) {
+  sn_next_row_[static_cast<std::size_t>(d)] = p;
+  const int row_begin = sn_row_ptr_[static_cast<std::size_t>(d)];
+  if (p < sn_row_ptr_[static_cast<std::size_t>(d) + 1] - row_begin) {
+    const auto t = static_cast<std::size_t>(super_of_[static_cast<std::size_t>(sn_rows_[static_cast<std::size_t>(row_begin + p)])]);
+    sn_link_[static_cast<std::size_t>(d)] = sn_head_[t];
+    sn_head_[t] = d;
+  }
+}
+
+void SparseLdl::assemble_supernode(int s, const double* K_values) {
   double* values = sn_values_.data();
-  const int S = supernodes();
+  const int* R = sn_rows_.data() + sn_row_ptr_[static_cast<std::size_t>(s)];
+  const int nr = sn_row_ptr_[static_cast<std::size_t>(s) + 1] - sn_row_ptr_[static_cast<std::size_t>(s)];
+  for (int i = 0; i < nr; ++i) sn_relmap_[static_cast<std::size_t>(R[i])] = i;
+  std::fill(values + sn_val_ptr_[static_cast<std::size_t>(s)], values + sn_val_ptr_[static_cast<std::size_t>(s) + 1], 0.0);
+  for (int e = sn_k_ptr_[static_cast<std::size_t>(s)]; e < sn_k_ptr_[static_cast<std::size_t>(s) + 1]; ++e) {
+    values[sn_k_dest_[static_cast<std::size_t>(e)]] = K_values[sn_k_src_[static_cast<std::size_t>(e)]];
+  }
+}
+
+void SparseLdl::update_from_descendants(int s) {
+  double* values = sn_values_.data();
   int* head = sn_head_.data();
-  int* link = sn_link_.data();
-  int* next_row = sn_next_row_.data();
-  int* relmap = sn_relmap_.data();
+  const int* link = sn_link_.data();
+  const int* relmap = sn_relmap_.data();
   int* rowmap = sn_rowmap_.data();
   double* update = sn_update_.data();
   double* coef = sn_coef_.data();
-  double* dv = d_.data();
+  const double* dv = d_.data();
   const int* rows = sn_rows_.data();
-  std::fill(sn_head_.begin(), sn_head_.end(), -1);
-
-  for (int s = 0; s < S; ++s) {
-    const int f = sn_first_[static_cast<std::size_t>(s)];
-    const int l = sn_first_[static_cast<std::size_t>(s) + 1];
-    const int w = l - f;
-    const int* R = rows + sn_row_ptr_[static_cast<std::size_t>(s)];
-    const int nr = sn_row_ptr_[static_cast<std::size_t>(s) + 1] - sn_row_ptr_[static_cast<std::size_t>(s)];
-    double* Ls = values + sn_val_ptr_[static_cast<std::size_t>(s)];
-    for (int i = 0; i < nr; ++i) relmap[R[i]] = i;
-    // The block starts as the columns of C (lower part), assembled just before use.
-    std::fill(Ls, values + sn_val_ptr_[static_cast<std::size_t>(s) + 1], 0.0);
-    for (int e = sn_k_ptr_[static_cast<std::size_t>(s)]; e < sn_k_ptr_[static_cast<std::size_t>(s) + 1]; ++e) {
-      values[sn_k_dest_[static_cast<std::size_t>(e)]] = K_values[sn_k_src_[static_cast<std::size_t>(e)]];
+  const int f = sn_first_[static_cast<std::size_t>(s)];
+  const int l = sn_first_[static_cast<std::size_t>(s) + 1];
+  const int nr = sn_row_ptr_[static_cast<std::size_t>(s) + 1] - sn_row_ptr_[static_cast<std::size_t>(s)];
+  double* Ls = values + sn_val_ptr_[static_cast<std::size_t>(s)];
+  // Rows p..q−1 of descendant d lie in [f, l).
+  int d = head[s];
+  head[s] = -1;
+  while (d >= 0) {
+    const int dn = link[d];
+    const int fd = sn_first_[static_cast<std::size_t>(d)];
+    const int wd = sn_first_[static_cast<std::size_t>(d) + 1] - fd;
+    const int* Rd = rows + sn_row_ptr_[static_cast<std::size_t>(d)];
+    const int nrd = sn_row_ptr_[static_cast<std::size_t>(d) + 1] - sn_row_ptr_[static_cast<std::size_t>(d)];
+    const double* Ld = values + sn_val_ptr_[static_cast<std::size_t>(d)];
+    const int p = sn_next_row_[static_cast<std::size_t>(d)];
+    int q = p;
+    while (q < nrd && Rd[q] < l) ++q;
+    const int mr = nrd - p;
+    const int nc = q - p;
+    // Rows p.. of d are increasing, so they land on consecutive rows (columns) of s exactly
+    // when the first and last are mr − 1 (nc − 1) apart: then update the block in place.
+    const int r0 = relmap[Rd[p]];
+    if (relmap[Rd[nrd - 1]] - r0 == mr - 1 && Rd[q - 1] - Rd[p] == nc - 1) {
+      rank_update(mr, nc, wd, Ld + p, nrd, Ld + p, nrd, dv + fd, Ls + static_cast<std::size_t>(Rd[p] - f) * nr + r0, nr,
+                  false, coef);
+    } else {
+      rank_update(mr, nc, wd, Ld + p, nrd, Ld + p, nrd, dv + fd, update, mr, true, coef);
+      for (int ii = 0; ii < mr; ++ii) rowmap[ii] = relmap[Rd[p + ii]];
+      for (int jj = 0; jj < nc; ++jj) {
+        double* col = Ls + static_cast<std::size_t>(Rd[p + jj] - f) * nr;
+        const double* u = update + static_cast<std::size_t>(jj) * mr;
+        for (int ii = jj; ii < mr; ++ii) col[rowmap[ii]] += u[ii];
+      }
     }
+    queue_update(d, q);
+    d = dn;
+  }
+}
 
-    // Updates from the descendants d with rows in [f, l): rows p..q−1 of d lie in s.
-    int d = head[s];
-    head[s] = -1;
-    while (d >= 0) {
-      const int dn = link[d];
-      const int fd = sn_first_[static_cast<std::size_t>(d)];
-      const int wd = sn_first_[static_cast<std::size_t>(d) + 1] - fd;
-      const int* Rd = rows + sn_row_ptr_[static_cast<std::size_t>(d)];
-      const int nrd = sn_row_ptr_[static_cast<std::size_t>(d) + 1] - sn_row_ptr_[static_cast<std::size_t>(d)];
-      const double* Ld = values + sn_val_ptr_[static_cast<std::size_t>(d)];
-      const int p = next_row[d];
-      int q = p;
-      while (q < nrd && Rd[q] < l) ++q;
-      const int mr = nrd - p;
-      const int nc = q - p;
-      // Rows p.. of d are increasing, so they land on consecutive rows (columns) of s exactly
-      // when the first and last are mr − 1 (nc − 1) apart: then update the block in place.
-      const int r0 = relmap[Rd[p]];
-      if (relmap[Rd[nrd - 1]] - r0 == mr - 1 && Rd[q - 1] - Rd[p] == nc - 1) {
-        rank_update(mr, nc, wd, Ld + p, nrd, Ld + p, nrd, dv + fd, Ls + static_cast<std::size_t>(Rd[p] - f) * nr + r0, nr,
-                    false, coef);
+bool SparseLdl::factor_supernode(int s) {
+  double* coef = sn_coef_.data();
+  double* dv = d_.data();
+  const int f = sn_first_[static_cast<std::size_t>(s)];
+  const int w = sn_first_[static_cast<std::size_t>(s) + 1] - f;
+  const int nr = sn_row_ptr_[static_cast<std::size_t>(s) + 1] - sn_row_ptr_[static_cast<std::size_t>(s)];
+  double* Ls = sn_values_.data() + sn_val_ptr_[static_cast<std::size_t>(s)];
+  // kPanel columns at a time: the panel first receives the earlier columns of s (one product),
+  // then is factored column by column.
+  for (int c0 = 0; c0 < w; c0 += kPanel) {
+    const int c1 = std::min(w, c0 + kPanel);
+    if (c0 > 0) {
+      rank_update(nr - c0, c1 - c0, c0, Ls + c0, nr, Ls + c0, nr, dv + f, Ls + c0 + static_cast<std::size_t>(c0) * nr, nr,
+                  false, coef);
+    }
+    for (int c = c0; c < c1; ++c) {
+      double* col = Ls + static_cast<std::size_t>(c) * nr;
+      for (int pc = c0; pc < c; ++pc) {
+        const double* lp = Ls + static_cast<std::size_t>(pc) * nr;
+        const double a = lp[c] * dv[f + pc];
+        for (int i = c; i < nr; ++i) col[i] -= a * lp[i];
+      }
+      const double dc = col[c];
+      if (dc == 0.0 || !std::isfinite(dc)) return false;
+      dv[f + c] = dc;
+      if (dc > 0.0) {
+        ++positive_pivots_;
       } else {
-        rank_update(mr, nc, wd, Ld + p, nrd, Ld + p, nrd, dv + fd, update, mr, true, coef);
-        for (int ii = 0; ii < mr; ++ii) rowmap[ii] = relmap[Rd[p + ii]];
-        for (int jj = 0; jj < nc; ++jj) {
-          double* col = Ls + static_cast<std::size_t>(Rd[p + jj] - f) * nr;
-          const double* u = update + static_cast<std::size_t>(jj) * mr;
-          for (int ii = jj; ii < mr; ++ii) col[rowmap[ii]] += u[ii];
-        }
+        ++negative_pivots_;
       }
-      next_row[d] = q;
-      if (q < nrd) {
-        const int t = super_of_[static_cast<std::size_t>(Rd[q])];
-        link[d] = head[t];
-        head[t] = d;
-      }
-      d = dn;
-    }
-
-    // Dense LDLᵀ of the block, kPanel columns at a time: the panel first receives the earlier
-    // columns of s (one product), then is factored column by column.
-    for (int c0 = 0; c0 < w; c0 += kPanel) {
-      const int c1 = std::min(w, c0 + kPanel);
-      if (c0 > 0) {
-        rank_update(nr - c0, c1 - c0, c0, Ls + c0, nr, Ls + c0, nr, dv + f, Ls + c0 + static_cast<std::size_t>(c0) * nr, nr,
-                    false, coef);
-      }
-      for (int c = c0; c < c1; ++c) {
-        double* col = Ls + static_cast<std::size_t>(c) * nr;
-        for (int pc = c0; pc < c; ++pc) {
-          const double* lp = Ls + static_cast<std::size_t>(pc) * nr;
-          const double a = lp[c] * dv[f + pc];
-          for (int i = c; i < nr; ++i) col[i] -= a * lp[i];
-        }
-        const double dc = col[c];
-        if (dc == 0.0 || !std::isfinite(dc)) return false;
-        dv[f + c] = dc;
-        if (dc > 0.0) {
-          ++positive_pivots_;
-        } else {
-          ++negative_pivots_;
-        }
-        const double inv = 1.0 / dc;
-        for (int i = c + 1; i < nr; ++i) col[i] *= inv;
-      }
-    }
-    if (w < nr) {
-      const int t = super_of_[static_cast<std::size_t>(R[w])];
-      next_row[s] = w;
-      link[s] = head[t];
-      head[t] = s;
+      const double inv = 1.0 / dc;
+      for (int i = c + 1; i < nr; ++i) col[i] *= inv;
     }
   }
   return true;

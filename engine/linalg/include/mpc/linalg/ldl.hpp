@@ -86,12 +86,41 @@ class SparseLdl {
   const std::vector<int>& permutation() const { return perm_; }
 
  private:
+  /// The symbolic analysis for perm_: the steps below, then the buffers of the chosen method.
   void analyze_with_permutation(const SparseMatrix& K_upper);
+  /// iperm_ and the pattern of C = Π K Πᵀ (upper), with k_to_c_.
+  void permute_pattern(const SparseMatrix& K_upper);
+  /// parent_ (the elimination tree of C); returns the column counts of L (strictly lower).
+  std::vector<int> elimination_tree();
+  /// nnz_l_ and method_ (requested, or chosen by the predicted work for automatic).
+  void choose_method(const std::vector<int>& counts);
+  /// L's column pointers from the counts and the simplicial workspaces.
+  void analyze_simplicial(const std::vector<int>& counts);
+  void release_simplicial();  ///< frees L and the simplicial workspaces
+  void release_supernodal();  ///< frees the blocks and the supernodal workspaces
   /// Supernode partition, row structures and the map of C's values into the blocks, from the
-  /// elimination tree and column counts of L.
+  /// elimination tree and column counts of L: the four steps below.
   void analyze_supernodal(const std::vector<int>& counts);
+  /// sn_first_ (fundamental supernodes merged while their blocks stay dense enough), super_of_.
+  void partition_supernodes(const std::vector<int>& counts);
+  /// sn_row_ptr_, sn_val_ptr_ and sn_rows_: each supernode's columns, then its last column's rows.
+  void supernode_rows(const std::vector<int>& counts);
+  /// sn_k_ptr_, sn_k_dest_, sn_k_src_: where factor_supernodal() copies each value of K.
+  void map_values_to_supernodes();
+  /// The blocks and the workspaces of factor_supernodal(), sized by a dry run of its updates.
+  void size_supernodal_workspace();
   bool factor_simplicial();
+  /// Left-looking over the supernodes: assemble, update from descendants, factor, queue.
   bool factor_supernodal(const double* K_values);
+  /// Block of supernode s = its columns of C (lower part); sn_relmap_ = its local rows.
+  void assemble_supernode(int s, const double* K_values);
+  /// L_{R,J} −= L_{R,d} D_d L_{J,d}ᵀ for every descendant d queued for s (then queued onward).
+  void update_from_descendants(int s);
+  /// Dense LDLᵀ of supernode s's block in panels; false on a zero or non-finite pivot.
+  bool factor_supernode(int s);
+  /// Queues supernode d to update the supernode of its local row p next (sn_next_row_[d] = p);
+  /// none when p is past its rows.
+  void queue_update(int d, int p);
   void solve_supernodal(double* x) const;
 
   int n_ = 0;
