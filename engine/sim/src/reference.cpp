@@ -494,6 +494,172 @@ std::unique_ptr<Reference> make_csv_reference(const ReferenceConfig& c, const st
   return std::make_unique<TableReference>(base, std::move(idx), log.t, log.data, shift);
 }
 
+/// The `base` values (zeros when empty): nx finite entries.
+Eigen::VectorXd reference_base(const ReferenceConfig& c, const std::vector<std::string>& state_names) {
+  const int nx = static_cast<int>(state_names.size());
+  Eigen::VectorXd base = Eigen::VectorXd::Zero(nx);
+  if (c.base.empty()) return base;
+  if (static_cast<int>(c.base.size()) != nx)
+    throw InputError("reference.base", "expected " + std::to_string(nx) + " entries (one per state: " +
+                                           join(state_names) + "), got " + std::to_string(c.base.size()));
+  for (int i = 0; i < nx; ++i) {
+    if (!std::isfinite(c.base[i])) throw InputError("reference.base[" + std::to_string(i) + "]", "must be finite");
+    base(i) = c.base[i];
+  }
+  return base;
+}
+
+/// Every parameter given is one of the kind's and finite, every required one is given, and only
+/// kind csv names a file.
+void check_params(const ReferenceConfig& c, const ReferenceKindInfo& spec) {
+  const std::vector<std::string> names = spec.param_names();
+  for (const auto& [key, value] : c.params) {
+    if (std::find(names.begin(), names.end(), key) == names.end())
+      throw InputError("reference." + key,
+                       "not a parameter of kind '" + c.kind + "'" +
+                           (names.empty() ? std::string(" (it takes none)") : "; expected: " + join(names)));
+    if (!std::isfinite(value)) throw InputError("reference." + key, "must be finite");
+  }
+  for (const auto& p : spec.params)
+    if (p.required && !c.params.count(p.name))
+      throw InputError("reference." + p.name, "required for kind '" + c.kind + "' (" + p.description + ")");
+  if (!c.file.empty() && c.kind != "csv")
+    throw InputError("reference.file", "only kind 'csv' reads a file (kind is '" + c.kind + "')");
+}
+
+/// A reference's parameters, read with defaults.
+class Params {
+ public:
+  explicit Params(const ReferenceConfig& c) : c_(c) {}
+  bool has(const std::string& k) const { return c_.params.count(k) > 0; }
+  double get(const std::string& k, double def) const {
+    auto it = c_.params.find(k);
+    return it == c_.params.end() ? def : it->second;
+  }
+  /// get(k, def), which must be > 0 (else InputError("reference.<k>")).
+  double positive(const std::string& k, double def) const {
+    const double v = get(k, def);
+    if (!(v > 0)) throw InputError("reference." + k, "must be > 0, got " + number(v));
+    return v;
+  }
+
+ private:
+  const ReferenceConfig& c_;
+};
+
+/// Base value of a path's axis (0 for an axis the path's states do not cover).
+double base_of_axis(const Eigen::VectorXd& base, const std::vector<int>& idx, std::size_t axis) {
+  return axis < idx.size() ? base(idx[axis]) : 0.0;
+}
+
+/// circle or spiral: the rate from period or omega (one of them), centre from the base.
+std::unique_ptr<Reference> make_helix_reference(const ReferenceConfig& c, const std::vector<std::string>& state_names,
+                                                const Eigen::VectorXd& base, const Params& p) {
+  const bool spiral = c.kind == "spiral";
+  const std::vector<int> idx = spiral ? path_states(c, state_names, {3, 6}, kSpiralStates)
+                                      : path_states(c, state_names, {2, 4}, kCircleStates);
+  const bool has_period = p.has("period"), has_omega = p.has("omega");
+  if (has_period == has_omega)
+    throw InputError(has_period ? "reference.omega" : "reference.period",
+                     has_period ? "give period or omega, not both"
+                                : "required for kind '" + c.kind + "': period [s] or omega [rad/s]");
+  const double omega = has_omega ? p.get("omega", 0) : 2.0 * kPi / p.positive("period", 0);
+  if (omega == 0.0) throw InputError("reference.omega", "must not be 0");
+  const Vec3 center = {p.get("center_x", base_of_axis(base, idx, 0)), p.get("center_y", base_of_axis(base, idx, 1)),
+                       spiral ? p.get("center_z", base_of_axis(base, idx, 2)) : 0.0};
+  return std::make_unique<HelixReference>(base, idx, spiral ? 3 : 2, p.positive("radius", 0), omega, p.get("phase", 0),
+                                          p.get("time", 0), center, spiral ? p.get("climb_rate", 0) : 0.0);
+}
+
+/// out_and_back in 1 or 2 axes (`axes`, from the number of states by default).
+std::unique_ptr<Reference> make_out_and_back_reference(const ReferenceConfig& c,
+                                                       const std::vector<std::string>& state_names,
+                                                       const Eigen::VectorXd& base, const Params& p) {
+  const std::vector<int> idx = path_states(c, state_names, {1, 2, 4}, kOutAndBackStates);
+  const double axes = p.get("axes", idx.size() == 1 ? 1 : 2);
+  if (axes != 1 && axes != 2) throw InputError("reference.axes", "must be 1 or 2, got " + number(axes));
+  if (idx.size() == 1 && axes != 1)
+    throw InputError("reference.axes", "1 state drives 1 axis; axes: 2 needs states [x, y] or [x, y, vx, vy]");
+  if (idx.size() == 4 && axes != 2)
+    throw InputError("reference.axes", "4 states are (x, y, vx, vy): 2 axes; axes: 1 takes (x) or (x, vx)");
+  const int dim = static_cast<int>(axes);
+  if (dim == 1 && (p.has("start_y") || p.has("heading")))
+    throw InputError(p.has("heading") ? "reference.heading" : "reference.start_y",
+                     "only for 2 axes (states [x, y] or [x, y, vx, vy])");
+  const double distance = p.get("distance", 0);
+  if (distance == 0.0) throw InputError("reference.distance", "must not be 0");
+  const double dwell = p.get("dwell", 0);
+  if (dwell < 0) throw InputError("reference.dwell", "must be >= 0, got " + number(dwell));
+  const double heading = p.get("heading", 0);
+  const Vec3 start = {p.get("start_x", base_of_axis(base, idx, 0)),
+                      dim == 2 ? p.get("start_y", base_of_axis(base, idx, 1)) : 0.0, 0.0};
+  const Vec3 dir = dim == 2 ? Vec3{std::cos(heading), std::sin(heading), 0.0} : Vec3{1.0, 0.0, 0.0};
+  return std::make_unique<OutAndBackReference>(base, idx, dim, distance, p.positive("speed", 0), dwell,
+                                               p.get("time", 0), start, dir);
+}
+
+/// racetrack: width <= length.
+std::unique_ptr<Reference> make_racetrack_reference(const ReferenceConfig& c,
+                                                    const std::vector<std::string>& state_names,
+                                                    const Eigen::VectorXd& base, const Params& p) {
+  const std::vector<int> idx = path_states(c, state_names, {2, 4}, kRacetrackStates);
+  const double length = p.positive("length", 6), width = p.positive("width", 3);
+  if (width > length)
+    throw InputError("reference.width", "must be <= length (" + number(length) + "), got " + number(width));
+  return std::make_unique<RacetrackReference>(base, idx, length, width, p.positive("speed", 0), p.positive("laps", 1),
+                                              p.get("time", 0), p.get("start_x", base_of_axis(base, idx, 0)),
+                                              p.get("start_y", base_of_axis(base, idx, 1)));
+}
+
+/// The state a scalar kind drives (`state`, or `states` with one entry): its index, or −1 for
+/// kind constant without one.
+int scalar_state(const ReferenceConfig& c, const std::vector<std::string>& state_names) {
+  if (!c.states.empty()) {
+    if (c.states.size() != 1 || !c.state.empty())
+      throw InputError("reference.states", "kind '" + c.kind + "' drives one state: write `state: <name>`, got " +
+                                               std::to_string(c.states.size()) + " states");
+  }
+  const std::string& one = c.states.empty() ? c.state : c.states.front();
+  const std::string key = c.states.empty() ? "reference.state" : "reference.states[0]";
+  int index = -1;
+  if (!one.empty()) {
+    index = state_index(state_names, one);
+    if (index < 0) throw InputError(key, "unknown state '" + one + "'; states: " + join(state_names));
+  } else if (c.kind != "constant") {
+    throw InputError("reference.state", "required for kind '" + c.kind + "'; states: " + join(state_names));
+  }
+  return index;
+}
+
+/// constant, sine, step, ramp, square, sawtooth: one state driven, offsets default to its base.
+std::unique_ptr<Reference> make_scalar_reference(const ReferenceConfig& c, const std::vector<std::string>& state_names,
+                                                 const Eigen::VectorXd& base, const Params& p) {
+  const int index = scalar_state(c, state_names);
+  if (c.kind == "sine")
+    return std::make_unique<SineReference>(base, index, p.get("amplitude", 0), p.get("omega", 0), p.get("phase", 0),
+                                           p.get("offset", index >= 0 ? base(index) : 0.0));
+  if (c.kind == "step")
+    return std::make_unique<StepReference>(base, index, p.get("size", 0), p.get("time", 0),
+                                           p.get("initial", index >= 0 ? base(index) : 0.0));
+  const double here = index >= 0 ? base(index) : 0.0;
+  if (c.kind == "ramp") {
+    const double slope = p.get("slope", 0);
+    const double inf = std::numeric_limits<double>::infinity();
+    return std::make_unique<RampReference>(base, index, slope, p.get("time", 0), p.get("initial", here),
+                                           p.get("final", slope >= 0 ? inf : -inf));
+  }
+  if (c.kind == "square" || c.kind == "sawtooth") {
+    const double period = p.get("period", 0);
+    if (!(period > 0)) throw InputError("reference.period", "must be > 0");
+    if (c.kind == "square")
+      return std::make_unique<SquareReference>(base, index, p.get("amplitude", 0), period, p.get("offset", here),
+                                               p.get("time", 0));
+    return std::make_unique<SawtoothReference>(base, index, p.get("amplitude", 0), period, p.get("offset", here),
+                                               p.get("time", 0));
+  }
+  return std::make_unique<ConstantReference>(base, -1);
+}
+
 }  // namespace
 
 std::vector<std::string> ReferenceKindInfo::param_names() const {
@@ -518,134 +684,14 @@ std::unique_ptr<Reference> make_reference(const ReferenceConfig& c, const std::v
   (void)nu;
   const ReferenceKindInfo* spec = find_kind(c.kind);
   if (!spec) throw InputError("reference.kind", "unknown kind '" + c.kind + "'; known: " + join(reference_kinds()));
-
-  const int nx = static_cast<int>(state_names.size());
-  Eigen::VectorXd base = Eigen::VectorXd::Zero(nx);
-  if (!c.base.empty()) {
-    if (static_cast<int>(c.base.size()) != nx)
-      throw InputError("reference.base", "expected " + std::to_string(nx) + " entries (one per state: " +
-                                             join(state_names) + "), got " + std::to_string(c.base.size()));
-    for (int i = 0; i < nx; ++i) {
-      if (!std::isfinite(c.base[i])) throw InputError("reference.base[" + std::to_string(i) + "]", "must be finite");
-      base(i) = c.base[i];
-    }
-  }
-
-  const std::vector<std::string> names = spec->param_names();
-  for (const auto& [key, value] : c.params) {
-    if (std::find(names.begin(), names.end(), key) == names.end())
-      throw InputError("reference." + key,
-                       "not a parameter of kind '" + c.kind + "'" +
-                           (names.empty() ? std::string(" (it takes none)") : "; expected: " + join(names)));
-    if (!std::isfinite(value)) throw InputError("reference." + key, "must be finite");
-  }
-  for (const auto& p : spec->params)
-    if (p.required && !c.params.count(p.name))
-      throw InputError("reference." + p.name, "required for kind '" + c.kind + "' (" + p.description + ")");
-  auto get = [&](const std::string& k, double def) {
-    auto it = c.params.find(k);
-    return it == c.params.end() ? def : it->second;
-  };
-  auto positive = [&](const std::string& k, double def) {
-    const double v = get(k, def);
-    if (!(v > 0)) throw InputError("reference." + k, "must be > 0, got " + number(v));
-    return v;
-  };
-  if (!c.file.empty() && c.kind != "csv")
-    throw InputError("reference.file", "only kind 'csv' reads a file (kind is '" + c.kind + "')");
-
-  if (c.kind == "csv") return make_csv_reference(c, state_names, base, get("time", 0), source_dir);
-
-  if (spec->drives.rfind("states", 0) == 0) {
-    // Path kinds.
-    std::vector<int> idx;
-    auto at_base = [&](std::size_t axis) { return axis < idx.size() ? base(idx[axis]) : 0.0; };
-    if (c.kind == "circle" || c.kind == "spiral") {
-      const bool spiral = c.kind == "spiral";
-      idx = spiral ? path_states(c, state_names, {3, 6}, kSpiralStates)
-                   : path_states(c, state_names, {2, 4}, kCircleStates);
-      const bool has_period = c.params.count("period") > 0, has_omega = c.params.count("omega") > 0;
-      if (has_period == has_omega)
-        throw InputError(has_period ? "reference.omega" : "reference.period",
-                         has_period ? "give period or omega, not both"
-                                    : "required for kind '" + c.kind + "': period [s] or omega [rad/s]");
-      const double omega = has_omega ? get("omega", 0) : 2.0 * kPi / positive("period", 0);
-      if (omega == 0.0) throw InputError("reference.omega", "must not be 0");
-      const Vec3 center = {get("center_x", at_base(0)), get("center_y", at_base(1)),
-                           spiral ? get("center_z", at_base(2)) : 0.0};
-      return std::make_unique<HelixReference>(base, idx, spiral ? 3 : 2, positive("radius", 0), omega, get("phase", 0),
-                                              get("time", 0), center, spiral ? get("climb_rate", 0) : 0.0);
-    }
-    if (c.kind == "out_and_back") {
-      idx = path_states(c, state_names, {1, 2, 4}, kOutAndBackStates);
-      const double axes = get("axes", idx.size() == 1 ? 1 : 2);
-      if (axes != 1 && axes != 2) throw InputError("reference.axes", "must be 1 or 2, got " + number(axes));
-      if (idx.size() == 1 && axes != 1)
-        throw InputError("reference.axes", "1 state drives 1 axis; axes: 2 needs states [x, y] or [x, y, vx, vy]");
-      if (idx.size() == 4 && axes != 2)
-        throw InputError("reference.axes", "4 states are (x, y, vx, vy): 2 axes; axes: 1 takes (x) or (x, vx)");
-      const int dim = static_cast<int>(axes);
-      if (dim == 1 && (c.params.count("start_y") || c.params.count("heading")))
-        throw InputError(c.params.count("heading") ? "reference.heading" : "reference.start_y",
-                         "only for 2 axes (states [x, y] or [x, y, vx, vy])");
-      const double distance = get("distance", 0);
-      if (distance == 0.0) throw InputError("reference.distance", "must not be 0");
-      const double dwell = get("dwell", 0);
-      if (dwell < 0) throw InputError("reference.dwell", "must be >= 0, got " + number(dwell));
-      const double heading = get("heading", 0);
-      const Vec3 start = {get("start_x", at_base(0)), dim == 2 ? get("start_y", at_base(1)) : 0.0, 0.0};
-      const Vec3 dir = dim == 2 ? Vec3{std::cos(heading), std::sin(heading), 0.0} : Vec3{1.0, 0.0, 0.0};
-      return std::make_unique<OutAndBackReference>(base, idx, dim, distance, positive("speed", 0), dwell,
-                                                   get("time", 0), start, dir);
-    }
-    // racetrack
-    idx = path_states(c, state_names, {2, 4}, kRacetrackStates);
-    const double length = positive("length", 6), width = positive("width", 3);
-    if (width > length)
-      throw InputError("reference.width", "must be <= length (" + number(length) + "), got " + number(width));
-    return std::make_unique<RacetrackReference>(base, idx, length, width, positive("speed", 0), positive("laps", 1),
-                                                get("time", 0), get("start_x", at_base(0)), get("start_y", at_base(1)));
-  }
-
-  // Scalar kinds.
-  if (!c.states.empty()) {
-    if (c.states.size() != 1 || !c.state.empty())
-      throw InputError("reference.states", "kind '" + c.kind + "' drives one state: write `state: <name>`, got " +
-                                               std::to_string(c.states.size()) + " states");
-  }
-  const std::string& one = c.states.empty() ? c.state : c.states.front();
-  const std::string key = c.states.empty() ? "reference.state" : "reference.states[0]";
-  int index = -1;
-  if (!one.empty()) {
-    index = state_index(state_names, one);
-    if (index < 0) throw InputError(key, "unknown state '" + one + "'; states: " + join(state_names));
-  } else if (c.kind != "constant") {
-    throw InputError("reference.state", "required for kind '" + c.kind + "'; states: " + join(state_names));
-  }
-
-  if (c.kind == "sine")
-    return std::make_unique<SineReference>(base, index, get("amplitude", 0), get("omega", 0), get("phase", 0),
-                                           get("offset", index >= 0 ? base(index) : 0.0));
-  if (c.kind == "step")
-    return std::make_unique<StepReference>(base, index, get("size", 0), get("time", 0),
-                                           get("initial", index >= 0 ? base(index) : 0.0));
-  const double here = index >= 0 ? base(index) : 0.0;
-  if (c.kind == "ramp") {
-    const double slope = get("slope", 0);
-    const double inf = std::numeric_limits<double>::infinity();
-    return std::make_unique<RampReference>(base, index, slope, get("time", 0), get("initial", here),
-                                           get("final", slope >= 0 ? inf : -inf));
-  }
-  if (c.kind == "square" || c.kind == "sawtooth") {
-    const double period = get("period", 0);
-    if (!(period > 0)) throw InputError("reference.period", "must be > 0");
-    if (c.kind == "square")
-      return std::make_unique<SquareReference>(base, index, get("amplitude", 0), period, get("offset", here),
-                                               get("time", 0));
-    return std::make_unique<SawtoothReference>(base, index, get("amplitude", 0), period, get("offset", here),
-                                               get("time", 0));
-  }
-  return std::make_unique<ConstantReference>(base, -1);
+  const Eigen::VectorXd base = reference_base(c, state_names);
+  check_params(c, *spec);
+  const Params params(c);
+  if (c.kind == "csv") return make_csv_reference(c, state_names, base, params.get("time", 0), source_dir);
+  if (c.kind == "circle" || c.kind == "spiral") return make_helix_reference(c, state_names, base, params);
+  if (c.kind == "out_and_back") return make_out_and_back_reference(c, state_names, base, params);
+  if (c.kind == "racetrack") return make_racetrack_reference(c, state_names, base, params);
+  return make_scalar_reference(c, state_names, base, params);
 }
 
 void sample_window(const Reference& ref, double t, double dt, Eigen::Ref<Eigen::MatrixXd> x_ref,
