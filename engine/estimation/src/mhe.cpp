@@ -62,6 +62,23 @@ std::vector<std::string> MheSettings::validate(int nx, int nu, int ny) const {
 MovingHorizonEstimator::MovingHorizonEstimator(std::shared_ptr<DiscreteModel> model, MheMeasurement measurement,
                                                MheSettings settings)
     : model_(std::move(model)), meas_(std::move(measurement)), s_(std::move(settings)) {
+  check_inputs();
+  nw_ = s_.noise == MheNoise::additive ? nx_ : nu_;
+  N_ = s_.horizon;
+  S_ = static_cast<int>(meas_.C.size());
+  n_ = (N_ + 1) * nx_ + N_ * nw_;
+  m_ = N_ * nx_ + (N_ + 1) * nx_;
+  if (model_->is_linear()) s_.gauss_newton_iterations = 1;
+  gate_ = MeasurementGate(s_.gate, ny_);
+  compute_weights();
+  build_hessian_pattern();
+  build_constraint_pattern();
+  allocate_window();
+  setup_solver();
+  reset(Eigen::VectorXd::Zero(nx_), Eigen::MatrixXd::Identity(nx_, nx_));
+}
+
+void MovingHorizonEstimator::check_inputs() {
   if (!model_) throw InputError("estimator.mhe.model", "no model given");
   if (meas_.C.empty()) throw InputError("estimator.mhe.measurement", "needs at least one matrix C[0]");
   nx_ = model_->nx();
@@ -77,14 +94,9 @@ MovingHorizonEstimator::MovingHorizonEstimator(std::shared_ptr<DiscreteModel> mo
     const auto colon = first.find(": ");
     throw InputError(first.substr(0, colon), colon == std::string::npos ? first : first.substr(colon + 2));
   }
-  nw_ = s_.noise == MheNoise::additive ? nx_ : nu_;
-  N_ = s_.horizon;
-  S_ = static_cast<int>(meas_.C.size());
-  n_ = (N_ + 1) * nx_ + N_ * nw_;
-  m_ = N_ * nx_ + (N_ + 1) * nx_;
-  if (model_->is_linear()) s_.gauss_newton_iterations = 1;
-  gate_ = MeasurementGate(s_.gate, ny_);
+}
 
+void MovingHorizonEstimator::compute_weights() {
   // Stencil depth of each channel, and the sample weights for window positions that lack the
   // states some channels reach back to: W = (R restricted to the usable channels)⁻¹.
   depth_.assign(ny_, 0);
@@ -111,9 +123,11 @@ MovingHorizonEstimator::MovingHorizonEstimator(std::shared_ptr<DiscreteModel> mo
   Pinv0_ = Eigen::MatrixXd::Identity(nx_, nx_);
   Pinv_arrival_ = s_.arrival_covariance.size() ? s_.arrival_covariance.llt().solve(Eigen::MatrixXd::Identity(nx_, nx_))
                                                : Pinv0_;
+}
 
-  // P pattern: state blocks (a, b), a ≤ b ≤ a + S − 1, dense (upper triangle on the diagonal),
-  // then the dense upper triangle of Q⁻¹ per w_k. Explicit zeros keep the pattern fixed.
+void MovingHorizonEstimator::build_hessian_pattern() {
+  // State blocks (a, b), a ≤ b ≤ a + S − 1, dense (upper triangle on the diagonal), then the
+  // dense upper triangle of Q⁻¹ per w_k. Explicit zeros keep the pattern fixed.
   const int ns = (N_ + 1) * nx_;
   std::vector<Eigen::Triplet<double>> tp;
   for (int b = 0; b <= N_; ++b)
@@ -127,8 +141,11 @@ MovingHorizonEstimator::MovingHorizonEstimator(std::shared_ptr<DiscreteModel> mo
   qp_.P.resize(n_, n_);
   qp_.P.setFromTriplets(tp.begin(), tp.end());
   qp_.P.makeCompressed();
+}
 
-  // A: dynamics rows x_{k+1} − F_k x_k − G_k w_k = d_k, then identity rows for the bounds.
+void MovingHorizonEstimator::build_constraint_pattern() {
+  // Dynamics rows x_{k+1} − F_k x_k − G_k w_k = d_k, then identity rows for the bounds.
+  const int ns = (N_ + 1) * nx_;
   std::vector<Eigen::Triplet<double>> ta;
   for (int k = 0; k < N_; ++k) {
     const int row = k * nx_;
@@ -156,8 +173,10 @@ MovingHorizonEstimator::MovingHorizonEstimator(std::shared_ptr<DiscreteModel> mo
   qp_.q = Eigen::VectorXd::Zero(n_);
   qp_.l = Eigen::VectorXd::Zero(m_);
   qp_.u = Eigen::VectorXd::Zero(m_);
+}
 
-  // Workspace and window.
+void MovingHorizonEstimator::allocate_window() {
+  const int ns = (N_ + 1) * nx_;
   Hd_ = Eigen::MatrixXd::Zero(ns, ns);
   Wk_ = Eigen::MatrixXd::Zero(ny_, ny_);
   CW_ = Eigen::MatrixXd::Zero(nx_, ny_);
@@ -178,7 +197,9 @@ MovingHorizonEstimator::MovingHorizonEstimator(std::shared_ptr<DiscreteModel> mo
   fx_ = Eigen::VectorXd::Zero(nx_);
   ww_ = Eigen::VectorXd::Zero(nu_);
   gn_steps_.reserve(s_.gauss_newton_iterations);
+}
 
+void MovingHorizonEstimator::setup_solver() {
   linearize_window();
   assemble_hessian();
   fill_vectors();
@@ -190,7 +211,6 @@ MovingHorizonEstimator::MovingHorizonEstimator(std::shared_ptr<DiscreteModel> mo
   setup_status_ = solver_->setup(qp_);
   if (setup_status_ != SolveStatus::unsolved)
     throw InputError("estimator.mhe.solver", std::string("QP setup failed: ") + to_string(setup_status_));
-  reset(Eigen::VectorXd::Zero(nx_), Eigen::MatrixXd::Identity(nx_, nx_));
 }
 
 void MovingHorizonEstimator::reset(const Eigen::VectorXd& x0, const Eigen::MatrixXd& P0) {

@@ -87,6 +87,14 @@ class MovingHorizonEstimator : public Estimator {
   const Qp& qp() const { return qp_; }
 
  private:
+  // Construction, in order.
+  void check_inputs();             // model, measurement sizes, settings; sets nx_, nu_, ny_
+  void compute_weights();          // depth_, Rinv_ per window position, Qinv_, Pinv0_, Pinv_arrival_
+  void build_hessian_pattern();    // qp_.P: banded state blocks, Q⁻¹ per w_k
+  void build_constraint_pattern(); // qp_.A: dynamics and bound rows, fx_pos_, g_pos_; q, l, u sized
+  void allocate_window();          // window data and workspace
+  void setup_solver();             // the first QP, the solver and its setup
+  // Per update.
   void assemble_hessian();     // P values from weights and the measurement mask
   void linearize_window();     // A values and d_k around X_, W_
   void fill_vectors();         // q, l, u
