@@ -23,26 +23,32 @@ namespace {
 
 std::string where(const std::string& source, int line) { return source + ":" + std::to_string(line); }
 
+/// The log columns of `names`, in order. A name not in the log throws InputError("<file>:1")
+/// naming it, how it was mapped (mapped(i) for names[i]) and the log's columns.
+template <class Mapped>
+std::vector<int> log_columns(const Log& log, const std::vector<std::string>& names, const Mapped& mapped) {
+  std::vector<int> idx;
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    const int c = log.column_index(names[i]);
+    if (c < 0) {
+      std::string known;
+      for (const auto& n : log.columns) known += (known.empty() ? "" : ", ") + n;
+      throw InputError(where(log.source, 1),
+                       "column '" + names[i] + "' not in the log (" + mapped(i) + "); columns: " + known);
+    }
+    idx.push_back(c);
+  }
+  return idx;
+}
+
 }  // namespace
 
 ReplayResult replay_estimator(const Log& log, const LogMapping& mapping, Estimator& est) {
-  const std::string header_where = where(log.source, 1);
-  auto resolve = [&](const std::vector<std::string>& names, const char* what) {
-    std::vector<int> idx;
-    for (std::size_t i = 0; i < names.size(); ++i) {
-      const int c = log.column_index(names[i]);
-      if (c < 0) {
-        std::string known;
-        for (const auto& n : log.columns) known += (known.empty() ? "" : ", ") + n;
-        throw InputError(header_where, "column '" + names[i] + "' not in the log (mapped to " + what + " " +
-                                           std::to_string(i) + "); columns: " + known);
-      }
-      idx.push_back(c);
-    }
-    return idx;
+  auto mapped_to = [](const char* what) {
+    return [what](std::size_t i) { return std::string("mapped to ") + what + " " + std::to_string(i); };
   };
-  const std::vector<int> ym = resolve(mapping.measurement, "measurement");
-  const std::vector<int> um = resolve(mapping.input, "input");
+  const std::vector<int> ym = log_columns(log, mapping.measurement, mapped_to("measurement"));
+  const std::vector<int> um = log_columns(log, mapping.input, mapped_to("input"));
   if (static_cast<int>(ym.size()) != est.ny())
     throw InputError("replay.measurement", "estimator takes " + std::to_string(est.ny()) + " measurements, mapping gives " +
                                                std::to_string(ym.size()));
@@ -123,73 +129,50 @@ MpcController make_controller(const Scenario& sc) {
   return MpcController(sc.problem, make_solver(sc.solver, &sc.problem), sc.fallback);
 }
 
-}  // namespace
-
-LogReplayReport replay_log(const Log& log, const Scenario& sc) {
-  const EstimatorConfig& ec = sc.estimator;
-  if (ec.kind == "none")
-    throw InputError("estimator.kind", "replay-log runs the session's estimator over the log; the session has 'none'. "
-                                       "Set estimator.kind to kf, ekf or mhe");
-  LoopEstimator le = make_loop_estimator(sc);
-  Estimator& est = *le.estimator;
-  const MpcProblem& p = sc.problem;
-  const int nx = p.nx(), nu = p.nu(), ny = le.ny(), ns = log.samples();
-  const double dt = p.model.dt;
-
+/// The report's description of the replay (names, columns, sizes), before any pass.
+LogReplayReport start_report(const Log& log, const Scenario& sc, const LoopEstimator& le) {
   LogReplayReport r;
   r.source = log.source;
-  r.estimator = ec.kind;
+  r.estimator = sc.estimator.kind;
   r.state_names = sc.robot->state_names;
   r.input_names = sc.robot->input_names;
   r.measurement_columns = measurement_columns(sc, le);
-  r.input_columns = ec.log.input;
-  r.dt = dt;
-  r.samples = ns;
+  r.input_columns = sc.estimator.log.input;
+  r.dt = sc.problem.model.dt;
+  r.samples = log.samples();
   r.truncated_last_line = log.truncated_last_line;
-  if (ns == 0) throw InputError(where(log.source, 2), "the log has no samples");
+  if (r.samples == 0) throw InputError(where(log.source, 2), "the log has no samples");
+  if (sc.estimator.log.time != log.time_column)
+    throw InputError(where(log.source, 1), "time column is '" + log.time_column +
+                                               "', the session's estimator.log.time says '" + sc.estimator.log.time + "'");
+  return r;
+}
 
-  const std::string header_where = where(log.source, 1);
-  if (ec.log.time != log.time_column)
-    throw InputError(header_where, "time column is '" + log.time_column + "', the session's estimator.log.time says '" +
-                                       ec.log.time + "'");
-  auto resolve = [&](const std::vector<std::string>& names, const char* key) {
-    std::vector<int> idx;
-    for (std::size_t i = 0; i < names.size(); ++i) {
-      const int c = log.column_index(names[i]);
-      if (c < 0) {
-        std::string known;
-        for (const auto& n : log.columns) known += (known.empty() ? "" : ", ") + n;
-        throw InputError(header_where, "column '" + names[i] + "' not in the log (mapped by " + key + "[" +
-                                           std::to_string(i) + "]); columns: " + known);
-      }
-      idx.push_back(c);
-    }
-    return idx;
-  };
-  const std::vector<int> ym = resolve(r.measurement_columns, "estimator.log.measurement");
-  const std::vector<int> um = resolve(r.input_columns, "estimator.log.input");
-  const bool have_u = !um.empty();
-
-  r.t = log.t;
-  r.x_hat.resize(nx, ns);
-  r.x_ref.resize(nx, ns);
-  r.accepted.assign(static_cast<std::size_t>(ns), 0);
-  for (int k = 0; k < ns; ++k) {
+/// missing_values over the mapped columns, and u_logged (or the warning that there is none).
+void read_logged_inputs(LogReplayReport& r, const Log& log, int nu, const std::vector<int>& ym,
+                        const std::vector<int>& um) {
+  for (int k = 0; k < r.samples; ++k) {
     for (int c : ym) r.missing_values += std::isfinite(log.data(c, k)) ? 0 : 1;
     for (int c : um) r.missing_values += std::isfinite(log.data(c, k)) ? 0 : 1;
   }
-  if (have_u) {
-    r.u_logged.resize(nu, ns);
+  if (!um.empty()) {
+    r.u_logged.resize(nu, r.samples);
     for (int j = 0; j < nu; ++j) r.u_logged.row(j) = log.data.row(um[static_cast<std::size_t>(j)]);
   } else {
     r.warnings.push_back("estimator.log.input is empty: the estimator predicts with the operating input and the "
                          "MPC is not compared");
   }
+}
 
-  // Estimator pass: sample 0 update only; then predict(u_{k−1}) (held over missing), update(y_k).
+/// The estimator pass: sample 0 update only; then predict(u_{k−1}) (held over missing),
+/// update(y_k). Fills x_hat, accepted, the drop counts, held_inputs and the log spacing.
+void estimate_over_log(LogReplayReport& r, const Log& log, const Scenario& sc, LoopEstimator& le,
+                       const std::vector<int>& ym, const std::vector<int>& um) {
+  Estimator& est = *le.estimator;
+  const int ny = le.ny();
   est.reset(le.x0, le.P0);
   Eigen::VectorXd u = sc.plant->operating_input(), y(ny);
-  for (int k = 0; k < ns; ++k) {
+  for (int k = 0; k < r.samples; ++k) {
     if (k > 0) {
       for (int j = 0; j < static_cast<int>(um.size()); ++j) {
         const double v = log.data(um[static_cast<std::size_t>(j)], k - 1);
@@ -214,145 +197,271 @@ LogReplayReport replay_log(const Log& log, const Scenario& sc) {
     }
     r.x_hat.col(k) = est.estimate();
   }
-  if (ns >= 2 && (std::abs(r.dt_min - dt) > 0.01 * dt || std::abs(r.dt_max - dt) > 0.01 * dt))
+  const double dt = r.dt;
+  if (r.samples >= 2 && (std::abs(r.dt_min - dt) > 0.01 * dt || std::abs(r.dt_max - dt) > 0.01 * dt))
     r.warnings.push_back("log sample spacing " + fmt_num(r.dt_min) + " .. " + fmt_num(r.dt_max) +
                          " s differs from controller.dt = " + fmt_num(dt) +
                          " s; the estimator and the MPC run at controller.dt per sample");
+}
 
-  // MPC pass on the estimates, the session's reference at t − t_0.
+/// The MPC pass: the session's MPC on x̂_k with the reference at t_k − t_0 (u_new, clamped to
+/// the input bounds; mpc_fallbacks).
+void rerun_mpc(LogReplayReport& r, const Log& log, const Scenario& sc, ReferenceWindow& win) {
+  const MpcProblem& p = sc.problem;
+  MpcController ctrl = make_controller(sc);
+  r.u_new.resize(p.nu(), r.samples);
+  for (int k = 0; k < r.samples; ++k) {
+    win.sample(log.t(k) - log.t(0), r.dt);
+    const StepInfo& info = ctrl.step(r.x_hat.col(k), win.x_ref, win.u_ref);
+    if (info.fallback) ++r.mpc_fallbacks;
+    r.u_new.col(k) = ctrl.u0().cwiseMax(p.u_min).cwiseMin(p.u_max);
+  }
+}
+
+/// Per input: the RMS and largest difference of u_new to the logged command (NaN skipped).
+void compare_inputs(LogReplayReport& r, const Log& log, int nu) {
+  for (int j = 0; j < nu; ++j) {
+    InputComparison c;
+    c.name = r.input_names[static_cast<std::size_t>(j)];
+    c.column = r.input_columns[static_cast<std::size_t>(j)];
+    double s2 = 0.0;
+    for (int k = 0; k < r.samples; ++k) {
+      const double ul = r.u_logged(j, k);
+      if (!std::isfinite(ul)) continue;
+      const double d = std::abs(r.u_new(j, k) - ul);
+      s2 += d * d;
+      ++c.samples;
+      if (d > c.max_abs || c.samples == 1) {
+        c.max_abs = d;
+        c.max_time = log.t(k);
+      }
+    }
+    c.rms = c.samples > 0 ? std::sqrt(s2 / c.samples) : 0.0;
+    r.inputs.push_back(c);
+  }
+}
+
+}  // namespace
+
+LogReplayReport replay_log(const Log& log, const Scenario& sc) {
+  if (sc.estimator.kind == "none")
+    throw InputError("estimator.kind", "replay-log runs the session's estimator over the log; the session has 'none'. "
+                                       "Set estimator.kind to kf, ekf or mhe");
+  LoopEstimator le = make_loop_estimator(sc);
+  LogReplayReport r = start_report(log, sc, le);
+  auto mapped_by = [](const char* key) {
+    return [key](std::size_t i) { return std::string("mapped by ") + key + "[" + std::to_string(i) + "]"; };
+  };
+  const std::vector<int> ym = log_columns(log, r.measurement_columns, mapped_by("estimator.log.measurement"));
+  const std::vector<int> um = log_columns(log, r.input_columns, mapped_by("estimator.log.input"));
+  const int nx = sc.problem.nx();
+  r.t = log.t;
+  r.x_hat.resize(nx, r.samples);
+  r.x_ref.resize(nx, r.samples);
+  r.accepted.assign(static_cast<std::size_t>(r.samples), 0);
+  read_logged_inputs(r, log, sc.problem.nu(), ym, um);
+  estimate_over_log(r, log, sc, le, ym, um);
   ReferenceWindow win(sc);
-  for (int k = 0; k < ns; ++k) {
-    win.sample(log.t(k) - log.t(0), dt);
+  for (int k = 0; k < r.samples; ++k) {
+    win.sample(log.t(k) - log.t(0), r.dt);
     r.x_ref.col(k) = win.x_ref.col(0);
   }
-  if (have_u) {
-    MpcController ctrl = make_controller(sc);
-    r.u_new.resize(nu, ns);
-    for (int k = 0; k < ns; ++k) {
-      win.sample(log.t(k) - log.t(0), dt);
-      const StepInfo& info = ctrl.step(r.x_hat.col(k), win.x_ref, win.u_ref);
-      if (info.fallback) ++r.mpc_fallbacks;
-      r.u_new.col(k) = ctrl.u0().cwiseMax(p.u_min).cwiseMin(p.u_max);
-    }
-    for (int j = 0; j < nu; ++j) {
-      InputComparison c;
-      c.name = r.input_names[static_cast<std::size_t>(j)];
-      c.column = r.input_columns[static_cast<std::size_t>(j)];
-      double s2 = 0.0;
-      for (int k = 0; k < ns; ++k) {
-        const double ul = r.u_logged(j, k);
-        if (!std::isfinite(ul)) continue;
-        const double d = std::abs(r.u_new(j, k) - ul);
-        s2 += d * d;
-        ++c.samples;
-        if (d > c.max_abs || c.samples == 1) {
-          c.max_abs = d;
-          c.max_time = log.t(k);
-        }
-      }
-      c.rms = c.samples > 0 ? std::sqrt(s2 / c.samples) : 0.0;
-      r.inputs.push_back(c);
-    }
+  if (!um.empty()) {
+    rerun_mpc(r, log, sc, win);
+    compare_inputs(r, log, sc.problem.nu());
   }
   for (const auto& w : r.warnings) log_warning(log.source + ": " + w);
   return r;
 }
 
-GeneratedLog generate_log(const Scenario& sc, const LogGenerationSettings& g) {
-  const MpcProblem& p = sc.problem;
-  const Plant& plant = *sc.plant;
-  const int nx = p.nx(), nu = p.nu();
-  const double dt = p.model.dt;
+namespace {
+
+/// Control periods of the generated log (settings checked; duration 0 = the session's).
+int generated_steps(const Scenario& sc, const LogGenerationSettings& g) {
   const double duration = g.duration > 0.0 ? g.duration : sc.simulation.duration;
   if (!(duration > 0.0) || !std::isfinite(duration)) throw InputError("make-log.duration", "must be > 0");
   if (!(g.spike_rate >= 0.0)) throw InputError("make-log.spike_rate", "must be >= 0");
   if (!(g.wheel_radius > 0.0) || g.encoder_edges_per_rev < 1)
     throw InputError("make-log.encoder", "wheel radius and edges per revolution must be > 0");
-  const int steps = static_cast<int>(std::llround(duration / dt));
+  const int steps = static_cast<int>(std::llround(duration / sc.problem.model.dt));
   if (steps < 1) throw InputError("make-log.duration", "shorter than one control period");
+  return steps;
+}
 
-  LoopEstimator le = make_loop_estimator(sc);
-  const int ny = le.ny();
-  const std::vector<std::string> ycols = measurement_columns(sc, le);
+bool is_tumbller(const Scenario& sc) { return sc.robot->name == "tumbller"; }
+
+/// The generated log's header (see generate_log); throws InputError("estimator.log") if a name
+/// would appear twice.
+std::vector<std::string> generated_columns(const Scenario& sc, const LoopEstimator& le) {
   std::vector<std::string> ucols = sc.estimator.log.input;
   if (ucols.empty())
     for (const auto& n : sc.robot->input_names) ucols.push_back("u_" + n);
-  const bool tumbller = sc.robot->name == "tumbller";
-  auto state_index = [&](const char* name) {
-    for (std::size_t i = 0; i < sc.robot->state_names.size(); ++i)
-      if (sc.robot->state_names[i] == name) return static_cast<int>(i);
-    return -1;
-  };
-  const int ix = state_index("x"), ith = state_index("theta"), ithd = state_index("theta_dot");
-
-  GeneratedLog out;
-  out.columns.push_back(sc.estimator.log.time);
-  if (tumbller)
-    for (const char* c : {"ax_raw", "az_raw", "gyro_raw", "wheel_angle"}) out.columns.emplace_back(c);
-  for (const auto& c : ycols) out.columns.push_back(c);
-  for (const auto& c : ucols) out.columns.push_back(c);
-  for (const auto& n : sc.robot->state_names) out.columns.push_back("true_" + n);
-  out.columns.emplace_back("true_spike");
-  for (std::size_t i = 0; i < out.columns.size(); ++i)
+  std::vector<std::string> columns;
+  columns.push_back(sc.estimator.log.time);
+  if (is_tumbller(sc))
+    for (const char* c : {"ax_raw", "az_raw", "gyro_raw", "wheel_angle"}) columns.emplace_back(c);
+  for (const auto& c : measurement_columns(sc, le)) columns.push_back(c);
+  for (const auto& c : ucols) columns.push_back(c);
+  for (const auto& n : sc.robot->state_names) columns.push_back("true_" + n);
+  columns.emplace_back("true_spike");
+  for (std::size_t i = 0; i < columns.size(); ++i)
     for (std::size_t j = 0; j < i; ++j)
-      if (out.columns[i] == out.columns[j])
-        throw InputError("estimator.log", "column '" + out.columns[i] + "' would appear twice in the generated log");
+      if (columns[i] == columns[j])
+        throw InputError("estimator.log", "column '" + columns[i] + "' would appear twice in the generated log");
+  return columns;
+}
 
-  std::mt19937_64 rng(g.seed);
-  std::normal_distribution<double> n01(0.0, 1.0);
-  std::uniform_real_distribution<double> u01(0.0, 1.0);
-  // I²C corruption schedule: a Poisson process of rate spike_rate, at most one per sample, never sample 0.
-  std::vector<char> spike(static_cast<std::size_t>(steps), 0);
-  if (tumbller && g.spike_rate > 0.0) {
+/// Tumbller raw sensor readings of one sample (zeros for other robots).
+struct RawSensors {
+  double ax = 0, az = 0, gyro = 0, wheel = 0;
+};
+
+/// The robot generate_log simulates: its sensors and its plant with disturbances, all drawing
+/// from one generator seeded with settings.seed in a fixed order, so a seed gives one log.
+class SimulatedRobot {
+ public:
+  SimulatedRobot(const Scenario& sc, const LogGenerationSettings& g, const LoopEstimator& le)
+      : sc_(sc), g_(g), le_(le), tumbller_(is_tumbller(sc)), rng_(g.seed), rk4_(sc.problem.nx()),
+        ua_(sc.problem.nu()) {
+    ix_ = state_index("x");
+    ith_ = state_index("theta");
+    ithd_ = state_index("theta_dot");
+  }
+
+  /// I²C corruption schedule: a Poisson process of rate spike_rate, at most one per sample,
+  /// never sample 0. Returns a flag per sample and appends the corrupted ones to `samples`.
+  std::vector<char> schedule_spikes(int steps, std::vector<int>& samples) {
+    std::vector<char> spike(static_cast<std::size_t>(steps), 0);
+    if (!tumbller_ || !(g_.spike_rate > 0.0)) return spike;
+    const double dt = sc_.problem.model.dt;
     double ts = 0.0;
     for (;;) {
-      ts += -std::log(1.0 - u01(rng)) / g.spike_rate;
+      ts += -std::log(1.0 - u01_(rng_)) / g_.spike_rate;
       const int k = static_cast<int>(std::ceil(ts / dt));
       if (k >= steps) break;
       if (k >= 1 && !spike[static_cast<std::size_t>(k)]) {
         spike[static_cast<std::size_t>(k)] = 1;
-        out.spike_samples.push_back(k);
+        samples.push_back(k);
       }
+    }
+    return spike;
+  }
+
+  /// The IMU (accelerometer a_x, a_z and gyro in int16 counts, a_z replaced on a spike) and the
+  /// wheel encoder angle on the true state x.
+  RawSensors read_raw(const Eigen::VectorXd& x, bool spike) {
+    RawSensors s;
+    if (!tumbller_) return s;
+    const double th = x(ith_), thd = x(ithd_);
+    s.ax = std::round(g_.accel_counts_per_g * std::sin(th) + g_.accel_bias_x + g_.accel_noise_counts * n01_(rng_));
+    s.az = std::round(g_.accel_counts_per_g * std::cos(th) + g_.accel_bias_z + g_.accel_noise_counts * n01_(rng_));
+    if (spike) s.az = std::round(g_.spike_min + (g_.spike_max - g_.spike_min) * u01_(rng_));
+    s.ax = std::clamp(s.ax, kInt16Min, kInt16Max);
+    s.az = std::clamp(s.az, kInt16Min, kInt16Max);
+    s.gyro = std::clamp(std::round((thd + g_.gyro_bias + g_.gyro_noise * n01_(rng_)) * kRad2Deg * g_.gyro_counts_per_dps),
+                        kInt16Min, kInt16Max);
+    const double enc_res = 2.0 * std::numbers::pi / g_.encoder_edges_per_rev;
+    s.wheel = std::round(x(ix_) / g_.wheel_radius / enc_res) * enc_res;
+    return s;
+  }
+
+  /// y: the measured states in state units, from the raw readings (Tumbller's x, theta,
+  /// theta_dot) or as the true state plus white noise of measurement_noise.
+  void measure(const Eigen::VectorXd& x, const RawSensors& raw, Eigen::VectorXd& y) {
+    for (int i = 0; i < le_.ny(); ++i) {
+      const int si = le_.measured[static_cast<std::size_t>(i)];
+      if (tumbller_ && si == ix_) y(i) = raw.wheel * g_.wheel_radius;
+      else if (tumbller_ && si == ith_) y(i) = std::atan2(raw.ax, raw.az);
+      else if (tumbller_ && si == ithd_) y(i) = raw.gyro / g_.gyro_counts_per_dps / kRad2Deg;
+      else y(i) = x(si) + le_.noise_std(i) * n01_(rng_);
     }
   }
 
-  const DisturbanceConfig& dist = sc.simulation.disturbance;
-  const int substeps = std::max(1, sc.simulation.substeps);
+  /// One log line: t, raw readings (Tumbller), y, the command u, the true state, the spike flag.
+  void write_row(std::string& csv, double t, const RawSensors& raw, const Eigen::VectorXd& y, const Eigen::VectorXd& u,
+                 const Eigen::VectorXd& x, bool spike) const {
+    csv += fmt_num(t);
+    if (tumbller_)
+      for (double v : {raw.ax, raw.az, raw.gyro, raw.wheel}) csv += ',' + fmt_num(v);
+    for (Eigen::Index i = 0; i < y.size(); ++i) csv += ',' + fmt_num(y(i));
+    for (Eigen::Index j = 0; j < u.size(); ++j) csv += ',' + fmt_num(u(j));
+    for (Eigen::Index i = 0; i < x.size(); ++i) csv += ',' + fmt_num(x(i));
+    csv += spike ? ",1\n" : ",0\n";
+  }
+
+  /// The plant over [t, t + dt): command u plus input noise and simulation.disturbance, held
+  /// (RK4, simulation.substeps steps), then the state noise. Throws InputError("simulation")
+  /// if the state diverges.
+  void advance(double t, const Eigen::VectorXd& u, Eigen::VectorXd& x) {
+    const DisturbanceConfig& dist = sc_.simulation.disturbance;
+    const int substeps = std::max(1, sc_.simulation.substeps);
+    const double dt = sc_.problem.model.dt;
+    for (Eigen::Index j = 0; j < u.size(); ++j) {
+      const auto uj = static_cast<std::size_t>(j);
+      ua_(j) = u(j) + g_.input_noise_std * n01_(rng_);
+      if (!dist.input_offset.empty()) ua_(j) += dist.input_offset[uj];
+      if (!dist.input_std.empty()) ua_(j) += dist.input_std[uj] * n01_(rng_);
+    }
+    const Plant& plant = *sc_.plant;
+    rk4_.integrate_steps(
+        [&](double ts, const Eigen::Ref<const Eigen::VectorXd>& xi, Eigen::Ref<Eigen::VectorXd> xdot) {
+          plant.dynamics(ts, xi, ua_, xdot);
+        },
+        t, dt / substeps, substeps, x);
+    if (!dist.state_std.empty())
+      for (Eigen::Index i = 0; i < x.size(); ++i) x(i) += dist.state_std[static_cast<std::size_t>(i)] * n01_(rng_);
+    if (!x.allFinite())
+      throw InputError("simulation", "the simulated robot diverged at t = " + fmt_num(t) + " s");
+  }
+
+ private:
+  static constexpr double kInt16Min = -32768.0, kInt16Max = 32767.0;
+  static constexpr double kRad2Deg = 180.0 / std::numbers::pi;
+
+  int state_index(const char* name) const {
+    for (std::size_t i = 0; i < sc_.robot->state_names.size(); ++i)
+      if (sc_.robot->state_names[i] == name) return static_cast<int>(i);
+    return -1;
+  }
+
+  const Scenario& sc_;
+  const LogGenerationSettings& g_;
+  const LoopEstimator& le_;
+  bool tumbller_;
+  int ix_ = -1, ith_ = -1, ithd_ = -1;
+  std::mt19937_64 rng_;
+  std::normal_distribution<double> n01_{0.0, 1.0};
+  std::uniform_real_distribution<double> u01_{0.0, 1.0};
+  Rk4 rk4_;
+  Eigen::VectorXd ua_;
+};
+
+}  // namespace
+
+GeneratedLog generate_log(const Scenario& sc, const LogGenerationSettings& g) {
+  const MpcProblem& p = sc.problem;
+  const double dt = p.model.dt;
+  const int steps = generated_steps(sc, g);
+  LoopEstimator le = make_loop_estimator(sc);
+  GeneratedLog out;
+  out.columns = generated_columns(sc, le);
+  SimulatedRobot robot(sc, g, le);
+  const std::vector<char> spike = robot.schedule_spikes(steps, out.spike_samples);
+
   MpcController ctrl = make_controller(sc);
   ReferenceWindow win(sc);
-  Eigen::VectorXd x = sc.x0, xh = sc.x0, y(ny), u = Eigen::VectorXd::Zero(nu), ua(nu);
-  Rk4 rk4(nx);
+  Eigen::VectorXd x = sc.x0, xh = sc.x0, y(le.ny()), u = Eigen::VectorXd::Zero(p.nu());
   if (le.estimator) le.estimator->reset(le.x0, le.P0);
-  const double kInt16Min = -32768.0, kInt16Max = 32767.0;
-  const double rad2deg = 180.0 / std::numbers::pi;
-  const double enc_res = 2.0 * std::numbers::pi / g.encoder_edges_per_rev;
   double se = 0.0;
-
   std::string csv;
   for (std::size_t i = 0; i < out.columns.size(); ++i) csv += (i ? "," : "") + out.columns[i];
   csv += '\n';
   for (int k = 0; k < steps; ++k) {
     const double t = k * dt;
+    const bool spiked = spike[static_cast<std::size_t>(k)] != 0;
     // Sensors on the true state (fixed draw order: reproducible for a seed).
-    double ax = 0, az = 0, gyro = 0, wheel = 0;
-    if (tumbller) {
-      const double th = x(ith), thd = x(ithd);
-      ax = std::round(g.accel_counts_per_g * std::sin(th) + g.accel_bias_x + g.accel_noise_counts * n01(rng));
-      az = std::round(g.accel_counts_per_g * std::cos(th) + g.accel_bias_z + g.accel_noise_counts * n01(rng));
-      if (spike[static_cast<std::size_t>(k)]) az = std::round(g.spike_min + (g.spike_max - g.spike_min) * u01(rng));
-      ax = std::clamp(ax, kInt16Min, kInt16Max);
-      az = std::clamp(az, kInt16Min, kInt16Max);
-      gyro = std::clamp(std::round((thd + g.gyro_bias + g.gyro_noise * n01(rng)) * rad2deg * g.gyro_counts_per_dps),
-                        kInt16Min, kInt16Max);
-      wheel = std::round(x(ix) / g.wheel_radius / enc_res) * enc_res;
-    }
-    for (int i = 0; i < ny; ++i) {
-      const int si = le.measured[static_cast<std::size_t>(i)];
-      if (tumbller && si == ix) y(i) = wheel * g.wheel_radius;
-      else if (tumbller && si == ith) y(i) = std::atan2(ax, az);
-      else if (tumbller && si == ithd) y(i) = gyro / g.gyro_counts_per_dps / rad2deg;
-      else y(i) = x(si) + le.noise_std(i) * n01(rng);
-    }
+    const RawSensors raw = robot.read_raw(x, spiked);
+    robot.measure(x, raw, y);
     // The robot's estimator and controller.
     if (le.estimator) {
       if (k > 0) le.estimator->predict(u);
@@ -365,34 +474,12 @@ GeneratedLog generate_log(const Scenario& sc, const LogGenerationSettings& g) {
     win.sample(t, dt);
     ctrl.step(xh, win.x_ref, win.u_ref);
     u = ctrl.u0().cwiseMax(p.u_min).cwiseMin(p.u_max);
-
-    csv += fmt_num(t);
-    if (tumbller)
-      for (double v : {ax, az, gyro, wheel}) csv += ',' + fmt_num(v);
-    for (int i = 0; i < ny; ++i) csv += ',' + fmt_num(y(i));
-    for (int j = 0; j < nu; ++j) csv += ',' + fmt_num(u(j));
-    for (int i = 0; i < nx; ++i) csv += ',' + fmt_num(x(i));
-    csv += spike[static_cast<std::size_t>(k)] ? ",1\n" : ",0\n";
-
-    // The plant: command plus disturbances, held over the period (RK4).
-    for (int j = 0; j < nu; ++j) {
-      ua(j) = u(j) + g.input_noise_std * n01(rng);
-      if (!dist.input_offset.empty()) ua(j) += dist.input_offset[static_cast<std::size_t>(j)];
-      if (!dist.input_std.empty()) ua(j) += dist.input_std[static_cast<std::size_t>(j)] * n01(rng);
-    }
-    rk4.integrate_steps(
-        [&](double ts, const Eigen::Ref<const Eigen::VectorXd>& xi, Eigen::Ref<Eigen::VectorXd> xdot) {
-          plant.dynamics(ts, xi, ua, xdot);
-        },
-        t, dt / substeps, substeps, x);
-    if (!dist.state_std.empty())
-      for (int i = 0; i < nx; ++i) x(i) += dist.state_std[static_cast<std::size_t>(i)] * n01(rng);
-    if (!x.allFinite())
-      throw InputError("simulation", "the simulated robot diverged at t = " + fmt_num(t) + " s");
+    robot.write_row(csv, t, raw, y, u, x, spiked);
+    robot.advance(t, u, x);
   }
   out.csv = std::move(csv);
   out.samples = steps;
-  out.estimator_rmse = std::sqrt(se / (static_cast<double>(steps) * nx));
+  out.estimator_rmse = std::sqrt(se / (static_cast<double>(steps) * p.nx()));
   return out;
 }
 
