@@ -83,54 +83,67 @@ std::string short_fmt(double v) {
   return buf;
 }
 
-/// Parses the whole file. `allow_infinite`: array values may be ±inf (bounds); coordinate
-/// values must always be finite. NaN is always an error.
-Parsed parse(const std::string& text, const std::string& path, bool allow_infinite) {
-  Parsed out;
-  const std::string header_help =
-      "expected the header '%%MatrixMarket matrix coordinate real general' (or 'symmetric', or 'array real "
-      "general')";
-  std::size_t pos = 0;
-  int line_no = 0;
-  auto next_line = [&](std::string_view& line) {
-    if (pos >= text.size()) return false;
-    std::size_t end = text.find('\n', pos);
-    if (end == std::string::npos) end = text.size();
-    line = std::string_view(text).substr(pos, end - pos);
+const char* const kHeaderHelp =
+    "expected the header '%%MatrixMarket matrix coordinate real general' (or 'symmetric', or 'array real "
+    "general')";
+
+/// The lines of a text one at a time (without '\n' or a trailing '\r'), counting them from 1.
+class LineReader {
+ public:
+  explicit LineReader(const std::string& text) : text_(text) {}
+  /// The next line, or false at the end of the text.
+  bool next(std::string_view& line) {
+    if (pos_ >= text_.size()) return false;
+    std::size_t end = text_.find('\n', pos_);
+    if (end == std::string::npos) end = text_.size();
+    line = std::string_view(text_).substr(pos_, end - pos_);
     if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
-    pos = end + 1;
-    ++line_no;
+    pos_ = end + 1;
+    ++line_no_;
     return true;
-  };
-
-  std::string_view line;
-  if (!next_line(line)) throw InputError(at(path, 1), "empty file; " + header_help);
-  {
-    const auto tok = split(line);
-    if (tok.size() != 5 || lower(std::string(tok[0])) != "%%matrixmarket" || lower(std::string(tok[1])) != "matrix")
-      throw InputError(at(path, 1), header_help + ", got '" + std::string(line) + "'");
-    const std::string format = lower(std::string(tok[2])), field = lower(std::string(tok[3])),
-                      symmetry = lower(std::string(tok[4]));
-    if (format != "coordinate" && format != "array")
-      throw InputError(at(path, 1), "format '" + std::string(tok[2]) + "' is not supported (coordinate or array)");
-    if (field != "real" && field != "integer" && field != "double")
-      throw InputError(at(path, 1), "field '" + std::string(tok[3]) + "' is not supported (real or integer)");
-    out.coordinate = format == "coordinate";
-    if (symmetry == "symmetric" && out.coordinate) {
-      out.symmetric = true;
-    } else if (symmetry != "general") {
-      throw InputError(at(path, 1), "symmetry '" + std::string(tok[4]) + "' is not supported (" +
-                                        (out.coordinate ? "general or symmetric" : "general") + ")");
-    }
   }
+  int line_number() const { return line_no_; }  ///< of the last line read (0 before any)
 
-  // Size line: the first line that is neither a comment nor blank.
+ private:
+  const std::string& text_;
+  std::size_t pos_ = 0;
+  int line_no_ = 0;
+};
+
+/// Line 1: '%%MatrixMarket matrix coordinate|array real|integer|double general|symmetric'
+/// (symmetric only for coordinate); sets out.coordinate and out.symmetric.
+void read_header(std::string_view line, const std::string& path, Parsed& out) {
+  const auto tok = split(line);
+  if (tok.size() != 5 || lower(std::string(tok[0])) != "%%matrixmarket" || lower(std::string(tok[1])) != "matrix")
+    throw InputError(at(path, 1), std::string(kHeaderHelp) + ", got '" + std::string(line) + "'");
+  const std::string format = lower(std::string(tok[2])), field = lower(std::string(tok[3])),
+                    symmetry = lower(std::string(tok[4]));
+  if (format != "coordinate" && format != "array")
+    throw InputError(at(path, 1), "format '" + std::string(tok[2]) + "' is not supported (coordinate or array)");
+  if (field != "real" && field != "integer" && field != "double")
+    throw InputError(at(path, 1), "field '" + std::string(tok[3]) + "' is not supported (real or integer)");
+  out.coordinate = format == "coordinate";
+  if (symmetry == "symmetric" && out.coordinate) {
+    out.symmetric = true;
+  } else if (symmetry != "general") {
+    throw InputError(at(path, 1), "symmetry '" + std::string(tok[4]) + "' is not supported (" +
+                                      (out.coordinate ? "general or symmetric" : "general") + ")");
+  }
+}
+
+/// The size line (the first line that is neither a comment nor blank): rows, columns and, for
+/// coordinate, entries. Sets out.rows, out.cols, out.size_line and makes room for the values;
+/// returns the number of value lines that must follow.
+long long read_size_line(LineReader& lines, const std::string& path, Parsed& out) {
+  std::string_view line;
   std::vector<std::string_view> tok;
   for (;;) {
-    if (!next_line(line)) throw InputError(at(path, line_no + 1), "unexpected end of file: expected the size line");
+    if (!lines.next(line))
+      throw InputError(at(path, lines.line_number() + 1), "unexpected end of file: expected the size line");
     tok = split(line);
     if (!tok.empty() && tok[0].front() != '%') break;
   }
+  const int line_no = lines.line_number();
   out.size_line = line_no;
   const std::size_t n_size = out.coordinate ? 3 : 2;
   if (tok.size() != n_size)
@@ -158,45 +171,67 @@ Parsed parse(const std::string& text, const std::string& path, bool allow_infini
   } else {
     out.dense.resize(out.rows, out.cols);
   }
+  return expected;
+}
 
+/// Value line number `count` (0-based) on line `line_no`: 'row column value' (coordinate,
+/// 1-based indices in range, finite value) or 'value' (array, column-major; ±inf if
+/// allow_infinite). NaN is always an error.
+void read_value_line(const std::vector<std::string_view>& tok, const std::string& path, int line_no,
+                     bool allow_infinite, long long count, Parsed& out) {
   const std::size_t n_tok = out.coordinate ? 3 : 1;
+  if (tok.size() != n_tok)
+    throw InputError(at(path, line_no), "expected " + std::to_string(n_tok) + " " + number_word(n_tok) + ", got " +
+                                            std::to_string(tok.size()));
+  double v = 0.0;
+  const std::string_view vs = tok[n_tok - 1];
+  if (!parse_double(vs, v)) throw InputError(at(path, line_no), "'" + std::string(vs) + "' is not a number");
+  if (std::isnan(v)) throw InputError(at(path, line_no), "value is NaN");
+  if (std::isinf(v) && (out.coordinate || !allow_infinite))
+    throw InputError(at(path, line_no), "value '" + std::string(vs) + "' is not finite");
+  if (!out.coordinate) {
+    out.dense(static_cast<Eigen::Index>(count % out.rows), static_cast<Eigen::Index>(count / out.rows)) = v;
+    return;
+  }
+  long long ij[2];
+  const char* what[2] = {"row", "column"};
+  const long long lim[2] = {out.rows, out.cols};
+  for (int k = 0; k < 2; ++k) {
+    if (!parse_integer(tok[static_cast<std::size_t>(k)], ij[k]))
+      throw InputError(at(path, line_no), std::string(what[k]) + " index '" + std::string(tok[static_cast<std::size_t>(k)]) +
+                                              "' is not an integer");
+    if (ij[k] < 1 || ij[k] > lim[k])
+      throw InputError(at(path, line_no), std::string(what[k]) + " index " + std::to_string(ij[k]) + " out of range 1.." +
+                                              std::to_string(lim[k]));
+  }
+  out.entries.push_back({static_cast<int>(ij[0] - 1), static_cast<int>(ij[1] - 1), v, line_no});
+}
+
+/// Parses the whole file: header, size line, then exactly the declared number of value lines
+/// (comments and blank lines skipped anywhere after the header). `allow_infinite`: array values
+/// may be ±inf (bounds); coordinate values must always be finite. NaN is always an error.
+/// Throws InputError("<path>:<line>") naming the first problem.
+Parsed parse(const std::string& text, const std::string& path, bool allow_infinite) {
+  Parsed out;
+  LineReader lines(text);
+  std::string_view line;
+  if (!lines.next(line)) throw InputError(at(path, 1), std::string("empty file; ") + kHeaderHelp);
+  read_header(line, path, out);
+  const long long expected = read_size_line(lines, path, out);
   long long count = 0;
-  while (next_line(line)) {
-    tok = split(line);
+  while (lines.next(line)) {
+    const std::vector<std::string_view> tok = split(line);
     if (tok.empty() || tok[0].front() == '%') continue;
     if (count == expected)
-      throw InputError(at(path, line_no), "more entries than the " + std::to_string(expected) + " the size line (line " +
-                                              std::to_string(out.size_line) + ") declares");
-    if (tok.size() != n_tok)
-      throw InputError(at(path, line_no), "expected " + std::to_string(n_tok) + " " + number_word(n_tok) + ", got " +
-                                              std::to_string(tok.size()));
-    double v = 0.0;
-    const std::string_view vs = tok[n_tok - 1];
-    if (!parse_double(vs, v)) throw InputError(at(path, line_no), "'" + std::string(vs) + "' is not a number");
-    if (std::isnan(v)) throw InputError(at(path, line_no), "value is NaN");
-    if (std::isinf(v) && (out.coordinate || !allow_infinite))
-      throw InputError(at(path, line_no), "value '" + std::string(vs) + "' is not finite");
-    if (out.coordinate) {
-      long long ij[2];
-      const char* what[2] = {"row", "column"};
-      const long long lim[2] = {out.rows, out.cols};
-      for (int k = 0; k < 2; ++k) {
-        if (!parse_integer(tok[static_cast<std::size_t>(k)], ij[k]))
-          throw InputError(at(path, line_no), std::string(what[k]) + " index '" + std::string(tok[static_cast<std::size_t>(k)]) +
-                                                  "' is not an integer");
-        if (ij[k] < 1 || ij[k] > lim[k])
-          throw InputError(at(path, line_no), std::string(what[k]) + " index " + std::to_string(ij[k]) + " out of range 1.." +
-                                                  std::to_string(lim[k]));
-      }
-      out.entries.push_back({static_cast<int>(ij[0] - 1), static_cast<int>(ij[1] - 1), v, line_no});
-    } else {
-      out.dense(static_cast<Eigen::Index>(count % out.rows), static_cast<Eigen::Index>(count / out.rows)) = v;
-    }
+      throw InputError(at(path, lines.line_number()), "more entries than the " + std::to_string(expected) +
+                                                          " the size line (line " + std::to_string(out.size_line) +
+                                                          ") declares");
+    read_value_line(tok, path, lines.line_number(), allow_infinite, count, out);
     ++count;
   }
   if (count < expected)
-    throw InputError(at(path, line_no + 1), "unexpected end of file: expected " + std::to_string(expected) +
-                                                " entries, got " + std::to_string(count));
+    throw InputError(at(path, lines.line_number() + 1), "unexpected end of file: expected " + std::to_string(expected) +
+                                                            " entries, got " + std::to_string(count));
   return out;
 }
 
