@@ -51,63 +51,46 @@ Eigen::VectorXd std_list(const std::vector<double>& v, int n, double fill, const
   return out;
 }
 
-}  // namespace
-
-std::vector<std::string> estimator_kinds() { return {"none", "kf", "ekf", "mhe"}; }
-
-LoopEstimator make_loop_estimator(const Scenario& scenario) {
-  const EstimatorConfig& e = scenario.estimator;
-  const LinearModel& md = scenario.problem.model;
-  const int nx = md.nx(), nu = md.nu();
-  const std::vector<std::string>& names =
-      scenario.robot != nullptr ? scenario.robot->state_names : md.state_names;
-
-  const auto kinds = estimator_kinds();
-  bool known = false;
-  for (const auto& k : kinds) known = known || k == e.kind;
-  if (!known)
-    throw InputError("estimator.kind", "unknown estimator '" + e.kind + "'; expected one of " + join(kinds));
-
-  LoopEstimator le;
-  // Measured states: y = x[measured] (empty = every state).
+/// y = x[measured]: the indices of estimator.measured in `names` (empty = every state),
+/// each known and listed once.
+std::vector<int> measured_states(const EstimatorConfig& e, const std::vector<std::string>& names, int nx) {
+  std::vector<int> measured;
   if (e.measured.empty()) {
-    for (int i = 0; i < nx; ++i) le.measured.push_back(i);
-  } else {
-    for (std::size_t i = 0; i < e.measured.size(); ++i) {
-      int idx = -1;
-      for (std::size_t j = 0; j < names.size(); ++j)
-        if (names[j] == e.measured[i]) idx = static_cast<int>(j);
-      const std::string where = "estimator.measured[" + std::to_string(i) + "]";
-      if (idx < 0)
-        throw InputError(where, "unknown state '" + e.measured[i] + "'; expected one of " + join(names));
-      for (int prev : le.measured)
-        if (prev == idx) throw InputError(where, "state '" + e.measured[i] + "' is listed twice");
-      le.measured.push_back(idx);
-    }
+    for (int i = 0; i < nx; ++i) measured.push_back(i);
+    return measured;
   }
-  const int ny = le.ny();
-  std::string measured_names;
-  for (int i : le.measured) measured_names += (measured_names.empty() ? "" : ", ") + names[static_cast<std::size_t>(i)];
-  const std::string per_meas = "one per measured state: " + measured_names;
-  const std::string per_state = "one per state: " + join(names);
+  for (std::size_t i = 0; i < e.measured.size(); ++i) {
+    int idx = -1;
+    for (std::size_t j = 0; j < names.size(); ++j)
+      if (names[j] == e.measured[i]) idx = static_cast<int>(j);
+    const std::string where = "estimator.measured[" + std::to_string(i) + "]";
+    if (idx < 0) throw InputError(where, "unknown state '" + e.measured[i] + "'; expected one of " + join(names));
+    for (int prev : measured)
+      if (prev == idx) throw InputError(where, "state '" + e.measured[i] + "' is listed twice");
+    measured.push_back(idx);
+  }
+  return measured;
+}
 
-  le.noise_std = std_list(e.measurement_noise, ny, kDefaultMeasurementNoise, "measurement_noise", per_meas, false);
-  const Eigen::VectorXd q_std = std_list(e.process_noise, nx, kDefaultProcessNoise, "process_noise", per_state,
-                                         e.kind != "mhe");
-  const Eigen::VectorXd p0_std = std_list(e.initial_std, nx, kDefaultInitialStd, "initial_std", per_state, false);
-  le.P0 = p0_std.array().square().matrix().asDiagonal();
-  le.x0 = scenario.x0;
-  if (!e.initial_error.empty()) {
-    if (static_cast<int>(e.initial_error.size()) != nx)
-      throw InputError("estimator.initial_error", "expected " + std::to_string(nx) + " entries (" + per_state +
-                                                      "), got " + std::to_string(e.initial_error.size()));
-    for (int i = 0; i < nx; ++i) {
-      const double v = e.initial_error[static_cast<std::size_t>(i)];
-      if (!std::isfinite(v))
-        throw InputError("estimator.initial_error[" + std::to_string(i) + "]", "must be finite, got " + num(v));
-      le.x0(i) += v;
-    }
+/// x0 + estimator.initial_error (nx finite entries, or none).
+Eigen::VectorXd initial_estimate(const EstimatorConfig& e, const Eigen::VectorXd& x0, int nx,
+                                 const std::string& per_state) {
+  Eigen::VectorXd x = x0;
+  if (e.initial_error.empty()) return x;
+  if (static_cast<int>(e.initial_error.size()) != nx)
+    throw InputError("estimator.initial_error", "expected " + std::to_string(nx) + " entries (" + per_state +
+                                                    "), got " + std::to_string(e.initial_error.size()));
+  for (int i = 0; i < nx; ++i) {
+    const double v = e.initial_error[static_cast<std::size_t>(i)];
+    if (!std::isfinite(v))
+      throw InputError("estimator.initial_error[" + std::to_string(i) + "]", "must be finite, got " + num(v));
+    x(i) += v;
   }
+  return x;
+}
+
+/// gate_probability in [0, 1) (0 for the mhe), the mhe's horizon, and estimator.log's sizes.
+void check_gate_and_log(const EstimatorConfig& e, int ny, int nu, const std::string& per_meas) {
   if (!(e.gate_probability >= 0.0 && e.gate_probability < 1.0))
     throw InputError("estimator.gate_probability",
                      "must be in [0, 1) (0 = no chi-square gate; e.g. 0.999), got " + num(e.gate_probability));
@@ -123,47 +106,95 @@ LoopEstimator make_loop_estimator(const Scenario& scenario) {
     throw InputError("estimator.log.input", "expected " + std::to_string(nu) + " column names (one per input), got " +
                                                 std::to_string(e.log.input.size()));
   if (e.log.time.empty()) throw InputError("estimator.log.time", "must name the log's time column");
+}
+
+/// kf: a Kalman filter on the MPC model (A, B, c) measuring y = H x.
+std::unique_ptr<Estimator> make_kf(const LinearModel& md, const LoopEstimator& le, const Eigen::MatrixXd& Q,
+                                   const Eigen::MatrixXd& R) {
+  KalmanModel km;
+  km.A = md.A;
+  km.B = md.B;
+  km.c = md.c;
+  km.H = le.H;
+  km.Q = Q;
+  km.R = R;
+  return std::make_unique<KalmanFilter>(std::move(km), le.gate);
+}
+
+/// ekf: an EKF on the plant's dynamics, RK4 over the control period in simulation.substeps steps.
+std::unique_ptr<Estimator> make_ekf(const Scenario& scenario, const LoopEstimator& le, const Eigen::MatrixXd& Q,
+                                    const Eigen::MatrixXd& R) {
+  if (!scenario.plant) throw InputError("estimator.kind", "ekf needs the scenario's plant (build_scenario)");
+  const int substeps = std::max(1, scenario.simulation.substeps);
+  auto f = std::make_shared<PlantDiscretization>(scenario.plant, scenario.problem.model.dt,
+                                                 PlantDiscretization::Method::rk4, substeps);
+  auto h = std::make_shared<LinearMeasurement>(le.H);
+  return std::make_unique<ExtendedKalmanFilter>(f, h, Q, R, le.gate);
+}
+
+/// mhe: additive process noise on the MPC model, the session's solver (mhe_solver), arrival
+/// covariance from the filter DARE.
+std::unique_ptr<Estimator> make_mhe(const Scenario& scenario, const LoopEstimator& le, const Eigen::MatrixXd& Q,
+                                    const Eigen::MatrixXd& R) {
+  const LinearModel& md = scenario.problem.model;
+  MheSettings ms;
+  ms.horizon = scenario.estimator.horizon;
+  ms.Q = Q;
+  ms.R = R;
+  ms.noise = MheNoise::additive;
+  ms.solver = mhe_solver(scenario.solver);
+  // Arrival cost once the window slides: the steady-state a-posteriori covariance of the KF
+  // on the same model (the linear MHE's exact arrival cost in the unconstrained limit); the
+  // reset covariance P0 if the filter DARE has no solution.
+  const DareResult d = solve_filter_dare(md.A, le.H, Q, R);
+  if (d.converged && d.P_post.allFinite()) ms.arrival_covariance = 0.5 * (d.P_post + d.P_post.transpose());
+  auto model = std::make_shared<LinearDiscreteModel>(md.A, md.B, md.c);
+  MheMeasurement mm;
+  mm.C = {le.H};
+  return std::make_unique<MovingHorizonEstimator>(model, std::move(mm), std::move(ms));
+}
+
+}  // namespace
+
+std::vector<std::string> estimator_kinds() { return {"none", "kf", "ekf", "mhe"}; }
+
+LoopEstimator make_loop_estimator(const Scenario& scenario) {
+  const EstimatorConfig& e = scenario.estimator;
+  const LinearModel& md = scenario.problem.model;
+  const int nx = md.nx(), nu = md.nu();
+  const std::vector<std::string>& names =
+      scenario.robot != nullptr ? scenario.robot->state_names : md.state_names;
+
+  const auto kinds = estimator_kinds();
+  if (std::find(kinds.begin(), kinds.end(), e.kind) == kinds.end())
+    throw InputError("estimator.kind", "unknown estimator '" + e.kind + "'; expected one of " + join(kinds));
+
+  LoopEstimator le;
+  le.measured = measured_states(e, names, nx);
+  const int ny = le.ny();
+  std::string measured_names;
+  for (int i : le.measured) measured_names += (measured_names.empty() ? "" : ", ") + names[static_cast<std::size_t>(i)];
+  const std::string per_meas = "one per measured state: " + measured_names;
+  const std::string per_state = "one per state: " + join(names);
+
+  le.noise_std = std_list(e.measurement_noise, ny, kDefaultMeasurementNoise, "measurement_noise", per_meas, false);
+  const Eigen::VectorXd q_std = std_list(e.process_noise, nx, kDefaultProcessNoise, "process_noise", per_state,
+                                         e.kind != "mhe");
+  const Eigen::VectorXd p0_std = std_list(e.initial_std, nx, kDefaultInitialStd, "initial_std", per_state, false);
+  le.P0 = p0_std.array().square().matrix().asDiagonal();
+  le.x0 = initial_estimate(e, scenario.x0, nx, per_state);
+  check_gate_and_log(e, ny, nu, per_meas);
 
   le.H = Eigen::MatrixXd::Zero(ny, nx);
   for (int i = 0; i < ny; ++i) le.H(i, le.measured[static_cast<std::size_t>(i)]) = 1.0;
   le.gate.chi2_probability = e.gate_probability;
-
   if (e.kind == "none") return le;
 
   const Eigen::MatrixXd Q = q_std.array().square().matrix().asDiagonal();
   const Eigen::MatrixXd R = le.noise_std.array().square().matrix().asDiagonal();
-  if (e.kind == "kf") {
-    KalmanModel km;
-    km.A = md.A;
-    km.B = md.B;
-    km.c = md.c;
-    km.H = le.H;
-    km.Q = Q;
-    km.R = R;
-    le.estimator = std::make_unique<KalmanFilter>(std::move(km), le.gate);
-  } else if (e.kind == "ekf") {
-    if (!scenario.plant) throw InputError("estimator.kind", "ekf needs the scenario's plant (build_scenario)");
-    const int substeps = std::max(1, scenario.simulation.substeps);
-    auto f = std::make_shared<PlantDiscretization>(scenario.plant, md.dt, PlantDiscretization::Method::rk4, substeps);
-    auto h = std::make_shared<LinearMeasurement>(le.H);
-    le.estimator = std::make_unique<ExtendedKalmanFilter>(f, h, Q, R, le.gate);
-  } else {  // mhe
-    MheSettings ms;
-    ms.horizon = e.horizon;
-    ms.Q = Q;
-    ms.R = R;
-    ms.noise = MheNoise::additive;
-    ms.solver = mhe_solver(scenario.solver);
-    // Arrival cost once the window slides: the steady-state a-posteriori covariance of the KF
-    // on the same model (the linear MHE's exact arrival cost in the unconstrained limit); the
-    // reset covariance P0 if the filter DARE has no solution.
-    const DareResult d = solve_filter_dare(md.A, le.H, Q, R);
-    if (d.converged && d.P_post.allFinite()) ms.arrival_covariance = 0.5 * (d.P_post + d.P_post.transpose());
-    auto model = std::make_shared<LinearDiscreteModel>(md.A, md.B, md.c);
-    MheMeasurement mm;
-    mm.C = {le.H};
-    le.estimator = std::make_unique<MovingHorizonEstimator>(model, std::move(mm), std::move(ms));
-  }
+  if (e.kind == "kf") le.estimator = make_kf(md, le, Q, R);
+  else if (e.kind == "ekf") le.estimator = make_ekf(scenario, le, Q, R);
+  else le.estimator = make_mhe(scenario, le, Q, R);
   return le;
 }
 
