@@ -137,108 +137,132 @@ void Simulator::integrate_sim_state(double t, double h, int steps) {
 }
 
 const Trace& Simulator::run() {
-  const MpcProblem& p = scenario_.problem;
-  const LinearModel& md = p.model;
-  const Plant& plant = *scenario_.plant;
-  const double dt = md.dt;
-  const int nx = p.nx(), nu = p.nu(), N = p.horizon;
-  const bool has_outputs = trace_.n_out > 0;
+  start_run();
+  const double dt = scenario_.problem.model.dt;
+  for (int k = 0; k < trace_.steps(); ++k) {
+    const double t = k * dt;
+    const bool dropped = sense_and_estimate(k);
+    const StepInfo& info = control(t);
+    disturb_input();
+    record(k, t, info, dropped);
+    advance_plant(t);
+    if (trace_.n_out > 0) trace_.outputs.col(k) = out_;
+    add_process_noise();
+  }
+  return trace_;
+}
+
+void Simulator::start_run() {
   const std::uint64_t seed = scenario_.simulation.seed;
   disturbance_rng_ = GaussianRng(seed);
   sensor_rng_ = GaussianRng(seed ^ 0x9E3779B97F4A7C15ull);
   controller_.reset();
   if (decoupled_) decoupled_->reset();
-  Estimator* est = estimator_.estimator.get();
-  if (est) est->reset(estimator_.x0, estimator_.P0);
+  if (Estimator* est = estimator_.estimator.get()) est->reset(estimator_.x0, estimator_.P0);
   x_ = scenario_.x0;
-  if (use_sim_state_) plant.sim_state(x_, xs_);
-  for (int k = 0; k < trace_.steps(); ++k) {
-    const double t = k * dt;
-    // 1. Sensing and estimation.
-    bool dropped = false;
-    if (est) {
-      for (int i = 0; i < estimator_.ny(); ++i)
-        y_(i) = x_(estimator_.measured[static_cast<std::size_t>(i)]) + estimator_.noise_std(i) * sensor_rng_.normal();
-      if (k > 0) est->predict(u_);
-      dropped = !est->update(y_);
-      x_hat_ = est->estimate();
-    } else {
-      x_hat_ = x_;
-    }
-    // 2. Control.
-    sample_window(*reference_, t, dt, x_ref_win_, u_ref_win_);
-    u_ref_win_.colwise() += u_op_;  // input reference relative to the operating point (hover thrust)
-    const StepInfo& info =
-        decoupled_ ? decoupled_->step(x_hat_, x_ref_win_, u_ref_win_) : controller_.step(x_hat_, x_ref_win_, u_ref_win_);
-    const Eigen::VectorXd& u0 = decoupled_ ? decoupled_->u0() : controller_.u0();
-    // Actuator saturation: the plant never sees a command beyond the input bounds.
-    u_ = u0.cwiseMax(p.u_min).cwiseMin(p.u_max);
-    // 3. Disturbances the controller does not know about.
-    u_dist_ = u_ + input_offset_;
-    if (has_input_noise_)
-      for (int i = 0; i < nu; ++i) u_dist_(i) += input_std_(i) * disturbance_rng_.normal();
+  if (use_sim_state_) scenario_.plant->sim_state(x_, xs_);
+}
 
-    trace_.t(k) = t;
-    trace_.x.col(k) = x_;
-    trace_.x_hat.col(k) = x_hat_;
-    trace_.x_ref.col(k) = x_ref_win_.col(0);
-    trace_.u.col(k) = u_;
-    const Eigen::MatrixXd& px = decoupled_ ? decoupled_->predicted_states() : controller_.predicted_states();
-    const Eigen::MatrixXd& pu = decoupled_ ? decoupled_->predicted_inputs() : controller_.predicted_inputs();
-    trace_.pred_x.col(k) = Eigen::Map<const Eigen::VectorXd>(px.data(), nx * (N + 1));
-    trace_.pred_u.col(k) = Eigen::Map<const Eigen::VectorXd>(pu.data(), nu * N);
-    trace_.status[k] = info.status;
-    trace_.iterations(k) = info.iterations;
-    trace_.solve_us(k) = info.solve_time * 1e6;
-    trace_.fallback[k] = info.fallback ? 1 : 0;
-    trace_.dropped[k] = dropped ? 1 : 0;
-
-    // 4. Plant over [t, t + dt).
-    if (use_sim_state_) {
-      if (inner_updates_ > 0) {
-        const double hi = dt / inner_updates_;
-        for (int i = 0; i < inner_updates_; ++i) {
-          const double ti = t + i * hi;
-          plant.inner_control(ti, xs_, u_dist_, act_);  // the MPC command held over the period
-          saturate_actuator();
-          if (i == 0 && has_outputs) plant.outputs(t, xs_, act_, out_);
-          integrate_sim_state(ti, hi / rk_steps_, rk_steps_);
-        }
-      } else {
-        act_ = u_dist_;
-        saturate_actuator();
-        if (has_outputs) plant.outputs(t, xs_, act_, out_);
-        integrate_sim_state(t, dt / rk_steps_, rk_steps_);
-      }
-      x_ = xs_.head(nx);
-    } else {
-      if (has_outputs) {
-        plant.sim_state(x_, xs_);
-        if (plant.inner_period() > 0.0) {
-          plant.inner_control(t, xs_, u_dist_, act_);
-        } else {
-          act_ = u_dist_;
-        }
-        saturate_actuator();
-        plant.outputs(t, xs_, act_, out_);
-      }
-      if (nonlinear_) {
-        integrate_mpc_state(t, dt / rk_steps_, rk_steps_);  // ideal continuous inner loop
-      } else {
-        x_next_.noalias() = md.A * x_;
-        x_next_.noalias() += md.B * u_dist_;
-        x_next_ += md.c;
-        x_.swap(x_next_);
-      }
-    }
-    if (has_outputs) trace_.outputs.col(k) = out_;
-    // 5. Process noise.
-    if (has_state_noise_) {
-      for (int i = 0; i < nx; ++i) x_(i) += state_std_(i) * disturbance_rng_.normal();
-      if (use_sim_state_) xs_.head(nx) = x_;
-    }
+bool Simulator::sense_and_estimate(int k) {
+  Estimator* est = estimator_.estimator.get();
+  if (!est) {
+    x_hat_ = x_;
+    return false;
   }
-  return trace_;
+  for (int i = 0; i < estimator_.ny(); ++i)
+    y_(i) = x_(estimator_.measured[static_cast<std::size_t>(i)]) + estimator_.noise_std(i) * sensor_rng_.normal();
+  if (k > 0) est->predict(u_);
+  const bool dropped = !est->update(y_);
+  x_hat_ = est->estimate();
+  return dropped;
+}
+
+const StepInfo& Simulator::control(double t) {
+  const MpcProblem& p = scenario_.problem;
+  sample_window(*reference_, t, p.model.dt, x_ref_win_, u_ref_win_);
+  u_ref_win_.colwise() += u_op_;  // input reference relative to the operating point (hover thrust)
+  const StepInfo& info =
+      decoupled_ ? decoupled_->step(x_hat_, x_ref_win_, u_ref_win_) : controller_.step(x_hat_, x_ref_win_, u_ref_win_);
+  const Eigen::VectorXd& u0 = decoupled_ ? decoupled_->u0() : controller_.u0();
+  // Actuator saturation: the plant never sees a command beyond the input bounds.
+  u_ = u0.cwiseMax(p.u_min).cwiseMin(p.u_max);
+  return info;
+}
+
+void Simulator::disturb_input() {
+  u_dist_ = u_ + input_offset_;
+  if (has_input_noise_)
+    for (int i = 0; i < scenario_.problem.nu(); ++i) u_dist_(i) += input_std_(i) * disturbance_rng_.normal();
+}
+
+void Simulator::record(int k, double t, const StepInfo& info, bool dropped) {
+  const MpcProblem& p = scenario_.problem;
+  const int nx = p.nx(), nu = p.nu(), N = p.horizon;
+  trace_.t(k) = t;
+  trace_.x.col(k) = x_;
+  trace_.x_hat.col(k) = x_hat_;
+  trace_.x_ref.col(k) = x_ref_win_.col(0);
+  trace_.u.col(k) = u_;
+  const Eigen::MatrixXd& px = decoupled_ ? decoupled_->predicted_states() : controller_.predicted_states();
+  const Eigen::MatrixXd& pu = decoupled_ ? decoupled_->predicted_inputs() : controller_.predicted_inputs();
+  trace_.pred_x.col(k) = Eigen::Map<const Eigen::VectorXd>(px.data(), nx * (N + 1));
+  trace_.pred_u.col(k) = Eigen::Map<const Eigen::VectorXd>(pu.data(), nu * N);
+  trace_.status[k] = info.status;
+  trace_.iterations(k) = info.iterations;
+  trace_.solve_us(k) = info.solve_time * 1e6;
+  trace_.fallback[k] = info.fallback ? 1 : 0;
+  trace_.dropped[k] = dropped ? 1 : 0;
+}
+
+void Simulator::advance_plant(double t) {
+  const LinearModel& md = scenario_.problem.model;
+  const Plant& plant = *scenario_.plant;
+  const double dt = md.dt;
+  const bool has_outputs = trace_.n_out > 0;
+  if (use_sim_state_) {
+    if (inner_updates_ > 0) {
+      const double hi = dt / inner_updates_;
+      for (int i = 0; i < inner_updates_; ++i) {
+        const double ti = t + i * hi;
+        plant.inner_control(ti, xs_, u_dist_, act_);  // the MPC command held over the period
+        saturate_actuator();
+        if (i == 0 && has_outputs) plant.outputs(t, xs_, act_, out_);
+        integrate_sim_state(ti, hi / rk_steps_, rk_steps_);
+      }
+    } else {
+      act_ = u_dist_;
+      saturate_actuator();
+      if (has_outputs) plant.outputs(t, xs_, act_, out_);
+      integrate_sim_state(t, dt / rk_steps_, rk_steps_);
+    }
+    x_ = xs_.head(md.nx());
+    return;
+  }
+  if (has_outputs) {
+    plant.sim_state(x_, xs_);
+    if (plant.inner_period() > 0.0) {
+      plant.inner_control(t, xs_, u_dist_, act_);
+    } else {
+      act_ = u_dist_;
+    }
+    saturate_actuator();
+    plant.outputs(t, xs_, act_, out_);
+  }
+  if (nonlinear_) {
+    integrate_mpc_state(t, dt / rk_steps_, rk_steps_);  // ideal continuous inner loop
+  } else {
+    x_next_.noalias() = md.A * x_;
+    x_next_.noalias() += md.B * u_dist_;
+    x_next_ += md.c;
+    x_.swap(x_next_);
+  }
+}
+
+void Simulator::add_process_noise() {
+  if (!has_state_noise_) return;
+  const int nx = scenario_.problem.nx();
+  for (int i = 0; i < nx; ++i) x_(i) += state_std_(i) * disturbance_rng_.normal();
+  if (use_sim_state_) xs_.head(nx) = x_;
 }
 
 }  // namespace mpc

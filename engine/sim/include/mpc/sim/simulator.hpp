@@ -65,6 +65,14 @@ class Simulator {
   int inner_updates() const { return inner_updates_; }  ///< per control period (0 = none or not simulated)
 
  private:
+  // One run: start_run(), then per control period k at t = k dt the steps below, in order.
+  void start_run();                  // generators reseeded, controller and estimator reset, x_ = x0
+  bool sense_and_estimate(int k);    // y_ (sensor noise), predict/update: x_hat_; true if y_ was dropped
+  const StepInfo& control(double t); // reference window, MPC step, u_ saturated to the input bounds
+  void disturb_input();              // u_dist_ = u_ + input offset + input noise
+  void record(int k, double t, const StepInfo& info, bool dropped);  // trace column k
+  void advance_plant(double t);      // x_ (and xs_) over [t, t + dt) with u_dist_; out_ at t
+  void add_process_noise();          // state noise on x_ (and xs_)
   void integrate_mpc_state(double t, double h, int steps);      // RK4 of Plant::dynamics on x_ (input u_dist_)
   void integrate_sim_state(double t, double h, int steps);      // RK4 of Plant::sim_dynamics on xs_ (input act_)
   void saturate_actuator();
