@@ -1,8 +1,9 @@
-// The small dense kernels (engine/src/dense_mv.hpp) against Eigen's products, triangular solves
-// and Cholesky factor, on sizes that exercise every row block and tail (four-lane vectors: 1..3
-// leftover rows, 4-, 8-, 12- and 16-row blocks; eight-lane vectors where the build has AVX-512:
-// 1..7 leftover rows, 8-, 16-, 24- and 32-row blocks; column blocks of 1..4, or 1..8 with
-// AVX-512) and on sub-blocks with a leading dimension.
+// The small dense kernels (engine/src/dense_mv.hpp) in use (the widest variant this CPU runs,
+// or the one MPCSTUDIO_KERNELS selects) against Eigen's products, triangular solves and Cholesky
+// factor, on sizes that exercise every row block and tail (four-lane vectors: 1..3 leftover
+// rows, 4-, 8-, 12- and 16-row blocks; eight-lane vectors in the avx512 variant: 1..7 leftover
+// rows, 8-, 16-, 24- and 32-row blocks; column blocks of 1..4, or 1..8 with AVX-512) and on
+// sub-blocks with a leading dimension. test_kernel_dispatch.cpp compares the variants.
 #include <catch2/catch.hpp>
 
 #include <Eigen/Dense>
@@ -89,6 +90,22 @@ TEST_CASE("gemv_n and gemv_t against Eigen's products", "[dense]") {
   }
 }
 
+TEST_CASE("trmm_rl: C = A L with L lower triangular, inside larger storage", "[dense]") {
+  for (int n : kSizes) {
+    for (int m : {1, 3, 8, 13, 30}) {
+      Eigen::MatrixXd big = Eigen::MatrixXd::Random(n + 2, n + 1);
+      const Eigen::MatrixXd L = lower_factor(n);
+      big.block(2, 1, n, n) = L;
+      const Eigen::MatrixXd Abig = Eigen::MatrixXd::Random(m + 1, n);
+      Eigen::MatrixXd C = Eigen::MatrixXd::Random(m + 3, n);
+      const Eigen::MatrixXd C0 = C;
+      trmm_rl(m, n, Abig.data(), Abig.rows(), &big(2, 1), big.rows(), C.data(), C.rows());
+      CHECK((C.topRows(m) - Abig.topRows(m) * L).cwiseAbs().maxCoeff() <= 1e-12);
+      CHECK(C.bottomRows(3) == C0.bottomRows(3));  // nothing outside the block
+    }
+  }
+}
+
 TEST_CASE("Triangular products and solves with L and its transpose", "[dense]") {
   for (int n : kSizes) {
     // L inside a larger matrix (leading dimension n + 3); the strict upper triangle of the
@@ -156,8 +173,7 @@ TEST_CASE("potrf_l: in-place Cholesky factor, whole or its first columns, and a 
       y = x;
       trsv_lt(m, F.data(), F.rows(), y.data(), inv.data(), blocks.data());
       CHECK((Lref.transpose() * y - x).cwiseAbs().maxCoeff() <= 1e-10);
-#if defined(__AVX512F__)
-      for (int j = 0; j < m; j += 8) {  // L_bb L_bb⁻¹ = I, and the second matrix is its transpose
+      for (int j = 0; dense_kernels().inv_blocks && j < m; j += 8) {  // L_bb L_bb⁻¹ = I, and the second matrix is its transpose
         const int nb = std::min(8, m - j);
         const Eigen::Map<const Eigen::Matrix<double, 8, 8>> Bi(blocks.data() + j / 8 * kInvBlock);
         const Eigen::Map<const Eigen::Matrix<double, 8, 8>> Bt(blocks.data() + j / 8 * kInvBlock + 64);
@@ -167,7 +183,6 @@ TEST_CASE("potrf_l: in-place Cholesky factor, whole or its first columns, and a 
         CHECK((Bt - Bi.transpose()).cwiseAbs().maxCoeff() == 0.0);
         if (nb < 8) CHECK(Bi.bottomRows(8 - nb).cwiseAbs().maxCoeff() + Bi.rightCols(8 - nb).cwiseAbs().maxCoeff() == 0.0);
       }
-#endif
     }
 
     // First k columns: L_11 and L_21 = W_21 L_11^-T, the trailing block left as it was.

@@ -3,621 +3,158 @@
 // storage with a leading dimension, for the sizes of MPC stages (a few to ~100 rows).
 //
 // At these sizes the general BLAS-style kernels spend more time dispatching and packing than
-// computing; these are inlined loops on GCC/Clang vector types (four doubles: one AVX register,
-// two SSE ones without AVX; eight with AVX-512): row blocks of up to three vectors accumulated in
-// registers over the whole inner dimension, up to kCols columns per pass (eight with AVX-512,
-// else four), the last rows by an overlapping block.
+// computing; these are loops on GCC/Clang vector types (four doubles: one AVX register, two SSE
+// ones without AVX; eight with AVX-512) whose bodies are in dense_kernels.inc. They are compiled
+// once per instruction-set variant in dense_kernels.cpp: "generic" (the build's own flags: the
+// x86-64 baseline unless MPCSTUDIO_NATIVE), on x86-64 also "avx2" (AVX2/FMA, four-lane) and
+// "avx512" (AVX-512F/VL/DQ/BW: eight-row vectors, eight-column passes, the diagonal blocks'
+// inverses in potrf_l / trsv_*). The widest one the CPU and OS support is chosen once per
+// process, on first use; the environment variable MPCSTUDIO_KERNELS=generic|avx2|avx512 caps
+// it (auto or unset: the widest). The functions below forward to the chosen variant through a
+// table of function pointers (one load and an indirect call: no measurable cost, see README).
 //
 // Triangular routines read only the lower triangle of L, but the column blocks also touch the
 // strict upper triangle of each 4 x 4 diagonal block: it must hold zeros (they keep it so).
 #pragma once
 
 #include <Eigen/Core>
-#include <algorithm>
-#include <cmath>
+#include <atomic>
+#include <cstddef>
+#include <span>
 #include <type_traits>
-#if defined(__AVX512F__)
-#include <immintrin.h>
-#endif
 
 namespace mpc::detail {
 
 using Idx = Eigen::Index;
+static_assert(std::is_same_v<Idx, std::ptrdiff_t>, "the dense kernels take std::ptrdiff_t indices");
 
 /// How a kernel stores its result C: C = R, C += R or C −= R.
 enum class Store { assign, add, sub };
 
-template <Store S>
-inline void store(double& c, double r) {
-  if constexpr (S == Store::assign) {
-    c = r;
-  } else if constexpr (S == Store::add) {
-    c += r;
-  } else {
-    c -= r;
-  }
-}
-
-/// Four doubles as one vector register (AVX; two SSE registers or scalars elsewhere), loaded
-/// and stored unaligned from double arrays; eight (one AVX-512 register) where the target has
-/// AVX-512, where the row kernels below use eight-row vectors (twice the throughput per
-/// instruction, measured) and keep the four-row ones for blocks of fewer than eight rows.
-typedef double V4 __attribute__((vector_size(32)));
-typedef double V4u __attribute__((vector_size(32), aligned(8), may_alias));
-typedef double V8 __attribute__((vector_size(64)));
-typedef double V8u __attribute__((vector_size(64), aligned(8), may_alias));
-inline V4 load4(const double* p) { return *reinterpret_cast<const V4u*>(p); }
-inline void store4(double* p, V4 v) { *reinterpret_cast<V4u*>(p) = v; }
-
-#if defined(__AVX512F__)
-inline constexpr int kLanes = 8;  ///< widest vector the row kernels use
-#else
-inline constexpr int kLanes = 4;
-#endif
-
-/// Columns per pass of the blocked kernels (gemm_nt over n columns, potrf_l's column blocks):
-/// eight with AVX-512 (3 x 8 accumulators fit its 32 registers; about twice the flop rate of
-/// four columns at 24 x 24 x 20, measured), four otherwise (sixteen registers).
-inline constexpr int kCols = kLanes == 8 ? 8 : 4;
-
-/// With AVX-512, potrf_l can also keep the inverse of each diagonal 8 x 8 block of L
+/// The "avx512" variant's potrf_l can also keep the inverse of each diagonal 8 x 8 block of L
 /// (`inv_blocks`), which turns the diagonal blocks of trsv_ln / trsv_lt into products instead
 /// of substitutions (no dependency chain from one entry to the next): per block of eight
 /// columns kInvBlock doubles, L11⁻¹ then (L11⁻¹)ᵀ, each 8 x 8 column-major, zero beyond the
-/// block's columns. Without AVX-512 they are not written and not read.
+/// block's columns. The other variants neither write nor read them (DenseKernels::inv_blocks).
 inline constexpr Eigen::Index kInvBlock = 128;
 /// Doubles of inv_blocks for a factor of n columns.
 inline constexpr Eigen::Index inv_blocks_size(Eigen::Index n) { return (n + 7) / 8 * kInvBlock; }
 
-/// W doubles (W = 4 or 8) as one vector type.
-template <int W>
-using Vec = std::conditional_t<W == 8, V8, V4>;
-template <int W>
-inline Vec<W> loadv(const double* p) {
-  if constexpr (W == 8) {
-    return *reinterpret_cast<const V8u*>(p);
-  } else {
-    return load4(p);
-  }
-}
-template <int W>
-inline void storev(double* p, Vec<W> v) {
-  if constexpr (W == 8) {
-    *reinterpret_cast<V8u*>(p) = v;
-  } else {
-    store4(p, v);
-  }
-}
+/// One variant's entry points; [s] is the Store (assign, add, sub), gemm_nt's [s][lower].
+struct DenseKernels {
+  using Mv = void (*)(Idx m, Idx n, const double* a, Idx lda, const double* x, double* y);
+  using Tr = void (*)(Idx n, const double* l, Idx ldl, const double* x, double* y);
+  using Gemm = void (*)(Idx m, Idx n, Idx K, const double* a, Idx lda, const double* b, Idx bc, Idx bk, double* c,
+                        Idx ldc);
+  using Trmm = void (*)(Idx m, Idx n, const double* a, Idx lda, const double* l, Idx ldl, double* c, Idx ldc);
+  using Trsv = void (*)(Idx n, const double* l, Idx ldl, double* x, const double* inv_diag, const double* inv_blocks);
+  using Potrf = bool (*)(Idx m, Idx ncols, double* w, Idx ldw, const double* M, Idx ldm, Idx K, double* inv_diag,
+                         double* inv_blocks);
 
-/// One product A · Bᵀ of the kernels below: A[0:m, 0:K] column-major (lda) and
-/// B(c, k) = b[c·bc + k·bk] (any strides: B can be a row block, a column block or the transpose
-/// of either). K = 0: no term.
-struct NtTerm {
-  const double* a = nullptr;
-  Idx lda = 0;
-  const double* b = nullptr;
-  Idx bc = 0, bk = 0, K = 0;
+  const char* name = nullptr;  ///< "generic", "avx2" or "avx512"
+  bool inv_blocks = false;     ///< potrf_l writes inv_blocks and trsv_* read them
+  Mv gemv_n[3] = {}, gemv_t[3] = {};
+  Tr trmv_ln[3] = {}, trmv_lt[3] = {};
+  Gemm gemm_nt[3][2] = {};
+  Trmm trmm_rl = nullptr;
+  Trsv trsv_ln = nullptr, trsv_lt = nullptr;
+  Potrf potrf_l = nullptr;
 };
 
-/// acc[c][v] ±= A[i + W·v .. i + W·v + W, :] · B(c, :)ᵀ over the whole inner dimension.
-template <int W, int NV, int NC, bool Minus>
-inline void nt_accumulate(Vec<W> (&acc)[NC][NV], Idx i, const NtTerm& t) {
-  const double* __restrict ak = t.a + i;
-  const double* __restrict bk = t.b;
-  for (Idx k = 0; k < t.K; ++k, ak += t.lda, bk += t.bk) {
-    Vec<W> av[NV];
-    for (int v = 0; v < NV; ++v) av[v] = loadv<W>(ak + W * v);
-    for (int cc = 0; cc < NC; ++cc) {
-      const double bv = bk[cc * t.bc];
-      for (int v = 0; v < NV; ++v) {
-        if constexpr (Minus) {
-          acc[cc][v] -= av[v] * bv;
-        } else {
-          acc[cc][v] += av[v] * bv;
-        }
-      }
-    }
-  }
-}
+/// The variants compiled into this build that this CPU and OS can run, narrowest ("generic")
+/// first.
+std::span<const DenseKernels* const> dense_kernel_variants();
+/// The variant MPCSTUDIO_KERNELS = `request` selects: the widest of dense_kernel_variants() not
+/// wider than the one named ("generic", "avx2", "avx512"); nullptr, "" or "auto": the widest.
+/// nullptr for a value it does not know.
+const DenseKernels* dense_kernels_for(const char* request);
 
-/// Rows [i, i + W·NV) of C[:, 0:NC] (S)= A₁ B₁ᵀ − A₂ B₂ᵀ (see below): NV·NC vector accumulators
-/// of W lanes over the whole inner dimensions. With lane0 > 0 (NV = 1) only rows i + lane0..
-/// are stored: the last rows of a block whose other rows were computed already.
-template <int W, int NV, int NC, Store S, bool Lower>
-inline void gemm_nt_rows(Idx i, const NtTerm& t1, const NtTerm& t2, double* __restrict c, Idx ldc, int lane0 = 0) {
-  Vec<W> acc[NC][NV];
-  for (int cc = 0; cc < NC; ++cc)
-    for (int v = 0; v < NV; ++v) acc[cc][v] = Vec<W>{};
-  nt_accumulate<W, NV, NC, false>(acc, i, t1);
-  nt_accumulate<W, NV, NC, true>(acc, i, t2);
-  for (int cc = 0; cc < NC; ++cc) {
-    for (int v = 0; v < NV; ++v) {
-      double* cp = c + i + W * v + cc * ldc;
-      if ((!Lower || i + W * v >= cc) && lane0 == 0) {
-        if constexpr (S == Store::assign) {
-          storev<W>(cp, acc[cc][v]);
-        } else if constexpr (S == Store::add) {
-          storev<W>(cp, loadv<W>(cp) + acc[cc][v]);
-        } else {
-          storev<W>(cp, loadv<W>(cp) - acc[cc][v]);
-        }
-      } else {
-#if defined(__AVX512F__)
-        if constexpr (W == 8) {  // the rows from lane0 (and on the diagonal block, from row cc)
-          const int first = std::max<int>(lane0, Lower ? static_cast<int>(cc - (i + W * v)) : 0);
-          if (first < W) {
-            const __mmask8 keep = static_cast<__mmask8>(0xFFu << first);
-            V8 r = acc[cc][v];
-            if constexpr (S == Store::add) r = loadv<8>(cp) + r;
-            if constexpr (S == Store::sub) r = loadv<8>(cp) - r;
-            _mm512_mask_storeu_pd(cp, keep, r);
-          }
-          continue;
-        }
-#endif
-        for (int r = lane0; r < W; ++r) {
-          if (!Lower || i + W * v + r >= cc) store<S>(cp[r], acc[cc][v][r]);
-        }
-      }
-    }
-  }
-}
+/// The chosen variant (nullptr until the first use).
+extern constinit std::atomic<const DenseKernels*> g_dense_kernels;
+/// Chooses the variant from MPCSTUDIO_KERNELS (an unknown value: a warning, then the widest)
+/// and stores it in g_dense_kernels.
+const DenseKernels& choose_dense_kernels() noexcept;
 
-/// C[0:m, 0:NC] (S)= A₁ B₁ᵀ − A₂ B₂ᵀ, NC ≤ kCols columns, m rows of each A. With `lower`, only
-/// the entries C(i, c) with i ≥ c are stored (the diagonal block of a symmetric or triangular
-/// result). Row blocks of three, two and one vectors (NC = 1: four), the last rows by an
-/// overlapping one-vector block (rows computed twice, stored once); fewer rows than one vector
-/// of kLanes: four-lane blocks, then scalars below four rows.
-template <int NC, Store S, bool Lower>
-inline void gemm_nt(Idx m, const NtTerm& t1, const NtTerm& t2, double* __restrict c, Idx ldc) {
-  Idx i = 0;
-  if constexpr (kLanes == 8) {
-    if (m >= 8) {
-      if constexpr (NC == 1) {  // a matrix-vector product: four accumulators
-        for (; i + 32 <= m; i += 32) gemm_nt_rows<8, 4, NC, S, Lower>(i, t1, t2, c, ldc);
-      }
-      if constexpr (NC >= 3) {
-        for (; i + 24 <= m; i += 24) gemm_nt_rows<8, 3, NC, S, Lower>(i, t1, t2, c, ldc);
-      }
-      for (; i + 16 <= m; i += 16) gemm_nt_rows<8, 2, NC, S, Lower>(i, t1, t2, c, ldc);
-      if (i + 8 <= m) {
-        gemm_nt_rows<8, 1, NC, S, Lower>(i, t1, t2, c, ldc);
-        i += 8;
-      }
-      if (i < m) gemm_nt_rows<8, 1, NC, S, Lower>(m - 8, t1, t2, c, ldc, static_cast<int>(8 - (m - i)));
-      return;
-    }
-  }
-  if constexpr (NC == 1) {  // a matrix-vector product: four accumulators need 16 rows
-    for (; i + 16 <= m; i += 16) gemm_nt_rows<4, 4, NC, S, Lower>(i, t1, t2, c, ldc);
-  }
-  if constexpr (NC >= 3) {  // twelve rows: 12 accumulators (16 spill, measured)
-    for (; i + 12 <= m; i += 12) gemm_nt_rows<4, 3, NC, S, Lower>(i, t1, t2, c, ldc);
-  }
-  for (; i + 8 <= m; i += 8) gemm_nt_rows<4, 2, NC, S, Lower>(i, t1, t2, c, ldc);
-  if (i + 4 <= m) {
-    gemm_nt_rows<4, 1, NC, S, Lower>(i, t1, t2, c, ldc);
-    i += 4;
-  }
-  if (i < m && m >= 4) {  // last 1..3 rows: the last four rows, storing the new ones
-    gemm_nt_rows<4, 1, NC, S, Lower>(m - 4, t1, t2, c, ldc, static_cast<int>(4 - (m - i)));
-  } else if (i < m) {  // fewer than four rows
-    const Idx rem = m - i;
-    double acc[NC][3] = {};
-    for (const NtTerm* t : {&t1, &t2}) {
-      const double sign = t == &t1 ? 1.0 : -1.0;
-      for (Idx k = 0; k < t->K; ++k) {
-        const double* ak = t->a + i + k * t->lda;
-        for (int cc = 0; cc < NC; ++cc) {
-          const double bv = sign * t->b[cc * t->bc + k * t->bk];
-          for (Idx r = 0; r < rem; ++r) acc[cc][r] += ak[r] * bv;
-        }
-      }
-    }
-    for (int cc = 0; cc < NC; ++cc) {
-      for (Idx r = 0; r < rem; ++r) {
-        if (!Lower || i + r >= cc) store<S>(c[i + r + cc * ldc], acc[cc][r]);
-      }
-    }
-  }
+/// The variant in use.
+inline const DenseKernels& dense_kernels() noexcept {
+  const DenseKernels* k = g_dense_kernels.load(std::memory_order_relaxed);
+  if (__builtin_expect(k != nullptr, 1)) return *k;
+  return choose_dense_kernels();
 }
-
-/// C[0:m, 0:NC] (S)= A[0:m, 0:K] · Bᵀ with B(c, k) = b[c·bc + k·bk] (one term).
-template <int NC, Store S, bool Lower>
-inline void gemm_nt(Idx m, Idx K, const double* a, Idx lda, const double* b, Idx bc, Idx bk, double* c, Idx ldc) {
-  gemm_nt<NC, S, Lower>(m, NtTerm{a, lda, b, bc, bk, K}, NtTerm{}, c, ldc);
-}
-
-/// C[0:m, 0:NC] (S)= A₁ B₁ᵀ − A₂ B₂ᵀ for a runtime NC in 1..kCols.
-template <Store S, bool Lower>
-inline void gemm_nt_cols(Idx nc, Idx m, const NtTerm& t1, const NtTerm& t2, double* c, Idx ldc) {
-  switch (nc) {
-#if defined(__AVX512F__)
-    case 8: gemm_nt<8, S, Lower>(m, t1, t2, c, ldc); break;
-    case 7: gemm_nt<7, S, Lower>(m, t1, t2, c, ldc); break;
-    case 6: gemm_nt<6, S, Lower>(m, t1, t2, c, ldc); break;
-    case 5: gemm_nt<5, S, Lower>(m, t1, t2, c, ldc); break;
-#endif
-    case 4: gemm_nt<4, S, Lower>(m, t1, t2, c, ldc); break;
-    case 3: gemm_nt<3, S, Lower>(m, t1, t2, c, ldc); break;
-    case 2: gemm_nt<2, S, Lower>(m, t1, t2, c, ldc); break;
-    case 1: gemm_nt<1, S, Lower>(m, t1, t2, c, ldc); break;
-    default: break;
-  }
-}
-
-/// C[0:m, 0:n] (S)= A[0:m, 0:K] · Bᵀ, B(c, k) = b[c·bc + k·bk], in column blocks of kCols.
-/// With `lower`, C is the lower triangle of a square block (rows of column block j start at j).
-template <Store S, bool Lower = false>
-inline void gemm_nt(Idx m, Idx n, Idx K, const double* a, Idx lda, const double* b, Idx bc, Idx bk, double* c, Idx ldc) {
-  for (Idx j = 0; j < n; j += kCols) {
-    const Idx r0 = Lower ? j : 0;
-    gemm_nt_cols<S, Lower>(std::min<Idx>(kCols, n - j), m - r0, NtTerm{a + r0, lda, b + j * bc, bc, bk, K}, NtTerm{},
-                           c + r0 + j * ldc, ldc);
-  }
-}
-
-#if defined(__AVX512F__)
-/// Rows [i, i + 8·NV) of y (S)= A x, the last vector's rows masked by `last` (rows past m are
-/// neither read nor written): two sets of accumulators (even and odd columns) halve the FMA
-/// dependency chain.
-template <int NV, Store S>
-inline void gemv_n_rows(Idx i, __mmask8 last, Idx n, const double* __restrict a, Idx lda, const double* __restrict x,
-                        double* __restrict y) {
-  V8 acc0[NV], acc1[NV];
-  for (int v = 0; v < NV; ++v) acc0[v] = acc1[v] = V8{};
-  auto column = [&](const double* col, V8 (&acc)[NV], double xk) {
-    for (int v = 0; v < NV; ++v) {
-      const V8 av = v == NV - 1 ? V8(_mm512_maskz_loadu_pd(last, col + 8 * v)) : loadv<8>(col + 8 * v);
-      acc[v] += av * xk;
-    }
-  };
-  const double* col = a + i;
-  Idx k = 0;
-  for (; k + 2 <= n; k += 2, col += 2 * lda) {
-    column(col, acc0, x[k]);
-    column(col + lda, acc1, x[k + 1]);
-  }
-  if (k < n) column(col, acc0, x[k]);
-  for (int v = 0; v < NV; ++v) {
-    double* yp = y + i + 8 * v;
-    const __mmask8 keep = v == NV - 1 ? last : static_cast<__mmask8>(0xFF);
-    V8 r = acc0[v] + acc1[v];
-    if constexpr (S == Store::add) r = V8(_mm512_maskz_loadu_pd(keep, yp)) + r;
-    if constexpr (S == Store::sub) r = V8(_mm512_maskz_loadu_pd(keep, yp)) - r;
-    _mm512_mask_storeu_pd(yp, keep, r);
-  }
-}
-#endif
 
 /// y[0:m] (S)= A[0:m, 0:n] x for a column-major A (lda): rows of y in registers over all columns
 /// (with AVX-512: up to 32 rows per pass, the last rows by masked loads and stores).
 template <Store S>
-inline void gemv_n(Idx m, Idx n, const double* __restrict a, Idx lda, const double* __restrict x, double* __restrict y) {
-#if defined(__AVX512F__)
-  for (Idx i = 0; i < m; i += 32) {
-    const Idx rows = std::min<Idx>(32, m - i);
-    const int tail = static_cast<int>(rows % 8);
-    const __mmask8 last = static_cast<__mmask8>(tail == 0 ? 0xFFu : (1u << tail) - 1u);
-    switch ((rows + 7) / 8) {
-      case 4: gemv_n_rows<4, S>(i, last, n, a, lda, x, y); break;
-      case 3: gemv_n_rows<3, S>(i, last, n, a, lda, x, y); break;
-      case 2: gemv_n_rows<2, S>(i, last, n, a, lda, x, y); break;
-      default: gemv_n_rows<1, S>(i, last, n, a, lda, x, y); break;
-    }
-  }
-#else
-  gemm_nt<1, S, false>(m, n, a, lda, x, 0, 1, y, 1);
-#endif
+inline void gemv_n(Idx m, Idx n, const double* a, Idx lda, const double* x, double* y) {
+  dense_kernels().gemv_n[static_cast<int>(S)](m, n, a, lda, x, y);
 }
 
 /// y[0:n] (S)= A[0:m, 0:n]ᵀ x: one dot product per column, in two vectors of partial sums per
-/// column and four columns per pass. With AVX-512: sixteen rows per step, the last 1..15 rows by
-/// (masked) loads of zeros past the end, and the four columns' partial sums reduced together
-/// into one four-lane vector (a per-column horizontal sum costs more than the products at these
-/// sizes). Elsewhere: eight rows per step, then four, then scalars.
+/// column and four columns per pass.
 template <Store S>
-inline void gemv_t(Idx m, Idx n, const double* __restrict a, Idx lda, const double* __restrict x, double* __restrict y) {
-#if defined(__AVX512F__)
-  const Idx m16 = m - m % 16;
-  const int rem = static_cast<int>(m - m16);
-  const __mmask8 k0 = static_cast<__mmask8>(rem >= 8 ? 0xFFu : (1u << rem) - 1u);
-  const __mmask8 k1 = static_cast<__mmask8>(rem > 8 ? (1u << (rem - 8)) - 1u : 0u);
-  const V8 xt0 = _mm512_maskz_loadu_pd(k0, x + m16), xt1 = _mm512_maskz_loadu_pd(k1, x + m16 + 8);
-  auto column = [&](const double* col) {
-    V8 s0 = _mm512_maskz_loadu_pd(k0, col + m16) * xt0;
-    V8 s1 = _mm512_maskz_loadu_pd(k1, col + m16 + 8) * xt1;
-    for (Idx i = 0; i < m16; i += 16) {
-      s0 += loadv<8>(col + i) * loadv<8>(x + i);
-      s1 += loadv<8>(col + i + 8) * loadv<8>(x + i + 8);
-    }
-    const V8 t = s0 + s1;
-    return V4(_mm512_castpd512_pd256(t)) + V4(_mm512_extractf64x4_pd(t, 1));
-  };
-  Idx j = 0;
-  for (; j + 4 <= n; j += 4) {
-    const double* col = a + j * lda;
-    const V4 c0 = column(col), c1 = column(col + lda), c2 = column(col + 2 * lda), c3 = column(col + 3 * lda);
-    // [Σc0, Σc1, Σc2, Σc3]: pairwise sums within 128-bit halves, then the two halves.
-    const __m256d h01 = _mm256_hadd_pd(c0, c1), h23 = _mm256_hadd_pd(c2, c3);
-    const V4 r = V4(_mm256_permute2f128_pd(h01, h23, 0x20)) + V4(_mm256_permute2f128_pd(h01, h23, 0x31));
-    if constexpr (S == Store::assign) {
-      store4(y + j, r);
-    } else if constexpr (S == Store::add) {
-      store4(y + j, load4(y + j) + r);
-    } else {
-      store4(y + j, load4(y + j) - r);
-    }
-  }
-  for (; j < n; ++j) {
-    const V4 c = column(a + j * lda);
-    store<S>(y[j], (c[0] + c[1]) + (c[2] + c[3]));
-  }
-#else  // four lanes
-  const Idx m8 = m - m % 8, m4 = m - m % 4;
-  Idx j = 0;
-  auto cols = [&](auto nc_tag) {
-    constexpr int NC = decltype(nc_tag)::value;
-    V4 acc[NC][2];
-    for (int cc = 0; cc < NC; ++cc) acc[cc][0] = acc[cc][1] = V4{0.0, 0.0, 0.0, 0.0};
-    const double* col = a + j * lda;
-    Idx i = 0;
-    for (; i < m8; i += 8) {
-      const V4 x0 = load4(x + i), x1 = load4(x + i + 4);
-      for (int cc = 0; cc < NC; ++cc) {
-        acc[cc][0] += load4(col + cc * lda + i) * x0;
-        acc[cc][1] += load4(col + cc * lda + i + 4) * x1;
-      }
-    }
-    if (i < m4) {
-      const V4 x0 = load4(x + i);
-      for (int cc = 0; cc < NC; ++cc) acc[cc][0] += load4(col + cc * lda + i) * x0;
-      i += 4;
-    }
-    for (int cc = 0; cc < NC; ++cc) {
-      double t = 0.0;
-      for (Idx r = i; r < m; ++r) t += col[cc * lda + r] * x[r];
-      const V4 v = acc[cc][0] + acc[cc][1];
-      store<S>(y[j + cc], ((v[0] + v[1]) + (v[2] + v[3])) + t);
-    }
-  };
-  for (; j + 4 <= n; j += 4) cols(std::integral_constant<int, 4>{});
-  for (; j < n; ++j) cols(std::integral_constant<int, 1>{});
-#endif
+inline void gemv_t(Idx m, Idx n, const double* a, Idx lda, const double* x, double* y) {
+  dense_kernels().gemv_t[static_cast<int>(S)](m, n, a, lda, x, y);
 }
 
 /// y[0:n] (S)= L x, L lower triangular n x n (column blocks of four from their diagonal).
 template <Store S>
-inline void trmv_ln(Idx n, const double* __restrict l, Idx ldl, const double* __restrict x, double* __restrict y) {
-  if constexpr (S == Store::assign) {
-    for (Idx i = 0; i < n; ++i) y[i] = 0.0;
-  }
-  constexpr Store acc = S == Store::sub ? Store::sub : Store::add;
-  for (Idx j = 0; j < n; j += 4) {
-    const Idx nb = std::min<Idx>(4, n - j);
-    gemv_n<acc>(n - j, nb, l + j + j * ldl, ldl, x + j, y + j);
-  }
+inline void trmv_ln(Idx n, const double* l, Idx ldl, const double* x, double* y) {
+  dense_kernels().trmv_ln[static_cast<int>(S)](n, l, ldl, x, y);
 }
 
 /// y[0:n] (S)= Lᵀ x, L lower triangular n x n.
 template <Store S>
-inline void trmv_lt(Idx n, const double* __restrict l, Idx ldl, const double* __restrict x, double* __restrict y) {
-  for (Idx j = 0; j < n; j += 4) {
-    const Idx nb = std::min<Idx>(4, n - j);
-    gemv_t<S>(n - j, nb, l + j + j * ldl, ldl, x + j, y + j);
-  }
+inline void trmv_lt(Idx n, const double* l, Idx ldl, const double* x, double* y) {
+  dense_kernels().trmv_lt[static_cast<int>(S)](n, l, ldl, x, y);
 }
 
-#if defined(__AVX512F__)
-/// x[0:nb] ← B x[0:nb] for one matrix of an inv_blocks entry (B 8 x 8 column-major, nb ≤ 8):
-/// the diagonal-block step of trsv_ln / trsv_lt, two accumulators over the columns.
-inline void inv_block_product(Idx nb, const double* __restrict b, double* __restrict x) {
-  V8 a0{}, a1{};
-  for (Idx c = 0; c < nb; c += 2) {
-    a0 += loadv<8>(b + 8 * c) * x[c];
-    if (c + 1 < nb) a1 += loadv<8>(b + 8 * (c + 1)) * x[c + 1];
-  }
-  _mm512_mask_storeu_pd(x, static_cast<__mmask8>(nb >= 8 ? 0xFFu : (1u << nb) - 1u), a0 + a1);
+/// C[0:m, 0:n] (S)= A[0:m, 0:K] · Bᵀ, B(c, k) = b[c·bc + k·bk] (any strides: B can be a row
+/// block, a column block or the transpose of either), in column blocks of four (eight with
+/// AVX-512). With `Lower`, C is the lower triangle of a square block (rows of column block j
+/// start at j; only the entries C(i, c) with i ≥ c are stored).
+template <Store S, bool Lower = false>
+inline void gemm_nt(Idx m, Idx n, Idx K, const double* a, Idx lda, const double* b, Idx bc, Idx bk, double* c,
+                    Idx ldc) {
+  dense_kernels().gemm_nt[static_cast<int>(S)][Lower ? 1 : 0](m, n, K, a, lda, b, bc, bk, c, ldc);
 }
-#endif
+
+/// C[0:m, 0:n] = A[0:m, 0:n] · L for a lower-triangular n x n L whose strict upper triangle
+/// holds zeros (it is read): column block j of C takes the columns j.. of A.
+inline void trmm_rl(Idx m, Idx n, const double* a, Idx lda, const double* l, Idx ldl, double* c, Idx ldc) {
+  dense_kernels().trmm_rl(m, n, a, lda, l, ldl, c, ldc);
+}
 
 /// x ← L⁻¹ x (forward substitution), L lower triangular n x n with a nonzero diagonal; with
 /// inv_diag (1 / L(i, i), as potrf_l can write it) multiplications replace the divisions, which
-/// are on the substitution's dependency chain; with inv_blocks (potrf_l's, AVX-512) the diagonal
-/// blocks are products with their inverses (2–3x faster at n = 8..40, measured).
-inline void trsv_ln(Idx n, const double* __restrict l, Idx ldl, double* __restrict x,
-                    const double* __restrict inv_diag = nullptr, const double* __restrict inv_blocks = nullptr) {
-#if defined(__AVX512F__)
-  if (inv_blocks) {  // blocks of eight: x_b ← L_bb⁻¹ x_b (a product), then the rows below
-    for (Idx j = 0; j < n; j += 8, inv_blocks += kInvBlock) {
-      const Idx nb = std::min<Idx>(8, n - j);
-      inv_block_product(nb, inv_blocks, x + j);
-      if (j + nb < n) gemv_n<Store::sub>(n - j - nb, nb, l + (j + nb) + j * ldl, ldl, x + j, x + j + nb);
-    }
-    return;
-  }
-#endif
-  for (Idx j = 0; j < n; j += 4) {
-    const Idx nb = std::min<Idx>(4, n - j);
-    for (Idx c = 0; c < nb; ++c) {
-      const double* col = l + (j + c) * ldl;
-      if (inv_diag) {
-        x[j + c] *= inv_diag[j + c];
-      } else {
-        x[j + c] /= col[j + c];
-      }
-      for (Idx r = c + 1; r < nb; ++r) x[j + r] -= col[j + r] * x[j + c];
-    }
-    if (j + nb < n) gemv_n<Store::sub>(n - j - nb, nb, l + (j + nb) + j * ldl, ldl, x + j, x + j + nb);
-  }
+/// are on the substitution's dependency chain; with inv_blocks (potrf_l's, "avx512" only) the
+/// diagonal blocks are products with their inverses (2–3x faster at n = 8..40, measured).
+inline void trsv_ln(Idx n, const double* l, Idx ldl, double* x, const double* inv_diag = nullptr,
+                    const double* inv_blocks = nullptr) {
+  dense_kernels().trsv_ln(n, l, ldl, x, inv_diag, inv_blocks);
 }
 
 /// x ← L⁻ᵀ x (backward substitution), L lower triangular n x n with a nonzero diagonal;
 /// inv_diag and inv_blocks as for trsv_ln.
-inline void trsv_lt(Idx n, const double* __restrict l, Idx ldl, double* __restrict x,
-                    const double* __restrict inv_diag = nullptr, const double* __restrict inv_blocks = nullptr) {
-#if defined(__AVX512F__)
-  if (inv_blocks) {  // blocks of eight from the last: the rows below, then x_b ← L_bb⁻ᵀ x_b
-    for (Idx j = n > 0 ? (n - 1) / 8 * 8 : -8; j >= 0; j -= 8) {
-      const Idx nb = std::min<Idx>(8, n - j);
-      if (j + nb < n) gemv_t<Store::sub>(n - j - nb, nb, l + (j + nb) + j * ldl, ldl, x + j + nb, x + j);
-      inv_block_product(nb, inv_blocks + j / 8 * kInvBlock + 64, x + j);  // (L_bb⁻¹)ᵀ
-    }
-    return;
-  }
-#endif
-  Idx j = n - n % 4;
-  if (j == n) j -= 4;
-  for (; j >= 0; j -= 4) {
-    const Idx nb = std::min<Idx>(4, n - j);
-    if (j + nb < n) gemv_t<Store::sub>(n - j - nb, nb, l + (j + nb) + j * ldl, ldl, x + j + nb, x + j);
-    for (Idx c = nb - 1; c >= 0; --c) {
-      const double* col = l + (j + c) * ldl;
-      double s = x[j + c];
-      for (Idx r = c + 1; r < nb; ++r) s -= col[j + r] * x[j + r];
-      x[j + c] = inv_diag ? s * inv_diag[j + c] : s / col[j + c];
-    }
-  }
+inline void trsv_lt(Idx n, const double* l, Idx ldl, double* x, const double* inv_diag = nullptr,
+                    const double* inv_blocks = nullptr) {
+  dense_kernels().trsv_lt(n, l, ldl, x, inv_diag, inv_blocks);
 }
-
-#if defined(__AVX512F__)
-/// The in-block step of potrf_l with AVX-512: factors a panel of nb ≤ 8 columns and mm ≥ nb
-/// rows (column-major, ld; its update already applied) in place, in registers. The 8 x 8
-/// diagonal block is one vector per column (lanes = rows): right-looking with the unscaled
-/// column and 1 / d, as in the scalar loop below; each further block of eight rows is then one
-/// vector per column solved against it (L_21 = W_21 L_11⁻ᵀ: a forward substitution over the
-/// columns with the diagonal block's entries broadcast). Replaces the scalar loop's short
-/// variable-length passes over memory (panel factor nx + nu = 30 / 60: −12 / −8 %, measured).
-/// Lanes above the diagonal are loaded as zeros and never stored. False at a pivot that is not
-/// positive (or NaN).
-inline bool potrf_panel8(Idx mm, Idx nb, double* __restrict p, Idx ld, double* __restrict inv_diag,
-                         double* __restrict inv_block) {
-  const unsigned rows0 = mm >= 8 ? 0xFFu : (1u << mm) - 1u;
-  V8 X[8];
-  double iv[8];
-#pragma GCC unroll 8
-  for (int c = 0; c < 8; ++c) {
-    X[c] = c < nb ? V8(_mm512_maskz_loadu_pd(static_cast<__mmask8>(rows0 & (0xFFu << c)), p + c * ld)) : V8{};
-  }
-#pragma GCC unroll 8
-  for (int c = 0; c < 8; ++c) {
-    if (c < nb) {
-      const double d = X[c][c];
-      if (!(d > 0.0)) return false;
-      const double id = 1.0 / d;
-#pragma GCC unroll 8
-      for (int c2 = c + 1; c2 < 8; ++c2) {
-        if (c2 < nb) X[c2] -= X[c] * (X[c][c2] * id);
-      }
-      const double s = std::sqrt(d);
-      iv[c] = s * id;
-      X[c] *= iv[c];
-      X[c][c] = s;
-    }
-  }
-#pragma GCC unroll 8
-  for (int c = 0; c < 8; ++c) {
-    if (c < nb) {
-      _mm512_mask_storeu_pd(p + c * ld, static_cast<__mmask8>(rows0 & (0xFFu << c)), X[c]);
-      if (inv_diag) inv_diag[c] = iv[c];
-    }
-  }
-  if (inv_block) {
-    // Rows of L11⁻¹ by forward substitution on the identity, one vector per row (lanes =
-    // columns): Y_i = (e_i − Σ_{l<i} L(i, l) Y_l) / L(i, i); stored as the columns of
-    // (L11⁻¹)ᵀ, then transposed into L11⁻¹.
-    double* __restrict yt = inv_block + 64;
-    V8 Y[8];
-#pragma GCC unroll 8
-    for (int i = 0; i < 8; ++i) {
-      V8 acc{};
-      if (i < nb) {
-        acc[i] = 1.0;
-#pragma GCC unroll 8
-        for (int l = 0; l < i; ++l) acc -= Y[l] * p[i + l * ld];
-        acc *= iv[i];
-      }
-      Y[i] = acc;
-      storev<8>(yt + 8 * i, acc);
-    }
-    for (int c = 0; c < 8; ++c) {
-      for (int r = 0; r < 8; ++r) inv_block[8 * c + r] = yt[8 * r + c];
-    }
-  }
-  for (Idx r = 8; r < mm; r += 8) {
-    const __mmask8 rows = mm - r >= 8 ? static_cast<__mmask8>(0xFF) : static_cast<__mmask8>((1u << (mm - r)) - 1u);
-    V8 Y[8];
-#pragma GCC unroll 8
-    for (int c = 0; c < 8; ++c) Y[c] = c < nb ? V8(_mm512_maskz_loadu_pd(rows, p + r + c * ld)) : V8{};
-#pragma GCC unroll 8
-    for (int c = 0; c < 8; ++c) {
-      if (c < nb) {
-        Y[c] *= iv[c];
-#pragma GCC unroll 8
-        for (int c2 = c + 1; c2 < 8; ++c2) {
-          if (c2 < nb) Y[c2] -= Y[c] * X[c][c2];
-        }
-      }
-    }
-#pragma GCC unroll 8
-    for (int c = 0; c < 8; ++c) {
-      if (c < nb) _mm512_mask_storeu_pd(p + r + c * ld, rows, Y[c]);
-    }
-  }
-  return true;
-}
-#endif
 
 /// In-place Cholesky factor of the first `ncols` columns of the symmetric m x m matrix
 /// W + M Mᵀ (W: lower triangle, ld; M: m x K column-major, ldm; K = 0: W alone): on return
 /// W[:, 0:ncols] holds the first columns of L with W + M Mᵀ = L Lᵀ (ncols = m: the whole factor;
 /// ncols < m: L_11 and L_21 = (W + M Mᵀ)_21 L_11⁻ᵀ, W_22 untouched — it does not get M Mᵀ).
-/// Left-looking in column blocks of kCols, the rank update fused into each block's update.
-/// False (W partly overwritten) at a pivot that is not positive (or NaN). The strict upper
-/// triangle is neither read nor written. inv_diag (optional, ncols entries): 1 / L(j, j);
-/// inv_blocks (optional, inv_blocks_size(ncols) doubles, AVX-512 only): see kInvBlock.
+/// Left-looking in column blocks, the rank update fused into each block's update. False (W
+/// partly overwritten) at a pivot that is not positive (or NaN). The strict upper triangle is
+/// neither read nor written. inv_diag (optional, ncols entries): 1 / L(j, j); inv_blocks
+/// (optional, inv_blocks_size(ncols) doubles, written by "avx512" only): see kInvBlock.
 inline bool potrf_l(Idx m, Idx ncols, double* w, Idx ldw, const double* M = nullptr, Idx ldm = 0, Idx K = 0,
                     double* inv_diag = nullptr, double* inv_blocks = nullptr) {
-  for (Idx j = 0; j < ncols; j += kCols) {
-    const Idx nb = std::min<Idx>(kCols, ncols - j);
-    double* wj = w + j + j * ldw;  // W[j, j]
-    // W[j:, j:j+nb] += M[j:, :] M[j:j+nb, :]ᵀ − L[j:, 0:j] L[j:j+nb, 0:j]ᵀ (lower part of the
-    // diagonal block).
-    const NtTerm rank{M + j, ldm, M + j, 1, ldm, K};
-    const NtTerm left{w + j, ldw, w + j, 1, ldw, j};
-    gemm_nt_cols<Store::add, true>(nb, m - j, rank, left, wj, ldw);
-#if defined(__AVX512F__)
-    if (!potrf_panel8(m - j, nb, wj, ldw, inv_diag ? inv_diag + j : nullptr,
-                      inv_blocks ? inv_blocks + j / 8 * kInvBlock : nullptr)) {
-      return false;
-    }
-#else
-    // Factor the block's columns, right-looking inside the block. The later columns are
-    // updated with the unscaled column and 1 / d (W_c2 −= W_c W(c2, c) / d, which equals
-    // L_c L(c2, c)): the chain from one pivot to the next is then one division and an FMA, and
-    // the square root and the column's scaling by 1 / √d = √d / d run beside it.
-    for (Idx c = 0; c < nb; ++c) {
-      double* col = wj + c * ldw;  // column j + c from row j
-      const double d = col[c];
-      if (!(d > 0.0)) return false;
-      const double id = 1.0 / d;
-      for (Idx c2 = c + 1; c2 < nb; ++c2) {
-        double* col2 = wj + c2 * ldw;
-        const double f = col[c2] * id;
-        for (Idx i = c2; i < m - j; ++i) col2[i] -= col[i] * f;
-      }
-      const double s = std::sqrt(d), inv = s * id;
-      col[c] = s;
-      if (inv_diag) inv_diag[j + c] = inv;
-      for (Idx i = c + 1; i < m - j; ++i) col[i] *= inv;
-    }
-#endif
-  }
-  return true;
+  return dense_kernels().potrf_l(m, ncols, w, ldw, M, ldm, K, inv_diag, inv_blocks);
 }
 
 /// y = M x (accumulate: y += M x) for a column-major M (r x c).
-inline void mv(const Eigen::MatrixXd& M, const double* __restrict x, double* __restrict y, bool accumulate = false) {
+inline void mv(const Eigen::MatrixXd& M, const double* x, double* y, bool accumulate = false) {
   if (accumulate) {
     gemv_n<Store::add>(M.rows(), M.cols(), M.data(), M.rows(), x, y);
   } else {

@@ -886,13 +886,8 @@ bool RiccatiSolver<NX, NU, MaxX, MaxU>::factor_sqrt() {
     Stage& s = stage_[k];
     const Idx ldw = s.W.outerStride(), ldl = stage_[k + 1].W.outerStride();
     const double* Ln = &stage_[k + 1].W(nu, nu);  // L_{k+1}, lower (its strict upper triangle is 0)
-    // M = [B A]ᵀ L_{k+1}: column block j takes columns j.. of [B A]ᵀ (L is lower triangular).
-    for (Idx j = 0; j < nx; j += detail::kCols) {
-      const Idx nb = std::min<Idx>(detail::kCols, nx - j);
-      // B(c, i) = L(j + i, j + c): the columns j.. of L from their diagonal.
-      const detail::NtTerm t{s.BAt.data() + j * nw, nw, Ln + j + j * ldl, ldl, 1, nx - j};
-      detail::gemm_nt_cols<Store::assign, false>(nb, nw, t, detail::NtTerm{}, M_.data() + j * nw, nw);
-    }
+    // M = [B A]ᵀ L_{k+1} (L is lower triangular).
+    detail::trmm_rl(nw, nx, s.BAt.data(), nw, Ln, ldl, M_.data(), nw);
     // W_k = blkdiag(R̃, Q̃) + M Mᵀ (lower triangle only), then its Cholesky factor in place.
     stage_start(k);
     if (k >= 1) {
