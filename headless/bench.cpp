@@ -14,6 +14,7 @@
 #include "commands.hpp"
 #include "mpc/error.hpp"
 #include "mpc/estimation_bench.hpp"
+#include "mpc/kernels.hpp"
 #include "mpc/log.hpp"
 #include "mpc/metrics.hpp"
 #include "mpc/qp_bench.hpp"
@@ -330,8 +331,8 @@ int cmd_bench(const BenchArgs& a) {
   std::vector<std::string> paths = a.sessions;
   if (paths.empty()) paths = {shipped("sessions/tumbller_sine.yaml"), shipped("sessions/drone_step.yaml")};
   std::printf("bench: closed-loop replays, %d timed repeats each (plus one warm-up); times are update+solve per "
-              "step and whole re-simulation\n",
-              a.repeats);
+              "step and whole re-simulation; dense kernels %s\n",
+              a.repeats, dense_kernels_name());
   for (const auto& path : paths) {
     const Session base = load_session(path);
     std::vector<std::string> solvers = a.solvers;
@@ -365,10 +366,10 @@ int cmd_bench_suite(const BenchArgs& a, const BenchSuiteArgs& s) {
   if (s.random_steps < 1) throw InputError("bench.random_steps", "must be >= 1, got " + std::to_string(s.random_steps));
   warn_once();
   const bool all = s.section == "all";
-  std::printf("bench suite: %d timed repeats each (plus one warm-up). Replay rows: setup, then per step "
-              "update_q + update_bounds + warm-started solve [us]; admm at eps_abs = eps_rel = 1e-4, the other "
-              "solvers at their defaults.\n",
-              a.repeats);
+  std::printf("bench suite: %d timed repeats each (plus one warm-up), dense kernels %s. Replay rows: setup, then "
+              "per step update_q + update_bounds + warm-started solve [us]; admm at eps_abs = eps_rel = 1e-4, the "
+              "other solvers at their defaults.\n",
+              a.repeats, dense_kernels_name());
   std::printf("Goals (median update+solve): admm <= 1/2 OSQP (eps 1e-4), riccati <= HPIPM, active-set <= qpOASES; "
               "'ratio' = median / goal; a goal with failures is not met.\n"
               "Accuracy: 'err max' = max relative objective error |f - f_ref| / max(1, |f_ref|) against the sparse "

@@ -9,13 +9,16 @@
 #include "replay_commands.hpp"
 #include "sweep.hpp"
 #include "mpc/error.hpp"
+#include "mpc/kernels.hpp"
 #include "mpc/log.hpp"
 #include "mpc/version.hpp"
 
 int main(int argc, char** argv) {
   using namespace mpc::cli;
   CLI::App app{"MPC Studio headless: run sessions, benchmark solvers, export controllers, render plots"};
-  app.set_version_flag("--version", std::string("mpcstudio-headless ") + mpc::kVersion);
+  app.set_version_flag("--version", [] {
+    return std::string("mpcstudio-headless ") + mpc::kVersion + " (dense kernels " + mpc::dense_kernels_name() + ")";
+  });
   app.require_subcommand(1);
 
   RunArgs run;

@@ -120,3 +120,16 @@ add_test(NAME cli.replay_log_truncated_flagged
   COMMAND mpcstudio-headless replay-log tests/data/bad_logs/truncated.csv --session sessions/tumbller_replay.yaml
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(cli.replay_log_truncated_flagged PROPERTIES PASS_REGULAR_EXPRESSION "truncated last line: yes")
+
+# The dense kernels' variant (engine/src/dense_kernels.cpp): MPCSTUDIO_KERNELS=generic selects the
+# generic one, in the engine and as the CLI reports it (scripts/test also runs the suite a second
+# time with it).
+add_test(NAME kernels.env_selects_generic
+  COMMAND mpcstudio_tests "The kernels in use are the ones MPCSTUDIO_KERNELS selects"
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(kernels.env_selects_generic PROPERTIES ENVIRONMENT MPCSTUDIO_KERNELS=generic)
+add_test(NAME cli.version_names_kernels
+  COMMAND mpcstudio-headless --version
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli.version_names_kernels PROPERTIES ENVIRONMENT MPCSTUDIO_KERNELS=generic
+  PASS_REGULAR_EXPRESSION "mpcstudio-headless [0-9.]+ \\(dense kernels generic\\)")
