@@ -3,8 +3,8 @@ project(mpcstudio VERSION 0.1.0 LANGUAGES C CXX)
 
 option(MPCSTUDIO_BUILD_GUI "Build the interactive GLFW application" ON)
 option(MPCSTUDIO_BUILD_TESTS "Build the Catch2 test suite" ON)
-option(MPCSTUDIO_WERROR "Treat warnings as errors on project targets" ON)
-option(MPCSTUDIO_NATIVE "Optimise for the building machine's CPU (-march=native: AVX2/FMA or AVX-512 kernels)" ON)
+option(MPCSTUDIO_WERROR "Treat warnings as errors on project targets (CI: scripts/test turns it on)" OFF)
+option(MPCSTUDIO_NATIVE "Compile everything for the building machine's CPU only (-march=native): faster Eigen code, binaries that may not run on another CPU" OFF)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -15,11 +15,22 @@ endif()
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 # Every target gets the same instruction set: Eigen's fixed-size types must agree across objects.
-# The dense solvers (riccati, active-set) run about twice as fast with AVX2/FMA than with the x86-64
-# baseline (SSE2); where the CPU has full-width AVX-512 the small dense kernels (engine/src/dense_mv.hpp)
-# use eight-double vectors. Turn it off to build binaries that run on any x86-64 machine.
+# By default that is the compiler's baseline (x86-64: SSE2), so the binaries run on any CPU of the
+# architecture; the solvers' small dense kernels (engine/src/dense_mv.hpp) are compiled in
+# AVX2/FMA and AVX-512 variants as well and pick the widest the CPU supports at run time
+# (MPCSTUDIO_KERNELS=generic forces the baseline ones). MPCSTUDIO_NATIVE compiles everything,
+# Eigen's code included, for the building machine's CPU only.
 if(MPCSTUDIO_NATIVE)
-  add_compile_options(-march=native)
+  include(CheckCXXCompilerFlag)
+  check_cxx_compiler_flag(-march=native MPCSTUDIO_HAVE_MARCH_NATIVE)
+  check_cxx_compiler_flag(-mcpu=native MPCSTUDIO_HAVE_MCPU_NATIVE)
+  if(MPCSTUDIO_HAVE_MARCH_NATIVE)
+    add_compile_options(-march=native)
+  elseif(MPCSTUDIO_HAVE_MCPU_NATIVE)
+    add_compile_options(-mcpu=native)
+  else()
+    message(WARNING "MPCSTUDIO_NATIVE: the compiler takes neither -march=native nor -mcpu=native; building for its default target")
+  endif()
 endif()
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -34,18 +45,6 @@ find_package(OpenGL REQUIRED)
 # Warnings for our own targets only.
 function(mpcstudio_warnings target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow=local)
-  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
-    # GCC 12 reports false -Wrestrict positives inside std::string at -O2/-O3 (GCC bug 105329).
-    target_compile_options(${target} PRIVATE -Wno-restrict)
-    if(MPCSTUDIO_NATIVE)
-      # GCC 12 also reports -Warray-bounds inside its own AVX intrinsic headers when Eigen
-      # vectorizes 2- and 3-vectors (false positive, fixed in GCC 13).
-      target_compile_options(${target} PRIVATE -Wno-array-bounds)
-      # Its AVX-512 intrinsic headers (_mm512_undefined_pd's self-initialisation, reached through
-      # Eigen's AVX-512 packets) trip its own -W(maybe-)uninitialized the same way.
-      target_compile_options(${target} PRIVATE -Wno-uninitialized -Wno-maybe-uninitialized)
-    endif()
-  endif()
   if(MPCSTUDIO_WERROR)
     target_compile_options(${target} PRIVATE -Werror)
   endif()

@@ -4,6 +4,13 @@
 
 #include "mpc/session.hpp"
 
+// GCC 12 reports false -Wrestrict positives inside std::string's inlined copies at -O2/-O3
+// (GCC bug 105329, fixed in GCC 13): here assigning the sessions' strings.
+#if defined(__GNUC__) && !defined(__clang__) && __GNUC__ < 13
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wrestrict"
+#endif
+
 namespace mpc::test {
 
 /// The shipped Tumbller sine session (sessions/tumbller_sine.yaml), in code.
@@ -32,3 +39,7 @@ inline Session tumbller_sine_session() {
 }
 
 }  // namespace mpc::test
+
+#if defined(__GNUC__) && !defined(__clang__) && __GNUC__ < 13
+#pragma GCC diagnostic pop
+#endif

@@ -28,6 +28,12 @@
 #include "session_fixtures.hpp"
 #include "test_helpers.hpp"
 
+// GCC 12 reports false -Wrestrict positives inside std::string's inlined copies at -O2/-O3
+// (GCC bug 105329, fixed in GCC 13): here building names and sessions' strings.
+#if defined(__GNUC__) && !defined(__clang__) && __GNUC__ < 13
+#pragma GCC diagnostic ignored "-Wrestrict"
+#endif
+
 namespace {
 
 using mpc::kInfinity;

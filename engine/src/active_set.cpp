@@ -337,6 +337,9 @@ void ActiveSetSolver::compute_d(int c, int side) {
   if (side < 0) d_ = -d_;
 }
 
+// Without AVX, GCC notes that four-double vectors are passed and returned in memory (-Wpsabi);
+// the functions that take or return them have internal linkage: no call crosses an ABI boundary.
+#pragma GCC diagnostic ignored "-Wpsabi"
 // Four doubles (one AVX2 register; plain scalar code where the target has none).
 typedef double Vec4 __attribute__((vector_size(32)));
 inline Vec4 load4(const double* p) {

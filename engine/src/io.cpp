@@ -13,6 +13,12 @@
 
 #include "mpc/error.hpp"
 
+// GCC 12 reports false -Wrestrict positives inside std::string's inlined copies at -O2/-O3
+// (GCC bug 105329, fixed in GCC 13): here assigning "." to a std::string.
+#if defined(__GNUC__) && !defined(__clang__) && __GNUC__ < 13
+#pragma GCC diagnostic ignored "-Wrestrict"
+#endif
+
 namespace mpc {
 namespace {
 

@@ -48,6 +48,9 @@ constexpr int kPanel = 32;
 constexpr int kBlockM = 132;
 constexpr int kBlockK = 128;
 
+// Without AVX, GCC notes that four-double vectors are passed and returned in memory (-Wpsabi);
+// the functions that take or return them have internal linkage: no call crosses an ABI boundary.
+#pragma GCC diagnostic ignored "-Wpsabi"
 /// Four doubles, a SIMD register where the target has one (GCC/Clang vector extension).
 typedef double Vec4 __attribute__((vector_size(32)));
 

@@ -11,6 +11,12 @@
 #include "mpc/qp_builder.hpp"
 #include "mpc/riccati.hpp"
 
+// GCC 12 reports false -Wrestrict positives inside std::string's inlined copies at -O2/-O3
+// (GCC bug 105329, fixed in GCC 13): here the models' "x" + std::to_string(i) names.
+#if defined(__GNUC__) && !defined(__clang__) && __GNUC__ < 13
+#pragma GCC diagnostic ignored "-Wrestrict"
+#endif
+
 namespace {
 
 /// A box-constrained MPC problem (built here: this binary has no test helpers).
