@@ -79,8 +79,11 @@ struct NtTerm {
 };
 
 /// acc[c][v] ±= A[i + W·v .. i + W·v + W, :] · B(c, :)ᵀ over the whole inner dimension.
+/// Always inlined, so that the accumulators stay in registers: with every variant in one
+/// file GCC's inliner otherwise gives up on it and the loop runs through memory (generic
+/// gemv_n 4x slower at n = 8..20, the AVX-512 one 1.3x, measured).
 template <int W, int NV, int NC, bool Minus>
-inline void nt_accumulate(Vec<W> (&acc)[NC][NV], Idx i, const NtTerm& t) {
+[[gnu::always_inline]] inline void nt_accumulate(Vec<W> (&acc)[NC][NV], Idx i, const NtTerm& t) {
   const double* __restrict ak = t.a + i;
   const double* __restrict bk = t.b;
   for (Idx k = 0; k < t.K; ++k, ak += t.lda, bk += t.bk) {
