@@ -45,6 +45,17 @@ find_package(OpenGL REQUIRED)
 # Warnings for our own targets only.
 function(mpcstudio_warnings target)
   target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow=local)
+  if(MPCSTUDIO_NATIVE AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    # Only with -march=native, where Eigen's AVX/AVX-512 packets are inlined into nearly every
+    # file: GCC reports -Warray-bounds inside its own intrinsic headers when Eigen vectorizes
+    # 2- and 3-vectors (false positive, GCC bug 106247, still in GCC 13), and GCC 12 reports
+    # -W(maybe-)uninitialized on the deliberately self-initialised _mm512_undefined_*() behind
+    # many AVX-512 intrinsics (false positive, GCC bug 105593, fixed in GCC 13).
+    target_compile_options(${target} PRIVATE -Wno-array-bounds)
+    if(CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+      target_compile_options(${target} PRIVATE -Wno-uninitialized -Wno-maybe-uninitialized)
+    endif()
+  endif()
   if(MPCSTUDIO_WERROR)
     target_compile_options(${target} PRIVATE -Werror)
   endif()
