@@ -133,3 +133,9 @@ add_test(NAME cli.version_names_kernels
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 set_tests_properties(cli.version_names_kernels PROPERTIES ENVIRONMENT MPCSTUDIO_KERNELS=generic
   PASS_REGULAR_EXPRESSION "mpcstudio-headless [0-9.]+ \\(dense kernels generic\\)")
+
+# A portable x86-64 build has AVX code only in the dense kernels' avx2 / avx512 variants.
+if(NOT MPCSTUDIO_NATIVE AND CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
+  add_test(NAME build.avx_code_only_in_wide_kernels
+    COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/check_wide_code.sh $<TARGET_FILE:mpcstudio-headless>)
+endif()
