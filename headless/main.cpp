@@ -11,6 +11,7 @@
 #include "mpc/common/error.hpp"
 #include "mpc/common/log.hpp"
 #include "mpc/common/version.hpp"
+#include "mpc/linalg/kernels.hpp"
 #include "qp_commands.hpp"
 #include "replay_commands.hpp"
 #include "sweep.hpp"
@@ -196,7 +197,9 @@ int run_selected(const std::vector<Command>& commands, const ReplayCommands& rep
 
 int main(int argc, char** argv) {
   CLI::App app{"MPC Studio headless: run sessions, benchmark solvers, export controllers, render plots"};
-  app.set_version_flag("--version", std::string("mpcstudio-headless ") + mpc::kVersion);
+  app.set_version_flag("--version", [] {
+    return std::string("mpcstudio-headless ") + mpc::kVersion + " (dense kernels " + mpc::dense_kernels_name() + ")";
+  });
   app.require_subcommand(1);
   std::vector<Command> commands;
   add_run(app, commands);

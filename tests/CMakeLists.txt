@@ -169,3 +169,21 @@ mpc_cli_test(rooms.wrong_way_include_is_refused
   EXIT 1
   MATCH "engine/low/src/low.cpp: includes mpc/high/ but low does not link high"
   RUN ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/room-graph --root ${CMAKE_CURRENT_SOURCE_DIR}/data/room_graph_wrong_way)
+
+# The dense kernels' variant (engine/linalg/src/dense_kernels.cpp): MPCSTUDIO_KERNELS=generic
+# selects the generic one, in the engine and as the CLI reports it (scripts/test also runs the
+# suite a second time with it).
+add_test(NAME kernels.env_selects_generic
+  COMMAND mpcstudio_tests "The kernels in use are the ones MPCSTUDIO_KERNELS selects"
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+set_tests_properties(kernels.env_selects_generic PROPERTIES ENVIRONMENT MPCSTUDIO_KERNELS=generic)
+mpc_cli_test(cli.version_names_kernels
+  MATCH "mpcstudio-headless [0-9.]+ \\(dense kernels generic\\)"
+  RUN ${CLI} --version)
+set_tests_properties(cli.version_names_kernels PROPERTIES ENVIRONMENT MPCSTUDIO_KERNELS=generic)
+
+# A portable x86-64 build has AVX code only in the dense kernels' avx2 / avx512 variants.
+if(NOT MPCSTUDIO_NATIVE AND CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
+  add_test(NAME build.avx_code_only_in_wide_kernels
+    COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/check_wide_code.sh $<TARGET_FILE:mpcstudio-headless>)
+endif()
