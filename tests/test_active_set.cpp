@@ -200,7 +200,7 @@ TEST_CASE("Active set hot start: an identical second solve changes nothing", "[a
   const QpResult r1 = solver->solve();
   REQUIRE(r1.status == SolveStatus::solved);
   REQUIRE(r1.iterations > 0);
-  const mpc::ActiveSetInfo* info = mpc::active_set_info(*solver);
+  const mpc::ActiveSetInfo* info = mpc::info_of<mpc::ActiveSetInfo>(*solver);
   REQUIRE(info != nullptr);
   const int ws = info->working_set_size;
   CHECK(ws > 0);
@@ -224,7 +224,7 @@ TEST_CASE("Active set hot start: an identical second solve changes nothing", "[a
   CHECK(solver_cold->solve().iterations == r1.iterations);
   CHECK(solver_cold->solve().iterations == r1.iterations);
   CHECK(rel_diff(solver_cold->result().x, r1.x) < 1e-10);
-  CHECK(mpc::active_set_info(*mpc::make_admm_solver()) == nullptr);
+  CHECK(mpc::info_of<mpc::ActiveSetInfo>(*mpc::make_admm_solver()) == nullptr);
 }
 
 TEST_CASE("Active set in the Tumbller closed loop: hot starts while the active set changes", "[active-set]") {
@@ -252,7 +252,7 @@ TEST_CASE("Active set in the Tumbller closed loop: hot starts while the active s
     CHECK((hot.u0() - cold.u0()).lpNorm<Eigen::Infinity>() <= 1e-8);
     if (k % 25 == 0) check_sparse_kkt(hot.builder().qp(), hot.solver().result(), 1e-8);
     (sh.iterations > 0 ? changed : unchanged)++;
-    max_ws = std::max(max_ws, mpc::active_set_info(hot.solver())->working_set_size);
+    max_ws = std::max(max_ws, mpc::info_of<mpc::ActiveSetInfo>(hot.solver())->working_set_size);
     x = p.model.A * x + p.model.B * hot.u0() + p.model.c;
     // The plant is the model: its next state is the planned q_1, inside |ẋ| ≤ 1, |θ| ≤ π/2.
     CHECK(std::abs(x(1)) <= 1.0 + 1e-9);
@@ -363,7 +363,7 @@ TEST_CASE("Active set regularizes a semidefinite H and reports the shift", "[act
   random_step(b, 9, 1.0);
   auto solver = mpc::make_active_set_solver(p);
   REQUIRE(solver->setup(b.qp()) == SolveStatus::unsolved);
-  const mpc::ActiveSetInfo* info = mpc::active_set_info(*solver);
+  const mpc::ActiveSetInfo* info = mpc::info_of<mpc::ActiveSetInfo>(*solver);
   CHECK(info->regularization > 0.0);
   CHECK(info->regularization < 1e-6);
   const QpResult& r = solver->solve();

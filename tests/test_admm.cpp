@@ -267,9 +267,11 @@ TEST_CASE("ADMM meets the KKT conditions with adaptive rho off", "[qp][admm]") {
   AdmmSettings s = tight(1e-7);
   s.adaptive_rho = false;
   s.rho = 1.0;
-  const QpResult r = solve(qp, s);
+  auto solver = mpc::make_admm_solver(s);
+  REQUIRE(solver->setup(qp) == SolveStatus::unsolved);
+  const QpResult r = solver->solve();
   REQUIRE(r.status == SolveStatus::solved);
-  CHECK(r.rho_updates == 0);
+  CHECK(mpc::info_of<mpc::AdmmInfo>(*solver)->rho_updates == 0);
   check_kkt(qp, r, 1e-5);
 }
 
@@ -547,9 +549,11 @@ TEST_CASE("ADMM adaptive rho recovers from a poor initial rho", "[qp][admm]") {
   const Qp qp = mpc::test::random_qp(30, 40, 31, 0.3, 0.1);
   AdmmSettings s = tight(1e-7);
   s.rho = 1e4;
-  const QpResult r = solve(qp, s);
+  auto solver = mpc::make_admm_solver(s);
+  REQUIRE(solver->setup(qp) == SolveStatus::unsolved);
+  const QpResult r = solver->solve();
   REQUIRE(r.status == SolveStatus::solved);
-  CHECK(r.rho_updates >= 1);
+  CHECK(mpc::info_of<mpc::AdmmInfo>(*solver)->rho_updates >= 1);
   check_kkt(qp, r, 1e-5);
 }
 
@@ -626,7 +630,7 @@ TEST_CASE("ADMM polishing reaches KKT residuals of 1e-9 where plain ADMM at 1e-3
   REQUIRE(plain->setup(qp) == SolveStatus::unsolved);
   const QpResult rough = plain->solve();
   REQUIRE(rough.status == SolveStatus::solved);
-  CHECK_FALSE(mpc::admm_info(*plain)->polish_attempted);
+  CHECK_FALSE(mpc::info_of<mpc::AdmmInfo>(*plain)->polish_attempted);
   const double rough_kkt = kkt_residual(qp, rough.x, rough.y);
   CAPTURE(rough_kkt);
   CHECK(rough_kkt > 1e-9);
@@ -636,7 +640,7 @@ TEST_CASE("ADMM polishing reaches KKT residuals of 1e-9 where plain ADMM at 1e-3
   REQUIRE(polishing->setup(qp) == SolveStatus::unsolved);
   const QpResult& r = polishing->solve();
   REQUIRE(r.status == SolveStatus::solved);
-  const mpc::AdmmInfo* info = mpc::admm_info(*polishing);
+  const mpc::AdmmInfo* info = mpc::info_of<mpc::AdmmInfo>(*polishing);
   REQUIRE(info != nullptr);
   CHECK(info->polish_attempted);
   REQUIRE(info->polished);
@@ -664,7 +668,7 @@ TEST_CASE("ADMM polishing keeps the ADMM point when the guessed active set is wr
   const QpResult& r = solver->solve();
   REQUIRE(r.status == SolveStatus::solved);
   REQUIRE(r.y[0] > s.polish_delta);
-  const mpc::AdmmInfo* info = mpc::admm_info(*solver);
+  const mpc::AdmmInfo* info = mpc::info_of<mpc::AdmmInfo>(*solver);
   CHECK(info->polish_attempted);
   CHECK_FALSE(info->polished);
   CHECK(std::abs(r.x[0] - 1.0) > 1e-3);
@@ -681,7 +685,7 @@ TEST_CASE("ADMM drops rows free on both sides and brings them back when bounded"
   REQUIRE(solver->setup(qp) == SolveStatus::unsolved);
   const QpResult r = solver->solve();
   REQUIRE(r.status == SolveStatus::solved);
-  CHECK(mpc::admm_info(*solver)->kept_rows == qp.m() - 3);
+  CHECK(mpc::info_of<mpc::AdmmInfo>(*solver)->kept_rows == qp.m() - 3);
   CHECK(r.y[2] == 0.0);
   CHECK(r.y[7] == 0.0);
   CHECK(r.y[11] == 0.0);
@@ -695,7 +699,7 @@ TEST_CASE("ADMM drops rows free on both sides and brings them back when bounded"
   solver->update_bounds(bounded.l, bounded.u);
   const QpResult& r2 = solver->solve();
   REQUIRE(r2.status == SolveStatus::solved);
-  CHECK(mpc::admm_info(*solver)->kept_rows == qp.m() - 2);
+  CHECK(mpc::info_of<mpc::AdmmInfo>(*solver)->kept_rows == qp.m() - 2);
   check_kkt(bounded, r2, 1e-5);
   CHECK((bounded.A * r2.x)[7] <= bounded.u[7] + 1e-5);
 }
@@ -746,7 +750,7 @@ TEST_CASE("ADMM shifted warm start needs no more iterations on a closed-loop seq
       const QpResult& r = solver->solve();
       REQUIRE(r.status == SolveStatus::solved);
       total += r.iterations;
-      shifted += mpc::admm_info(*solver)->shifted_start ? 1 : 0;
+      shifted += mpc::info_of<mpc::AdmmInfo>(*solver)->shifted_start ? 1 : 0;
       objectives.push_back(r.objective);
     }
     if (shift) {
@@ -774,7 +778,7 @@ TEST_CASE("ADMM shifted warm start needs no more iterations on a closed-loop seq
   no_layout->solve();
   no_layout->update_q(seq.q.col(1));
   no_layout->solve();
-  CHECK_FALSE(mpc::admm_info(*no_layout)->shifted_start);
+  CHECK_FALSE(mpc::info_of<mpc::AdmmInfo>(*no_layout)->shifted_start);
 }
 
 TEST_CASE("AdmmSettings::validate names the acceleration and early polishing fields", "[qp][admm]") {
@@ -825,7 +829,7 @@ RandomReplay replay_random_mpc(const AdmmSettings& s, int steps) {
     qp.q = seq.q.col(k);
     qp.l = seq.l.col(k);
     qp.u = seq.u.col(k);
-    const mpc::AdmmInfo* info = mpc::admm_info(*solver);
+    const mpc::AdmmInfo* info = mpc::info_of<mpc::AdmmInfo>(*solver);
     // Every answer meets the KKT conditions to the tolerance's scale; a polished one exactly.
     check_kkt(qp, r, info->polished ? 1e-7 : 5e-3);
     out.iterations += r.iterations;

@@ -166,8 +166,8 @@ TEST_CASE("ADMM iterates the same on the stage block Cholesky and on the sparse 
     const mpc::QpResult& a = stage->solve();
     const mpc::QpResult& b = sparse->solve();
     INFO("step " << k);
-    CHECK(mpc::admm_info(*stage)->stage_solver);
-    CHECK_FALSE(mpc::admm_info(*sparse)->stage_solver);
+    CHECK(mpc::info_of<mpc::AdmmInfo>(*stage)->stage_solver);
+    CHECK_FALSE(mpc::info_of<mpc::AdmmInfo>(*sparse)->stage_solver);
     CHECK(a.status == b.status);
     CHECK(a.iterations == b.iterations);
     CHECK((a.x - b.x).lpNorm<Eigen::Infinity>() <= 1e-7 * std::max(1.0, b.x.lpNorm<Eigen::Infinity>()));
@@ -190,7 +190,7 @@ TEST_CASE("ADMM polishes on the stage structure to the exact solution, as on the
     mpc::QpSolver& solver = which == 0 ? *stage : *sparse;
     mpc::Qp qp = seq.first;
     REQUIRE(solver.setup(qp) == mpc::SolveStatus::unsolved);
-    const mpc::AdmmInfo& info = *mpc::admm_info(solver);
+    const mpc::AdmmInfo& info = *mpc::info_of<mpc::AdmmInfo>(solver);
     for (int k = 0; k < seq.steps(); ++k) {
       const mpc::QpResult& r = solve_step(solver, seq, k, qp);
       INFO((which == 0 ? "stage" : "sparse") << " step " << k);
@@ -221,7 +221,7 @@ TEST_CASE("ADMM polishing reuses its factorization while the active rows repeat"
   mpc::Qp qp = seq.first;
   for (int k = 0; k < seq.steps(); ++k) {
     const mpc::QpResult& r = solve_step(*solver, seq, k, qp);
-    const mpc::AdmmInfo& info = *mpc::admm_info(*solver);
+    const mpc::AdmmInfo& info = *mpc::info_of<mpc::AdmmInfo>(*solver);
     REQUIRE(mpc::is_success(r.status));
     if (info.polished && info.polish_factorizations == 0) {
       ++reused_steps;
@@ -238,7 +238,7 @@ TEST_CASE("ADMM polishing reuses its factorization while the active rows repeat"
   P2 *= 2.0;
   REQUIRE(solver->update_matrices(P2, qp.A));
   solver->solve();
-  const mpc::AdmmInfo& after = *mpc::admm_info(*solver);
+  const mpc::AdmmInfo& after = *mpc::info_of<mpc::AdmmInfo>(*solver);
   REQUIRE(after.polish_attempted);
   CHECK(after.polish_factorizations >= 1);
 }
@@ -255,7 +255,7 @@ TEST_CASE("ADMM repairs a rejected early polish by active-set corrections", "[ad
   int corrected = 0;
   for (int k = 0; k < seq.steps(); ++k) {
     const mpc::QpResult& r = solve_step(*solver, seq, k, qp);
-    const mpc::AdmmInfo& info = *mpc::admm_info(*solver);
+    const mpc::AdmmInfo& info = *mpc::info_of<mpc::AdmmInfo>(*solver);
     REQUIRE(mpc::is_success(r.status));
     const double f = reference_objective(qp);
     const double err = std::abs(r.objective - f) / std::max(1.0, std::abs(f));
@@ -302,7 +302,7 @@ TEST_CASE("ADMM and IPM report an MPC QP whose initial state cannot reach the st
     admm->setup(qp);
     const mpc::QpResult& r = admm->solve();
     REQUIRE(r.status == mpc::SolveStatus::primal_infeasible);
-    CHECK(mpc::admm_info(*admm)->stage_solver == (s.stage_solver_min_block == 0));
+    CHECK(mpc::info_of<mpc::AdmmInfo>(*admm)->stage_solver == (s.stage_solver_min_block == 0));
     check_certificate(r);
   }
   SECTION("IPM") {

@@ -36,7 +36,7 @@ TEST_CASE("ADMM update_q, update_bounds, warm_start and solve allocate nothing",
     mpc::test::AllocationCounter c;
     const mpc::QpResult& r1 = solver->solve();
     st1 = r1.status;
-    rho_updates = r1.rho_updates;
+    rho_updates = mpc::info_of<mpc::AdmmInfo>(*solver)->rho_updates;
     st2 = solver->solve().status;  // warm
     solver->update_q(q2);
     solver->update_bounds(l2, u2);
@@ -72,10 +72,10 @@ TEST_CASE("ADMM solve with polishing allocates nothing", "[alloc][admm]") {
   {
     mpc::test::AllocationCounter c;
     st1 = solver->solve().status;
-    polished1 = mpc::admm_info(*solver)->polished;
+    polished1 = mpc::info_of<mpc::AdmmInfo>(*solver)->polished;
     solver->update_q(q2);
     st2 = solver->solve().status;
-    polished2 = mpc::admm_info(*solver)->polished;
+    polished2 = mpc::info_of<mpc::AdmmInfo>(*solver)->polished;
     allocations = c.count();
   }
   CHECK(allocations == 0);
@@ -123,7 +123,7 @@ TEST_CASE("ADMM with the MPC layout: shifted warm starts and polishing allocate 
       solver->update_bounds(builder.l(), builder.u());
       const mpc::QpResult& r = solver->solve();
       if (!mpc::is_success(r.status)) ++failures;
-      shifted += mpc::admm_info(*solver)->shifted_start ? 1 : 0;
+      shifted += mpc::info_of<mpc::AdmmInfo>(*solver)->shifted_start ? 1 : 0;
       const double u0 = r.x[builder.layout().input(0)];
       x = (Ad * x + Bd * u0).eval();  // fixed size: on the stack
     }
@@ -156,12 +156,12 @@ TEST_CASE("ADMM with Anderson acceleration and early polishing allocates nothing
       solver->update_bounds(seq.l.col(k), seq.u.col(k));
       const mpc::QpResult& r = solver->solve();
       if (!mpc::is_success(r.status)) ++failures;
-      polished += mpc::admm_info(*solver)->polished ? 1 : 0;
-      reuses += mpc::admm_info(*solver)->polish_reuses;
+      polished += mpc::info_of<mpc::AdmmInfo>(*solver)->polished ? 1 : 0;
+      reuses += mpc::info_of<mpc::AdmmInfo>(*solver)->polish_reuses;
     }
     allocations = c.count();
   }
-  CHECK(mpc::admm_info(*solver)->stage_solver == stage);
+  CHECK(mpc::info_of<mpc::AdmmInfo>(*solver)->stage_solver == stage);
   CHECK(allocations == 0);
   CHECK(failures == 0);
   CHECK(polished >= 1);

@@ -1,6 +1,8 @@
-// The standard-form QP: validation, objective, P x with P stored as its upper triangle.
+// The standard-form QP: validation, objective, P x with P stored as its upper triangle; the
+// iteration log of the solver interface.
 #include "mpc/qp/qp.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 #include <string>
@@ -127,5 +129,33 @@ const char* to_string(SolveStatus s) {
 }
 
 bool is_success(SolveStatus s) { return s == SolveStatus::solved || s == SolveStatus::solved_inaccurate; }
+
+std::vector<std::pair<const char*, double>> info_fields(const SolverInfo& info) {
+  auto b = [](bool v) { return v ? 1.0 : 0.0; };
+  if (const auto* a = std::get_if<AdmmInfo>(&info)) {
+    return {{"polish_attempted", b(a->polish_attempted)}, {"polished", b(a->polished)},
+            {"polish_factorizations", a->polish_factorizations}, {"polish_reuses", a->polish_reuses},
+            {"polish_corrections", a->polish_corrections}, {"shifted_start", b(a->shifted_start)},
+            {"kept_rows", a->kept_rows}, {"rho", a->rho}, {"rho_updates", a->rho_updates},
+            {"stage_solver", b(a->stage_solver)}, {"polish_stage", b(a->polish_stage)}};
+  }
+  if (const auto* i = std::get_if<IpmInfo>(&info)) {
+    return {{"polish_attempts", i->polish_attempts}, {"polished", b(i->polished)},
+            {"factor_retries", i->factor_retries}, {"mu", i->mu}, {"rho", i->rho}, {"delta", i->delta}};
+  }
+  if (const auto* r = std::get_if<RiccatiInfo>(&info)) {
+    return {{"polish_attempts", r->polish_attempts}, {"polished", b(r->polished)},
+            {"square_root", b(r->square_root)}, {"mu", r->mu}};
+  }
+  const auto& s = std::get<ActiveSetInfo>(info);
+  return {{"working_set_size", s.working_set_size}, {"adds", s.adds}, {"drops", s.drops},
+          {"hot_started", b(s.hot_started)}, {"regularization", s.regularization}};
+}
+
+void IterationLog::reserve(int capacity) {
+  records_.assign(static_cast<std::size_t>(std::max(capacity, 0)), IterationRecord{});
+  records_.shrink_to_fit();
+  clear();
+}
 
 }  // namespace mpc

@@ -1,26 +1,16 @@
 #include "mpc/solvers/active_set.hpp"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <limits>
-#include <sstream>
 
 #include "mpc/common/error.hpp"
 #include "mpc/qp/qp_builder.hpp"
 #include "mpc/linalg/dense_mv.hpp"
+#include "solver_base.hpp"
 
 namespace mpc {
 namespace {
-
-using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
-
-std::string num(double v) {
-  std::ostringstream s;
-  s << v;
-  return s.str();
-}
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kDependency = 1e-12;  ///< ‖d₂‖² ≤ this · ‖d‖²: normal in the span of W
@@ -55,10 +45,10 @@ bool same_matrix(const SparseMatrix& X, const SparseMatrix& Y) {
   return true;
 }
 
-class ActiveSetSolver final : public QpSolver {
+class ActiveSetSolver final : public detail::SolverBase {
  public:
   ActiveSetSolver(const MpcProblem& problem, const ActiveSetSettings& settings)
-      : settings_(settings), cqp_(problem) {
+      : SolverBase(ActiveSetInfo{}, settings.max_iter + 1), settings_(settings), cqp_(problem) {
     const QpBuilder builder(cqp_.problem());
     expected_P_ = builder.qp().P;
     expected_A_ = builder.qp().A;
@@ -81,16 +71,14 @@ class ActiveSetSolver final : public QpSolver {
   bool update_matrices(const SparseMatrix& P_upper, const SparseMatrix& A) override;
   void warm_start(const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& y) override;
   const QpResult& solve() override;
-  const QpResult& result() const override { return result_; }
-  const ActiveSetInfo& info() const { return info_; }
 
  private:
   void allocate();
   bool factor();  // Cholesky of H, J0 = L⁻ᵀ; false if H is indefinite
   void reset_working_set();
-  double lower(int c) const { return c < n_ ? cqp_.lbU()(c) : cqp_.lbA()(c - n_); }
-  double upper(int c) const { return c < n_ ? cqp_.ubU()(c) : cqp_.ubA()(c - n_); }
-  double value(int c) const { return c < n_ ? x_(c) : Gx_(c - n_); }
+  double lower(int c) const { return c < nv_ ? cqp_.lbU()(c) : cqp_.lbA()(c - nv_); }
+  double upper(int c) const { return c < nv_ ? cqp_.ubU()(c) : cqp_.ubA()(c - nv_); }
+  double value(int c) const { return c < nv_ ? x_(c) : Gx_(c - nv_); }
   bool is_equality(int c) const { return lower(c) == upper(c); }
   /// b of the one-sided form n = σ a: σ lb for the lower side (σ = +1), −ub for the upper.
   double rhs(int c, int side) const { return side > 0 ? lower(c) : -upper(c); }
@@ -102,18 +90,20 @@ class ActiveSetSolver final : public QpSolver {
   void compute_multipliers();                // u (and t₁ = R⁻ᵀ b_W) from w = Jᵀ g
   void compute_gx();                         // Gx = G x (structured), sets gx_current_
   int most_violated(int& side, double& violation);  // −1 if none beyond tolerance
-  SolveStatus iterate(int& changes, Clock::time_point t0);
-  void finish(SolveStatus status, int changes, Clock::time_point t0);
+  SolveStatus iterate(int& changes);
+  /// The iteration record of a working-set change: the violation of the constraint being added
+  /// (NaN for a drop before the iteration), the step t and the working set after it.
+  void record_change(int changes, double violation, double step, const char* event);
+  void finish(SolveStatus status, int changes);
   void recover_dual(bool homogeneous);       // sparse y (or certificate) from condensed u
 
   ActiveSetSettings settings_;
+  ActiveSetInfo& info_as_ = std::get<ActiveSetInfo>(info_);
   CondensedQp cqp_;
   SparseMatrix expected_P_, expected_A_;
-  int n_ = 0, mg_ = 0;
-  SolveStatus setup_status_ = SolveStatus::unsolved;
-  bool ready_ = false, q_valid_ = true, bounds_valid_ = true;
+  int nv_ = 0, mg_ = 0;  // condensed variables, general rows
   bool have_set_ = false;  // W and (J, R) are valid to hot start from
-  bool warm_pending_ = false;  // warm_start() set W: start from it even without hot_start
+  bool warm_set_pending_ = false;  // warm_start() set W: start from it even without hot_start
 
   Eigen::MatrixXd Gt_;       // n x mg, Gᵀ (columns are the general normals)
   Eigen::VectorXd g_inv_norm_;  // mg, 1 / ‖G_i‖₂ (0 for a zero row)
@@ -140,12 +130,10 @@ class ActiveSetSolver final : public QpSolver {
   // Certificate data of the last infeasibility: p, its side, r (dual step).
   int infeasible_p_ = -1, infeasible_side_ = 0;
   bool infeasible_alone_ = false;  // p's normal is zero: the certificate is p's row alone
-  QpResult result_;
-  ActiveSetInfo info_;
 };
 
 void ActiveSetSolver::allocate() {
-  n_ = cqp_.num_variables();
+  nv_ = cqp_.num_variables();
   mg_ = cqp_.num_general();
   const SparseLayout& L = cqp_.layout();
   Gt_ = cqp_.G().transpose();
@@ -165,8 +153,8 @@ void ActiveSetSolver::allocate() {
   At_ = cqp_.A().transpose();
   Bt_ = cqp_.B().transpose();
   sim_.resize(L.N * L.nx);
-  rot_c_.resize(n_);
-  rot_s_.resize(n_);
+  rot_c_.resize(nv_);
+  rot_s_.resize(nv_);
   {
     // Multiply–adds of one G x: the recursion N (nx² + nx nu) against the stored rows' prefixes.
     double dense = 0.0;
@@ -174,20 +162,20 @@ void ActiveSetSolver::allocate() {
     const double rec = static_cast<double>(L.N) * (L.nx * L.nx + L.nx * L.nu);
     g_by_dynamics_ = rec < dense;
   }
-  J0_.resize(n_, n_);
-  J_.resize(n_, n_);
-  R_ = Eigen::MatrixXd::Zero(n_, n_);
-  active_.assign(static_cast<std::size_t>(n_), -1);
-  side_.assign(static_cast<std::size_t>(n_), 0);
-  in_set_.assign(static_cast<std::size_t>(n_ + mg_), 0);
+  J0_.resize(nv_, nv_);
+  J_.resize(nv_, nv_);
+  R_ = Eigen::MatrixXd::Zero(nv_, nv_);
+  active_.assign(static_cast<std::size_t>(nv_), -1);
+  side_.assign(static_cast<std::size_t>(nv_), 0);
+  in_set_.assign(static_cast<std::size_t>(nv_ + mg_), 0);
   nact_ = 0;
-  u_ = Eigen::VectorXd::Zero(n_);
-  x_ = Eigen::VectorXd::Zero(n_);
-  w_.resize(n_);
-  t_.resize(n_);
-  d_.resize(n_);
-  z_.resize(n_);
-  r_.resize(n_);
+  u_ = Eigen::VectorXd::Zero(nv_);
+  x_ = Eigen::VectorXd::Zero(nv_);
+  w_.resize(nv_);
+  t_.resize(nv_);
+  d_.resize(nv_);
+  z_.resize(nv_);
+  r_.resize(nv_);
   Gx_ = Eigen::VectorXd::Zero(mg_);
   gx_current_ = false;
   qs_ = Eigen::VectorXd::Zero(L.n());
@@ -205,58 +193,42 @@ void ActiveSetSolver::allocate() {
 
 bool ActiveSetSolver::factor() {
   Eigen::MatrixXd H = cqp_.H();
-  info_.regularization = 0.0;
+  info_as_.regularization = 0.0;
   Eigen::LLT<Eigen::MatrixXd> llt(H);
   bool ok = llt.info() == Eigen::Success;
   if (ok) {
     const Eigen::MatrixXd& Lm = llt.matrixLLT();
     const double max_h = H.diagonal().maxCoeff();
-    for (int i = 0; i < n_; ++i) ok = ok && Lm(i, i) * Lm(i, i) > 1e-12 * max_h;
+    for (int i = 0; i < nv_; ++i) ok = ok && Lm(i, i) * Lm(i, i) > 1e-12 * max_h;
   }
   if (!ok) {
     const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(H, Eigen::EigenvaluesOnly);
     const double lmin = eig.eigenvalues().minCoeff(), lmax = std::max(1.0, eig.eigenvalues().maxCoeff());
     if (lmin < -1e-9 * lmax) return false;
-    info_.regularization = 1e-10 * lmax;
-    H.diagonal().array() += info_.regularization;
+    info_as_.regularization = 1e-10 * lmax;
+    H.diagonal().array() += info_as_.regularization;
     llt.compute(H);
     if (llt.info() != Eigen::Success) return false;
   }
-  const Eigen::MatrixXd Linv = llt.matrixL().solve(Eigen::MatrixXd::Identity(n_, n_));
+  const Eigen::MatrixXd Linv = llt.matrixL().solve(Eigen::MatrixXd::Identity(nv_, nv_));
   J0_ = Linv.transpose();
   return true;
 }
 
 SolveStatus ActiveSetSolver::setup(const Qp& qp) {
-  const auto t0 = Clock::now();
-  ready_ = false;
   have_set_ = false;
-  warm_pending_ = false;
+  warm_set_pending_ = false;
   const SparseLayout& L = cqp_.layout();
-  setup_status_ = SolveStatus::invalid_input;
-  bool ok = qp.n() == L.n() && qp.m() == L.m() && qp.q.size() == L.n() && qp.l.size() == L.m() &&
-            qp.u.size() == L.m() && settings_.validate().empty();
-  if (ok) {
-    try {
-      qp.validate();
-    } catch (const InputError&) {
-      ok = false;
-    }
+  if (!begin_setup(qp, L.n(), L.m())) return setup_status_;
+  if (qp.n() != L.n() || qp.m() != L.m() || !settings_.validate().empty() || !same_matrix(qp.P, expected_P_) ||
+      !same_matrix(qp.A, expected_A_)) {
+    return end_setup(SolveStatus::invalid_input);
   }
-  ok = ok && same_matrix(qp.P, expected_P_) && same_matrix(qp.A, expected_A_);
-  if (ok) {
-    if (!factor()) {
-      setup_status_ = SolveStatus::non_convex;
-    } else {
-      update_q(qp.q);
-      update_bounds(qp.l, qp.u);
-      setup_status_ = SolveStatus::unsolved;
-      ready_ = true;
-      reset_working_set();
-    }
-  }
-  result_.status = setup_status_;
-  result_.setup_time = seconds_since(t0);
+  if (!factor()) return end_setup(SolveStatus::non_convex);
+  update_q(qp.q);
+  update_bounds(qp.l, qp.u);
+  end_setup(SolveStatus::unsolved);
+  reset_working_set();
   return setup_status_;
 }
 
@@ -292,8 +264,7 @@ bool ActiveSetSolver::update_matrices(const SparseMatrix& P_upper, const SparseM
   qs_ = qs;
   ls_ = ls;
   us_ = us;
-  ready_ = factor();
-  setup_status_ = ready_ ? SolveStatus::unsolved : SolveStatus::non_convex;
+  setup_status_ = factor() ? SolveStatus::unsolved : SolveStatus::non_convex;
   have_set_ = false;
   reset_working_set();
   return true;
@@ -310,29 +281,29 @@ void ActiveSetSolver::warm_start(const Eigen::Ref<const Eigen::VectorXd>& x, con
   // The working set is guessed from the signs of y on the bound rows (x is implied by it);
   // constraints whose normals depend on earlier ones are skipped.
   (void)x;
-  if (!ready_ || y.size() != cqp_.layout().m()) return;
+  if (!ready() || y.size() != cqp_.layout().m()) return;
   reset_working_set();
   const SparseLayout& L = cqp_.layout();
-  for (int c = 0; c < n_ + mg_ && nact_ < n_; ++c) {
-    const int row = c < n_ ? L.input_bound_row(0) + c : cqp_.general_rows()[static_cast<std::size_t>(c - n_)];
+  for (int c = 0; c < nv_ + mg_ && nact_ < nv_; ++c) {
+    const int row = c < nv_ ? L.input_bound_row(0) + c : cqp_.general_rows()[static_cast<std::size_t>(c - nv_)];
     const double yi = y(row);
     if (yi == 0.0) continue;
     const int side = yi > 0 ? -1 : +1;
     if (side > 0 ? !finite_lower(lower(c)) : !finite_upper(upper(c))) continue;
     compute_d(c, side);
-    const double zn = d_.tail(n_ - nact_).squaredNorm();
+    const double zn = d_.tail(nv_ - nact_).squaredNorm();
     if (zn <= kDependency * d_.squaredNorm()) continue;
     add_constraint(c, side, 0.0, false);
   }
-  warm_pending_ = true;
+  warm_set_pending_ = true;
 }
 
 void ActiveSetSolver::compute_d(int c, int side) {
-  if (c < n_) {
+  if (c < nv_) {
     d_ = J_.row(c).transpose();
   } else {
-    const int len = g_len_[static_cast<std::size_t>(c - n_)];
-    d_.noalias() = J_.topRows(len).transpose() * Gt_.col(c - n_).head(len);
+    const int len = g_len_[static_cast<std::size_t>(c - nv_)];
+    d_.noalias() = J_.topRows(len).transpose() * Gt_.col(c - nv_).head(len);
   }
   if (side < 0) d_ = -d_;
 }
@@ -394,33 +365,33 @@ void ActiveSetSolver::add_constraint(int c, int side, double multiplier, bool ha
   // direction, already known in an iteration): one rank-1 pass over J₂. Column q is negated
   // when α < 0 so that R's diagonal stays positive.
   const int q = nact_;
-  const int m = n_ - q;
+  const int m = nv_ - q;
   if (!have_z) z_.noalias() = J_.rightCols(m) * d_.tail(m);
   const double dq = d_(q);
   const double norm2 = d_.tail(m).squaredNorm();
   const double norm = std::sqrt(norm2);
   double* J = J_.data();
-  const std::ptrdiff_t ld = n_;
+  const std::ptrdiff_t ld = nv_;
   double* Jq = J + static_cast<std::ptrdiff_t>(q) * ld;
   if (m > 1 && norm2 > dq * dq) {  // d₂ has entries below d_q: reflect
     const double alpha = dq >= 0.0 ? -norm : norm;
     const double beta = 1.0 / (norm * (norm + std::abs(dq)));
     double* wq = t_.data();  // scratch (t_ is rebuilt by every compute_eqp)
-    for (int k = 0; k < n_; ++k) wq[k] = beta * (z_(k) - alpha * Jq[k]);
+    for (int k = 0; k < nv_; ++k) wq[k] = beta * (z_(k) - alpha * Jq[k]);
     const double* __restrict w = wq;
     const double v0 = dq - alpha;
-    for (int k = 0; k < n_; ++k) Jq[k] -= w[k] * v0;
+    for (int k = 0; k < nv_; ++k) Jq[k] -= w[k] * v0;
     const double* v = d_.data();
-    for (int i = q + 1; i < n_; ++i) {
+    for (int i = q + 1; i < nv_; ++i) {
       const double vi = v[i];
       if (vi == 0.0) continue;
       double* __restrict col = J + static_cast<std::ptrdiff_t>(i) * ld;
-      for (int k = 0; k < n_; ++k) col[k] -= w[k] * vi;
+      for (int k = 0; k < nv_; ++k) col[k] -= w[k] * vi;
     }
     if (alpha < 0.0)
-      for (int k = 0; k < n_; ++k) Jq[k] = -Jq[k];
+      for (int k = 0; k < nv_; ++k) Jq[k] = -Jq[k];
   } else if (dq < 0.0) {  // already e₀-aligned: keep R's diagonal positive
-    for (int k = 0; k < n_; ++k) Jq[k] = -Jq[k];
+    for (int k = 0; k < nv_; ++k) Jq[k] = -Jq[k];
   }
   d_(q) = norm;
   R_.col(q).head(q + 1) = d_.head(q + 1);
@@ -455,7 +426,7 @@ void ActiveSetSolver::drop_constraint(int pos) {
       R_(j + 1, k) = -sn[j] * a + cs[j] * b;
     }
   }
-  if (pos + 1 < q) rotate_columns_up(J_.data(), n_, pos, q - 1, cs, sn);
+  if (pos + 1 < q) rotate_columns_up(J_.data(), nv_, pos, q - 1, cs, sn);
   R_.col(q - 1).setZero();
   nact_ = q - 1;
 }
@@ -465,7 +436,7 @@ void ActiveSetSolver::compute_eqp() {
   const int q = nact_;
   w_.noalias() = J_.transpose() * cqp_.g();
   compute_multipliers();
-  t_.tail(n_ - q) = -w_.tail(n_ - q);
+  t_.tail(nv_ - q) = -w_.tail(nv_ - q);
   x_.noalias() = J_ * t_;
   gx_current_ = false;
 }
@@ -518,7 +489,7 @@ int ActiveSetSolver::most_violated(int& side, double& violation) {
     const double* v = x_.data();
     const double* lo = cqp_.lbU().data();
     const double* hi = cqp_.ubU().data();
-    for (int c = 0; c < n_; ++c) {
+    for (int c = 0; c < nv_; ++c) {
       if (in_set[c] != 0) continue;
       const double below = lo[c] - v[c], above = v[c] - hi[c];
       if (below > tol && finite_lower(lo[c])) {
@@ -544,7 +515,7 @@ int ActiveSetSolver::most_violated(int& side, double& violation) {
   const double* hi = cqp_.ubA().data();
   const double* inv = g_inv_norm_.data();
   for (int r = 0; r < mg_; ++r) {
-    if (in_set[n_ + r] != 0) continue;
+    if (in_set[nv_ + r] != 0) continue;
     const double below = lo[r] - v[r], above = v[r] - hi[r];
     double viol;
     int s;
@@ -560,12 +531,12 @@ int ActiveSetSolver::most_violated(int& side, double& violation) {
     if (inv[r] == 0.0) {  // 0 ∈ [lo, hi] fails for a row with no dependence on U
       side = s;
       violation = kInf;
-      return n_ + r;
+      return nv_ + r;
     }
     const double scaled = viol * inv[r];
     if (scaled > best_scaled) {
       best_scaled = scaled;
-      best = n_ + r;
+      best = nv_ + r;
       side = s;
       violation = viol;
     }
@@ -573,7 +544,7 @@ int ActiveSetSolver::most_violated(int& side, double& violation) {
   return best;
 }
 
-SolveStatus ActiveSetSolver::iterate(int& changes, Clock::time_point t0) {
+SolveStatus ActiveSetSolver::iterate(int& changes) {
   bool refined = true;  // x_, u_ come from compute_eqp for the current W
   for (;;) {
     int p_side = 0;
@@ -595,7 +566,7 @@ SolveStatus ActiveSetSolver::iterate(int& changes, Clock::time_point t0) {
     }
     refined = false;
     if (changes >= settings_.max_iter) return SolveStatus::max_iterations;
-    if (settings_.time_limit > 0.0 && seconds_since(t0) > settings_.time_limit) return SolveStatus::time_limit;
+    if (time_limit_reached(settings_.time_limit)) return SolveStatus::time_limit;
 
     // s_p = n_pᵀ U − b_p < 0; u_plus is the multiplier p accumulates before it is added.
     double s_p = p_side > 0 ? value(p) - lower(p) : upper(p) - value(p);
@@ -603,9 +574,9 @@ SolveStatus ActiveSetSolver::iterate(int& changes, Clock::time_point t0) {
     for (;;) {
       compute_d(p, p_side);
       const int q = nact_;
-      const double zn = d_.tail(n_ - q).squaredNorm();
+      const double zn = d_.tail(nv_ - q).squaredNorm();
       const bool dependent = zn <= kDependency * d_.squaredNorm();
-      if (!dependent) z_.noalias() = J_.rightCols(n_ - q) * d_.tail(n_ - q);
+      if (!dependent) z_.noalias() = J_.rightCols(nv_ - q) * d_.tail(nv_ - q);
       r_.head(q) = d_.head(q);
       if (q > 0) R_.topLeftCorner(q, q).triangularView<Eigen::Upper>().solveInPlace(r_.head(q));
       // Partial step t1 (drop), full step t2 (add).
@@ -637,49 +608,41 @@ SolveStatus ActiveSetSolver::iterate(int& changes, Clock::time_point t0) {
       ++changes;
       if (t2 <= t1) {
         add_constraint(p, p_side, u_plus, true);
-        ++info_.adds;
+        ++info_as_.adds;
+        record_change(changes, viol, t, "add");
         break;
       }
       u_(drop) = 0.0;
       drop_constraint(drop);
-      ++info_.drops;
+      ++info_as_.drops;
+      record_change(changes, viol, t, "drop");
       if (changes >= settings_.max_iter) return SolveStatus::max_iterations;
     }
   }
 }
 
 const QpResult& ActiveSetSolver::solve() {
-  const auto t0 = Clock::now();
-  info_.adds = info_.drops = 0;
-  info_.hot_started = false;
+  info_as_.adds = info_as_.drops = 0;
+  info_as_.hot_started = false;
   infeasible_p_ = -1;
   infeasible_alone_ = false;
-  if (!ready_) {
-    result_.status = setup_status_ == SolveStatus::unsolved ? SolveStatus::invalid_input : setup_status_;
-    result_.iterations = 0;
-    result_.solve_time = seconds_since(t0);
-    return result_;
-  }
-  if (!q_valid_ || !bounds_valid_) {
-    result_.status = SolveStatus::invalid_input;
-    result_.iterations = 0;
-    result_.solve_time = seconds_since(t0);
-    return result_;
-  }
+  const SolveStatus refused = begin_solve();
+  if (refused != SolveStatus::unsolved) return end_early(refused);
   int changes = 0;
-  const bool warm = warm_pending_;
-  warm_pending_ = false;
+  const bool warm = warm_set_pending_;
+  warm_set_pending_ = false;
   if ((!settings_.hot_start && !warm) || !have_set_) {
     reset_working_set();
   } else {
-    info_.hot_started = nact_ > 0;
+    info_as_.hot_started = nact_ > 0;
     // Drop constraints whose active side became infinite, then those with negative multipliers.
     for (int j = nact_ - 1; j >= 0; --j) {
       const int c = active_[static_cast<std::size_t>(j)];
       if (side_[static_cast<std::size_t>(j)] > 0 ? !finite_lower(lower(c)) : !finite_upper(upper(c))) {
         drop_constraint(j);
         ++changes;
-        ++info_.drops;
+        ++info_as_.drops;
+        record_change(changes, IterationRecord::kNone, IterationRecord::kNone, "drop");
       }
     }
   }
@@ -694,7 +657,7 @@ const QpResult& ActiveSetSolver::solve() {
       const int c = active_[static_cast<std::size_t>(j)];
       if (u_(j) >= -settings_.tolerance || is_equality(c)) continue;
       // Multipliers of general rows compared per unit normal (u ‖G_i‖), as the violations are.
-      const double inv = c < n_ ? 1.0 : g_inv_norm_(c - n_);
+      const double inv = c < nv_ ? 1.0 : g_inv_norm_(c - nv_);
       const double sc = inv > 0.0 ? u_(j) / inv : u_(j);
       if (worst < 0 || sc < most) {
         most = sc;
@@ -710,26 +673,36 @@ const QpResult& ActiveSetSolver::solve() {
       w_(j + 1) = rot_c_(j) * b - rot_s_(j) * a;
     }
     ++changes;
-    ++info_.drops;
+    ++info_as_.drops;
+    record_change(changes, IterationRecord::kNone, IterationRecord::kNone, "drop");
     dropped = true;
     compute_multipliers();
   }
   if (dropped) compute_eqp();
-  const SolveStatus status = iterate(changes, t0);
-  finish(status, changes, t0);
+  const SolveStatus status = iterate(changes);
+  finish(status, changes);
   return result_;
 }
 
-void ActiveSetSolver::finish(SolveStatus status, int changes, Clock::time_point t0) {
-  result_.status = status;
-  result_.iterations = changes;
-  info_.working_set_size = nact_;
+void ActiveSetSolver::record_change(int changes, double violation, double step, const char* event) {
+  if (!recording()) return;
+  IterationRecord r;
+  r.iteration = changes;
+  r.primal_residual = violation;
+  r.step = step;
+  r.active = nact_;
+  r.event = event;
+  record(r);
+}
+
+void ActiveSetSolver::finish(SolveStatus status, int changes) {
+  info_as_.working_set_size = nact_;
   cqp_.expand(x_, result_.x);
   // Primal residual: violation of the boxes and general rows (the equality rows hold by
   // construction of the expanded states).
   if (!gx_current_) compute_gx();
   double prim = 0.0;
-  for (int c = 0; c < n_ + mg_; ++c) {
+  for (int c = 0; c < nv_ + mg_; ++c) {
     const double v = value(c);
     prim = std::max(prim, std::max(lower(c) - v, v - upper(c)));
   }
@@ -744,7 +717,7 @@ void ActiveSetSolver::finish(SolveStatus status, int changes, Clock::time_point 
     certificate_set_ = true;
   }
   have_set_ = true;
-  result_.solve_time = seconds_since(t0);
+  end_solve(status, changes);
 }
 
 void ActiveSetSolver::recover_dual(bool homogeneous) {
@@ -760,9 +733,9 @@ void ActiveSetSolver::recover_dual(bool homogeneous) {
   double* y = yv.data();
   const double* x = result_.x.data();
   const double* qs = qs_.data();
-  yv.segment(L.state_bound_row(1), N * nx + n_).setZero();
+  yv.segment(L.state_bound_row(1), N * nx + nv_).setZero();
   auto row_of = [&](int c) {
-    return c < n_ ? L.input_bound_row(0) + c : cqp_.general_rows()[static_cast<std::size_t>(c - n_)];
+    return c < nv_ ? L.input_bound_row(0) + c : cqp_.general_rows()[static_cast<std::size_t>(c - nv_)];
   };
   if (!homogeneous) {
     for (int j = 0; j < nact_; ++j)
@@ -821,31 +794,16 @@ void ActiveSetSolver::recover_dual(bool homogeneous) {
 }  // namespace
 
 std::vector<std::string> ActiveSetSettings::validate() const {
-  std::vector<std::string> out;
-  auto bad = [&](const char* field, const std::string& rule, double got) {
-    out.push_back(std::string("active_set.") + field + ": " + rule + ", got " + num(got));
-  };
-  if (max_iter < 1) bad("max_iter", "must be >= 1", max_iter);
-  if (!(tolerance > 0.0) || !std::isfinite(tolerance)) bad("tolerance", "must be > 0", tolerance);
-  if (!(time_limit >= 0.0)) bad("time_limit", "must be >= 0 (0 = none)", time_limit);
-  return out;
+  detail::SettingsCheck c("active_set");
+  c.at_least("max_iter", max_iter, 1);
+  c.positive("tolerance", tolerance);
+  c.require(time_limit >= 0.0, "time_limit", "must be >= 0 (0 = none)", time_limit);
+  return std::move(c).messages();
 }
 
 std::unique_ptr<QpSolver> make_active_set_solver(const MpcProblem& problem, const ActiveSetSettings& settings) {
-  const auto problems = settings.validate();
-  if (!problems.empty()) {
-    const std::string& first = problems.front();
-    const auto colon = first.find(": ");
-    std::string what = first.substr(colon + 2);
-    for (std::size_t i = 1; i < problems.size(); ++i) what += "; " + problems[i];
-    throw InputError(first.substr(0, colon), what);
-  }
+  detail::throw_if_invalid(settings.validate());
   return std::make_unique<ActiveSetSolver>(problem, settings);
-}
-
-const ActiveSetInfo* active_set_info(const QpSolver& solver) {
-  const auto* s = dynamic_cast<const ActiveSetSolver*>(&solver);
-  return s ? &s->info() : nullptr;
 }
 
 }  // namespace mpc

@@ -78,13 +78,13 @@
 // loop at rest keeps a plan shaped by the time to go, which the unshifted point fits. The solve starts from whichever of the two has
 // the smaller scaled residual max(‖Ā x̄ − Π(Ā x̄)‖∞, ‖P̄ x̄ + q̄ + Āᵀ ȳ‖∞).
 #include "ruiz.hpp"
+#include "solver_base.hpp"
+#include "sparse_kkt.hpp"
 #include "stage_kkt.hpp"
 #include "mpc/solvers/admm.hpp"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
-#include <sstream>
 #include <utility>
 
 #include "mpc/common/error.hpp"
@@ -113,18 +113,8 @@ constexpr double kPolishRefineTolerance = 1e-6;  ///< ... and at most this × ep
 constexpr double kPolishExact = 1e-9;         ///< an exact polished point: primal residual, relative
 constexpr double kPolishSignTolerance = 1e-9; ///< wrong-sign y allowed, relative to max(1, ‖y‖∞)
 
-
-using Clock = std::chrono::steady_clock;
-
-double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
-
-std::string num(double v) {
-  std::ostringstream s;
-  s << v;
-  return s.str();
-}
-
-enum class RowType : signed char { free_row, inequality, equality };
+using detail::KktResiduals;
+using detail::RowType;
 
 /// The stage solver's row classes (row_class_; StageKkt weighs each class by one factor).
 enum RowClass : int { kClassInequality = 0, kClassEquality = 1, kClassFree = 2 };
@@ -152,22 +142,6 @@ double inf_norm(const Eigen::VectorXd& v) { return v.size() == 0 ? 0.0 : v.lpNor
 template <typename Derived>
 double max_abs(const Eigen::ArrayBase<Derived>& v) {
   return v.size() == 0 ? 0.0 : std::max(0.0, v.abs().template maxCoeff<Eigen::PropagateNumbers>());
-}
-
-bool all_finite(const Eigen::Ref<const Eigen::VectorXd>& v) {
-  for (Eigen::Index i = 0; i < v.size(); ++i) {
-    if (!std::isfinite(v[i])) return false;
-  }
-  return true;
-}
-
-bool same_pattern(const SparseMatrix& a, const SparseMatrix& b) {
-  if (a.rows() != b.rows() || a.cols() != b.cols() || !a.isCompressed() || !b.isCompressed() ||
-      a.nonZeros() != b.nonZeros()) {
-    return false;
-  }
-  return std::equal(a.outerIndexPtr(), a.outerIndexPtr() + a.cols() + 1, b.outerIndexPtr()) &&
-         std::equal(a.innerIndexPtr(), a.innerIndexPtr() + a.nonZeros(), b.innerIndexPtr());
 }
 
 /// y = M x and w = Mᵀ v for a CSC M in one pass over its entries. No allocation.
@@ -226,9 +200,10 @@ inline void polar_difference(int m, double c, const double* __restrict e, const 
   }
 }
 
-class AdmmSolver final : public QpSolver {
+class AdmmSolver final : public detail::SolverBase {
  public:
-  AdmmSolver(const AdmmSettings& settings, const MpcProblem* problem) : settings_(settings) {
+  AdmmSolver(const AdmmSettings& settings, const MpcProblem* problem)
+      : SolverBase(AdmmInfo{}, settings.max_iter + 1), settings_(settings) {
     if (problem) {
       layout_ = SparseLayout{problem->nx(), problem->nu(), problem->horizon};
       model_ = problem->model;
@@ -243,14 +218,9 @@ class AdmmSolver final : public QpSolver {
   void update_bounds(const Eigen::Ref<const Eigen::VectorXd>& l,
                      const Eigen::Ref<const Eigen::VectorXd>& u) override;
   bool update_matrices(const SparseMatrix& P_upper, const SparseMatrix& A) override;
-  void warm_start(const Eigen::Ref<const Eigen::VectorXd>& x,
-                  const Eigen::Ref<const Eigen::VectorXd>& y) override;
   const QpResult& solve() override;
-  const QpResult& result() const override { return result_; }
-  const AdmmInfo& info() const { return info_; }
 
  private:
-  bool ready() const { return setup_status_ == SolveStatus::unsolved; }
   /// Kept rows (not free on both sides) of qp_, A_k, equilibration, KKT pattern, analyses and
   /// workspace. Allocates: called by setup() and when a free row gets a finite bound.
   void build_structure();
@@ -316,18 +286,16 @@ class AdmmSolver final : public QpSolver {
   /// OSQP's active-set guess into active_: lower-active z̄_i − l̄_i < −ȳ_i, upper-active
   /// ū_i − z̄_i < ȳ_i, equality rows always. True if it equals the previous guess.
   bool guess_active_set();
-  void finish(SolveStatus status, int iterations, Clock::time_point t0);
+  /// The iteration record of the last compute_residuals() (when recording).
+  void record_iteration(int iteration);
+  void finish(SolveStatus status, int iterations);
 
   AdmmSettings settings_;
+  AdmmInfo& info_admm_ = std::get<AdmmInfo>(info_);
   SparseLayout layout_;
   LinearModel model_;  ///< the MPC model q_{k+1} = A q_k + B u_k + c (with the layout)
   bool has_layout_ = false;
-  SolveStatus setup_status_ = SolveStatus::invalid_input;  ///< unsolved once setup succeeded
-  QpResult result_;
-  AdmmInfo info_;
   Qp qp_;
-  int n_ = 0;
-  int m_ = 0;   ///< rows of the QP
   int mk_ = 0;  ///< kept rows
 
   // Kept rows.
@@ -337,14 +305,10 @@ class AdmmSolver final : public QpSolver {
   SparseMatrix Ak_;                ///< mk x n, kept rows of A (original units)
   Eigen::VectorXd lk_, uk_;        ///< mk, their bounds
 
-  // KKT matrix K = [P + σI, Aᵀ; A, −R⁻¹] on the kept rows, upper triangle, (n + mk) x (n + mk),
-  // and where its values come from.
-  SparseMatrix K_;
-  SparseMatrix P_sigma_;           ///< n x n, the leading block of K (same value prefix)
-  std::vector<int> p_to_k_;        ///< nnz(P): value index in K
-  std::vector<char> p_is_diag_;    ///< nnz(P): entry is on the diagonal (gets + σ)
-  std::vector<int> a_to_k_;        ///< nnz(A_k): value index in K
-  std::vector<int> rho_diag_k_;    ///< mk: value index in K of −1/ρ_i
+  // KKT matrix K = [P + σI, Aᵀ; A, −R⁻¹] on the kept rows, (n + mk) x (n + mk), and where its
+  // values come from (K_.p_slot: nnz(P), a diagonal entry gets + σ; K_.a_slot: nnz(A_k);
+  // K_.diag[n + i]: −1/ρ_i).
+  detail::KktMatrix K_;
   SparseMatrix P_scaled_;          ///< n x n, P̄ = c D P D (upper, pattern of P)
   SparseMatrix A_scaled_;          ///< mk x n, Ā = E A_k D (pattern of A_k)
   Eigen::VectorXd q_scaled_, l_scaled_, u_scaled_;  ///< n, mk, mk
@@ -367,11 +331,6 @@ class AdmmSolver final : public QpSolver {
   Eigen::VectorXd rho_vec_;        ///< mk, ρ_i
   Eigen::VectorXd rho_inv_;        ///< mk, 1/ρ_i
 
-  // Validity of the data changed since setup (checked at the update, reported by solve()).
-  bool q_valid_ = true;
-  bool bounds_valid_ = true;
-  bool matrices_valid_ = true;
-  bool warm_valid_ = true;
   bool data_updated_ = false;      ///< update_q / update_bounds since the last solve
 
   // Iterates and workspace, all sized at setup.
@@ -383,10 +342,7 @@ class AdmmSolver final : public QpSolver {
   Eigen::VectorXd dx_, dy_;                   ///< n, mk: δx, δy (original units)
   Eigen::VectorXd dy_support_;                ///< mk: the rows' terms of uᵀ max(δy, 0) + lᵀ min(δy, 0)
   Eigen::VectorXd Pdx_, Adx_, Atdy_;          ///< n, mk, n
-  Eigen::VectorXd warm_x_, warm_y_;           ///< n, m (original units)
   Eigen::VectorXd shift_x_, shift_y_;         ///< n, m: shifted previous solution (original units)
-  bool warm_pending_ = false;
-  bool have_solution_ = false;
 
   // Anderson acceleration of the iteration s = (x̄, z̄, R⁻¹ȳ) ↦ g(s) (sized at setup).
   /// Empties the history (a new solve, or a new ρ changing the map).
@@ -442,47 +398,22 @@ class AdmmSolver final : public QpSolver {
   Eigen::VectorXd pol_xs_, pol_ys_;           ///< n, mk: polished x̄, ȳ
   Eigen::VectorXd pol_Px_, pol_Aty_, pol_Ax_; ///< n, n, mk
   Eigen::VectorXd pol_x_, pol_y_, pol_z_;     ///< n, mk, mk (original units)
-  double pol_prim_ = 0.0, pol_dual_ = 0.0;    ///< their residuals
+  KktResiduals pol_res_kkt_;                  ///< their residuals
 
-  // Residuals and norms of the last compute_residuals().
-  double prim_res_ = 0.0, dual_res_ = 0.0;
-  double norm_Ax_ = 0.0, norm_z_ = 0.0, norm_Px_ = 0.0, norm_Aty_ = 0.0, norm_q_ = 0.0;
-  int rho_updates_ = 0;
+  KktResiduals res_;     ///< of the last compute_residuals()
+  double norm_q_ = 0.0;  ///< ‖q‖∞
 };
 
 SolveStatus AdmmSolver::setup(const Qp& qp) {
-  const auto t0 = Clock::now();
   factor_ok_ = false;
-  have_solution_ = false;
-  warm_pending_ = false;
   data_updated_ = false;
-  result_ = QpResult{};
-  result_.x = Eigen::VectorXd::Zero(qp.P.cols());
-  result_.y = Eigen::VectorXd::Zero(qp.A.rows());
-  try {
-    qp.validate();
-  } catch (const InputError&) {
-    setup_status_ = SolveStatus::invalid_input;
-    result_.status = setup_status_;
-    result_.setup_time = seconds_since(t0);
-    return setup_status_;
-  }
+  if (!begin_setup(qp, qp.n(), qp.m())) return setup_status_;
   qp_ = qp;
-  n_ = qp.n();
-  m_ = qp.m();
   rho_ = settings_.rho;
-  warm_x_ = Eigen::VectorXd::Zero(n_);
-  warm_y_ = Eigen::VectorXd::Zero(m_);
   shift_x_ = Eigen::VectorXd::Zero(n_);
   shift_y_ = Eigen::VectorXd::Zero(m_);
-  result_.primal_infeasibility_certificate = Eigen::VectorXd::Zero(m_);
-  result_.dual_infeasibility_certificate = Eigen::VectorXd::Zero(n_);
-  q_valid_ = bounds_valid_ = matrices_valid_ = warm_valid_ = true;
   build_structure();
-  setup_status_ = factor_ok_ ? SolveStatus::unsolved : SolveStatus::non_convex;
-  result_.status = setup_status_;
-  result_.setup_time = seconds_since(t0);
-  return setup_status_;
+  return end_setup(factor_ok_ ? SolveStatus::unsolved : SolveStatus::non_convex);
 }
 
 void AdmmSolver::build_structure() {
@@ -538,66 +469,13 @@ void AdmmSolver::build_structure() {
   scale_q();
   scale_bounds();
 
-  // Column counts of K: strictly-upper entries of P plus a diagonal; row i of A_k plus −1/ρ_i.
-  std::vector<int> outer(static_cast<std::size_t>(nk) + 1, 0);
-  const int* p_outer = qp_.P.outerIndexPtr();
-  const int* p_inner = qp_.P.innerIndexPtr();
-  const int* a_outer = Ak_.outerIndexPtr();
-  const int* a_inner = Ak_.innerIndexPtr();
-  for (int j = 0; j < n; ++j) {
-    int c = 1;
-    for (int p = p_outer[j]; p < p_outer[j + 1]; ++p) c += p_inner[p] < j ? 1 : 0;
-    outer[j + 1] = c;
-  }
-  for (int p = 0; p < a_outer[n]; ++p) ++outer[n + a_inner[p] + 1];
-  for (int i = 0; i < m; ++i) ++outer[n + i + 1];
-  for (int j = 0; j < nk; ++j) outer[j + 1] += outer[j];
-  const int nnz_k = outer[nk];
-  std::vector<int> inner(static_cast<std::size_t>(nnz_k), 0);
-  std::vector<double> values(static_cast<std::size_t>(nnz_k), 0.0);  // filled after assembly
-
-  p_to_k_.assign(static_cast<std::size_t>(p_outer[n]), 0);
-  p_is_diag_.assign(static_cast<std::size_t>(p_outer[n]), 0);
-  a_to_k_.assign(static_cast<std::size_t>(a_outer[n]), 0);
-  rho_diag_k_.assign(static_cast<std::size_t>(m), 0);
-  for (int j = 0; j < n; ++j) {
-    int pos = outer[j];
-    const int diag = outer[j + 1] - 1;  // rows are sorted, the diagonal comes last
-    inner[diag] = j;
-    for (int p = p_outer[j]; p < p_outer[j + 1]; ++p) {
-      if (p_inner[p] < j) {
-        inner[pos] = p_inner[p];
-        p_to_k_[p] = pos++;
-      } else {
-        p_to_k_[p] = diag;
-        p_is_diag_[p] = 1;
-      }
-    }
-  }
-  {
-    std::vector<int> next(outer.begin() + n, outer.end() - 1);  // column n + i of K = row i of A_k
-    for (int j = 0; j < n; ++j) {
-      for (int p = a_outer[j]; p < a_outer[j + 1]; ++p) {
-        const int slot = next[a_inner[p]]++;
-        inner[slot] = j;
-        a_to_k_[p] = slot;
-      }
-    }
-    for (int i = 0; i < m; ++i) {
-      const int slot = next[i];
-      inner[slot] = n + i;
-      rho_diag_k_[i] = slot;
-    }
-  }
-  K_ = Eigen::Map<const SparseMatrix>(nk, nk, nnz_k, outer.data(), inner.data(), values.data());
-  K_.makeCompressed();
-  P_sigma_ = Eigen::Map<const SparseMatrix>(n, n, outer[n], outer.data(), inner.data(), values.data());
-  P_sigma_.makeCompressed();
+  // K's pattern from P and A_k (its value slots: fill_kkt_values, set_rho_vector).
+  K_.build(qp_.P, Ak_);
   fill_kkt_values();
   use_stage_ = has_layout_ && layout_.nx + layout_.nu >= settings_.stage_solver_min_block && layout_.n() == n &&
                layout_.m() == m_ && stage_kkt_.analyze(layout_, P_scaled_, A_scaled_);
-  if (!use_stage_) kkt_.analyze(K_);
-  p_check_.analyze(P_sigma_);
+  if (!use_stage_) kkt_.analyze(K_.K);
+  p_check_.analyze(K_.P_block);
 
   // Step sizes from the row types.
   row_type_.assign(static_cast<std::size_t>(m), RowType::inequality);
@@ -650,14 +528,14 @@ void AdmmSolver::build_structure() {
   }
   polish_cached_ = false;
   if (settings_.polish || settings_.early_polish) {
-    polish_ldl_.analyze(K_);  // also the stage path's fallback (set_polish_rows)
+    polish_ldl_.analyze(K_.K);  // also the stage path's fallback (set_polish_rows)
     if (use_stage_) {
       polish_stage_.analyze(layout_, P_scaled_, A_scaled_);
       polish_diag_ = Eigen::VectorXd::Zero(n);
       polish_weight_ = Eigen::VectorXd::Zero(m);
     }
     set_polish_rows();
-    polish_values_.assign(static_cast<std::size_t>(nnz_k), 0.0);
+    polish_values_.assign(static_cast<std::size_t>(K_.K.nonZeros()), 0.0);
     active_.assign(static_cast<std::size_t>(m), 0);
     active_prev_.assign(static_cast<std::size_t>(m), 0);
     active_tried_.assign(static_cast<std::size_t>(m), 0);
@@ -678,14 +556,14 @@ void AdmmSolver::build_structure() {
 }
 
 void AdmmSolver::set_rho_vector() {
-  double* k_values = K_.valuePtr();
+  double* k_values = K_.values();
   for (int i = 0; i < mk_; ++i) {
     double r = rho_;
     if (row_type_[i] == RowType::free_row) r = kRhoMin;
     if (row_type_[i] == RowType::equality) r = kRhoEqualityFactor * rho_;
     rho_vec_[i] = r;
     rho_inv_[i] = 1.0 / r;
-    k_values[rho_diag_k_[i]] = -1.0 / r;
+    k_values[K_.diag[n_ + i]] = -1.0 / r;
   }
 }
 
@@ -751,21 +629,21 @@ void AdmmSolver::scale_bounds() {
 }
 
 void AdmmSolver::fill_kkt_values() {
-  double* k_values = K_.valuePtr();
+  double* k_values = K_.values();
   const double* p_val = P_scaled_.valuePtr();
   const double* a_val = A_scaled_.valuePtr();
   // Diagonal of K's P block starts from σ (a column of P may have no diagonal entry).
-  for (int j = 0; j < n_; ++j) k_values[K_.outerIndexPtr()[j + 1] - 1] = settings_.sigma;
+  for (int j = 0; j < n_; ++j) k_values[K_.diag[j]] = settings_.sigma;
   double max_p_diag = 1.0;
-  for (std::size_t p = 0; p < p_to_k_.size(); ++p) {
-    if (p_is_diag_[p]) {
-      k_values[p_to_k_[p]] += p_val[p];
+  for (std::size_t p = 0; p < K_.p_slot.size(); ++p) {
+    if (K_.p_diagonal[p]) {
+      k_values[K_.p_slot[p]] += p_val[p];
       max_p_diag = std::max(max_p_diag, std::abs(p_val[p]));
     } else {
-      k_values[p_to_k_[p]] = p_val[p];
+      k_values[K_.p_slot[p]] = p_val[p];
     }
   }
-  for (std::size_t p = 0; p < a_to_k_.size(); ++p) k_values[a_to_k_[p]] = a_val[p];
+  for (std::size_t p = 0; p < K_.a_slot.size(); ++p) k_values[K_.a_slot[p]] = a_val[p];
   convexity_floor_ = -kConvexityTolerance * max_p_diag;
 }
 
@@ -773,7 +651,7 @@ void AdmmSolver::factor() {
   // P + σI must be positive (semi)definite up to rounding; the KKT matrix must then have
   // exactly n positive and mk negative pivots (quasi-definite).
   factor_ok_ = false;
-  if (!p_check_.factor(K_.valuePtr())) return;  // leading block: same value prefix as K
+  if (!p_check_.factor(K_.values())) return;  // leading block: same value prefix as K
   for (double d : p_check_.d()) {
     if (d < convexity_floor_) return;
   }
@@ -782,26 +660,23 @@ void AdmmSolver::factor() {
     factor_ok_ = stage_kkt_.factor(P_scaled_, settings_.sigma, class_weights(rho_, kRhoEqualityFactor * rho_, kRhoMin));
     return;
   }
-  if (!kkt_.factor(K_.valuePtr())) return;
+  if (!kkt_.factor(K_.values())) return;
   factor_ok_ = kkt_.positive_pivots() == n_ && kkt_.negative_pivots() == mk_;
 }
 
 void AdmmSolver::update_q(const Eigen::Ref<const Eigen::VectorXd>& q) {
-  if (!ready() && setup_status_ != SolveStatus::non_convex) return;
-  if (q.size() != n_) {
-    throw InputError("qp.q", "expected " + std::to_string(n_) + " entries, got " + std::to_string(q.size()));
-  }
+  if (!accepts_data()) return;
+  check_q_size(q);
   qp_.q = q;
-  q_valid_ = all_finite(qp_.q);
+  q_valid_ = detail::all_finite(qp_.q);
   scale_q();
   data_updated_ = true;
 }
 
 void AdmmSolver::update_bounds(const Eigen::Ref<const Eigen::VectorXd>& l,
                                const Eigen::Ref<const Eigen::VectorXd>& u) {
-  if (!ready() && setup_status_ != SolveStatus::non_convex) return;
-  if (l.size() != m_) throw InputError("qp.l", "expected " + std::to_string(m_) + " entries, got " + std::to_string(l.size()));
-  if (u.size() != m_) throw InputError("qp.u", "expected " + std::to_string(m_) + " entries, got " + std::to_string(u.size()));
+  if (!accepts_data()) return;
+  check_bounds_size(l, u);
   qp_.l = l;
   qp_.u = u;
   data_updated_ = true;
@@ -841,14 +716,9 @@ void AdmmSolver::update_bounds(const Eigen::Ref<const Eigen::VectorXd>& l,
 }
 
 bool AdmmSolver::update_matrices(const SparseMatrix& P_upper, const SparseMatrix& A) {
-  if (!ready() && setup_status_ != SolveStatus::non_convex) return false;
-  if (!same_pattern(P_upper, qp_.P) || !same_pattern(A, qp_.A)) return false;
+  if (!accepts_data()) return false;
   // New values in the original data, then a new equilibration and the KKT values from it.
-  std::copy(P_upper.valuePtr(), P_upper.valuePtr() + P_upper.nonZeros(), qp_.P.valuePtr());
-  std::copy(A.valuePtr(), A.valuePtr() + A.nonZeros(), qp_.A.valuePtr());
-  matrices_valid_ = true;
-  for (Eigen::Index p = 0; p < qp_.P.nonZeros(); ++p) matrices_valid_ = matrices_valid_ && std::isfinite(qp_.P.valuePtr()[p]);
-  for (Eigen::Index p = 0; p < qp_.A.nonZeros(); ++p) matrices_valid_ = matrices_valid_ && std::isfinite(qp_.A.valuePtr()[p]);
+  if (!take_matrix_values(P_upper, A, qp_)) return false;
   if (!matrices_valid_) return true;
   for (std::size_t p = 0; p < a_to_ak_.size(); ++p) {
     if (a_to_ak_[p] >= 0) Ak_.valuePtr()[a_to_ak_[p]] = qp_.A.valuePtr()[p];
@@ -867,20 +737,6 @@ bool AdmmSolver::update_matrices(const SparseMatrix& P_upper, const SparseMatrix
   return true;
 }
 
-void AdmmSolver::warm_start(const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& y) {
-  if (!ready() && setup_status_ != SolveStatus::non_convex) return;
-  if (x.size() != n_) {
-    throw InputError("admm.warm_start.x", "expected " + std::to_string(n_) + " entries, got " + std::to_string(x.size()));
-  }
-  if (y.size() != m_) {
-    throw InputError("admm.warm_start.y", "expected " + std::to_string(m_) + " entries, got " + std::to_string(y.size()));
-  }
-  warm_x_ = x;
-  warm_y_ = y;
-  warm_valid_ = all_finite(warm_x_) && all_finite(warm_y_);
-  warm_pending_ = true;
-}
-
 void AdmmSolver::compute_residuals() {
   // Iterates in the original units: x = D x̄, z = E⁻¹ z̄, y = E ȳ / c.
   xu_ = D_.cwiseProduct(x_);
@@ -888,25 +744,12 @@ void AdmmSolver::compute_residuals() {
   yu_ = (1.0 / c_) * E_.cwiseProduct(y_);
   unscaled_products(x_, y_, xu_, yu_, Ax_, Aty_);
   symmetric_upper_multiply(qp_.P, xu_, Px_);
-  prim_res_ = mk_ == 0 ? 0.0 : (Ax_ - zu_).lpNorm<Eigen::Infinity>();
-  dual_res_ = n_ == 0 ? 0.0 : (Px_ + qp_.q + Aty_).lpNorm<Eigen::Infinity>();
-  norm_Ax_ = inf_norm(Ax_);
-  norm_z_ = inf_norm(zu_);
-  norm_Px_ = inf_norm(Px_);
-  norm_Aty_ = inf_norm(Aty_);
+  res_ = detail::kkt_residuals(Ax_, zu_, Px_, qp_.q, Aty_, norm_q_);
 }
 
-double AdmmSolver::residual_ratio() const {
-  const double eps_prim = settings_.eps_abs + settings_.eps_rel * std::max(norm_Ax_, norm_z_);
-  const double eps_dual = settings_.eps_abs + settings_.eps_rel * std::max({norm_Px_, norm_Aty_, norm_q_});
-  return std::max(prim_res_ / eps_prim, dual_res_ / eps_dual);
-}
+double AdmmSolver::residual_ratio() const { return res_.ratio(settings_.eps_abs, settings_.eps_rel); }
 
-bool AdmmSolver::converged(double factor) const {
-  const double eps_prim = settings_.eps_abs + settings_.eps_rel * std::max(norm_Ax_, norm_z_);
-  const double eps_dual = settings_.eps_abs + settings_.eps_rel * std::max({norm_Px_, norm_Aty_, norm_q_});
-  return prim_res_ <= factor * eps_prim && dual_res_ <= factor * eps_dual;
-}
+bool AdmmSolver::converged(double factor) const { return res_.within(settings_.eps_abs, settings_.eps_rel, factor); }
 
 bool AdmmSolver::primal_infeasible() {
   if (mk_ == 0) return false;
@@ -917,18 +760,7 @@ bool AdmmSolver::primal_infeasible() {
   const double norm_dy = max_abs(dy_.array());
   const double support = dy_support_.sum();  // uᵀ max(δy, 0) + lᵀ min(δy, 0)
   if (!(norm_dy > kDivisionFloor)) return false;
-  const double eps = settings_.eps_prim_inf * norm_dy;
-  if (!(support < -eps)) return false;
-  const int* a_outer = Ak_.outerIndexPtr();
-  const int* a_inner = Ak_.innerIndexPtr();
-  const double* a_val = Ak_.valuePtr();
-  for (int j = 0; j < n_; ++j) {
-    double s = 0.0;
-    for (int p = a_outer[j]; p < a_outer[j + 1]; ++p) s += a_val[p] * dy_[a_inner[p]];
-    Atdy_[j] = s;
-    if (std::abs(s) > eps) return false;
-  }
-  return true;
+  return detail::farkas_test(Ak_, dy_, support, settings_.eps_prim_inf * norm_dy, Atdy_);
 }
 
 bool AdmmSolver::dual_infeasible() {
@@ -936,25 +768,7 @@ bool AdmmSolver::dual_infeasible() {
   const double norm_dx = max_abs(dx_.array());
   const double q_dx = qp_.q.dot(dx_);
   if (!(norm_dx > kDivisionFloor)) return false;
-  const double eps = settings_.eps_dual_inf * norm_dx;
-  if (!(q_dx < -eps)) return false;
-  symmetric_upper_multiply(qp_.P, dx_, Pdx_);
-  for (int j = 0; j < n_; ++j) {
-    if (std::abs(Pdx_[j]) > eps) return false;
-  }
-  const int* a_outer = Ak_.outerIndexPtr();
-  const int* a_inner = Ak_.innerIndexPtr();
-  const double* a_val = Ak_.valuePtr();
-  Adx_.setZero();
-  for (int j = 0; j < n_; ++j) {
-    for (int p = a_outer[j]; p < a_outer[j + 1]; ++p) Adx_[a_inner[p]] += a_val[p] * dx_[j];
-  }
-  // A δx in the recession cone of [l, u]: ≥ 0 where l is finite, ≤ 0 where u is finite.
-  for (int i = 0; i < mk_; ++i) {
-    if (uk_[i] < kInfinity && Adx_[i] > eps) return false;
-    if (lk_[i] > -kInfinity && Adx_[i] < -eps) return false;
-  }
-  return true;
+  return detail::unbounded_ray_test(qp_.P, Ak_, lk_, uk_, dx_, q_dx, settings_.eps_dual_inf * norm_dx, Pdx_, Adx_);
 }
 
 bool AdmmSolver::adapt_rho() {
@@ -990,7 +804,7 @@ bool AdmmSolver::adapt_rho() {
     factor();
     return false;
   }
-  ++rho_updates_;
+  ++info_admm_.rho_updates;
   return true;
 }
 
@@ -1191,7 +1005,7 @@ bool AdmmSolver::polish(bool early) {
     }
     refine = false;
     ++corrections;
-    ++info_.polish_corrections;
+    ++info_admm_.polish_corrections;
   }
 }
 
@@ -1242,10 +1056,10 @@ AdmmSolver::PolishOutcome AdmmSolver::polish_once(bool early, bool strict, int r
     for (int i = 0; i < m; ++i) b[i] = active[i] < 0 ? l[i] : (active[i] > 0 ? u[i] : 0.0);
   }
   if (polish_cache_hit()) {
-    ++info_.polish_reuses;
+    ++info_admm_.polish_reuses;
   } else {
     polish_cached_ = false;
-    ++info_.polish_factorizations;
+    ++info_admm_.polish_factorizations;
     if (polish_by_stage_) {
       polish_diag_.setZero();
       {
@@ -1266,17 +1080,17 @@ AdmmSolver::PolishOutcome AdmmSolver::polish_once(bool early, bool strict, int r
   }
   if (!polish_cached_ && !polish_by_stage_) {
     // K̂ = [P̄ + δI, Ā_actᵀ; Ā_act, −δI] on K's pattern; inactive rows: zero entries, −1 pivot.
-    const double* k_values = K_.valuePtr();
-    std::copy(k_values, k_values + K_.nonZeros(), polish_values_.begin());
-    for (int j = 0; j < n; ++j) polish_values_[K_.outerIndexPtr()[j + 1] - 1] += delta - settings_.sigma;
+    const double* k_values = K_.values();
+    std::copy(k_values, k_values + K_.K.nonZeros(), polish_values_.begin());
+    for (int j = 0; j < n; ++j) polish_values_[K_.diag[j]] += delta - settings_.sigma;
     const int* a_outer = A_scaled_.outerIndexPtr();
     const int* a_inner = A_scaled_.innerIndexPtr();
     for (int j = 0; j < n; ++j) {
       for (int p = a_outer[j]; p < a_outer[j + 1]; ++p) {
-        if (active_[a_inner[p]] == 0) polish_values_[a_to_k_[p]] = 0.0;
+        if (active_[a_inner[p]] == 0) polish_values_[K_.a_slot[p]] = 0.0;
       }
     }
-    for (int i = 0; i < m; ++i) polish_values_[rho_diag_k_[i]] = active_[i] != 0 ? -delta : -1.0;
+    for (int i = 0; i < m; ++i) polish_values_[K_.diag[n + i]] = active_[i] != 0 ? -delta : -1.0;
     if (!polish_ldl_.factor(polish_values_.data())) return PolishOutcome::failed;
     if (polish_ldl_.positive_pivots() != n || polish_ldl_.negative_pivots() != m) return PolishOutcome::failed;
   }
@@ -1323,20 +1137,18 @@ AdmmSolver::PolishOutcome AdmmSolver::polish_once(bool early, bool strict, int r
   pol_y_ = (1.0 / c_) * E_.cwiseProduct(pol_ys_);
   unscaled_products(pol_xs_, pol_ys_, pol_x_, pol_y_, pol_Ax_, pol_Aty_);
   pol_z_ = pol_Ax_.cwiseMax(lk_).cwiseMin(uk_);
-  const double prim = m == 0 ? 0.0 : (pol_Ax_ - pol_z_).lpNorm<Eigen::Infinity>();
   symmetric_upper_multiply(qp_.P, pol_x_, pol_Px_);
-  const double dual = n == 0 ? 0.0 : (pol_Px_ + qp_.q + pol_Aty_).lpNorm<Eigen::Infinity>();
+  pol_res_kkt_ = detail::kkt_residuals(pol_Ax_, pol_z_, pol_Px_, qp_.q, pol_Aty_, norm_q_);
+  const double prim = pol_res_kkt_.primal, dual = pol_res_kkt_.dual;
   if (!std::isfinite(prim) || !std::isfinite(dual)) return PolishOutcome::failed;
-  pol_prim_ = prim;
-  pol_dual_ = dual;
   bool exact = true;
   if (early) {
-    const double eps_prim = settings_.eps_abs + settings_.eps_rel * std::max(inf_norm(pol_Ax_), inf_norm(pol_z_));
-    const double eps_dual =
-        settings_.eps_abs + settings_.eps_rel * std::max({inf_norm(pol_Px_), inf_norm(pol_Aty_), norm_q_});
-    if (prim > eps_prim || dual > eps_dual) return PolishOutcome::rejected;
-    exact = prim <= kPolishExact * (1.0 + std::max(inf_norm(pol_Ax_), inf_norm(pol_z_)));
-  } else if (prim > std::max(prim_res_, kPolishAcceptFloor) || dual > std::max(dual_res_, kPolishAcceptFloor)) {
+    if (prim > pol_res_kkt_.primal_tolerance(settings_.eps_abs, settings_.eps_rel) ||
+        dual > pol_res_kkt_.dual_tolerance(settings_.eps_abs, settings_.eps_rel)) {
+      return PolishOutcome::rejected;
+    }
+    exact = prim <= kPolishExact * (1.0 + std::max(pol_res_kkt_.norm_Ax, pol_res_kkt_.norm_z));
+  } else if (prim > std::max(res_.primal, kPolishAcceptFloor) || dual > std::max(res_.dual, kPolishAcceptFloor)) {
     return PolishOutcome::rejected;
   }
   // y must have the sign of its active side (rows with l < u).
@@ -1366,25 +1178,30 @@ void AdmmSolver::take_polished() {
   Ax_ = pol_Ax_;
   Px_ = pol_Px_;
   Aty_ = pol_Aty_;
-  prim_res_ = pol_prim_;
-  dual_res_ = pol_dual_;
+  res_.primal = pol_res_kkt_.primal;
+  res_.dual = pol_res_kkt_.dual;
   x_ = pol_xs_;
   y_ = pol_ys_;
   z_ = E_.cwiseProduct(pol_z_);
 }
 
-void AdmmSolver::finish(SolveStatus status, int iterations, Clock::time_point t0) {
-  result_.status = status;
-  result_.iterations = iterations;
+void AdmmSolver::record_iteration(int iteration) {
+  IterationRecord r;
+  r.iteration = iteration;
+  r.primal_residual = res_.primal;
+  r.dual_residual = res_.dual;
+  r.rho = rho_;
+  record(r);
+}
+
+void AdmmSolver::finish(SolveStatus status, int iterations) {
   result_.x = xu_;
   result_.y.setZero();
   for (int i = 0; i < mk_; ++i) result_.y[kept_[i]] = yu_[i];
   result_.objective = qp_.objective(xu_);
-  result_.primal_residual = prim_res_;
-  result_.dual_residual = dual_res_;
-  result_.rho_updates = rho_updates_;
-  result_.primal_infeasibility_certificate.setZero();
-  result_.dual_infeasibility_certificate.setZero();
+  result_.primal_residual = res_.primal;
+  result_.dual_residual = res_.dual;
+  clear_certificates();
   if (status == SolveStatus::primal_infeasible) {
     const double s = 1.0 / dy_.lpNorm<Eigen::Infinity>();
     for (int i = 0; i < mk_; ++i) result_.primal_infeasibility_certificate[kept_[i]] = s * dy_[i];
@@ -1392,38 +1209,17 @@ void AdmmSolver::finish(SolveStatus status, int iterations, Clock::time_point t0
   if (status == SolveStatus::dual_infeasible) {
     result_.dual_infeasibility_certificate = dx_ / dx_.lpNorm<Eigen::Infinity>();
   }
-  // Reuse as the next start only an iterate that is not running off to infinity.
-  have_solution_ = status == SolveStatus::solved || status == SolveStatus::solved_inaccurate ||
-                   status == SolveStatus::max_iterations || status == SolveStatus::time_limit;
-  result_.solve_time = seconds_since(t0);
+  end_solve(status, iterations);
 }
 
 const QpResult& AdmmSolver::solve() {
-  const auto t0 = Clock::now();
-  rho_updates_ = 0;
-  result_.iterations = 0;
-  result_.rho_updates = 0;
-  info_ = AdmmInfo{};
-  info_.kept_rows = mk_;
+  info_admm_ = AdmmInfo{};
+  info_admm_.kept_rows = mk_;
   const bool updated = data_updated_;
   data_updated_ = false;
-  if (!ready()) {
-    result_.status = setup_status_;
-    result_.solve_time = seconds_since(t0);
-    return result_;
-  }
-  if (!q_valid_ || !bounds_valid_ || !matrices_valid_ || !warm_valid_) {
-    result_.status = SolveStatus::invalid_input;
-    warm_pending_ = false;
-    warm_valid_ = true;
-    result_.solve_time = seconds_since(t0);
-    return result_;
-  }
-  if (!factor_ok_) {
-    result_.status = SolveStatus::non_convex;
-    result_.solve_time = seconds_since(t0);
-    return result_;
-  }
+  const SolveStatus refused = begin_solve();
+  if (refused != SolveStatus::unsolved) return end_early(refused);
+  if (!factor_ok_) return end_early(SolveStatus::non_convex);
 
   // Starting point: an explicit warm start, else the previous solution (or, for a new MPC step,
   // that solution shifted one stage, if it starts with a smaller residual), else zero;
@@ -1445,7 +1241,7 @@ const QpResult& AdmmSolver::solve() {
       z_prev_ = z_;
       shifted_start();
       if (start_residual() < r_plain) {
-        info_.shifted_start = true;
+        info_admm_.shifted_start = true;
       } else {
         x_.swap(x_prev_);
         y_.swap(y_prev_);
@@ -1519,10 +1315,11 @@ const QpResult& AdmmSolver::solve() {
     update_zy(m, alpha, rhs + n, rho, rho_inv, l, u, z, y);
     residuals_current = false;
 
-    if (check || adapt) {
+    if (check || adapt || recording()) {
       compute_residuals();
       residuals_current = true;
     }
+    if (recording()) record_iteration(iter);
     if (check) {
       if (converged()) {
         status = SolveStatus::solved;
@@ -1551,12 +1348,14 @@ const QpResult& AdmmSolver::solve() {
         ++early_attempts;
         active_tried_ = active_;
         have_tried_ = true;
-        info_.polish_attempted = true;
+        info_admm_.polish_attempted = true;
         if (polish(true)) {
-          info_.polished = true;
+          info_admm_.polished = true;
+          mark("polished");
           status = SolveStatus::solved;
           break;
         }
+        mark("polish");
       }
       if (primal_infeasible()) {
         status = SolveStatus::primal_infeasible;
@@ -1567,7 +1366,7 @@ const QpResult& AdmmSolver::solve() {
         break;
       }
     }
-    if (settings_.time_limit > 0.0 && seconds_since(t0) > settings_.time_limit) {
+    if (time_limit_reached(settings_.time_limit)) {
       status = SolveStatus::time_limit;
       break;
     }
@@ -1578,6 +1377,7 @@ const QpResult& AdmmSolver::solve() {
       const double r = residual_ratio();
       if (r > kAndersonProgress * aa_mile_ratio_) {
         anderson = false;
+        mark("restart");
         x_ = x_start_;  // plain ADMM from the start: its path, its infeasibility detection
         z_ = z_start_;
         y_ = y_start_;
@@ -1588,6 +1388,7 @@ const QpResult& AdmmSolver::solve() {
     }
     // A new ρ changes the map: the acceleration starts a new history from the plain iterate.
     if (adapt && iter < max_iter && adapt_rho()) {
+      mark("rho");
       if (anderson) anderson_reset();
     } else if (anderson && iter >= long_solve) {
       anderson_step();
@@ -1598,96 +1399,72 @@ const QpResult& AdmmSolver::solve() {
   if ((status == SolveStatus::max_iterations || status == SolveStatus::time_limit) && converged(kInaccurateFactor)) {
     status = SolveStatus::solved_inaccurate;
   }
-  if (settings_.early_polish && !info_.polished && (iter > long_solve || polish_cached_) &&
+  if (settings_.early_polish && !info_admm_.polished && (iter > long_solve || polish_cached_) &&
       (status == SolveStatus::solved || status == SolveStatus::solved_inaccurate)) {
     // The converged iterate's active set, unless it was just tried: an exact KKT point on it
     // that meets the tolerances replaces the ADMM point (its objective is exact). A short
     // solve tries it only when the cached factorization fits (no factorization to pay).
     guess_active_set();
     if ((iter > long_solve || polish_cache_hit()) && !(have_tried_ && active_ == active_tried_)) {
-      info_.polish_attempted = true;
+      info_admm_.polish_attempted = true;
       if (polish(true)) {
-        info_.polished = true;
+        info_admm_.polished = true;
         status = SolveStatus::solved;
       }
+      mark(info_admm_.polished ? "polished" : "polish");
     }
   }
-  if (settings_.polish && !info_.polished && (status == SolveStatus::solved || status == SolveStatus::solved_inaccurate)) {
-    info_.polish_attempted = true;
-    info_.polished = polish();
-    if (info_.polished) status = SolveStatus::solved;
+  if (settings_.polish && !info_admm_.polished && (status == SolveStatus::solved || status == SolveStatus::solved_inaccurate)) {
+    info_admm_.polish_attempted = true;
+    info_admm_.polished = polish();
+    if (info_admm_.polished) status = SolveStatus::solved;
+    mark(info_admm_.polished ? "polished" : "polish");
   }
-  info_.rho = rho_;
-  info_.stage_solver = use_stage_;
-  info_.polish_stage = polish_by_stage_;
-  finish(status, iter, t0);
+  info_admm_.rho = rho_;
+  info_admm_.stage_solver = use_stage_;
+  info_admm_.polish_stage = polish_by_stage_;
+  finish(status, iter);
   return result_;
 }
 
 }  // namespace
 
 std::vector<std::string> AdmmSettings::validate() const {
-  std::vector<std::string> out;
-  auto bad = [&](const char* field, const std::string& rule, double got) {
-    out.push_back(std::string("admm.") + field + ": " + rule + ", got " + num(got));
-  };
-  if (!(rho > 0.0) || !std::isfinite(rho)) bad("rho", "must be > 0", rho);
-  if (!(sigma > 0.0) || !std::isfinite(sigma)) bad("sigma", "must be > 0", sigma);
-  if (!(alpha > 0.0 && alpha < 2.0)) bad("alpha", "must be in (0, 2)", alpha);
-  if (!(eps_abs >= 0.0) || !std::isfinite(eps_abs)) bad("eps_abs", "must be >= 0", eps_abs);
-  if (!(eps_rel >= 0.0) || !std::isfinite(eps_rel)) bad("eps_rel", "must be >= 0", eps_rel);
-  if (eps_abs == 0.0 && eps_rel == 0.0) {
-    out.push_back("admm.eps_abs: eps_abs and eps_rel must not both be 0");
-  }
-  if (!(eps_prim_inf >= 0.0) || !std::isfinite(eps_prim_inf)) bad("eps_prim_inf", "must be >= 0", eps_prim_inf);
-  if (!(eps_dual_inf >= 0.0) || !std::isfinite(eps_dual_inf)) bad("eps_dual_inf", "must be >= 0", eps_dual_inf);
-  if (max_iter < 1) bad("max_iter", "must be >= 1", max_iter);
-  if (check_interval < 1) bad("check_interval", "must be >= 1", check_interval);
-  if (!(time_limit >= 0.0)) bad("time_limit", "must be >= 0 (0 = none)", time_limit);
-  if (scaling_iterations < 0) bad("scaling_iterations", "must be >= 0", scaling_iterations);
-  if (adaptive_rho_interval < 1) bad("adaptive_rho_interval", "must be >= 1", adaptive_rho_interval);
-  if (!(adaptive_rho_tolerance > 1.0) || !std::isfinite(adaptive_rho_tolerance)) {
-    bad("adaptive_rho_tolerance", "must be > 1", adaptive_rho_tolerance);
-  }
-  if (anderson_memory < 0) bad("anderson_memory", "must be >= 0 (0 = off)", anderson_memory);
-  if (!(early_polish_factor >= 1.0) || !std::isfinite(early_polish_factor)) {
-    bad("early_polish_factor", "must be >= 1", early_polish_factor);
-  }
-  if (early_polish_max < 0) bad("early_polish_max", "must be >= 0", early_polish_max);
-  if (!(polish_delta > 0.0) || !std::isfinite(polish_delta)) bad("polish_delta", "must be > 0", polish_delta);
-  if (polish_refine_iter < 0) bad("polish_refine_iter", "must be >= 0", polish_refine_iter);
-  if (stage_solver_min_block < 0) bad("stage_solver_min_block", "must be >= 0", stage_solver_min_block);
-  if (polish_corrections < 0) bad("polish_corrections", "must be >= 0", polish_corrections);
-  return out;
+  detail::SettingsCheck c("admm");
+  c.positive("rho", rho);
+  c.positive("sigma", sigma);
+  c.require(alpha > 0.0 && alpha < 2.0, "alpha", "must be in (0, 2)", alpha);
+  c.non_negative("eps_abs", eps_abs);
+  c.non_negative("eps_rel", eps_rel);
+  if (eps_abs == 0.0 && eps_rel == 0.0) c.fail("eps_abs", "eps_abs and eps_rel must not both be 0");
+  c.non_negative("eps_prim_inf", eps_prim_inf);
+  c.non_negative("eps_dual_inf", eps_dual_inf);
+  c.at_least("max_iter", max_iter, 1);
+  c.at_least("check_interval", check_interval, 1);
+  c.require(time_limit >= 0.0, "time_limit", "must be >= 0 (0 = none)", time_limit);
+  c.at_least("scaling_iterations", scaling_iterations, 0);
+  c.at_least("adaptive_rho_interval", adaptive_rho_interval, 1);
+  c.require(adaptive_rho_tolerance > 1.0 && std::isfinite(adaptive_rho_tolerance), "adaptive_rho_tolerance",
+            "must be > 1", adaptive_rho_tolerance);
+  c.require(anderson_memory >= 0, "anderson_memory", "must be >= 0 (0 = off)", anderson_memory);
+  c.require(early_polish_factor >= 1.0 && std::isfinite(early_polish_factor), "early_polish_factor", "must be >= 1",
+            early_polish_factor);
+  c.at_least("early_polish_max", early_polish_max, 0);
+  c.positive("polish_delta", polish_delta);
+  c.at_least("polish_refine_iter", polish_refine_iter, 0);
+  c.at_least("stage_solver_min_block", stage_solver_min_block, 0);
+  c.at_least("polish_corrections", polish_corrections, 0);
+  return std::move(c).messages();
 }
-
-namespace {
-
-void check_settings(const AdmmSettings& settings) {
-  const auto problems = settings.validate();
-  if (problems.empty()) return;
-  const std::string& first = problems.front();
-  const auto colon = first.find(": ");
-  std::string what = first.substr(colon + 2);
-  for (std::size_t i = 1; i < problems.size(); ++i) what += "; " + problems[i];
-  throw InputError(first.substr(0, colon), what);
-}
-
-}  // namespace
 
 std::unique_ptr<QpSolver> make_admm_solver(const AdmmSettings& settings) {
-  check_settings(settings);
+  detail::throw_if_invalid(settings.validate());
   return std::make_unique<AdmmSolver>(settings, nullptr);
 }
 
 std::unique_ptr<QpSolver> make_admm_solver(const MpcProblem& problem, const AdmmSettings& settings) {
-  check_settings(settings);
+  detail::throw_if_invalid(settings.validate());
   return std::make_unique<AdmmSolver>(settings, &problem);
-}
-
-const AdmmInfo* admm_info(const QpSolver& solver) {
-  const auto* s = dynamic_cast<const AdmmSolver*>(&solver);
-  return s ? &s->info() : nullptr;
 }
 
 }  // namespace mpc

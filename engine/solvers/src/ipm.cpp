@@ -37,13 +37,13 @@
 // The iterations run on the Ruiz-equilibrated problem (P̄ = c D P D, q̄ = c D q, Ā = E A D,
 // [l̄, ū] = E [l, u]; x = D x̄, y = E ȳ / c); termination and results use the original units.
 #include "ruiz.hpp"
+#include "solver_base.hpp"
+#include "sparse_kkt.hpp"
 #include "mpc/solvers/ipm.hpp"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <limits>
-#include <sstream>
 
 #include "mpc/common/error.hpp"
 #include "mpc/linalg/ldl.hpp"
@@ -75,32 +75,8 @@ constexpr int kPolishRefinement = 25;
 constexpr int kPolishStallIterations = 10;
 constexpr int kPolishMaxAttempts = 3;
 
-using Clock = std::chrono::steady_clock;
-double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
-
-std::string num(double v) {
-  std::ostringstream s;
-  s << v;
-  return s.str();
-}
-
-enum class RowType : signed char { free_row, inequality, equality };
-
-bool all_finite(const Eigen::Ref<const Eigen::VectorXd>& v) {
-  for (Eigen::Index i = 0; i < v.size(); ++i) {
-    if (!std::isfinite(v[i])) return false;
-  }
-  return true;
-}
-
-bool same_pattern(const SparseMatrix& a, const SparseMatrix& b) {
-  if (a.rows() != b.rows() || a.cols() != b.cols() || !a.isCompressed() || !b.isCompressed() ||
-      a.nonZeros() != b.nonZeros()) {
-    return false;
-  }
-  return std::equal(a.outerIndexPtr(), a.outerIndexPtr() + a.cols() + 1, b.outerIndexPtr()) &&
-         std::equal(a.innerIndexPtr(), a.innerIndexPtr() + a.nonZeros(), b.innerIndexPtr());
-}
+using detail::KktResiduals;
+using detail::RowType;
 
 /// s, z > 0 with s z = μ and z − s = c (the centred point nearest a signed slack/dual pair):
 ///   z = (c + √(c² + 4μ)) / 2, s = z − c, evaluated without cancellation.
@@ -115,9 +91,9 @@ void centre(double c, double mu, double& s, double& z) {
   }
 }
 
-class IpmSolver final : public QpSolver {
+class IpmSolver final : public detail::SolverBase {
  public:
-  explicit IpmSolver(const IpmSettings& settings) : settings_(settings) {}
+  explicit IpmSolver(const IpmSettings& settings) : SolverBase(IpmInfo{}, settings.max_iter + 1), settings_(settings) {}
 
   const char* name() const override { return "ipm"; }
   SolveStatus setup(const Qp& qp) override;
@@ -125,13 +101,9 @@ class IpmSolver final : public QpSolver {
   void update_bounds(const Eigen::Ref<const Eigen::VectorXd>& l,
                      const Eigen::Ref<const Eigen::VectorXd>& u) override;
   bool update_matrices(const SparseMatrix& P_upper, const SparseMatrix& A) override;
-  void warm_start(const Eigen::Ref<const Eigen::VectorXd>& x,
-                  const Eigen::Ref<const Eigen::VectorXd>& y) override;
   const QpResult& solve() override;
-  const QpResult& result() const override { return result_; }
 
  private:
-  bool ready() const { return setup_status_ == SolveStatus::unsolved; }
   /// Row types and finite sides from qp_.l, qp_.u; false if a bound is invalid.
   bool classify_rows();
   void compute_scaling();
@@ -165,28 +137,22 @@ class IpmSolver final : public QpSolver {
   bool primal_infeasible();
   bool dual_infeasible();
   /// max(primal residual, dual residual, duality gap) of the last evaluate_termination().
-  double termination_measure() const { return std::max({prim_res_, dual_res_, gap_}); }
+  double termination_measure() const { return std::max({res_.primal, res_.dual, gap_}); }
   /// The polishing step of the file comment on the current iterate. Returns true if the
   /// polished point was taken (x_, y_ replaced): when it passes the termination test, or, unless
   /// `require_pass`, when it lowers termination_measure(). The factorization of K is
   /// overwritten either way. No allocation.
   bool polish(bool require_pass);
-  void finish(SolveStatus status, int iterations, Clock::time_point t0);
+  /// The iteration record of the last evaluate_termination() after steps α_p, α_d (when recording).
+  void record_iteration(int iteration, double alpha_p, double alpha_d);
+  void finish(SolveStatus status, int iterations);
 
   IpmSettings settings_;
-  SolveStatus setup_status_ = SolveStatus::invalid_input;
-  QpResult result_;
+  IpmInfo& info_ipm_ = std::get<IpmInfo>(info_);
   Qp qp_;
-  int n_ = 0;
-  int m_ = 0;
 
-  // KKT matrix K = [P̄ + ρI, Āᵀ; Ā, −W], upper triangle, (n + m) x (n + m).
-  SparseMatrix K_;
-  SparseMatrix P_block_;          ///< n x n, the leading block of K (same value prefix)
-  std::vector<int> p_to_k_;       ///< nnz(P): value index in K (−1 for diagonal entries)
-  std::vector<int> p_diag_src_;   ///< nnz(P): j for a diagonal entry (j, j), −1 otherwise
-  std::vector<int> a_to_k_;       ///< nnz(A): value index in K
-  std::vector<int> col_diag_k_;   ///< n + m: value index in K of the diagonal
+  // KKT matrix K = [P̄ + ρI, Āᵀ; Ā, −W], (n + m) x (n + m); its diagonal from pdiag_, ρ and W.
+  detail::KktMatrix K_;
   Eigen::VectorXd pdiag_;         ///< n, P̄_jj
   SparseLdl kkt_;
   SparseLdl p_check_;
@@ -223,42 +189,22 @@ class IpmSolver final : public QpSolver {
   // Original units.
   Eigen::VectorXd xu_, yu_, Axu_, Pxu_, Atyu_;  ///< n, m, m, n, n
   Eigen::VectorXd cert_y_, cert_x_, cert_Ax_, cert_Px_, cert_Aty_;  ///< m, n, m, n, n
-  double prim_res_ = 0.0, dual_res_ = 0.0, gap_ = 0.0;
+  KktResiduals res_;   ///< of the last evaluate_termination()
+  double gap_ = 0.0;   ///< its duality gap
 
   // Polishing workspace (pattern of K).
   SparseMatrix K_polish_;            ///< reduced KKT matrix without δ_p, for refinement
   std::vector<double> polish_values_;  ///< nnz(K): the factored values (with δ_p)
   Eigen::VectorXd polish_rhs_, polish_sol_, polish_best_;  ///< n + m
   Eigen::VectorXd keep_x_, keep_y_;          ///< n, m: the iterate before polishing
-
-  // Validity of data changed since setup; warm start.
-  bool q_valid_ = true, bounds_valid_ = true, matrices_valid_ = true, warm_valid_ = true;
-  Eigen::VectorXd warm_x_, warm_y_;
-  bool warm_pending_ = false;
-  bool have_solution_ = false;
 };
 
 // ---------------------------------------------------------------------------------------------
 // Setup and updates.
 
 SolveStatus IpmSolver::setup(const Qp& qp) {
-  const auto t0 = Clock::now();
-  have_solution_ = false;
-  warm_pending_ = false;
-  result_ = QpResult{};
-  result_.x = Eigen::VectorXd::Zero(qp.P.cols());
-  result_.y = Eigen::VectorXd::Zero(qp.A.rows());
-  try {
-    qp.validate();
-  } catch (const InputError&) {
-    setup_status_ = SolveStatus::invalid_input;
-    result_.status = setup_status_;
-    result_.setup_time = seconds_since(t0);
-    return setup_status_;
-  }
+  if (!begin_setup(qp, qp.n(), qp.m())) return setup_status_;
   qp_ = qp;
-  n_ = qp.n();
-  m_ = qp.m();
   const int n = n_;
   const int m = m_;
   const int nk = n + m;
@@ -281,68 +227,15 @@ SolveStatus IpmSolver::setup(const Qp& qp) {
   scale_q();
   scale_bounds();
 
-  // Pattern of K: column j < n holds the strictly-upper entries of P's column j and a diagonal
-  // (last); column n + i holds row i of A and a diagonal.
-  std::vector<int> outer(static_cast<std::size_t>(nk) + 1, 0);
-  const int* p_outer = qp_.P.outerIndexPtr();
-  const int* p_inner = qp_.P.innerIndexPtr();
-  const int* a_outer = qp_.A.outerIndexPtr();
-  const int* a_inner = qp_.A.innerIndexPtr();
-  for (int j = 0; j < n; ++j) {
-    int cnt = 1;
-    for (int p = p_outer[j]; p < p_outer[j + 1]; ++p) cnt += p_inner[p] < j ? 1 : 0;
-    outer[j + 1] = cnt;
-  }
-  for (int p = 0; p < a_outer[n]; ++p) ++outer[n + a_inner[p] + 1];
-  for (int i = 0; i < m; ++i) ++outer[n + i + 1];
-  for (int j = 0; j < nk; ++j) outer[j + 1] += outer[j];
-  const int nnz_k = outer[nk];
-  std::vector<int> inner(static_cast<std::size_t>(nnz_k), 0);
-  std::vector<double> values(static_cast<std::size_t>(nnz_k), 0.0);
-  p_to_k_.assign(static_cast<std::size_t>(p_outer[n]), -1);
-  p_diag_src_.assign(static_cast<std::size_t>(p_outer[n]), -1);
-  a_to_k_.assign(static_cast<std::size_t>(a_outer[n]), 0);
-  col_diag_k_.assign(static_cast<std::size_t>(nk), 0);
-  for (int j = 0; j < n; ++j) {
-    int pos = outer[j];
-    const int diag = outer[j + 1] - 1;
-    inner[diag] = j;
-    col_diag_k_[j] = diag;
-    for (int p = p_outer[j]; p < p_outer[j + 1]; ++p) {
-      if (p_inner[p] < j) {
-        inner[pos] = p_inner[p];
-        p_to_k_[p] = pos++;
-      } else {
-        p_diag_src_[p] = j;
-      }
-    }
-  }
-  {
-    std::vector<int> next(outer.begin() + n, outer.end() - 1);
-    for (int j = 0; j < n; ++j) {
-      for (int p = a_outer[j]; p < a_outer[j + 1]; ++p) {
-        const int slot = next[a_inner[p]]++;
-        inner[slot] = j;
-        a_to_k_[p] = slot;
-      }
-    }
-    for (int i = 0; i < m; ++i) {
-      const int slot = next[i];
-      inner[slot] = n + i;
-      col_diag_k_[n + i] = slot;
-    }
-  }
-  K_ = Eigen::Map<const SparseMatrix>(nk, nk, nnz_k, outer.data(), inner.data(), values.data());
-  K_.makeCompressed();
-  P_block_ = Eigen::Map<const SparseMatrix>(n, n, outer[n], outer.data(), inner.data(), values.data());
-  P_block_.makeCompressed();
+  // Pattern of K (P̄, Ā values: fill_matrix_values; the diagonal: set_kkt_diagonal).
+  K_.build(qp_.P, qp_.A);
   pdiag_ = Eigen::VectorXd::Zero(n);
   fill_matrix_values();
-  kkt_.analyze(K_);
-  p_check_.analyze(P_block_);
+  kkt_.analyze(K_.K);
+  p_check_.analyze(K_.P_block);
   if (settings_.polish) {
-    K_polish_ = K_;
-    polish_values_.assign(static_cast<std::size_t>(nnz_k), 0.0);
+    K_polish_ = K_.K;
+    polish_values_.assign(static_cast<std::size_t>(K_.K.nonZeros()), 0.0);
     polish_rhs_ = Eigen::VectorXd::Zero(nk);
     polish_sol_ = Eigen::VectorXd::Zero(nk);
     polish_best_ = Eigen::VectorXd::Zero(nk);
@@ -365,17 +258,9 @@ SolveStatus IpmSolver::setup(const Qp& qp) {
   kd_ = Eigen::VectorXd::Zero(nk);
   xu_ = zn(); Pxu_ = zn(); Atyu_ = zn(); yu_ = zm(); Axu_ = zm();
   cert_y_ = zm(); cert_x_ = zn(); cert_Ax_ = zm(); cert_Px_ = zn(); cert_Aty_ = zn();
-  warm_x_ = zn();
-  warm_y_ = zm();
-  result_.primal_infeasibility_certificate = zm();
-  result_.dual_infeasibility_certificate = zn();
-  q_valid_ = bounds_valid_ = matrices_valid_ = warm_valid_ = true;
 
   check_convexity();
-  setup_status_ = convex_ ? SolveStatus::unsolved : SolveStatus::non_convex;
-  result_.status = setup_status_;
-  result_.setup_time = seconds_since(t0);
-  return setup_status_;
+  return end_setup(convex_ ? SolveStatus::unsolved : SolveStatus::non_convex);
 }
 
 bool IpmSolver::classify_rows() {
@@ -425,44 +310,42 @@ void IpmSolver::scale_bounds() {
 }
 
 void IpmSolver::fill_matrix_values() {
-  double* k_values = K_.valuePtr();
+  double* k_values = K_.values();
   const double* p_val = P_scaled_.valuePtr();
+  const int* p_row = P_scaled_.innerIndexPtr();
   const double* a_val = A_scaled_.valuePtr();
   pdiag_.setZero();
-  for (std::size_t p = 0; p < p_to_k_.size(); ++p) {
-    if (p_diag_src_[p] >= 0) {
-      pdiag_[p_diag_src_[p]] = p_val[p];
+  for (std::size_t p = 0; p < K_.p_slot.size(); ++p) {
+    if (K_.p_diagonal[p]) {
+      pdiag_[p_row[p]] = p_val[p];
     } else {
-      k_values[p_to_k_[p]] = p_val[p];
+      k_values[K_.p_slot[p]] = p_val[p];
     }
   }
-  for (std::size_t p = 0; p < a_to_k_.size(); ++p) k_values[a_to_k_[p]] = a_val[p];
+  for (std::size_t p = 0; p < K_.a_slot.size(); ++p) k_values[K_.a_slot[p]] = a_val[p];
 }
 
 void IpmSolver::check_convexity() {
   // P̄ + σI with σ small against P̄'s diagonal: every pivot positive iff P̄ + σI ≻ 0.
   double max_diag = 1.0;
   for (int j = 0; j < n_; ++j) max_diag = std::max(max_diag, std::abs(pdiag_[j]));
-  double* k_values = K_.valuePtr();
+  double* k_values = K_.values();
   const double shift = kConvexityShift * max_diag;
-  for (int j = 0; j < n_; ++j) k_values[col_diag_k_[j]] = pdiag_[j] + shift;
+  for (int j = 0; j < n_; ++j) k_values[K_.diag[j]] = pdiag_[j] + shift;
   convex_ = n_ == 0 || (p_check_.factor(k_values) && p_check_.positive_pivots() == n_);
 }
 
 void IpmSolver::update_q(const Eigen::Ref<const Eigen::VectorXd>& q) {
-  if (!ready() && setup_status_ != SolveStatus::non_convex) return;
-  if (q.size() != n_) {
-    throw InputError("qp.q", "expected " + std::to_string(n_) + " entries, got " + std::to_string(q.size()));
-  }
+  if (!accepts_data()) return;
+  check_q_size(q);
   qp_.q = q;
-  q_valid_ = all_finite(qp_.q);
+  q_valid_ = detail::all_finite(qp_.q);
   scale_q();
 }
 
 void IpmSolver::update_bounds(const Eigen::Ref<const Eigen::VectorXd>& l, const Eigen::Ref<const Eigen::VectorXd>& u) {
-  if (!ready() && setup_status_ != SolveStatus::non_convex) return;
-  if (l.size() != m_) throw InputError("qp.l", "expected " + std::to_string(m_) + " entries, got " + std::to_string(l.size()));
-  if (u.size() != m_) throw InputError("qp.u", "expected " + std::to_string(m_) + " entries, got " + std::to_string(u.size()));
+  if (!accepts_data()) return;
+  check_bounds_size(l, u);
   qp_.l = l;
   qp_.u = u;
   bounds_valid_ = classify_rows();
@@ -470,13 +353,8 @@ void IpmSolver::update_bounds(const Eigen::Ref<const Eigen::VectorXd>& l, const 
 }
 
 bool IpmSolver::update_matrices(const SparseMatrix& P_upper, const SparseMatrix& A) {
-  if (!ready() && setup_status_ != SolveStatus::non_convex) return false;
-  if (!same_pattern(P_upper, qp_.P) || !same_pattern(A, qp_.A)) return false;
-  std::copy(P_upper.valuePtr(), P_upper.valuePtr() + P_upper.nonZeros(), qp_.P.valuePtr());
-  std::copy(A.valuePtr(), A.valuePtr() + A.nonZeros(), qp_.A.valuePtr());
-  matrices_valid_ = true;
-  for (Eigen::Index p = 0; p < qp_.P.nonZeros(); ++p) matrices_valid_ = matrices_valid_ && std::isfinite(qp_.P.valuePtr()[p]);
-  for (Eigen::Index p = 0; p < qp_.A.nonZeros(); ++p) matrices_valid_ = matrices_valid_ && std::isfinite(qp_.A.valuePtr()[p]);
+  if (!accepts_data()) return false;
+  if (!take_matrix_values(P_upper, A, qp_)) return false;
   if (!matrices_valid_) return true;
   compute_scaling();
   scale_q();
@@ -488,26 +366,12 @@ bool IpmSolver::update_matrices(const SparseMatrix& P_upper, const SparseMatrix&
   return true;
 }
 
-void IpmSolver::warm_start(const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& y) {
-  if (!ready() && setup_status_ != SolveStatus::non_convex) return;
-  if (x.size() != n_) {
-    throw InputError("ipm.warm_start.x", "expected " + std::to_string(n_) + " entries, got " + std::to_string(x.size()));
-  }
-  if (y.size() != m_) {
-    throw InputError("ipm.warm_start.y", "expected " + std::to_string(m_) + " entries, got " + std::to_string(y.size()));
-  }
-  warm_x_ = x;
-  warm_y_ = y;
-  warm_valid_ = all_finite(warm_x_) && all_finite(warm_y_);
-  warm_pending_ = true;
-}
-
 // ---------------------------------------------------------------------------------------------
 // Linear algebra.
 
 void IpmSolver::set_kkt_diagonal() {
-  double* k_values = K_.valuePtr();
-  for (int j = 0; j < n_; ++j) k_values[col_diag_k_[j]] = pdiag_[j] + rho_;
+  double* k_values = K_.values();
+  for (int j = 0; j < n_; ++j) k_values[K_.diag[j]] = pdiag_[j] + rho_;
   for (int i = 0; i < m_; ++i) {
     double w;
     switch (row_type_[i]) {
@@ -528,12 +392,12 @@ void IpmSolver::set_kkt_diagonal() {
       }
     }
     W_[i] = w;
-    k_values[col_diag_k_[n_ + i]] = -w;
+    k_values[K_.diag[n_ + i]] = -w;
   }
 }
 
 bool IpmSolver::factor_kkt() {
-  if (!kkt_.factor(K_.valuePtr())) return false;
+  if (!kkt_.factor(K_.values())) return false;
   return kkt_.positive_pivots() == n_ && kkt_.negative_pivots() == m_;
 }
 
@@ -544,7 +408,7 @@ void IpmSolver::solve_kkt() {
   const double tol = kRefinementTolerance * (1.0 + rhs_.lpNorm<Eigen::Infinity>());
   double prev = std::numeric_limits<double>::infinity();
   for (int k = 0; k < settings_.max_refinement; ++k) {
-    symmetric_upper_multiply(K_, sol_, kd_);
+    symmetric_upper_multiply(K_.K, sol_, kd_);
     kres_.noalias() = rhs_ - kd_;
     const double r = kres_.lpNorm<Eigen::Infinity>();
     if (!(r > tol) || !(r < 0.5 * prev)) break;
@@ -711,36 +575,32 @@ bool IpmSolver::evaluate_termination() {
     Atyu_[j] = s;
   }
   symmetric_upper_multiply(qp_.P, xu_, Pxu_);
-  double norm_Ax = 0.0, norm_z = 0.0, bound_term = 0.0;
-  prim_res_ = 0.0;
+  double bound_term = 0.0;
+  res_ = KktResiduals{};
   for (int i = 0; i < m_; ++i) {
     const double ax = Axu_[i];
     const double zi = std::clamp(ax, qp_.l[i], qp_.u[i]);
-    prim_res_ = std::max(prim_res_, std::abs(ax - zi));
-    norm_Ax = std::max(norm_Ax, std::abs(ax));
-    norm_z = std::max(norm_z, std::abs(zi));
+    res_.primal = std::max(res_.primal, std::abs(ax - zi));
+    res_.norm_Ax = std::max(res_.norm_Ax, std::abs(ax));
+    res_.norm_z = std::max(res_.norm_z, std::abs(zi));
     const double yi = yu_[i];
     if (yi > 0.0 && qp_.u[i] < kInfinity) bound_term += qp_.u[i] * yi;
     if (yi < 0.0 && qp_.l[i] > -kInfinity) bound_term += qp_.l[i] * yi;
   }
-  double norm_Px = 0.0, norm_Aty = 0.0, norm_q = 0.0;
-  dual_res_ = 0.0;
   for (int j = 0; j < n_; ++j) {
-    dual_res_ = std::max(dual_res_, std::abs(Pxu_[j] + qp_.q[j] + Atyu_[j]));
-    norm_Px = std::max(norm_Px, std::abs(Pxu_[j]));
-    norm_Aty = std::max(norm_Aty, std::abs(Atyu_[j]));
-    norm_q = std::max(norm_q, std::abs(qp_.q[j]));
+    res_.dual = std::max(res_.dual, std::abs(Pxu_[j] + qp_.q[j] + Atyu_[j]));
+    res_.norm_Px = std::max(res_.norm_Px, std::abs(Pxu_[j]));
+    res_.norm_Aty = std::max(res_.norm_Aty, std::abs(Atyu_[j]));
+    res_.norm_q = std::max(res_.norm_q, std::abs(qp_.q[j]));
   }
   const double xPx = xu_.dot(Pxu_);
   const double qx = qp_.q.dot(xu_);
   gap_ = std::abs(xPx + qx + bound_term);
   const double ea = settings_.eps_abs;
   const double er = settings_.eps_rel;
-  const bool prim_ok = prim_res_ <= ea + er * std::max(norm_Ax, norm_z);
-  const bool dual_ok = dual_res_ <= ea + er * std::max({norm_Px, norm_Aty, norm_q});
   const bool gap_ok = !settings_.check_duality_gap ||
                       gap_ <= ea + er * std::max({std::abs(xPx), std::abs(qx), std::abs(bound_term)});
-  return prim_ok && dual_ok && gap_ok && std::isfinite(gap_);
+  return res_.within(ea, er) && gap_ok && std::isfinite(gap_);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -758,6 +618,7 @@ void IpmSolver::initial_point_cold() {
   set_kkt_diagonal();
   int retries = 0;
   while (!factor_kkt() && retries < settings_.max_factor_retries) {
+    ++info_ipm_.factor_retries;
     rho_ *= 100.0;
     delta_ *= 100.0;
     ++retries;
@@ -869,18 +730,7 @@ bool IpmSolver::primal_infeasible() {
     if (d < 0.0) support += qp_.l[i] * d;
   }
   if (!(norm > 0.0) || !std::isfinite(norm)) return false;
-  const double eps = settings_.eps_prim_inf * norm;
-  if (!(support < -eps)) return false;
-  const int* a_outer = qp_.A.outerIndexPtr();
-  const int* a_inner = qp_.A.innerIndexPtr();
-  const double* a_val = qp_.A.valuePtr();
-  for (int j = 0; j < n_; ++j) {
-    double s = 0.0;
-    for (int p = a_outer[j]; p < a_outer[j + 1]; ++p) s += a_val[p] * cert_y_[a_inner[p]];
-    cert_Aty_[j] = s;
-    if (std::abs(s) > eps) return false;
-  }
-  return true;
+  return detail::farkas_test(qp_.A, cert_y_, support, settings_.eps_prim_inf * norm, cert_Aty_);
 }
 
 bool IpmSolver::dual_infeasible() {
@@ -892,24 +742,8 @@ bool IpmSolver::dual_infeasible() {
     qdx += qp_.q[j] * cert_x_[j];
   }
   if (!(norm > 0.0) || !std::isfinite(norm)) return false;
-  const double eps = settings_.eps_dual_inf * norm;
-  if (!(qdx < -eps)) return false;
-  symmetric_upper_multiply(qp_.P, cert_x_, cert_Px_);
-  for (int j = 0; j < n_; ++j) {
-    if (std::abs(cert_Px_[j]) > eps) return false;
-  }
-  const int* a_outer = qp_.A.outerIndexPtr();
-  const int* a_inner = qp_.A.innerIndexPtr();
-  const double* a_val = qp_.A.valuePtr();
-  cert_Ax_.setZero();
-  for (int j = 0; j < n_; ++j) {
-    for (int p = a_outer[j]; p < a_outer[j + 1]; ++p) cert_Ax_[a_inner[p]] += a_val[p] * cert_x_[j];
-  }
-  for (int i = 0; i < m_; ++i) {
-    if (qp_.u[i] < kInfinity && cert_Ax_[i] > eps) return false;
-    if (qp_.l[i] > -kInfinity && cert_Ax_[i] < -eps) return false;
-  }
-  return true;
+  return detail::unbounded_ray_test(qp_.P, qp_.A, qp_.l, qp_.u, cert_x_, qdx, settings_.eps_dual_inf * norm, cert_Px_,
+                                    cert_Ax_);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -921,9 +755,9 @@ bool IpmSolver::polish(bool require_pass) {
   const int n = n_, m = m_;
   // Unregularized reduced matrix in K_polish_, factored values (with δ_p) in polish_values_.
   double* kp = K_polish_.valuePtr();
-  std::copy(K_.valuePtr(), K_.valuePtr() + K_.nonZeros(), kp);
+  std::copy(K_.values(), K_.values() + K_.K.nonZeros(), kp);
   for (int j = 0; j < n; ++j) {
-    kp[col_diag_k_[j]] = pdiag_[j];
+    kp[K_.diag[j]] = pdiag_[j];
     polish_rhs_[j] = -q_s_[j];
   }
   for (int i = 0; i < m; ++i) {
@@ -944,21 +778,21 @@ bool IpmSolver::polish(bool require_pass) {
       }
     }
     if (side == 0) polish_rhs_[n + i] = 0.0;
-    kp[col_diag_k_[n + i]] = side != 0 ? 0.0 : -1.0;
+    kp[K_.diag[n + i]] = side != 0 ? 0.0 : -1.0;
     kd_[i] = side != 0 ? 1.0 : 0.0;  // scratch: row i active
   }
   const int* a_inner = A_scaled_.innerIndexPtr();
-  for (std::size_t p = 0; p < a_to_k_.size(); ++p) {
-    if (kd_[a_inner[p]] == 0.0) kp[a_to_k_[p]] = 0.0;
+  for (std::size_t p = 0; p < K_.a_slot.size(); ++p) {
+    if (kd_[a_inner[p]] == 0.0) kp[K_.a_slot[p]] = 0.0;
   }
   // Factor with δ_p, raised ×100 while the factorization fails (its pivots can lose the
   // quasi-definite signs to rounding when δ_p is far below the entries of Ā).
   bool factored = false;
   for (double delta = kPolishDelta; !factored && delta <= kPolishMaxDelta; delta *= 100.0) {
     std::copy(kp, kp + K_polish_.nonZeros(), polish_values_.begin());
-    for (int j = 0; j < n; ++j) polish_values_[col_diag_k_[j]] += delta;
+    for (int j = 0; j < n; ++j) polish_values_[K_.diag[j]] += delta;
     for (int i = 0; i < m; ++i) {
-      if (kp[col_diag_k_[n + i]] == 0.0) polish_values_[col_diag_k_[n + i]] = -delta;
+      if (kp[K_.diag[n + i]] == 0.0) polish_values_[K_.diag[n + i]] = -delta;
     }
     factored = kkt_.factor(polish_values_.data()) && kkt_.positive_pivots() == n && kkt_.negative_pivots() == m;
   }
@@ -974,7 +808,7 @@ bool IpmSolver::polish(bool require_pass) {
   for (int start = 0; start < 2; ++start) {
     if (start == 0) {
       polish_sol_.head(n) = keep_x_;
-      for (int i = 0; i < m; ++i) polish_sol_[n + i] = kp[col_diag_k_[n + i]] == 0.0 ? keep_y_[i] : 0.0;
+      for (int i = 0; i < m; ++i) polish_sol_[n + i] = kp[K_.diag[n + i]] == 0.0 ? keep_y_[i] : 0.0;
     } else {
       polish_sol_.setZero();
     }
@@ -988,7 +822,7 @@ bool IpmSolver::polish(bool require_pass) {
       kkt_.solve_in_place(kres_);
       polish_sol_ += kres_;
     }
-    if (!all_finite(polish_sol_)) continue;
+    if (!detail::all_finite(polish_sol_)) continue;
     x_ = polish_sol_.head(n);
     y_ = polish_sol_.tail(m);
     if (evaluate_termination()) return true;
@@ -1011,44 +845,43 @@ bool IpmSolver::polish(bool require_pass) {
 
 // Solve.
 
-void IpmSolver::finish(SolveStatus status, int iterations, Clock::time_point t0) {
+void IpmSolver::record_iteration(int iteration, double alpha_p, double alpha_d) {
+  IterationRecord r;
+  r.iteration = iteration;
+  r.primal_residual = res_.primal;
+  r.dual_residual = res_.dual;
+  r.gap = gap_;
+  r.mu = mu_;
+  r.rho = rho_;
+  r.step = alpha_p;
+  r.dual_step = alpha_d;
+  record(r);
+}
+
+void IpmSolver::finish(SolveStatus status, int iterations) {
   evaluate_termination();  // x, y, residuals of the returned iterate in the original units
-  result_.status = status;
-  result_.iterations = iterations;
   result_.x = xu_;
   result_.y = yu_;
   result_.objective = qp_.objective(xu_);
-  result_.primal_residual = prim_res_;
-  result_.dual_residual = dual_res_;
-  result_.rho_updates = 0;
-  result_.primal_infeasibility_certificate.setZero();
-  result_.dual_infeasibility_certificate.setZero();
+  result_.primal_residual = res_.primal;
+  result_.dual_residual = res_.dual;
+  clear_certificates();
   if (status == SolveStatus::primal_infeasible) {
     result_.primal_infeasibility_certificate = cert_y_ / cert_y_.lpNorm<Eigen::Infinity>();
   }
   if (status == SolveStatus::dual_infeasible) {
     result_.dual_infeasibility_certificate = cert_x_ / cert_x_.lpNorm<Eigen::Infinity>();
   }
-  have_solution_ = status == SolveStatus::solved || status == SolveStatus::solved_inaccurate ||
-                   status == SolveStatus::max_iterations || status == SolveStatus::time_limit;
-  result_.solve_time = seconds_since(t0);
+  info_ipm_.mu = mu_;
+  info_ipm_.rho = rho_;
+  info_ipm_.delta = delta_;
+  end_solve(status, iterations);
 }
 
 const QpResult& IpmSolver::solve() {
-  const auto t0 = Clock::now();
-  result_.iterations = 0;
-  if (!ready()) {
-    result_.status = setup_status_;
-    result_.solve_time = seconds_since(t0);
-    return result_;
-  }
-  if (!q_valid_ || !bounds_valid_ || !matrices_valid_ || !warm_valid_) {
-    result_.status = SolveStatus::invalid_input;
-    warm_pending_ = false;
-    warm_valid_ = true;
-    result_.solve_time = seconds_since(t0);
-    return result_;
-  }
+  info_ipm_ = IpmInfo{};
+  const SolveStatus refused = begin_solve();
+  if (refused != SolveStatus::unsolved) return end_early(refused);
 
   rho_ = settings_.rho_init;
   delta_ = settings_.delta_init;
@@ -1076,8 +909,11 @@ const QpResult& IpmSolver::solve() {
   int iter = 0;
   double best_measure = std::numeric_limits<double>::infinity();
   int best_iter = 0, polish_attempts = 0;
+  double alpha_p = IterationRecord::kNone, alpha_d = IterationRecord::kNone;  // of the last step
   for (;;) {
-    if (evaluate_termination()) {
+    const bool terminated = evaluate_termination();
+    if (recording()) record_iteration(iter, alpha_p, alpha_d);
+    if (terminated) {
       status = SolveStatus::solved;
       break;
     }
@@ -1089,11 +925,15 @@ const QpResult& IpmSolver::solve() {
     if (settings_.polish && polish_attempts < kPolishMaxAttempts && mu_ < settings_.eps_abs &&
         iter - best_iter >= kPolishStallIterations) {
       ++polish_attempts;
+      ++info_ipm_.polish_attempts;
       best_iter = iter;
       if (polish(true)) {
+        info_ipm_.polished = true;
+        mark("polished");
         status = SolveStatus::solved;
         break;
       }
+      mark("polish");
     }
     if (no_dual_update_ > kStallCount && primal_infeasible()) {
       status = SolveStatus::primal_infeasible;
@@ -1103,9 +943,14 @@ const QpResult& IpmSolver::solve() {
       status = SolveStatus::dual_infeasible;
       break;
     }
-    if (iter >= settings_.max_iter || (settings_.time_limit > 0.0 && seconds_since(t0) > settings_.time_limit)) {
+    if (iter >= settings_.max_iter || time_limit_reached(settings_.time_limit)) {
       status = iter >= settings_.max_iter ? SolveStatus::max_iterations : SolveStatus::time_limit;
-      if (settings_.polish && polish(false) && evaluate_termination()) status = SolveStatus::solved;
+      if (settings_.polish) {
+        ++info_ipm_.polish_attempts;
+        info_ipm_.polished = polish(false);
+        if (info_ipm_.polished && evaluate_termination()) status = SolveStatus::solved;
+        mark(info_ipm_.polished ? "polished" : "polish");
+      }
       break;
     }
     ++iter;
@@ -1123,6 +968,7 @@ const QpResult& IpmSolver::solve() {
     set_kkt_diagonal();
     bool factored = factor_kkt();
     for (int retry = 0; !factored && retry < settings_.max_factor_retries; ++retry) {
+      ++info_ipm_.factor_retries;
       rho_ *= 100.0;
       delta_ *= 100.0;
       reg_floor_ = std::min(10.0 * reg_floor_, settings_.eps_abs > 0.0 ? settings_.eps_abs : 1e-8);
@@ -1135,7 +981,8 @@ const QpResult& IpmSolver::solve() {
     }
     compute_regularized_residuals();
 
-    double alpha_p = 1.0, alpha_d = 1.0;
+    alpha_p = 1.0;
+    alpha_d = 1.0;
     if (n_sides_ > 0) {
       // Predictor (affine scaling, target 0), then σ = (μ_aff / μ)³ and the corrector.
       newton_direction(0.0, false);
@@ -1199,51 +1046,37 @@ const QpResult& IpmSolver::solve() {
     prev_prim = prim_nr_;
     prev_dual = dual_nr_;
   }
-  finish(status, iter, t0);
+  finish(status, iter);
   return result_;
 }
 
 }  // namespace
 
 std::vector<std::string> IpmSettings::validate() const {
-  std::vector<std::string> out;
-  auto bad = [&](const char* field, const std::string& rule, double got) {
-    out.push_back(std::string("ipm.") + field + ": " + rule + ", got " + num(got));
-  };
-  auto positive = [](double v) { return v > 0.0 && std::isfinite(v); };
-  auto nonneg = [](double v) { return v >= 0.0 && std::isfinite(v); };
-  if (!nonneg(eps_abs)) bad("eps_abs", "must be >= 0", eps_abs);
-  if (!nonneg(eps_rel)) bad("eps_rel", "must be >= 0", eps_rel);
-  if (eps_abs == 0.0 && eps_rel == 0.0) out.push_back("ipm.eps_abs: eps_abs and eps_rel must not both be 0");
-  if (!positive(eps_prim_inf)) bad("eps_prim_inf", "must be > 0", eps_prim_inf);
-  if (!positive(eps_dual_inf)) bad("eps_dual_inf", "must be > 0", eps_dual_inf);
-  if (max_iter < 1) bad("max_iter", "must be >= 1", max_iter);
-  if (!(time_limit >= 0.0)) bad("time_limit", "must be >= 0 (0 = none)", time_limit);
-  if (!positive(rho_init)) bad("rho_init", "must be > 0", rho_init);
-  if (!positive(delta_init)) bad("delta_init", "must be > 0", delta_init);
-  if (!positive(reg_limit) || reg_limit > rho_init || reg_limit > delta_init) {
-    bad("reg_limit", "must be > 0 and <= rho_init, delta_init", reg_limit);
-  }
-  if (!positive(reg_finetune_limit) || reg_finetune_limit > reg_limit) {
-    bad("reg_finetune_limit", "must be > 0 and <= reg_limit", reg_finetune_limit);
-  }
-  if (!(step_fraction > 0.0 && step_fraction <= 1.0)) bad("step_fraction", "must be in (0, 1]", step_fraction);
-  if (max_refinement < 0) bad("max_refinement", "must be >= 0", max_refinement);
-  if (max_factor_retries < 0) bad("max_factor_retries", "must be >= 0", max_factor_retries);
-  if (scaling_iterations < 0) bad("scaling_iterations", "must be >= 0", scaling_iterations);
-  if (!positive(warm_start_mu)) bad("warm_start_mu", "must be > 0", warm_start_mu);
-  return out;
+  detail::SettingsCheck c("ipm");
+  c.non_negative("eps_abs", eps_abs);
+  c.non_negative("eps_rel", eps_rel);
+  if (eps_abs == 0.0 && eps_rel == 0.0) c.fail("eps_abs", "eps_abs and eps_rel must not both be 0");
+  c.positive("eps_prim_inf", eps_prim_inf);
+  c.positive("eps_dual_inf", eps_dual_inf);
+  c.at_least("max_iter", max_iter, 1);
+  c.require(time_limit >= 0.0, "time_limit", "must be >= 0 (0 = none)", time_limit);
+  c.positive("rho_init", rho_init);
+  c.positive("delta_init", delta_init);
+  c.require(reg_limit > 0.0 && std::isfinite(reg_limit) && !(reg_limit > rho_init) && !(reg_limit > delta_init),
+            "reg_limit", "must be > 0 and <= rho_init, delta_init", reg_limit);
+  c.require(reg_finetune_limit > 0.0 && std::isfinite(reg_finetune_limit) && !(reg_finetune_limit > reg_limit),
+            "reg_finetune_limit", "must be > 0 and <= reg_limit", reg_finetune_limit);
+  c.require(step_fraction > 0.0 && step_fraction <= 1.0, "step_fraction", "must be in (0, 1]", step_fraction);
+  c.at_least("max_refinement", max_refinement, 0);
+  c.at_least("max_factor_retries", max_factor_retries, 0);
+  c.at_least("scaling_iterations", scaling_iterations, 0);
+  c.positive("warm_start_mu", warm_start_mu);
+  return std::move(c).messages();
 }
 
 std::unique_ptr<QpSolver> make_ipm_solver(const IpmSettings& settings) {
-  const auto problems = settings.validate();
-  if (!problems.empty()) {
-    const std::string& first = problems.front();
-    const auto colon = first.find(": ");
-    std::string what = first.substr(colon + 2);
-    for (std::size_t i = 1; i < problems.size(); ++i) what += "; " + problems[i];
-    throw InputError(first.substr(0, colon), what);
-  }
+  detail::throw_if_invalid(settings.validate());
   return std::make_unique<IpmSolver>(settings);
 }
 

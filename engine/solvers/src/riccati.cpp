@@ -50,11 +50,11 @@
 #include "mpc/solvers/riccati.hpp"
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <limits>
-#include <sstream>
 #include <utility>
+
+#include "solver_base.hpp"
 
 #include "mpc/linalg/dense_mv.hpp"
 #include "mpc/common/error.hpp"
@@ -63,16 +63,8 @@ namespace mpc {
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
 using Idx = Eigen::Index;
-
-double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
-
-std::string num(double v) {
-  std::ostringstream s;
-  s << v;
-  return s.str();
-}
+using detail::all_finite;
 
 constexpr double kUnitTolerance = 1e-12;         ///< identity entries of A must be 1 within this
 constexpr double kEqualityRowTolerance = 1e-9;   ///< |l − u| ≤ this · max(1, |l|) on equality rows
@@ -95,17 +87,10 @@ constexpr int kPolishMaxAttempts = 4;
 constexpr int kPolishCorrections = 2;
 constexpr double kPolishNearMu = 100.0;        ///< polish once μ < this · eps_abs (1e-4 · max(1, max λ): slower)
 
-bool all_finite(const Eigen::Ref<const Eigen::VectorXd>& v) {
-  for (Eigen::Index i = 0; i < v.size(); ++i) {
-    if (!std::isfinite(v[i])) return false;
-  }
-  return true;
-}
-
 /// Solver for stage blocks of NX states and NU inputs, each a compile-time size or
 /// Eigen::Dynamic with at most MaxX / MaxU (Eigen::Dynamic: any size).
 template <int NX, int NU, int MaxX, int MaxU>
-class RiccatiSolver final : public QpSolver {
+class RiccatiSolver final : public detail::SolverBase {
  public:
   using MatXX = Eigen::Matrix<double, NX, NX, Eigen::ColMajor, MaxX, MaxX>;
   using MatXU = Eigen::Matrix<double, NX, NU, Eigen::ColMajor, MaxX, MaxU>;
@@ -133,10 +118,7 @@ class RiccatiSolver final : public QpSolver {
   void update_bounds(const Eigen::Ref<const Eigen::VectorXd>& l,
                      const Eigen::Ref<const Eigen::VectorXd>& u) override;
   bool update_matrices(const SparseMatrix& P_upper, const SparseMatrix& A) override;
-  void warm_start(const Eigen::Ref<const Eigen::VectorXd>& x,
-                  const Eigen::Ref<const Eigen::VectorXd>& y) override;
   const QpResult& solve() override;
-  const QpResult& result() const override { return result_; }
 
  private:
   /// Per-stage data and factorization, k = 0..N (A, B, R, K, H unused at k = N).
@@ -232,17 +214,15 @@ class RiccatiSolver final : public QpSolver {
   double max_step(double cap) const;
   /// (λ + α dλ)ᵀ(t + α dt) over the finite sides.
   double complementarity_at(double alpha) const;
-  void finish(SolveStatus status, int iterations, Clock::time_point t0);
+  /// The iteration record of the last compute_residuals() after a step α (when recording).
+  void record_iteration(int iteration, double alpha);
+  void finish(SolveStatus status, int iterations);
 
   RiccatiSettings settings_;
+  RiccatiInfo& info_riccati_ = std::get<RiccatiInfo>(info_);
   SparseLayout layout_;
-  int nx_, nu_, N_, n_, m_, ne_;
-  SolveStatus setup_status_ = SolveStatus::invalid_input;  ///< unsolved once setup succeeded
+  int nx_, nu_, N_, ne_;
   bool convex_ = false;
-  bool bounds_valid_ = true;
-  bool q_valid_ = true;
-  bool warm_valid_ = true;
-  QpResult result_;
 
   std::vector<Stage> stage_;  ///< N + 1
   // Factorization scratch.
@@ -305,22 +285,16 @@ class RiccatiSolver final : public QpSolver {
   double polish_rho_ = 0.0;  ///< ρ_p = kPolishPenalty · max(1, max diag(Q, R)), from extract_matrices
   Eigen::VectorXd keep_z_, keep_pi_, keep_tl_, keep_tu_, keep_ll_, keep_lu_;  ///< n, ne, n, n, n, n
   Eigen::VectorXd keep_hz_, keep_atp_, keep_re_;  ///< n, n, ne: the iterate's stage products
-
-  // Warm start.
-  Eigen::VectorXd warm_x_, warm_y_;  ///< n, m
-  bool warm_pending_ = false;
-  bool have_solution_ = false;
 };
 
 template <int NX, int NU, int MaxX, int MaxU>
 RiccatiSolver<NX, NU, MaxX, MaxU>::RiccatiSolver(const SparseLayout& layout, const RiccatiSettings& settings)
-    : settings_(settings),
+    : SolverBase(RiccatiInfo{}, settings.max_iter + 1, layout.n(), layout.m()),
+      settings_(settings),
       layout_(layout),
       nx_(layout.nx),
       nu_(layout.nu),
       N_(layout.N),
-      n_(layout.n()),
-      m_(layout.m()),
       ne_((layout.N + 1) * layout.nx) {
   stage_.resize(static_cast<std::size_t>(N_) + 1);
   for (Stage& s : stage_) {
@@ -353,12 +327,11 @@ RiccatiSolver<NX, NU, MaxX, MaxU>::RiccatiSolver(const SparseLayout& layout, con
   w2_ = VecX::Zero(nx_);
   for (Eigen::VectorXd* v : {&h_, &h_diag_, &lb_, &ub_, &has_l_, &has_u_, &z_, &t_l_, &t_u_, &lam_l_, &lam_u_, &hz_, &aty_,
                              &r_d_, &r_pl_, &r_pu_, &grad_, &dz_, &dt_l_, &dt_u_, &dlam_l_, &dlam_u_, &rc_l_, &rc_u_,
-                             &dt_l_aff_, &dt_u_aff_, &dlam_l_aff_, &dlam_u_aff_, &warm_x_, &inv_tl_, &inv_tu_,
-                             &inv_ll_, &inv_lu_}) {
+                             &dt_l_aff_, &dt_u_aff_, &dlam_l_aff_, &dlam_u_aff_, &inv_tl_, &inv_tu_, &inv_ll_,
+                             &inv_lu_}) {
     *v = Eigen::VectorXd::Zero(n_);
   }
   for (Eigen::VectorXd* v : {&b_, &pi_, &r_e_, &p_, &dpi_, &pr_}) *v = Eigen::VectorXd::Zero(ne_);
-  warm_y_ = Eigen::VectorXd::Zero(m_);
   guess_.assign(static_cast<std::size_t>(n_), 0);
   last_guess_.assign(static_cast<std::size_t>(n_), 0);
   tried_guess_.assign(static_cast<std::size_t>(n_), 0);
@@ -511,41 +484,18 @@ bool RiccatiSolver<NX, NU, MaxX, MaxU>::check_convexity() {
 
 template <int NX, int NU, int MaxX, int MaxU>
 SolveStatus RiccatiSolver<NX, NU, MaxX, MaxU>::setup(const Qp& qp) {
-  const auto t0 = Clock::now();
-  have_solution_ = false;
-  warm_pending_ = false;
-  result_.status = SolveStatus::invalid_input;
-  result_.iterations = 0;
-  result_.x.setZero();
-  result_.y.setZero();
-  setup_status_ = SolveStatus::invalid_input;
-  bool ok = qp.n() == n_ && qp.m() == m_;
-  if (ok) {
-    try {
-      qp.validate();
-    } catch (const InputError&) {
-      ok = false;
-    }
-  }
-  ok = ok && extract_matrices(qp.P, qp.A);
-  if (ok) {
-    convex_ = check_convexity();
-    h_ = qp.q;
-    q_valid_ = true;
-    load_bounds(qp.l, qp.u);
-    setup_status_ = convex_ ? SolveStatus::unsolved : SolveStatus::non_convex;
-  }
-  result_.status = setup_status_;
-  result_.setup_time = seconds_since(t0);
-  return setup_status_;
+  if (!begin_setup(qp, n_, m_)) return setup_status_;
+  if (qp.n() != n_ || qp.m() != m_ || !extract_matrices(qp.P, qp.A)) return end_setup(SolveStatus::invalid_input);
+  convex_ = check_convexity();
+  h_ = qp.q;
+  load_bounds(qp.l, qp.u);
+  return end_setup(convex_ ? SolveStatus::unsolved : SolveStatus::non_convex);
 }
 
 template <int NX, int NU, int MaxX, int MaxU>
 void RiccatiSolver<NX, NU, MaxX, MaxU>::update_q(const Eigen::Ref<const Eigen::VectorXd>& q) {
-  if (setup_status_ == SolveStatus::invalid_input) return;
-  if (q.size() != n_) {
-    throw InputError("qp.q", "expected " + std::to_string(n_) + " entries, got " + std::to_string(q.size()));
-  }
+  if (!accepts_data()) return;
+  check_q_size(q);
   h_ = q;
   q_valid_ = all_finite(h_);
 }
@@ -553,9 +503,8 @@ void RiccatiSolver<NX, NU, MaxX, MaxU>::update_q(const Eigen::Ref<const Eigen::V
 template <int NX, int NU, int MaxX, int MaxU>
 void RiccatiSolver<NX, NU, MaxX, MaxU>::update_bounds(const Eigen::Ref<const Eigen::VectorXd>& l,
                                               const Eigen::Ref<const Eigen::VectorXd>& u) {
-  if (setup_status_ == SolveStatus::invalid_input) return;
-  if (l.size() != m_) throw InputError("qp.l", "expected " + std::to_string(m_) + " entries, got " + std::to_string(l.size()));
-  if (u.size() != m_) throw InputError("qp.u", "expected " + std::to_string(m_) + " entries, got " + std::to_string(u.size()));
+  if (!accepts_data()) return;
+  check_bounds_size(l, u);
   load_bounds(l, u);
 }
 
@@ -595,13 +544,8 @@ void RiccatiSolver<NX, NU, MaxX, MaxU>::load_bounds(const Eigen::Ref<const Eigen
 
 template <int NX, int NU, int MaxX, int MaxU>
 bool RiccatiSolver<NX, NU, MaxX, MaxU>::update_matrices(const SparseMatrix& P_upper, const SparseMatrix& A) {
-  if (setup_status_ == SolveStatus::invalid_input) return false;
-  for (Eigen::Index p = 0; p < P_upper.nonZeros(); ++p) {
-    if (!std::isfinite(P_upper.valuePtr()[p])) return false;
-  }
-  for (Eigen::Index p = 0; p < A.nonZeros(); ++p) {
-    if (!std::isfinite(A.valuePtr()[p])) return false;
-  }
+  if (!accepts_data()) return false;
+  if (!all_finite(P_upper) || !all_finite(A)) return false;
   if (!extract_matrices(P_upper, A)) {
     setup_status_ = SolveStatus::invalid_input;  // stage data now inconsistent: a new setup is needed
     return false;
@@ -609,21 +553,6 @@ bool RiccatiSolver<NX, NU, MaxX, MaxU>::update_matrices(const SparseMatrix& P_up
   convex_ = check_convexity();
   setup_status_ = convex_ ? SolveStatus::unsolved : SolveStatus::non_convex;
   return true;
-}
-
-template <int NX, int NU, int MaxX, int MaxU>
-void RiccatiSolver<NX, NU, MaxX, MaxU>::warm_start(const Eigen::Ref<const Eigen::VectorXd>& x,
-                                           const Eigen::Ref<const Eigen::VectorXd>& y) {
-  if (x.size() != n_) {
-    throw InputError("riccati.warm_start.x", "expected " + std::to_string(n_) + " entries, got " + std::to_string(x.size()));
-  }
-  if (y.size() != m_) {
-    throw InputError("riccati.warm_start.y", "expected " + std::to_string(m_) + " entries, got " + std::to_string(y.size()));
-  }
-  warm_x_ = x;
-  warm_y_ = y;
-  warm_valid_ = all_finite(warm_x_) && all_finite(warm_y_);
-  warm_pending_ = true;
 }
 
 template <int NX, int NU, int MaxX, int MaxU>
@@ -1206,9 +1135,19 @@ double RiccatiSolver<NX, NU, MaxX, MaxU>::complementarity_at(double alpha) const
 }
 
 template <int NX, int NU, int MaxX, int MaxU>
-void RiccatiSolver<NX, NU, MaxX, MaxU>::finish(SolveStatus status, int iterations, Clock::time_point t0) {
-  result_.status = status;
-  result_.iterations = iterations;
+void RiccatiSolver<NX, NU, MaxX, MaxU>::record_iteration(int iteration, double alpha) {
+  IterationRecord r;
+  r.iteration = iteration;
+  r.primal_residual = std::max(norm_e_, norm_p_);
+  r.dual_residual = norm_d_;
+  r.gap = gap_;
+  r.mu = mu_;
+  r.step = alpha;
+  record(r);
+}
+
+template <int NX, int NU, int MaxX, int MaxU>
+void RiccatiSolver<NX, NU, MaxX, MaxU>::finish(SolveStatus status, int iterations) {
   result_.x = z_;
   result_.y.head(ne_) = pi_;
   for (int j = nx_; j < n_; ++j) result_.y[ne_ + (j - nx_)] = lam_u_[j] - lam_l_[j];
@@ -1221,45 +1160,29 @@ void RiccatiSolver<NX, NU, MaxX, MaxU>::finish(SolveStatus status, int iteration
   }
   result_.primal_residual = viol;
   result_.dual_residual = norm_d_;
-  result_.rho_updates = 0;
-  result_.primal_infeasibility_certificate.setZero();
-  result_.dual_infeasibility_certificate.setZero();
+  clear_certificates();
   if (status == SolveStatus::primal_infeasible && norm_y_ > 0.0) {
     result_.primal_infeasibility_certificate = result_.y / norm_y_;
   }
-  have_solution_ = status == SolveStatus::solved || status == SolveStatus::max_iterations ||
-                   status == SolveStatus::time_limit;
-  result_.solve_time = seconds_since(t0);
+  info_riccati_.square_root = sqrt_;
+  info_riccati_.mu = mu_;
+  end_solve(status, iterations);
 }
 
 template <int NX, int NU, int MaxX, int MaxU>
 const QpResult& RiccatiSolver<NX, NU, MaxX, MaxU>::solve() {
-  const auto t0 = Clock::now();
-  result_.iterations = 0;
-  if (setup_status_ == SolveStatus::invalid_input) {
-    result_.status = SolveStatus::invalid_input;
-    result_.solve_time = seconds_since(t0);
-    return result_;
-  }
-  if (!q_valid_ || !bounds_valid_ || !warm_valid_) {
-    result_.status = SolveStatus::invalid_input;
-    warm_pending_ = false;
-    warm_valid_ = true;
-    result_.solve_time = seconds_since(t0);
-    return result_;
-  }
-  if (!convex_) {
-    result_.status = SolveStatus::non_convex;
-    result_.solve_time = seconds_since(t0);
-    return result_;
-  }
+  info_riccati_ = RiccatiInfo{};
+  const SolveStatus refused = begin_solve();
+  if (refused != SolveStatus::unsolved) return end_early(refused);
 
   initialize();
   const double tau0 = settings_.step_fraction;
   SolveStatus status = SolveStatus::unsolved;
   int iter = 0, polish_attempts = 0;
+  double alpha = IterationRecord::kNone;  // of the last step
   for (;;) {
     compute_residuals();
+    if (recording()) record_iteration(iter, alpha);
     if (converged()) {
       status = SolveStatus::solved;
       break;
@@ -1268,7 +1191,6 @@ const QpResult& RiccatiSolver<NX, NU, MaxX, MaxU>::solve() {
         z_.lpNorm<Eigen::Infinity>() > kDivergence) {
       // Numerical breakdown: the iterate is not trustworthy.
       status = primal_infeasible() ? SolveStatus::primal_infeasible : SolveStatus::max_iterations;
-      have_solution_ = false;
       break;
     }
     if (primal_infeasible()) {
@@ -1296,18 +1218,22 @@ const QpResult& RiccatiSolver<NX, NU, MaxX, MaxU>::solve() {
       const bool near = iter >= 1 && mu_ < kPolishNearMu * settings_.eps_abs;
       if ((same || near) && !tried) {
         ++polish_attempts;
+        info_riccati_.polish_attempts = polish_attempts;
         tried_guess_ = guess_;
         if (polish()) {
+          info_riccati_.polished = true;
+          mark("polished");
           status = SolveStatus::solved;
           break;
         }
+        mark("polish");
       }
     }
     if (iter >= settings_.max_iter) {
       status = SolveStatus::max_iterations;
       break;
     }
-    if (settings_.time_limit > 0.0 && seconds_since(t0) > settings_.time_limit) {
+    if (time_limit_reached(settings_.time_limit)) {
       status = SolveStatus::time_limit;
       break;
     }
@@ -1318,7 +1244,7 @@ const QpResult& RiccatiSolver<NX, NU, MaxX, MaxU>::solve() {
       status = iter == 0 ? SolveStatus::non_convex : SolveStatus::max_iterations;
       break;
     }
-    double alpha = 1.0;
+    alpha = 1.0;
     // Fraction to the boundary, tending to 1 as μ → 0 for fast final convergence, but never
     // closer than kMinBoundaryGap (slacks must not collapse to zero).
     const double tau = std::min(std::max(tau0, 1.0 - mu_), 1.0 - kMinBoundaryGap);
@@ -1368,36 +1294,28 @@ const QpResult& RiccatiSolver<NX, NU, MaxX, MaxU>::solve() {
     lam_u_ += alpha * dlam_u_;
     ++iter;
   }
-  finish(status, iter, t0);
+  finish(status, iter);
   return result_;
 }
 
 }  // namespace
 
 std::vector<std::string> RiccatiSettings::validate() const {
-  std::vector<std::string> out;
-  auto bad = [&](const char* field, const std::string& rule, double got) {
-    out.push_back(std::string("riccati.") + field + ": " + rule + ", got " + num(got));
-  };
-  if (!(eps_abs > 0.0) || !std::isfinite(eps_abs)) bad("eps_abs", "must be > 0", eps_abs);
-  if (!(eps_rel >= 0.0) || !std::isfinite(eps_rel)) bad("eps_rel", "must be >= 0", eps_rel);
-  if (!(eps_gap > 0.0) || !std::isfinite(eps_gap)) bad("eps_gap", "must be > 0", eps_gap);
-  if (max_iter < 1) bad("max_iter", "must be >= 1", max_iter);
-  if (!(time_limit >= 0.0) || !std::isfinite(time_limit)) bad("time_limit", "must be >= 0 (0 = none)", time_limit);
-  if (!(step_fraction > 0.0 && step_fraction < 1.0)) bad("step_fraction", "must be in (0, 1)", step_fraction);
-  if (!(mu0 > 0.0) || !std::isfinite(mu0)) bad("mu0", "must be > 0", mu0);
-  if (!(warm_push > 0.0) || !std::isfinite(warm_push)) bad("warm_push", "must be > 0", warm_push);
-  if (!(eps_prim_inf > 0.0) || !std::isfinite(eps_prim_inf)) bad("eps_prim_inf", "must be > 0", eps_prim_inf);
-  return out;
+  detail::SettingsCheck c("riccati");
+  c.positive("eps_abs", eps_abs);
+  c.non_negative("eps_rel", eps_rel);
+  c.positive("eps_gap", eps_gap);
+  c.at_least("max_iter", max_iter, 1);
+  c.require(time_limit >= 0.0 && std::isfinite(time_limit), "time_limit", "must be >= 0 (0 = none)", time_limit);
+  c.require(step_fraction > 0.0 && step_fraction < 1.0, "step_fraction", "must be in (0, 1)", step_fraction);
+  c.positive("mu0", mu0);
+  c.positive("warm_push", warm_push);
+  c.positive("eps_prim_inf", eps_prim_inf);
+  return std::move(c).messages();
 }
 
 std::unique_ptr<QpSolver> make_riccati_solver(const MpcProblem& problem, const RiccatiSettings& settings) {
-  const auto problems = settings.validate();
-  if (!problems.empty()) {
-    const std::string& first = problems.front();
-    const auto colon = first.find(": ");
-    throw InputError(first.substr(0, colon), colon == std::string::npos ? first : first.substr(colon + 2));
-  }
+  detail::throw_if_invalid(settings.validate());
   const SparseLayout layout{problem.nx(), problem.nu(), problem.horizon};
   if (layout.nx < 1) throw InputError("model.A", "need at least one state");
   if (layout.nu < 1) throw InputError("model.B", "need at least one input");

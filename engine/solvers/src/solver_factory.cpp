@@ -4,6 +4,7 @@
 #include <variant>
 
 #include "mpc/common/error.hpp"
+#include "solver_base.hpp"
 
 namespace mpc {
 namespace {
@@ -237,12 +238,7 @@ void set_solver_setting(SolverConfig& c, const std::string& name, double value) 
 }
 
 std::unique_ptr<QpSolver> make_solver(const SolverConfig& config, const MpcProblem* problem) {
-  const auto problems = config.validate();
-  if (!problems.empty()) {
-    const std::string& first = problems.front();
-    const auto colon = first.find(": ");
-    throw InputError(first.substr(0, colon), colon == std::string::npos ? first : first.substr(colon + 2));
-  }
+  detail::throw_if_invalid(config.validate());
   if (solver_needs_structure(config.name) && !problem)
     throw InputError("controller.solver", "solver '" + config.name +
                                               "' works on the MPC structure; use it through a session or controller");

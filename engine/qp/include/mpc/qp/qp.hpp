@@ -8,6 +8,7 @@
 #include <string>
 
 #include "mpc/linalg/sparse.hpp"
+#include "mpc/qp/solver_info.hpp"
 
 namespace mpc {
 
@@ -59,7 +60,6 @@ struct QpResult {
   double dual_residual = 0.0;    ///< ‖P x + q + Aᵀ y‖∞
   double setup_time = 0.0;       ///< [s], of the last setup
   double solve_time = 0.0;       ///< [s], of this solve
-  int rho_updates = 0;
   /// m, set when status is primal_infeasible: δy/‖δy‖∞ with Aᵀδy ≈ 0 and
   /// uᵀmax(δy, 0) + lᵀmin(δy, 0) < 0 (a Farkas certificate); zero otherwise.
   Eigen::VectorXd primal_infeasibility_certificate;
@@ -70,7 +70,7 @@ struct QpResult {
 
 /// Interface of every in-house solver. Lifetime: setup() once with the full QP (sizes
 /// everything and factors); per step update_q / update_bounds and solve(), which
-/// allocate nothing.
+/// allocate nothing (also with the iteration record on).
 class QpSolver {
  public:
   virtual ~QpSolver() = default;
@@ -89,6 +89,21 @@ class QpSolver {
                           const Eigen::Ref<const Eigen::VectorXd>& y) = 0;
   virtual const QpResult& solve() = 0;
   virtual const QpResult& result() const = 0;
+  /// What the last solve did beyond QpResult: the alternative of this solver (AdmmInfo, ...).
+  virtual const SolverInfo& info() const = 0;
+  /// Per-iteration record of the following solves, off by default. Turning it on reserves one
+  /// record per iteration the settings allow (allocates, here only); each solve then clears the
+  /// record and appends to it. Off, solves do not touch it.
+  virtual void record_iterations(bool on) = 0;
+  /// The records of the last solve (empty while recording is off).
+  virtual const IterationLog& iteration_log() const = 0;
 };
+
+/// The info of solver's last solve if it is of the kind Info (AdmmInfo, IpmInfo, RiccatiInfo,
+/// ActiveSetInfo), else nullptr.
+template <class Info>
+const Info* info_of(const QpSolver& solver) {
+  return std::get_if<Info>(&solver.info());
+}
 
 }  // namespace mpc

@@ -64,17 +64,8 @@ struct ActiveSetSettings {
 
 /// A QpSolver for the MPC problem's sparse QP (QpBuilder layout) that solves the condensed QP.
 /// setup(qp) checks that qp is this problem's QP (sizes, P and A); update_q / update_bounds take
-/// the sparse-layout vectors. Throws InputError for invalid settings or problem.
+/// the sparse-layout vectors; info() is an ActiveSetInfo. Throws InputError for invalid settings
+/// or problem.
 std::unique_ptr<QpSolver> make_active_set_solver(const MpcProblem& problem, const ActiveSetSettings& settings = {});
-
-/// Counters of the active-set solver beyond QpResult (for tests and benchmarks).
-struct ActiveSetInfo {
-  int working_set_size = 0;  ///< active constraints at the end of the last solve
-  int adds = 0, drops = 0;   ///< working-set changes of the last solve
-  bool hot_started = false;  ///< the last solve started from a carried-over working set
-  double regularization = 0.0;  ///< δ added to H's diagonal (0 when H is positive definite)
-};
-/// The info of an active-set solver made by make_active_set_solver (nullptr for other solvers).
-const ActiveSetInfo* active_set_info(const QpSolver& solver);
 
 }  // namespace mpc

@@ -7,7 +7,8 @@
 // finite bound rebuilds the structure (allocates, once). Statuses at the iteration or time
 // limit: solved_inaccurate if both residuals are within 10× their tolerances, else
 // max_iterations / time_limit. Optional polishing (settings.polish) and, with the MPC stage
-// layout, a shifted warm start (settings.shift_warm_start); AdmmInfo says what a solve did.
+// layout, a shifted warm start (settings.shift_warm_start); info() (an AdmmInfo) says what a
+// solve did.
 #include <memory>
 #include <string>
 #include <vector>
@@ -118,23 +119,5 @@ std::unique_ptr<QpSolver> make_admm_solver(const AdmmSettings& settings = {});
 /// The same solver knowing the MPC stage layout (SparseLayout of `problem`), used for the
 /// shifted warm start; a QP of other dimensions given to setup() is solved without it.
 std::unique_ptr<QpSolver> make_admm_solver(const MpcProblem& problem, const AdmmSettings& settings = {});
-
-/// What the last ADMM solve did beyond QpResult (for tests, benchmarks and the GUI).
-struct AdmmInfo {
-  bool polish_attempted = false;  ///< polishing ran (polish on and the ADMM run solved)
-  bool polished = false;          ///< the polished solution was taken (result x, y are it)
-  int polish_factorizations = 0;  ///< polishing KKT factorizations (early and final attempts)
-  int polish_reuses = 0;          ///< polishing attempts on the cached factorization (same active rows)
-  int polish_corrections = 0;     ///< active-set corrections after rejected polishing points
-  bool shifted_start = false;     ///< started from the previous solution shifted one stage
-  int kept_rows = 0;              ///< rows in the iteration (rows free on both sides dropped)
-  double rho = 0.0;               ///< ρ at the end of the solve
-  bool stage_solver = false;      ///< the iteration's KKT solve ran on the stage factorization
-  /// polishing factors and solves on the stage structure (stage_solver and every inequality
-  /// row exactly one entry, as the MPC layout's boxes are), else on a sparse LDLᵀ
-  bool polish_stage = false;
-};
-/// The info of a solver made by make_admm_solver (nullptr for other solvers).
-const AdmmInfo* admm_info(const QpSolver& solver);
 
 }  // namespace mpc

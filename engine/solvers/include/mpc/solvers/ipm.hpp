@@ -60,7 +60,8 @@ struct IpmSettings {
   std::vector<std::string> validate() const;
 };
 
-/// Throws InputError naming the first bad field of settings.
+/// Throws InputError naming the first bad field of settings (all of them in the message).
+/// info() is an IpmInfo.
 std::unique_ptr<QpSolver> make_ipm_solver(const IpmSettings& settings = {});
 
 }  // namespace mpc

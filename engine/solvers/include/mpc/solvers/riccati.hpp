@@ -84,7 +84,7 @@ struct RiccatiSettings {
 /// positive definite; a failure in a later iteration is a numerical breakdown and returns
 /// max_iterations with that iterate), primal_infeasible (the box constraints cannot be met from
 /// x̂; the result carries the Farkas certificate).
-/// Throws InputError("riccati.<field>") if the settings are invalid.
+/// info() is a RiccatiInfo. Throws InputError("riccati.<field>") if the settings are invalid.
 std::unique_ptr<QpSolver> make_riccati_solver(const MpcProblem& problem, const RiccatiSettings& settings = {});
 
 }  // namespace mpc

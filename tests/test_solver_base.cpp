@@ -1,0 +1,109 @@
+// What every solver shares through the interface: its own info alternative, the optional
+// per-iteration record (off by default, the same solution with it on, one record per iteration),
+// and the settings messages.
+#include <catch2/catch.hpp>
+
+#include <string>
+
+#include "mpc/bench/random_mpc.hpp"
+#include "mpc/common/error.hpp"
+#include "mpc/solvers/solver_factory.hpp"
+
+namespace {
+
+using mpc::SolveStatus;
+
+/// A binding random MPC sequence (nx 6, nu 3, N 10) and its problem.
+struct Sequence {
+  mpc::MpcProblem problem = mpc::random_mpc_problem(6, 3, 10, 7);
+  mpc::QpSequence seq = mpc::random_mpc_sequence(problem, 8, 7);
+};
+const Sequence& sequence() {
+  static const Sequence s;
+  return s;
+}
+
+std::unique_ptr<mpc::QpSolver> make(const std::string& name) {
+  mpc::SolverConfig c;
+  c.name = name;
+  return mpc::make_solver(c, &sequence().problem);
+}
+
+/// Replays the sequence, recording when `record`; the x of every step.
+std::vector<Eigen::VectorXd> replay(mpc::QpSolver& solver, bool record, std::vector<int>* records = nullptr,
+                                    std::vector<int>* iterations = nullptr) {
+  const mpc::QpSequence& seq = sequence().seq;
+  REQUIRE(solver.setup(seq.first) == SolveStatus::unsolved);
+  solver.record_iterations(record);
+  std::vector<Eigen::VectorXd> xs;
+  for (int k = 0; k < seq.steps(); ++k) {
+    solver.update_q(seq.q.col(k));
+    solver.update_bounds(seq.l.col(k), seq.u.col(k));
+    const mpc::QpResult& r = solver.solve();
+    REQUIRE(mpc::is_success(r.status));
+    xs.push_back(r.x);
+    if (records) records->push_back(solver.iteration_log().size());
+    if (iterations) iterations->push_back(r.iterations);
+  }
+  return xs;
+}
+
+}  // namespace
+
+TEST_CASE("every solver reports its own info alternative", "[solvers][info]") {
+  CHECK(mpc::info_of<mpc::AdmmInfo>(*make("admm")) != nullptr);
+  CHECK(mpc::info_of<mpc::IpmInfo>(*make("ipm")) != nullptr);
+  CHECK(mpc::info_of<mpc::RiccatiInfo>(*make("riccati")) != nullptr);
+  CHECK(mpc::info_of<mpc::ActiveSetInfo>(*make("active-set")) != nullptr);
+  CHECK(mpc::info_of<mpc::ActiveSetInfo>(*make("admm")) == nullptr);
+  CHECK(mpc::info_of<mpc::AdmmInfo>(*make("riccati")) == nullptr);
+  const auto fields = mpc::info_fields(make("admm")->info());
+  REQUIRE_FALSE(fields.empty());
+  CHECK(std::string(fields.front().first) == "polish_attempted");
+}
+
+TEST_CASE("the iteration record is off by default and does not change the solution", "[solvers][records]") {
+  const std::string name = GENERATE("admm", "ipm", "riccati", "active-set");
+  CAPTURE(name);
+  auto plain = make(name);
+  std::vector<int> none;
+  const auto x_plain = replay(*plain, false, &none);
+  for (const int r : none) CHECK(r == 0);
+
+  auto recorded = make(name);
+  std::vector<int> records, iterations;
+  const auto x_recorded = replay(*recorded, true, &records, &iterations);
+  REQUIRE(x_recorded.size() == x_plain.size());
+  for (std::size_t k = 0; k < x_plain.size(); ++k) {
+    CAPTURE(k);
+    CHECK(x_recorded[k] == x_plain[k]);  // bit for bit
+    // One record per iteration; the interior-point solvers also record their starting point.
+    const int start = name == "ipm" || name == "riccati" ? 1 : 0;
+    CHECK(records[k] == iterations[k] + start);
+  }
+  const mpc::IterationLog& log = recorded->iteration_log();
+  REQUIRE_FALSE(log.empty());
+  CHECK(log.dropped() == 0);
+  CHECK(log[log.size() - 1].iteration == recorded->result().iterations);
+  recorded->record_iterations(false);
+  recorded->solve();
+  CHECK(recorded->iteration_log().empty());
+}
+
+TEST_CASE("settings messages name every bad field", "[solvers][settings]") {
+  mpc::RiccatiSettings r;
+  r.max_iter = 0;
+  r.mu0 = -1.0;
+  const auto problems = r.validate();
+  REQUIRE(problems.size() == 2);
+  CHECK(problems[0] == "riccati.max_iter: must be >= 1, got 0");
+  CHECK(problems[1] == "riccati.mu0: must be > 0, got -1");
+  try {
+    mpc::make_riccati_solver(sequence().problem, r);
+    FAIL("no InputError");
+  } catch (const mpc::InputError& e) {
+    const std::string what = e.what();
+    CHECK(what.find("riccati.max_iter") != std::string::npos);
+    CHECK(what.find("riccati.mu0: must be > 0, got -1") != std::string::npos);
+  }
+}
