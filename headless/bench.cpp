@@ -16,6 +16,7 @@
 #include "mpc/linalg/kernels.hpp"
 #include "mpc/common/error.hpp"
 #include "mpc/bench/estimation_bench.hpp"
+#include "mpc/bench/iteration_trace.hpp"
 #include "mpc/common/log.hpp"
 #include "mpc/sim/metrics.hpp"
 #include "mpc/bench/qp_bench.hpp"
@@ -382,6 +383,27 @@ int cmd_bench_suite(const BenchArgs& a, const BenchSuiteArgs& s) {
   if (count.met + count.not_met > 0)
     std::printf("\ngoals: %d met, %d not met (of %d rows with a goal)\n", count.met, count.not_met,
                 count.met + count.not_met);
+  return 0;
+}
+
+int cmd_bench_trace(const BenchArgs& a, const BenchTraceArgs& t) {
+  if (t.step < 0) throw InputError("bench.trace_step", "must be >= 0, got " + std::to_string(t.step));
+  if (t.steps < 1) throw InputError("bench.trace_steps", "must be >= 1, got " + std::to_string(t.steps));
+  warn_once();
+  const std::vector<std::string> paths = a.sessions.empty() ? std::vector<std::string>{shipped("sessions/tumbller_sine.yaml")}
+                                                            : a.sessions;
+  for (const auto& path : paths) {
+    const Session session = load_session(path);
+    const std::vector<std::string> solvers =
+        a.solvers.empty() ? std::vector<std::string>{session.controller.solver.name} : a.solvers;
+    for (const auto& solver : solvers) {
+      std::printf("\n%s (%s), solver %s, control steps %d..%d of the closed loop (warm-started as it ran)\n",
+                  session.name.c_str(), path.c_str(), solver.c_str(), t.step, t.step + t.steps - 1);
+      for (const TracedStep& s : trace_session_iterations(session, solver, t.step, t.steps)) {
+        std::printf("%s\n%s", format_step_summary(s).c_str(), format_iteration_table(s).c_str());
+      }
+    }
+  }
   return 0;
 }
 

@@ -19,6 +19,17 @@ struct BenchSuiteArgs {
   std::uint64_t seed = 1;                  ///< random class seed (problem and sequence)
 };
 
+struct BenchTraceArgs {
+  bool on = false;  ///< --trace-iterations
+  int step = 0;     ///< first traced control step
+  int steps = 1;    ///< traced steps
+};
+
+/// `bench --trace-iterations`: for each session (default the Tumbller sine session) and solver
+/// (default the session's own, with its settings), the per-iteration record of control steps
+/// [step, step + steps) of the session's closed loop, one table per step.
+int cmd_bench_trace(const BenchArgs& a, const BenchTraceArgs& t);
+
 /// Runs the suite sections with `a`'s sessions (sessions section; default every sessions/*.yaml),
 /// solvers (default all), horizons (Table II) and repeats (timed passes, plus one warm-up).
 int cmd_bench_suite(const BenchArgs& a, const BenchSuiteArgs& s);

@@ -64,9 +64,11 @@ struct BenchCommandArgs {
   BenchArgs bench;
   BenchSuiteArgs suite_args;
   QpBenchArgs qp;
+  BenchTraceArgs trace;
 };
 
 int run_bench(BenchCommandArgs& a) {
+  if (a.trace.on) return cmd_bench_trace(a.bench, a.trace);
   if (a.suite == "estimation") return cmd_bench_estimation();
   if (a.qp.dir.empty()) {
     if (a.suite == "closed-loop") return cmd_bench(a.bench);
@@ -105,6 +107,12 @@ void add_bench(CLI::App& app, std::vector<Command>& commands) {
   c->add_option("--qp-dir", a->qp.dir, "Replay this QP sequence folder instead of sessions (see qp-dump)");
   c->add_option("--solutions", a->qp.solutions, "With --qp-dir: write every step's solution to this CSV");
   c->add_option("--eps", a->qp.eps, "With --qp-dir: solver tolerance (abs = rel; 0 = solver default)");
+  c->add_flag("--trace-iterations", a->trace.on,
+              "Print the per-iteration record (residuals, step length, mu or rho) of --trace-step for each "
+              "--session (default: Tumbller sine) and --solver (default: the session's own)");
+  c->add_option("--trace-step", a->trace.step, "With --trace-iterations: the first control step traced")
+      ->capture_default_str();
+  c->add_option("--trace-steps", a->trace.steps, "With --trace-iterations: how many steps")->capture_default_str();
   commands.push_back({c, [a] { return run_bench(*a); }});
 }
 

@@ -1,10 +1,11 @@
 // What every solver shares through the interface: its own info alternative, the optional
 // per-iteration record (off by default, the same solution with it on, one record per iteration),
-// and the settings messages.
+// the traced steps of a QP sequence and their table, and the settings messages.
 #include <catch2/catch.hpp>
 
 #include <string>
 
+#include "mpc/bench/iteration_trace.hpp"
 #include "mpc/bench/random_mpc.hpp"
 #include "mpc/common/error.hpp"
 #include "mpc/solvers/solver_factory.hpp"
@@ -88,6 +89,37 @@ TEST_CASE("the iteration record is off by default and does not change the soluti
   recorded->record_iterations(false);
   recorded->solve();
   CHECK(recorded->iteration_log().empty());
+}
+
+TEST_CASE("the records hold each solver's measures", "[solvers][records]") {
+  const std::string name = GENERATE("admm", "ipm", "riccati", "active-set");
+  CAPTURE(name);
+  const std::vector<mpc::TracedStep> steps =
+      mpc::trace_iterations(sequence().seq, [&] {
+        mpc::SolverConfig c;
+        c.name = name;
+        return c;
+      }(), &sequence().problem, 2, 3);
+  REQUIRE(steps.size() == 3);
+  CHECK(steps.front().step == 2);
+  const mpc::TracedStep& s = steps.front();
+  REQUIRE_FALSE(s.records.empty());
+  const mpc::IterationRecord& last = s.records.back();
+  if (name == "admm") {
+    CHECK(std::isfinite(last.primal_residual));
+    CHECK(last.rho > 0.0);
+  } else if (name == "active-set") {
+    CHECK(last.active >= 0);
+  } else {
+    CHECK(std::isfinite(last.mu));
+    CHECK(std::isfinite(last.dual_residual));
+  }
+  const std::string table = mpc::format_iteration_table(s);
+  CHECK(table.find("it") != std::string::npos);
+  CHECK(std::count(table.begin(), table.end(), '\n') == static_cast<long>(s.records.size()) + 1);
+  CHECK(mpc::format_step_summary(s).rfind("step 2: ", 0) == 0);
+  CHECK_THROWS_AS(mpc::trace_iterations(sequence().seq, mpc::SolverConfig{}, &sequence().problem, 7, 2),
+                  mpc::InputError);
 }
 
 TEST_CASE("settings messages name every bad field", "[solvers][settings]") {
