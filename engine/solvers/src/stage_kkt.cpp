@@ -27,10 +27,21 @@ int StageKkt::entry(int i, int j) const {
 
 bool StageKkt::analyze(const SparseLayout& layout, const SparseMatrix& P_upper, const SparseMatrix& A) {
   analyzed_ = false;
-  const int nx = layout.nx, nu = layout.nu, N = layout.N;
   n_ = layout.n();
-  N_ = N;
-  if (N < 1 || nx < 1 || P_upper.rows() != n_ || P_upper.cols() != n_ || A.cols() != n_) return false;
+  N_ = layout.N;
+  if (layout.N < 1 || layout.nx < 1 || P_upper.rows() != n_ || P_upper.cols() != n_ || A.cols() != n_) return false;
+  number_variables(layout);
+  index_rows(A);
+  if (!find_couplings(P_upper)) return false;
+  allocate_panels();
+  group_rows(A);
+  set_value_slots(P_upper, static_cast<int>(A.rows()));
+  analyzed_ = true;
+  return true;
+}
+
+void StageKkt::number_variables(const SparseLayout& layout) {
+  const int nx = layout.nx, nu = layout.nu, N = layout.N;
   stage_of_.assign(static_cast<std::size_t>(n_), 0);
   offset_of_.assign(static_cast<std::size_t>(n_), 0);
   size_.assign(static_cast<std::size_t>(N) + 1, nx + nu);
@@ -53,8 +64,9 @@ bool StageKkt::analyze(const SparseLayout& layout, const SparseMatrix& P_upper, 
       perm_[start_[k] + nx + i] = j;
     }
   }
+}
 
-  // Row access to A.
+void StageKkt::index_rows(const SparseMatrix& A) {
   const int m = static_cast<int>(A.rows());
   const int* ao = A.outerIndexPtr();
   const int* ai = A.innerIndexPtr();
@@ -73,9 +85,13 @@ bool StageKkt::analyze(const SparseLayout& layout, const SparseMatrix& P_upper, 
       }
     }
   }
+}
 
-  // Couplings: every P entry and every pair in a row within neighbouring stages; c_k from the
-  // rows of block k+1 they reach.
+bool StageKkt::find_couplings(const SparseMatrix& P_upper) {
+  const int N = N_;
+  const int m = static_cast<int>(a_row_.size()) - 1;
+  // Every P entry and every pair in a row within neighbouring stages; c_k from the rows of
+  // block k+1 they reach.
   coupled_.assign(static_cast<std::size_t>(N) + 1, 0);
   auto couple = [&](int i, int j) {
     int si = stage_of_[i], sj = stage_of_[j], oi = offset_of_[i];
@@ -110,6 +126,11 @@ bool StageKkt::analyze(const SparseLayout& layout, const SparseMatrix& P_upper, 
     }
   }
 
+  return true;
+}
+
+void StageKkt::allocate_panels() {
+  const int N = N_;
   panel_at_.assign(static_cast<std::size_t>(N) + 1, 0);
   int at = 0;
   for (int k = 0; k <= N; ++k) {
@@ -124,8 +145,12 @@ bool StageKkt::analyze(const SparseLayout& layout, const SparseMatrix& P_upper, 
     inv += static_cast<int>(inv_blocks_size(size_[k]));
   }
   inv_blocks_.assign(static_cast<std::size_t>(inv), 0.0);
+}
 
-  // Dense row blocks (rows of two or more entries, by first stage) and the one-entry rows.
+void StageKkt::group_rows(const SparseMatrix& A) {
+  const int N = N_;
+  const int m = static_cast<int>(A.rows());
+  const int* ao = A.outerIndexPtr();
   std::vector<int> first(static_cast<std::size_t>(m), -1);
   group_ptr_.assign(static_cast<std::size_t>(N) + 2, 0);
   single_row_.clear();
@@ -154,7 +179,7 @@ bool StageKkt::analyze(const SparseLayout& layout, const SparseMatrix& P_upper, 
   group_rows_.assign(static_cast<std::size_t>(group_ptr_[N + 1]), 0);
   group_slot_.assign(static_cast<std::size_t>(ao[n_]), -1);
   group_at_.assign(static_cast<std::size_t>(N) + 1, 0);
-  at = 0;
+  int at = 0;
   for (int k = 0; k <= N; ++k) {
     group_at_[k] = at;
     at += (group_ptr_[k + 1] - group_ptr_[k]) * (size_[k] + coupled_[k]);
@@ -176,7 +201,11 @@ bool StageKkt::analyze(const SparseLayout& layout, const SparseMatrix& P_upper, 
       }
     }
   }
+}
 
+void StageKkt::set_value_slots(const SparseMatrix& P_upper, int m) {
+  const int* po = P_upper.outerIndexPtr();
+  const int* pi = P_upper.innerIndexPtr();
   p_slot_.assign(static_cast<std::size_t>(po[n_]), 0);
   diag_slot_.assign(static_cast<std::size_t>(n_), 0);
   for (int j = 0; j < n_; ++j) {
@@ -189,8 +218,6 @@ bool StageKkt::analyze(const SparseLayout& layout, const SparseMatrix& P_upper, 
   work_.assign(static_cast<std::size_t>(n_), 0.0);
   work2_.assign(static_cast<std::size_t>(n_), 0.0);
   row_work_.assign(static_cast<std::size_t>(m), 0.0);
-  analyzed_ = true;
-  return true;
 }
 
 void StageKkt::set_rows(const SparseMatrix& A, const int* row_class) {

@@ -72,6 +72,16 @@ class StageKkt {
   const std::vector<int>& row_pos() const { return a_pos_; }
 
  private:
+  // The steps of analyze(): the stage blocks and the stage order of the variables; row access to
+  // A; the couplings c_k (false if P or a row of A reaches beyond neighbouring stages); the panel
+  // storage; the dense row blocks (rows of two or more entries, by first stage) and the one-entry
+  // rows; the value slots of P and the diagonal, and the factor's and solves' storage (m rows).
+  void number_variables(const SparseLayout& layout);
+  void index_rows(const SparseMatrix& A);
+  bool find_couplings(const SparseMatrix& P_upper);
+  void allocate_panels();
+  void group_rows(const SparseMatrix& A);
+  void set_value_slots(const SparseMatrix& P_upper, int m);
   int index(int stage, int row, int col) const;  ///< value index of H_kk(row, col), row ≥ col
   int sub_index(int stage, int row, int col) const;  ///< value index of H_{k+1,k}(row, col)
   /// Value index of H(i, j) for variables i, j (the lower-triangle entry), −1 if outside.
