@@ -49,12 +49,10 @@ struct AdmmSettings {
   /// g(s_k) is replaced by g(s_k) − ΔG γ, γ = argmin ‖f_k − ΔF γ‖₂ over the differences of the
   /// last anderson_memory residuals f = g(s) − s and images g (0 = off, ≥ 0). The history
   /// restarts at every solve, every ρ change and when ‖f‖₂ grows 100× above its best; the
-  /// termination test is always made on a plain ADMM iterate. Off by default: on the binding
-  /// MPC problems the accelerated iterates move the guessed active set around, so the early
-  /// polishing (which ends most solves there) starts later: memory 10 against 0 on the random
-  /// class nx 10 / 20 / 40, median per step +20 / +45 / +50 % (measured before warm_polish),
-  /// Table II the same; it pays on general QPs to tight tolerances (Maros–Meszaros at 1e-9: 45
-  /// against 41–42 of 137 solved; several times fewer iterations with ρ fixed).
+  /// termination test is always made on a plain ADMM iterate. Off by default: on binding MPC
+  /// problems the accelerated iterates move the guessed active set around, so the early
+  /// polishing (which ends most solves there) starts later; it pays on general QPs solved to
+  /// tight tolerances.
   int anderson_memory = 0;
   /// At a termination check whose residuals are within early_polish_factor × the tolerances,
   /// guess the active set from (z̄, ȳ) as OSQP's polishing does (lower-active z̄_i − l̄_i < −ȳ_i,
@@ -62,10 +60,8 @@ struct AdmmSettings {
   /// tried, solve the KKT system on it. If that point meets the tolerances and its y has the
   /// active sides' signs, it is the solution (an exact KKT point: the objective is exact). At
   /// most early_polish_max such attempts per solve, plus one on the converged iterate's set.
-  /// The defaults (with polish_corrections) are set for the random MPC class, whose boxes bind
-  /// and move every step; against 30 / 5 / 2 they take the median step at nx 10 / 40 from 369 /
-  /// 8876 to 293 / 6687 µs (iterations 44 / 169 → 30 / 111) and leave the Table II rows as they
-  /// were (measured).
+  /// The defaults (with polish_corrections) suit MPC problems whose boxes bind and move every
+  /// step.
   bool early_polish = true;
   double early_polish_factor = 100.0;  ///< (≥ 1)
   int early_polish_max = 10;           ///< (≥ 0)
@@ -73,8 +69,7 @@ struct AdmmSettings {
   /// iteration from the warm start), on the active set guessed there, with its corrections,
   /// whether or not the cached factorization fits. A closed loop whose active set moves by a
   /// few rows a step is then solved by a few active-set corrections from the last step's set
-  /// instead of a long ADMM run (random class nx 10 / 20 / 40 median per step −45 / −40 / −37 %
-  /// with polish_corrections 12; Table II +2..5 %, its p99 lower).
+  /// instead of a long ADMM run.
   bool warm_polish = true;
   /// After a solved (or solved_inaccurate) ADMM run, guess the active constraints from y and
   /// solve the equality-constrained KKT system on them (OSQP's polishing); the polished point is
@@ -89,8 +84,7 @@ struct AdmmSettings {
   /// joins), each a new factorization and solve (≥ 0). On the stage path (stage_solver_min_block)
   /// a factorization is one block Cholesky over the stages, so corrections are cheap there. The
   /// correction rounds decide on the unrefined solve; the set that needs no more correction is
-  /// solved again with refinement on its factorization. 12 against 6 with warm_polish on the
-  /// random class nx 20 / 40: median per step −60 % (66 % of the steps end at the first check).
+  /// solved again with refinement on its factorization.
   int polish_corrections = 12;
   /// With the MPC stage layout (make_admm_solver(problem, ...), make_solver with a problem):
   /// after update_q / update_bounds, also try the previous solution moved one stage earlier
@@ -106,9 +100,8 @@ struct AdmmSettings {
   /// reduced form P̄ + σI + Āᵀ R Ā, block tridiagonal over the stages, by a dense block
   /// Cholesky factor (O(N (nx+nu)²) per iteration) instead of the sparse LDLᵀ of the whole KKT
   /// matrix. Same iterates up to rounding; a QP whose rows couple stages further apart uses the
-  /// LDLᵀ. Measured against the LDLᵀ per iteration on the random class: nx + nu = 9 / 12 / 15
-  /// / 30 / 60: −25 / −25 / −25 / −48 / −55 % (time per step over iterations); per step on the
-  /// drone (11: one iteration and a polishing solve at the median) +8 %, Tumbller (5) +15 %.
+  /// LDLᵀ. The block factor pays from stages of about a dozen variables; below, a step of a few
+  /// iterations is faster on the LDLᵀ.
   int stage_solver_min_block = 12;
   /// One message per bad field, naming it ("admm.rho: must be > 0, got -1"); empty if valid.
   std::vector<std::string> validate() const;

@@ -56,8 +56,8 @@ struct RiccatiSettings {
   double mu0 = 1.0;
   /// Smallest slack and multiplier of a warm starting point (> 0, in the units of the bounds
   /// and multipliers): how far the previous active set is pushed back into the interior.
-  /// 3e-2 balances a settled loop against one whose active set moves every step: median
-  /// iterations with 1e-3 → 3e-2, random class nx 10/20/40: 10/14/18 → 9/10/11; Tumbller 2 → 3.
+  /// 3e-2 balances a settled loop (which a smaller push returns to sooner) against one whose
+  /// active set moves every step (which a larger push lets leave the old set sooner).
   double warm_push = 3e-2;
   /// Once the active-set guess (slacks falling faster than their multipliers) repeats between
   /// iterations, solve the LQ problem with those boxes held at their bounds (an augmented-
