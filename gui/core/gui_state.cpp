@@ -202,4 +202,15 @@ int cursor_step(const GuiState& state, const Trace& trace) {
   return std::clamp(static_cast<int>(k), 0, steps - 1);
 }
 
+void trace_step_iterations(GuiState& state, int step) {
+  state.iterations = StepIterations{};
+  state.iterations.revision = state.revision;
+  state.iterations.step = step;
+  try {
+    state.iterations.traced = trace_session_iterations(state.session, "", step, 1).front();
+  } catch (const std::exception& e) {
+    state.iterations.error = e.what();
+  }
+}
+
 }  // namespace mpc::gui

@@ -13,6 +13,7 @@
 #include <utility>
 #include <vector>
 
+#include "mpc/bench/iteration_trace.hpp"
 #include "mpc/common/log.hpp"
 #include "mpc/sim/metrics.hpp"
 #include "mpc/session/build_scenario.hpp"
@@ -50,6 +51,15 @@ struct RunJob {
 struct LogInbox {
   std::mutex mutex;
   std::vector<std::pair<LogLevel, std::string>> pending;
+};
+
+/// The per-iteration record of one control step of the shown run (the metrics panel's
+/// "Iterations" button), the step replayed with the run's solver.
+struct StepIterations {
+  int revision = -1;  ///< GuiState::revision of the run it belongs to (-1: none)
+  int step = -1;      ///< the control step
+  TracedStep traced;
+  std::string error;  ///< why the step could not be traced ("" when traced)
 };
 
 /// Which panels and overlays are visible.
@@ -120,6 +130,8 @@ struct GuiState {
 
   PlotScratch scratch;  ///< per-frame buffers reused by the plots
 
+  StepIterations iterations;  ///< of a step of the shown run, traced on request
+
   /// The run in progress on the worker (declared last: destroyed first, waiting for the worker,
   /// while everything it may log into still exists).
   std::shared_ptr<RunJob> job;
@@ -166,5 +178,9 @@ void refresh_catalog(GuiState& state, bool force = false);
 
 /// Step index nearest to the cursor time (0 when there is no run).
 int cursor_step(const GuiState& state, const Trace& trace);
+
+/// Traces the iterations of control step `step` of the shown run into `state.iterations`
+/// (re-simulates the session up to that step; a failure is kept as its error).
+void trace_step_iterations(GuiState& state, int step);
 
 }  // namespace mpc::gui

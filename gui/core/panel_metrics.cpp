@@ -1,6 +1,8 @@
-// Metrics panel: the run's numbers from mpc::Metrics, and the control step at the cursor.
+// Metrics panel: the run's numbers from mpc::Metrics, and the control step at the cursor with,
+// on request, its solver iterations.
 #include <imgui.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -120,7 +122,35 @@ void solver_table(const Metrics& m, const std::string& solver) {
   ImGui::EndTable();
 }
 
-/// The control step at the time cursor: its solve status, iterations, time and fallback.
+/// The traced iterations of the step at the cursor, one table row per iteration.
+void draw_step_iterations(const StepIterations& it) {
+  if (!it.error.empty()) {
+    ImGui::TextColored(kBad, "%s", it.error.c_str());
+    return;
+  }
+  ImGui::TextDisabled("%d iterations", it.traced.iterations);
+  const IterationTable t = iteration_table(it.traced);
+  const std::size_t shown_rows = std::min<std::size_t>(t.rows.size() + 1, 12);  // header included
+  const float height = ImGui::GetTextLineHeightWithSpacing() * static_cast<float>(shown_rows + 1);
+  if (!ImGui::BeginTable("iterations", static_cast<int>(t.header.size()), kTableFlags | ImGuiTableFlags_ScrollY,
+                         ImVec2(0.0f, height))) {
+    return;
+  }
+  ImGui::TableSetupScrollFreeze(0, 1);
+  for (const std::string& h : t.header) ImGui::TableSetupColumn(h.c_str());
+  ImGui::TableHeadersRow();
+  for (const auto& row : t.rows) {
+    ImGui::TableNextRow();
+    for (const std::string& cell : row) {
+      ImGui::TableNextColumn();
+      ImGui::TextUnformatted(cell.c_str());
+    }
+  }
+  ImGui::EndTable();
+}
+
+/// The control step at the time cursor: its solve status, iterations, time and fallback, and on
+/// request the solver's iterations of that step.
 void cursor_step_line(GuiState& state, const Trace& tr) {
   const int k = cursor_step(state, tr);
   ImGui::Spacing();
@@ -132,6 +162,12 @@ void cursor_step_line(GuiState& state, const Trace& tr) {
   ImGui::Text("%d it, %.1f \xc2\xb5s%s", k < tr.iterations.size() ? tr.iterations(k) : 0,
               k < tr.solve_us.size() ? tr.solve_us(k) : 0.0,
               kk < tr.fallback.size() && tr.fallback[kk] != 0 ? ", fallback" : "");
+  // The solver's iterations of this step, replayed on request (the run must be the one shown).
+  if (state.iterations.revision == state.revision && state.iterations.step == k) {
+    draw_step_iterations(state.iterations);
+  } else if (state.run_error.empty() && !run_pending(state) && ImGui::SmallButton("Iterations of this step")) {
+    trace_step_iterations(state, k);
+  }
 }
 
 }  // namespace
