@@ -54,24 +54,6 @@ double max_abs(const Eigen::ArrayBase<Derived>& v) {
   return v.size() == 0 ? 0.0 : std::max(0.0, v.abs().template maxCoeff<Eigen::PropagateNumbers>());
 }
 
-/// y = M x and w = Mᵀ v for a CSC M in one pass over its entries. No allocation.
-void multiply_both(const SparseMatrix& M, const Eigen::VectorXd& x, const Eigen::VectorXd& v, Eigen::VectorXd& y,
-                   Eigen::VectorXd& w) {
-  const int* outer = M.outerIndexPtr();
-  const int* inner = M.innerIndexPtr();
-  const double* val = M.valuePtr();
-  y.setZero();
-  for (Eigen::Index j = 0; j < M.cols(); ++j) {
-    const double xj = x[j];
-    double s = 0.0;
-    for (int p = outer[j]; p < outer[j + 1]; ++p) {
-      y[inner[p]] += val[p] * xj;
-      s += val[p] * v[inner[p]];
-    }
-    w[j] = s;
-  }
-}
-
 /// The z and y steps of one iteration (the file comment) from ν: z̃ = z + R⁻¹ (ν − y), its
 /// relaxation z_r = α z̃ + (1 − α) z, z ← Π_[l,u](z_r + R⁻¹ y), y ← y + R (z_r − z). The arrays
 /// are distinct (restrict): the loop over seven of them is vectorized, where the compiler's

@@ -106,19 +106,7 @@ void IpmSolver::solve_kkt() {
 // Residuals.
 
 void IpmSolver::compute_scaled_residuals() {
-  const int* a_outer = A_scaled_.outerIndexPtr();
-  const int* a_inner = A_scaled_.innerIndexPtr();
-  const double* a_val = A_scaled_.valuePtr();
-  Ax_.setZero();
-  for (int j = 0; j < n_; ++j) {
-    const double xj = x_[j];
-    double s = 0.0;
-    for (int p = a_outer[j]; p < a_outer[j + 1]; ++p) {
-      Ax_[a_inner[p]] += a_val[p] * xj;
-      s += a_val[p] * y_[a_inner[p]];
-    }
-    Aty_[j] = s;
-  }
+  multiply_both(A_scaled_, x_, y_, Ax_, Aty_);
   symmetric_upper_multiply(P_scaled_, x_, Px_);
   dual_nr_ = 0.0;
   for (int j = 0; j < n_; ++j) {
@@ -245,19 +233,7 @@ bool IpmSolver::evaluate_termination() {
   // Original units: x = D x̄, y = E ȳ / c; A x, P x, Aᵀ y on the original data.
   for (int j = 0; j < n_; ++j) xu_[j] = D_[j] * x_[j];
   for (int i = 0; i < m_; ++i) yu_[i] = row_type_[i] == RowType::free_row ? 0.0 : E_[i] * y_[i] / c_;
-  const int* a_outer = qp_.A.outerIndexPtr();
-  const int* a_inner = qp_.A.innerIndexPtr();
-  const double* a_val = qp_.A.valuePtr();
-  Axu_.setZero();
-  for (int j = 0; j < n_; ++j) {
-    const double xj = xu_[j];
-    double s = 0.0;
-    for (int p = a_outer[j]; p < a_outer[j + 1]; ++p) {
-      Axu_[a_inner[p]] += a_val[p] * xj;
-      s += a_val[p] * yu_[a_inner[p]];
-    }
-    Atyu_[j] = s;
-  }
+  multiply_both(qp_.A, xu_, yu_, Axu_, Atyu_);
   symmetric_upper_multiply(qp_.P, xu_, Pxu_);
   double bound_term = 0.0;
   res_ = KktResiduals{};

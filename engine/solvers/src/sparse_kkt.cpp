@@ -1,4 +1,5 @@
-// The sparse solvers' KKT matrix pattern, termination residuals and infeasibility tests.
+// The sparse solvers' KKT matrix pattern, products with A, termination residuals and infeasibility
+// tests.
 #include "sparse_kkt.hpp"
 
 #include <cmath>
@@ -68,6 +69,23 @@ void KktMatrix::build(const SparseMatrix& P_upper, const SparseMatrix& A) {
 namespace {
 double inf_norm(const Eigen::VectorXd& v) { return v.size() == 0 ? 0.0 : v.lpNorm<Eigen::Infinity>(); }
 }  // namespace
+
+void multiply_both(const SparseMatrix& M, const Eigen::VectorXd& x, const Eigen::VectorXd& v, Eigen::VectorXd& y,
+                   Eigen::VectorXd& w) {
+  const int* outer = M.outerIndexPtr();
+  const int* inner = M.innerIndexPtr();
+  const double* val = M.valuePtr();
+  y.setZero();
+  for (Eigen::Index j = 0; j < M.cols(); ++j) {
+    const double xj = x[j];
+    double s = 0.0;
+    for (int p = outer[j]; p < outer[j + 1]; ++p) {
+      y[inner[p]] += val[p] * xj;
+      s += val[p] * v[inner[p]];
+    }
+    w[j] = s;
+  }
+}
 
 KktResiduals kkt_residuals(const Eigen::VectorXd& Ax, const Eigen::VectorXd& z, const Eigen::VectorXd& Px,
                            const Eigen::VectorXd& q, const Eigen::VectorXd& Aty, double norm_q) {

@@ -1,7 +1,7 @@
 #pragma once
 // What the sparse solvers (ADMM, interior point) share about the QP's KKT conditions: the
-// pattern of their quasi-definite KKT matrix, the residuals of the termination test and the
-// infeasibility tests. Internal to the solvers room.
+// pattern of their quasi-definite KKT matrix, the products A x, Aᵀ y, the residuals of the
+// termination test and the infeasibility tests. Internal to the solvers room.
 #include <algorithm>
 #include <vector>
 
@@ -48,6 +48,10 @@ struct KktResiduals {
     return std::max(primal / primal_tolerance(eps_abs, eps_rel), dual / dual_tolerance(eps_abs, eps_rel));
   }
 };
+
+/// y = M x and w = Mᵀ v for a CSC M in one pass over its entries. No allocation.
+void multiply_both(const SparseMatrix& M, const Eigen::VectorXd& x, const Eigen::VectorXd& v, Eigen::VectorXd& y,
+                   Eigen::VectorXd& w);
 
 /// The residuals of (x, z, y) from A x, z, P x, q, Aᵀ y, with ‖q‖∞ = norm_q given. No allocation.
 KktResiduals kkt_residuals(const Eigen::VectorXd& Ax, const Eigen::VectorXd& z, const Eigen::VectorXd& Px,
