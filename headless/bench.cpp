@@ -12,18 +12,18 @@
 #include <optional>
 
 #include "commands.hpp"
-#include "mpc/io/qp_record.hpp"
-#include "mpc/linalg/kernels.hpp"
-#include "mpc/common/error.hpp"
 #include "mpc/bench/estimation_bench.hpp"
 #include "mpc/bench/iteration_trace.hpp"
-#include "mpc/common/log.hpp"
-#include "mpc/sim/metrics.hpp"
 #include "mpc/bench/qp_bench.hpp"
-#include "mpc/io/qp_io.hpp"
 #include "mpc/bench/random_mpc.hpp"
+#include "mpc/common/error.hpp"
+#include "mpc/common/log.hpp"
+#include "mpc/io/qp_io.hpp"
+#include "mpc/io/qp_record.hpp"
+#include "mpc/linalg/kernels.hpp"
 #include "mpc/session/build_scenario.hpp"
 #include "mpc/session/session.hpp"
+#include "mpc/sim/metrics.hpp"
 #include "mpc/solvers/solver_factory.hpp"
 #include "session_catalog.hpp"
 
@@ -69,7 +69,6 @@ Row measure(const Session& s, int repeats) {
   row.failed /= repeats;
   return row;
 }
-
 
 // ------------------------------------------------------------------------------------------------
 // Suite: QP sequences replayed per solver, against the reference solvers' medians
@@ -157,7 +156,7 @@ struct ReplayStats {
   double setup_us = 0, med_us = 0, p90_us = 0, p99_us = 0, max_us = 0;  ///< over all steps and passes
   double iter_med = 0;
   int iter_max = 0;
-  int failures = 0;  ///< steps that failed in any pass
+  int failures = 0;          ///< steps that failed in any pass
   double max_rel_error = 0;  ///< max over steps of |f − f_ref| / max(1, |f_ref|) (last pass)
   int inaccurate = 0;        ///< steps above the solver's accuracy goal (last pass)
 };
@@ -230,9 +229,10 @@ void table2_section(const BenchArgs& a, GoalCount& count) {
     const char* file;
   };
   const System systems[] = {{"drone", "sessions/drone_step.yaml"}, {"tumbller", "sessions/tumbller_sine.yaml"}};
-  std::printf("\nTable II cases: the states and reference windows of each session's own closed loop (its horizon "
-              "and solver), the QP posed at horizon N there, replayed per solver (the same states for every N: "
-              "the Tumbller weights do not stabilize the loop at N = 10)\n");
+  std::printf(
+      "\nTable II cases: the states and reference windows of each session's own closed loop (its horizon "
+      "and solver), the QP posed at horizon N there, replayed per solver (the same states for every N: "
+      "the Tumbller weights do not stabilize the loop at N = 10)\n");
   print_replay_header();
   for (const System& sys : systems) {
     const Session base = load_session(shipped(sys.file));
@@ -250,9 +250,10 @@ void table2_section(const BenchArgs& a, GoalCount& count) {
 }
 
 void random_section(const BenchArgs& a, const BenchSuiteArgs& s, GoalCount& count) {
-  std::printf("\nRandom MPC class (OSQP benchmark control problems: A = I + 0.1 randn with rho(A) <= %.2f, "
-              "QN from the DARE, boxes binding), seed %llu, N = %d, %d closed-loop steps replayed per solver\n",
-              kRandomMpcSpectralRadius, static_cast<unsigned long long>(s.seed), s.random_horizon, s.random_steps);
+  std::printf(
+      "\nRandom MPC class (OSQP benchmark control problems: A = I + 0.1 randn with rho(A) <= %.2f, "
+      "QN from the DARE, boxes binding), seed %llu, N = %d, %d closed-loop steps replayed per solver\n",
+      kRandomMpcSpectralRadius, static_cast<unsigned long long>(s.seed), s.random_horizon, s.random_steps);
   std::vector<MpcProblem> problems;
   std::vector<QpSequence> sequences;
   for (const int nx : s.random_nx) {
@@ -262,9 +263,8 @@ void random_section(const BenchArgs& a, const BenchSuiteArgs& s, GoalCount& coun
     sequences.push_back(random_mpc_sequence(problems.back(), s.random_steps, s.seed, &info));
     const auto t1 = std::chrono::steady_clock::now();
     const QpSequence& seq = sequences.back();
-    std::printf("%s: n %d, m %d, %d steps (%d rescaled to make a box active), generated in %.0f ms\n",
-                seq.name.c_str(), seq.n(), seq.m(), seq.steps(), info.kicks,
-                std::chrono::duration<double, std::milli>(t1 - t0).count());
+    std::printf("%s: n %d, m %d, %d steps (%d rescaled to make a box active), generated in %.0f ms\n", seq.name.c_str(),
+                seq.n(), seq.m(), seq.steps(), info.kicks, std::chrono::duration<double, std::milli>(t1 - t0).count());
   }
   print_replay_header();
   for (std::size_t i = 0; i < problems.size(); ++i) {
@@ -288,9 +288,10 @@ std::vector<std::string> shipped_sessions() {
 
 void sessions_section(const BenchArgs& a) {
   std::vector<std::string> paths = a.sessions.empty() ? shipped_sessions() : a.sessions;
-  std::printf("\nClosed loop: whole-session re-simulation (median of %d repeats after a warm-up) with the "
-              "session's horizon%s\n",
-              a.repeats, a.solvers.empty() ? " and solver" : "");
+  std::printf(
+      "\nClosed loop: whole-session re-simulation (median of %d repeats after a warm-up) with the "
+      "session's horizon%s\n",
+      a.repeats, a.solvers.empty() ? " and solver" : "");
   std::printf("%-24s %-11s %4s %6s %13s %16s %13s %13s %9s %9s %6s\n", "session", "solver", "N", "steps",
               "run med [ms]", "rebuild+run[ms]", "solve med[us]", "solve p99[us]", "iter med", "iter max", "failed");
   for (const auto& path : paths) {
@@ -331,15 +332,16 @@ int cmd_bench(const BenchArgs& a) {
   });
   std::vector<std::string> paths = a.sessions;
   if (paths.empty()) paths = {shipped("sessions/tumbller_sine.yaml"), shipped("sessions/drone_step.yaml")};
-  std::printf("bench: closed-loop replays, %d timed repeats each (plus one warm-up); times are update+solve per "
-              "step and whole re-simulation; dense kernels %s\n",
-              a.repeats, dense_kernels_name());
+  std::printf(
+      "bench: closed-loop replays, %d timed repeats each (plus one warm-up); times are update+solve per "
+      "step and whole re-simulation; dense kernels %s\n",
+      a.repeats, dense_kernels_name());
   for (const auto& path : paths) {
     const Session base = load_session(path);
     std::vector<std::string> solvers = a.solvers;
     if (solvers.empty()) solvers = solver_names();
-    std::printf("\n%s (%s): %.1f s at dt %.3g s, %s plant\n", base.name.c_str(), path.c_str(),
-                base.simulation.duration, base.controller.dt, base.simulation.plant.c_str());
+    std::printf("\n%s (%s): %.1f s at dt %.3g s, %s plant\n", base.name.c_str(), path.c_str(), base.simulation.duration,
+                base.controller.dt, base.simulation.plant.c_str());
     std::printf("%-11s %4s %6s %13s %13s %9s %9s %6s %13s %16s %9s %9s\n", "solver", "N", "steps", "solve med[us]",
                 "solve p99[us]", "iter med", "iter max", "failed", "run med [ms]", "rebuild+run[ms]", "/ 16 ms",
                 "/ first");
@@ -357,8 +359,9 @@ int cmd_bench(const BenchArgs& a) {
       }
     }
   }
-  std::printf("\n'/ 16 ms': median rebuild+run over the one-frame budget for live tuning (< 1 is live). "
-              "'/ first': median solve time over the first solver's at the same N.\n");
+  std::printf(
+      "\n'/ 16 ms': median rebuild+run over the one-frame budget for live tuning (< 1 is live). "
+      "'/ first': median solve time over the first solver's at the same N.\n");
   return 0;
 }
 
@@ -367,15 +370,17 @@ int cmd_bench_suite(const BenchArgs& a, const BenchSuiteArgs& s) {
   if (s.random_steps < 1) throw InputError("bench.random_steps", "must be >= 1, got " + std::to_string(s.random_steps));
   warn_once();
   const bool all = s.section == "all";
-  std::printf("bench suite: %d timed repeats each (plus one warm-up), dense kernels %s. Replay rows: setup, then "
-              "per step update_q + update_bounds + warm-started solve [us]; admm at eps_abs = eps_rel = 1e-4, the "
-              "other solvers at their defaults.\n",
-              a.repeats, dense_kernels_name());
-  std::printf("Goals (median update+solve): admm <= 1/2 OSQP (eps 1e-4), riccati <= HPIPM, active-set <= qpOASES; "
-              "'ratio' = median / goal; a goal with failures is not met.\n"
-              "Accuracy: 'err max' = max relative objective error |f - f_ref| / max(1, |f_ref|) against the sparse "
-              "IPM at eps_abs 1e-10; 'inacc' = steps above the goal's accuracy (admm 1e-4, riccati 1e-8, "
-              "active-set 1e-9), and a goal with inaccurate steps is not met either.\n");
+  std::printf(
+      "bench suite: %d timed repeats each (plus one warm-up), dense kernels %s. Replay rows: setup, then "
+      "per step update_q + update_bounds + warm-started solve [us]; admm at eps_abs = eps_rel = 1e-4, the "
+      "other solvers at their defaults.\n",
+      a.repeats, dense_kernels_name());
+  std::printf(
+      "Goals (median update+solve): admm <= 1/2 OSQP (eps 1e-4), riccati <= HPIPM, active-set <= qpOASES; "
+      "'ratio' = median / goal; a goal with failures is not met.\n"
+      "Accuracy: 'err max' = max relative objective error |f - f_ref| / max(1, |f_ref|) against the sparse "
+      "IPM at eps_abs 1e-10; 'inacc' = steps above the goal's accuracy (admm 1e-4, riccati 1e-8, "
+      "active-set 1e-9), and a goal with inaccurate steps is not met either.\n");
   GoalCount count;
   if (all || s.section == "table2") table2_section(a, count);
   if (all || s.section == "random") random_section(a, s, count);
@@ -390,8 +395,8 @@ int cmd_bench_trace(const BenchArgs& a, const BenchTraceArgs& t) {
   if (t.step < 0) throw InputError("bench.trace_step", "must be >= 0, got " + std::to_string(t.step));
   if (t.steps < 1) throw InputError("bench.trace_steps", "must be >= 1, got " + std::to_string(t.steps));
   warn_once();
-  const std::vector<std::string> paths = a.sessions.empty() ? std::vector<std::string>{shipped("sessions/tumbller_sine.yaml")}
-                                                            : a.sessions;
+  const std::vector<std::string> paths =
+      a.sessions.empty() ? std::vector<std::string>{shipped("sessions/tumbller_sine.yaml")} : a.sessions;
   for (const auto& path : paths) {
     const Session session = load_session(path);
     const std::vector<std::string> solvers =

@@ -5,8 +5,8 @@
 #include <sstream>
 
 #include "mpc/common/error.hpp"
-#include "mpc/io/export.hpp"
 #include "mpc/common/io.hpp"
+#include "mpc/io/export.hpp"
 #include "mpc/session/build_scenario.hpp"
 #include "mpc/session/session.hpp"
 #include "mpc/session/store.hpp"

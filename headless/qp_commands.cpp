@@ -8,12 +8,12 @@
 #include <map>
 #include <set>
 
-#include "mpc/io/qp_record.hpp"
-#include "mpc/common/error.hpp"
-#include "mpc/sim/metrics.hpp"
 #include "mpc/bench/qp_bench.hpp"
+#include "mpc/common/error.hpp"
 #include "mpc/io/qp_io.hpp"
+#include "mpc/io/qp_record.hpp"
 #include "mpc/session/session.hpp"
+#include "mpc/sim/metrics.hpp"
 #include "mpc/solvers/solver_factory.hpp"
 
 namespace mpc::cli {
@@ -192,21 +192,36 @@ void print_testset_summary(const std::vector<TestsetResult>& results, const std:
           times.push_back(r.time_s);
         }
         switch (r.status) {
-          case SolveStatus::solved: ++solved; break;
-          case SolveStatus::solved_inaccurate: ++inaccurate; break;
-          case SolveStatus::max_iterations: ++maxit; break;
-          case SolveStatus::time_limit: ++timeout; break;
-          case SolveStatus::primal_infeasible: ++pinf; break;
-          case SolveStatus::dual_infeasible: ++dinf; break;
-          default: ++other; break;
+          case SolveStatus::solved:
+            ++solved;
+            break;
+          case SolveStatus::solved_inaccurate:
+            ++inaccurate;
+            break;
+          case SolveStatus::max_iterations:
+            ++maxit;
+            break;
+          case SolveStatus::time_limit:
+            ++timeout;
+            break;
+          case SolveStatus::primal_infeasible:
+            ++pinf;
+            break;
+          case SolveStatus::dual_infeasible:
+            ++dinf;
+            break;
+          default:
+            ++other;
+            break;
         }
       }
       std::printf("%-8s %6s %4d/%-4d %7.1f%% %7d %7d %7d %7d %7d %7d %7d %18.4g\n", solver.c_str(),
                   eps_str(eps).c_str(), success, total, total ? 100.0 * success / total : 0.0, solved, inaccurate,
                   maxit, timeout, pinf, dinf, other, median(times));
     }
-  std::printf("success = status solved and primal residual, dual residual and duality gap all <= eps (absolute,\n"
-              "as qpbenchmark counts); median time over the successes (setup + solve).\n");
+  std::printf(
+      "success = status solved and primal residual, dual residual and duality gap all <= eps (absolute,\n"
+      "as qpbenchmark counts); median time over the successes (setup + solve).\n");
 }
 
 /// The OSQP baseline of the folder (the Maros–Meszaros set ships one) on the same problems, with
@@ -232,14 +247,16 @@ void print_osqp_baseline(const std::string& dir, const std::set<std::string>& na
       for (double e : tolerances) meets[e] += b.success_at(e) ? 1 : 0;
     }
     if (count == 0) continue;
-    std::printf("OSQP 1.0.0 baseline at eps_abs = eps_rel = %s on these %d problems: solved %d, median run time "
-                "(solved) %.4g s; meets the criterion at",
-                eps_str(be).c_str(), count, solved, median(times));
+    std::printf(
+        "OSQP 1.0.0 baseline at eps_abs = eps_rel = %s on these %d problems: solved %d, median run time "
+        "(solved) %.4g s; meets the criterion at",
+        eps_str(be).c_str(), count, solved, median(times));
     for (double e : tolerances) std::printf(" %s: %d", eps_str(e).c_str(), meets[e]);
     std::printf("\n");
   }
-  std::printf("(OSQP ran with polishing, max_iter 10000, 10 s limit; use --tolerance osqp-baseline --eps 1e-4 1e-6 "
-              "to give our solvers the same tolerances.)\n");
+  std::printf(
+      "(OSQP ran with polishing, max_iter 10000, 10 s limit; use --tolerance osqp-baseline --eps 1e-4 1e-6 "
+      "to give our solvers the same tolerances.)\n");
 }
 
 }  // namespace

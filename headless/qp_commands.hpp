@@ -15,23 +15,23 @@ struct QpDumpArgs {
 int cmd_qp_dump(const QpDumpArgs& a);
 
 struct QpBenchArgs {
-  std::string dir;                          ///< QP sequence folder
+  std::string dir;                           ///< QP sequence folder
   std::vector<std::string> solvers{"admm"};  ///< solver names (make_solver)
-  std::string solutions;                    ///< CSV of per-step solutions, empty = none
-  int repeats = 5;                          ///< passes over the sequence (≥ 1)
-  double eps = 0.0;                         ///< solver tolerance (abs = rel), 0 = solver default
+  std::string solutions;                     ///< CSV of per-step solutions, empty = none
+  int repeats = 5;                           ///< passes over the sequence (≥ 1)
+  double eps = 0.0;                          ///< solver tolerance (abs = rel), 0 = solver default
 };
 int cmd_qp_bench(const QpBenchArgs& a);
 
 struct TestsetArgs {
-  std::string dir;                           ///< folder of problem folders
+  std::string dir;  ///< folder of problem folders
   std::vector<std::string> solvers{"admm"};
-  double time_limit = 10.0;                  ///< [s] per solve
-  std::vector<double> eps{1e-6, 1e-9};       ///< tolerances: each is one solve per problem and the criterion
-  std::string filter;                        ///< regex on the problem name (searched), empty = all
-  long long max_size = 0;                    ///< skip problems with n + m above this, 0 = no limit
-  std::string tolerance = "absolute";        ///< absolute | osqp-baseline (how eps is given to the solver)
-  bool verbose = false;                      ///< one row per problem and tolerance
+  double time_limit = 10.0;             ///< [s] per solve
+  std::vector<double> eps{1e-6, 1e-9};  ///< tolerances: each is one solve per problem and the criterion
+  std::string filter;                   ///< regex on the problem name (searched), empty = all
+  long long max_size = 0;               ///< skip problems with n + m above this, 0 = no limit
+  std::string tolerance = "absolute";   ///< absolute | osqp-baseline (how eps is given to the solver)
+  bool verbose = false;                 ///< one row per problem and tolerance
 };
 int cmd_testset(const TestsetArgs& a);
 

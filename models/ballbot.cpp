@@ -77,8 +77,7 @@ Params params_from(const ModelParameters& p) {
   b.D_v = p.get("viscous_friction");
   b.g = p.get("gravity");
   b.torque_limit = p.get("torque_limit");
-  b.lqr_q = Eigen::Vector4d(p.get("lqr_q_theta"), p.get("lqr_q_phi"), p.get("lqr_q_theta_dot"),
-                            p.get("lqr_q_phi_dot"));
+  b.lqr_q = Eigen::Vector4d(p.get("lqr_q_theta"), p.get("lqr_q_phi"), p.get("lqr_q_theta_dot"), p.get("lqr_q_phi_dot"));
   b.lqr_r = p.get("lqr_r");
   b.inner_period = p.get("balancing_period");
   const double hw = p.get("hardware_variant");
@@ -150,8 +149,8 @@ Eigen::Vector2d friction(const Params& p, double theta_dot) {
 /// Open-loop dynamics ẋ = f(x, τ): q̈ = M(q)⁻¹ ([τ; 0] − C − G − D), eq. 12 / 17.
 Eigen::Vector4d open_loop_dynamics(const Params& p, const Eigen::Vector4d& x, double tau) {
   const Eigen::Matrix2d M = mass_matrix(p, x(1));
-  const Eigen::Vector2d rhs = Eigen::Vector2d(tau, 0.0) - coriolis(p, x(1), x(3)) - gravity_vector(p, x(1)) -
-                              friction(p, x(2));
+  const Eigen::Vector2d rhs =
+      Eigen::Vector2d(tau, 0.0) - coriolis(p, x(1), x(3)) - gravity_vector(p, x(1)) - friction(p, x(2));
   const double det = M(0, 0) * M(1, 1) - M(0, 1) * M(1, 0);
   Eigen::Vector4d xdot;
   xdot(0) = x(2);
@@ -209,8 +208,8 @@ Eigen::RowVector4d balancing_gain(const ModelParameters& p) { return balancing_g
 
 /// Balancing controller τ = sat(K (û − x), ±torque_limit) [N m] (eq. 20-21): the one place the
 /// loop law lives, for the continuous loop and the sampled inner loop alike.
-double balancing_torque(const Eigen::RowVector4d& K, double torque_limit, const Eigen::Ref<const Eigen::VectorXd>& u_hat,
-                        const Eigen::Ref<const Eigen::VectorXd>& x) {
+double balancing_torque(const Eigen::RowVector4d& K, double torque_limit,
+                        const Eigen::Ref<const Eigen::VectorXd>& u_hat, const Eigen::Ref<const Eigen::VectorXd>& x) {
   double tau = 0.0;
   for (int i = 0; i < 4; ++i) tau += K(i) * (u_hat(i) - x(i));
   return std::clamp(tau, -torque_limit, torque_limit);
@@ -302,7 +301,8 @@ class BallbotPlant final : public Plant {
   int sim_nx() const override { return 4 + plane_.filter_states(); }
   int actuator_nu() const override { return 1 + plane_.filter_states(); }
   double inner_period() const override { return plane_.params().inner_period; }
-  void inner_control(double, const Eigen::Ref<const Eigen::VectorXd>& xs, const Eigen::Ref<const Eigen::VectorXd>& command,
+  void inner_control(double, const Eigen::Ref<const Eigen::VectorXd>& xs,
+                     const Eigen::Ref<const Eigen::VectorXd>& command,
                      Eigen::Ref<Eigen::VectorXd> actuator) const override {
     const double y = plane_.filter_states() ? xs(4) : 0.0;
     double unused = 0.0;
@@ -310,7 +310,8 @@ class BallbotPlant final : public Plant {
   }
   Eigen::VectorXd actuator_min() const override { return bound(-1.0); }
   Eigen::VectorXd actuator_max() const override { return bound(1.0); }
-  void sim_dynamics(double, const Eigen::Ref<const Eigen::VectorXd>& xs, const Eigen::Ref<const Eigen::VectorXd>& actuator,
+  void sim_dynamics(double, const Eigen::Ref<const Eigen::VectorXd>& xs,
+                    const Eigen::Ref<const Eigen::VectorXd>& actuator,
                     Eigen::Ref<Eigen::VectorXd> xsdot) const override {
     const bool f = plane_.filter_states() > 0;
     double unused = 0.0;

@@ -55,7 +55,8 @@ class Ballbot3dPlant final : public Plant {
   int sim_nx() const override { return 8 + 2 * plane_.filter_states(); }
   int actuator_nu() const override { return 2 + 2 * plane_.filter_states(); }
   double inner_period() const override { return plane_.params().inner_period; }
-  void inner_control(double, const Eigen::Ref<const Eigen::VectorXd>& xs, const Eigen::Ref<const Eigen::VectorXd>& command,
+  void inner_control(double, const Eigen::Ref<const Eigen::VectorXd>& xs,
+                     const Eigen::Ref<const Eigen::VectorXd>& command,
                      Eigen::Ref<Eigen::VectorXd> actuator) const override {
     const bool f = plane_.filter_states() > 0;
     for (int i = 0; i < 2; ++i) {
@@ -66,13 +67,14 @@ class Ballbot3dPlant final : public Plant {
   }
   Eigen::VectorXd actuator_min() const override { return bound(-1.0); }
   Eigen::VectorXd actuator_max() const override { return bound(1.0); }
-  void sim_dynamics(double, const Eigen::Ref<const Eigen::VectorXd>& xs, const Eigen::Ref<const Eigen::VectorXd>& actuator,
+  void sim_dynamics(double, const Eigen::Ref<const Eigen::VectorXd>& xs,
+                    const Eigen::Ref<const Eigen::VectorXd>& actuator,
                     Eigen::Ref<Eigen::VectorXd> xsdot) const override {
     const bool f = plane_.filter_states() > 0;
     for (int i = 0; i < 2; ++i) {
       double unused = 0.0;
-      plane_.sim(xs.data() + 4 * i, f ? xs(8 + i) : 0.0, actuator(i), f ? actuator(2 + i) : 0.0,
-                 xsdot.data() + 4 * i, f ? &xsdot(8 + i) : &unused);
+      plane_.sim(xs.data() + 4 * i, f ? xs(8 + i) : 0.0, actuator(i), f ? actuator(2 + i) : 0.0, xsdot.data() + 4 * i,
+                 f ? &xsdot(8 + i) : &unused);
     }
   }
 

@@ -12,15 +12,15 @@ namespace mpc::ballbot {
 
 /// Physical parameters (Table I), the balancing-loop design and the inner-loop path of one plane.
 struct Params {
-  double l = 0.5;        ///< body COM height above the ball centre [m]
-  double r = 0.0762;     ///< ball radius [m]
-  double m_ball = 1.3;   ///< [kg]
-  double I_ball = 0.006; ///< [kg m^2]
-  double m_body = 16.0;  ///< [kg]
-  double I_body = 3.0;   ///< body inertia about its COM [kg m^2]
-  double D_c = 0.0;      ///< Coulomb friction torque [N m]
-  double D_v = 0.0;      ///< viscous friction [N m s/rad]
-  double g = 9.81;       ///< [m/s^2]
+  double l = 0.5;                               ///< body COM height above the ball centre [m]
+  double r = 0.0762;                            ///< ball radius [m]
+  double m_ball = 1.3;                          ///< [kg]
+  double I_ball = 0.006;                        ///< [kg m^2]
+  double m_body = 16.0;                         ///< [kg]
+  double I_body = 3.0;                          ///< body inertia about its COM [kg m^2]
+  double D_c = 0.0;                             ///< Coulomb friction torque [N m]
+  double D_v = 0.0;                             ///< viscous friction [N m s/rad]
+  double g = 9.81;                              ///< [m/s^2]
   double torque_limit = 20.0;                   ///< |τ| ≤ torque_limit [N m]
   Eigen::Vector4d lqr_q{1.0, 100.0, 1.0, 1.0};  ///< LQR state weights (diagonal)
   double lqr_r = 1.0;                           ///< LQR torque weight [1/(N m)^2]
@@ -38,16 +38,16 @@ Params params_from(const ModelParameters& p);
 /// The model parameters of one plane (names, values, units, descriptions, sources).
 std::vector<Parameter> default_parameter_list();
 
-Eigen::Matrix2d mass_matrix(const Params& p, double phi);                       ///< eq. 13
-Eigen::Vector2d coriolis(const Params& p, double phi, double phi_dot);          ///< eq. 14
-Eigen::Vector2d gravity_vector(const Params& p, double phi);                    ///< eq. 15
-Eigen::Vector2d friction(const Params& p, double theta_dot);                    ///< eq. 16
+Eigen::Matrix2d mass_matrix(const Params& p, double phi);                                   ///< eq. 13
+Eigen::Vector2d coriolis(const Params& p, double phi, double phi_dot);                      ///< eq. 14
+Eigen::Vector2d gravity_vector(const Params& p, double phi);                                ///< eq. 15
+Eigen::Vector2d friction(const Params& p, double theta_dot);                                ///< eq. 16
 Eigen::Vector4d open_loop_dynamics(const Params& p, const Eigen::Vector4d& x, double tau);  ///< eq. 12 / 17
-void open_loop_linearization(const Params& p, Eigen::Matrix4d& A, Eigen::Vector4d& B);    ///< eq. 18-19
-Eigen::RowVector4d balancing_gain(const Params& p);                             ///< LQR K
+void open_loop_linearization(const Params& p, Eigen::Matrix4d& A, Eigen::Vector4d& B);      ///< eq. 18-19
+Eigen::RowVector4d balancing_gain(const Params& p);                                         ///< LQR K
 
-double balancing_torque(const Eigen::RowVector4d& K, double torque_limit, const Eigen::Ref<const Eigen::VectorXd>& u_hat,
-                        const Eigen::Ref<const Eigen::VectorXd>& x);
+double balancing_torque(const Eigen::RowVector4d& K, double torque_limit,
+                        const Eigen::Ref<const Eigen::VectorXd>& u_hat, const Eigen::Ref<const Eigen::VectorXd>& x);
 double select_lean_command(const Eigen::Ref<const Eigen::VectorXd>& u_hat);
 double scale_mpc_command(double phi_mpc, double gain);
 double low_pass_step(double beta, double raw, double previous);

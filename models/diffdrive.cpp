@@ -14,12 +14,13 @@
 // (f(x_op, u_op) = [v0 cos θ0, v0 sin θ0, 0]); a goal-reaching loop should re-linearize about
 // its current estimate each step (see estimation_bench.cpp), this one-point model is the
 // starting guess and what an LTI session uses.
+#include "mpc/models/diffdrive.hpp"
+
 #include <cmath>
 #include <numbers>
 
 #include "mpc/common/error.hpp"
 #include "mpc/model/robot_model.hpp"
-#include "mpc/models/diffdrive.hpp"
 
 namespace mpc {
 
@@ -50,8 +51,8 @@ class DiffDrivePlant final : public Plant {
  public:
   DiffDrivePlant(double v0, double theta0) : v0_(v0), th0_(theta0) {
     if (!(v0 > 0.0) || !std::isfinite(v0))
-      throw InputError("model.parameters.v0", "must be > 0 (a standing robot's linearization is uncontrollable), got " +
-                                                  std::to_string(v0));
+      throw InputError("model.parameters.v0",
+                       "must be > 0 (a standing robot's linearization is uncontrollable), got " + std::to_string(v0));
     if (!std::isfinite(theta0)) throw InputError("model.parameters.theta0", "must be finite");
   }
   int nx() const override { return 3; }

@@ -131,7 +131,8 @@ class QuadrotorPlant final : public Plant {
   int sim_nx() const override { return 12; }
   int actuator_nu() const override { return 4; }
   double inner_period() const override { return p_.period; }
-  void inner_control(double, const Eigen::Ref<const Eigen::VectorXd>& xs, const Eigen::Ref<const Eigen::VectorXd>& command,
+  void inner_control(double, const Eigen::Ref<const Eigen::VectorXd>& xs,
+                     const Eigen::Ref<const Eigen::VectorXd>& command,
                      Eigen::Ref<Eigen::VectorXd> actuator) const override {
     const Eigen::Vector3d e(p_.k * (command(0) + p_.phi_off) - xs(6), p_.k * (command(1) + p_.theta_off) - xs(7),
                             -xs(8));

@@ -50,8 +50,9 @@ class TumbllerPlant final : public Plant {
  public:
   explicit TumbllerPlant(const TumbllerParams& p) : p_(p) {
     if (p_.M <= 0 || p_.m <= 0 || p_.I < 0 || p_.l <= 0 || p_.b < 0 || p_.g <= 0)
-      throw InputError("model.parameters", "Tumbller masses, COM distance and gravity must be > 0, "
-                                           "inertia and friction >= 0");
+      throw InputError("model.parameters",
+                       "Tumbller masses, COM distance and gravity must be > 0, "
+                       "inertia and friction >= 0");
     if (!(p_.R_r > 0) || !(p_.k_T > 0))
       throw InputError("model.parameters", "Tumbller motor_resistance and motor_force_constant must be > 0");
   }
@@ -66,7 +67,7 @@ class TumbllerPlant final : public Plant {
     const double ml = p_.m * p_.l;
     const double det = (p_.M + p_.m) * J - ml * ml * c * c;
     const double rhs1 = F - p_.b * xd + ml * s * thd * thd;  // cart equation right-hand side
-    const double rhs2 = ml * p_.g * s;                        // pendulum equation right-hand side
+    const double rhs2 = ml * p_.g * s;                       // pendulum equation right-hand side
     xdot(0) = xd;
     xdot(1) = (J * rhs1 - ml * c * rhs2) / det;
     xdot(2) = thd;

@@ -1,17 +1,16 @@
 // Dual active-set solver on the condensed MPC QP: KKT conditions (condensed and sparse),
 // agreement with ADMM, hot start, a closed loop, statuses and settings.
 #include <catch2/catch.hpp>
-
 #include <cmath>
 #include <random>
 
-#include "mpc/solvers/active_set.hpp"
-#include "mpc/solvers/admm.hpp"
-#include "mpc/qp/condensed.hpp"
-#include "mpc/control/controller.hpp"
 #include "mpc/common/error.hpp"
+#include "mpc/control/controller.hpp"
+#include "mpc/qp/condensed.hpp"
 #include "mpc/qp/qp_builder.hpp"
 #include "mpc/session/build_scenario.hpp"
+#include "mpc/solvers/active_set.hpp"
+#include "mpc/solvers/admm.hpp"
 #include "session_fixtures.hpp"
 
 // GCC 12 reports false -Wrestrict positives inside std::string's inlined copies at -O2/-O3
@@ -117,8 +116,7 @@ mpc::AdmmSettings tight_admm() {
 
 }  // namespace
 
-TEST_CASE("Active set: KKT of the condensed and the sparse QP on random problems with active boxes",
-          "[active-set]") {
+TEST_CASE("Active set: KKT of the condensed and the sparse QP on random problems with active boxes", "[active-set]") {
   int total_active_boxes = 0;
   for (unsigned seed = 1; seed <= 8; ++seed) {
     const int nx = 2 + static_cast<int>(seed % 4), nu = 1 + static_cast<int>(seed % 3);
@@ -183,8 +181,7 @@ TEST_CASE("Active set agrees with ADMM (eps 1e-9) on the sparse QP", "[active-se
     // The exact minimizer is no worse than ADMM's point, which may undercut it only through its
     // constraint violation v (within ADMM's tolerance): f(x_admm) ≥ f* − ‖y‖₁ v.
     const Eigen::VectorXd Ax = b.qp().A * ra.x;
-    const double violation =
-        std::max(0.0, std::max((Ax - b.qp().u).maxCoeff(), (b.qp().l - Ax).maxCoeff()));
+    const double violation = std::max(0.0, std::max((Ax - b.qp().u).maxCoeff(), (b.qp().l - Ax).maxCoeff()));
     CAPTURE(violation);
     CHECK(rs.objective <= ra.objective + ra.y.lpNorm<1>() * violation + 1e-9 * std::max(1.0, std::abs(ra.objective)));
     CHECK(rel_diff(rs.x, ra.x) < 1e-5);
@@ -358,7 +355,7 @@ TEST_CASE("Active set: invalid input, settings and the iteration limit", "[activ
 TEST_CASE("Active set regularizes a semidefinite H and reports the shift", "[active-set]") {
   MpcProblem p = random_problem(3, 2, 5, 9);
   p.model.B.col(1) = p.model.B.col(0);  // two inputs with the same effect
-  p.R.setZero();                         // and no input weight: H is singular
+  p.R.setZero();                        // and no input weight: H is singular
   QpBuilder b(p);
   random_step(b, 9, 1.0);
   auto solver = mpc::make_active_set_solver(p);

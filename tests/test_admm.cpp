@@ -1,22 +1,21 @@
 // ADMM QP solver: optimality on random QPs, known answers, statuses, updates, warm start
 // (plain and shifted by one MPC stage), polishing, dropped free rows; and the Qp type itself
 // (validation, objective, P x from the upper triangle).
-#include <catch2/catch.hpp>
-
 #include <algorithm>
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <limits>
 #include <string>
 #include <vector>
 
+#include "mpc/bench/random_mpc.hpp"
+#include "mpc/common/error.hpp"
+#include "mpc/io/qp_io.hpp"
 #include "mpc/io/qp_record.hpp"
+#include "mpc/qp/qp.hpp"
+#include "mpc/session/build_scenario.hpp"
 #include "mpc/solvers/active_set.hpp"
 #include "mpc/solvers/admm.hpp"
-#include "mpc/common/error.hpp"
-#include "mpc/qp/qp.hpp"
-#include "mpc/io/qp_io.hpp"
-#include "mpc/bench/random_mpc.hpp"
-#include "mpc/session/build_scenario.hpp"
 #include "mpc/solvers/solver_factory.hpp"
 #include "session_fixtures.hpp"
 #include "test_helpers.hpp"
@@ -36,8 +35,8 @@ SparseMatrix sparse(const Eigen::MatrixXd& M) {
   return S;
 }
 
-Qp make_qp(const Eigen::MatrixXd& P_upper, const Eigen::VectorXd& q, const Eigen::MatrixXd& A,
-           const Eigen::VectorXd& l, const Eigen::VectorXd& u) {
+Qp make_qp(const Eigen::MatrixXd& P_upper, const Eigen::VectorXd& q, const Eigen::MatrixXd& A, const Eigen::VectorXd& l,
+           const Eigen::VectorXd& u) {
   Qp qp;
   qp.P = sparse(P_upper);
   qp.q = q;
@@ -143,8 +142,8 @@ Qp mpc_qp(int N, const Eigen::Vector2d& x0) {
 }  // namespace
 
 TEST_CASE("Qp::validate names the bad field", "[qp]") {
-  const Qp good = make_qp(Eigen::MatrixXd::Identity(2, 2), vec({1, 2}), Eigen::MatrixXd::Identity(2, 2),
-                          vec({-1, -1}), vec({1, 1}));
+  const Qp good = make_qp(Eigen::MatrixXd::Identity(2, 2), vec({1, 2}), Eigen::MatrixXd::Identity(2, 2), vec({-1, -1}),
+                          vec({1, 1}));
   CHECK_NOTHROW(good.validate());
 
   auto message = [](const Qp& qp) {
@@ -228,8 +227,8 @@ TEST_CASE("AdmmSettings::validate names the field", "[qp][admm]") {
 
 TEST_CASE("ADMM solves a scalar QP with an active upper bound", "[qp][admm]") {
   // min ½x² − x s.t. x ≤ 0.5: x = 0.5, and x − 1 + y = 0 gives y = 0.5 (> 0 on the upper bound).
-  const Qp qp = make_qp(Eigen::MatrixXd::Ones(1, 1), vec({-1}), Eigen::MatrixXd::Ones(1, 1), vec({-kInfinity}),
-                        vec({0.5}));
+  const Qp qp =
+      make_qp(Eigen::MatrixXd::Ones(1, 1), vec({-1}), Eigen::MatrixXd::Ones(1, 1), vec({-kInfinity}), vec({0.5}));
   const QpResult r = solve(qp, tight(1e-9));
   REQUIRE(r.status == SolveStatus::solved);
   CHECK(r.x[0] == Approx(0.5).margin(1e-7));
@@ -237,8 +236,8 @@ TEST_CASE("ADMM solves a scalar QP with an active upper bound", "[qp][admm]") {
   CHECK(r.objective == Approx(0.125 - 0.5).margin(1e-7));
 
   // Mirror: min ½x² + x s.t. x ≥ −0.5: x = −0.5, y = −0.5 (< 0 on the lower bound).
-  const Qp lower = make_qp(Eigen::MatrixXd::Ones(1, 1), vec({1}), Eigen::MatrixXd::Ones(1, 1), vec({-0.5}),
-                           vec({kInfinity}));
+  const Qp lower =
+      make_qp(Eigen::MatrixXd::Ones(1, 1), vec({1}), Eigen::MatrixXd::Ones(1, 1), vec({-0.5}), vec({kInfinity}));
   const QpResult rl = solve(lower, tight(1e-9));
   REQUIRE(rl.status == SolveStatus::solved);
   CHECK(rl.x[0] == Approx(-0.5).margin(1e-7));
@@ -246,8 +245,8 @@ TEST_CASE("ADMM solves a scalar QP with an active upper bound", "[qp][admm]") {
 }
 
 TEST_CASE("ADMM meets the KKT conditions on random convex QPs", "[qp][admm]") {
-  const auto [n, m, seed] = GENERATE(table<int, int, unsigned>({
-      {1, 1, 1u}, {5, 3, 2u}, {10, 20, 3u}, {30, 15, 4u}, {50, 80, 5u}, {60, 30, 6u}}));
+  const auto [n, m, seed] = GENERATE(
+      table<int, int, unsigned>({{1, 1, 1u}, {5, 3, 2u}, {10, 20, 3u}, {30, 15, 4u}, {50, 80, 5u}, {60, 30, 6u}}));
   const double equality_fraction = GENERATE(0.0, 0.2);
   const int scaling_iterations = GENERATE(0, 10);
   CAPTURE(n, m, seed, equality_fraction, scaling_iterations);
@@ -433,8 +432,8 @@ TEST_CASE("ADMM returns invalid_input for bad data", "[qp][admm]") {
 }
 
 TEST_CASE("ADMM reports a non-convex P", "[qp][admm]") {
-  const Qp qp = make_qp(-Eigen::MatrixXd::Identity(2, 2), vec({1, 1}), Eigen::MatrixXd::Identity(2, 2),
-                        vec({-1, -1}), vec({1, 1}));
+  const Qp qp = make_qp(-Eigen::MatrixXd::Identity(2, 2), vec({1, 1}), Eigen::MatrixXd::Identity(2, 2), vec({-1, -1}),
+                        vec({1, 1}));
   auto solver = mpc::make_admm_solver();
   CHECK(solver->setup(qp) == SolveStatus::non_convex);
   CHECK(solver->solve().status == SolveStatus::non_convex);
@@ -618,8 +617,8 @@ TEST_CASE("AdmmSettings::validate names the polishing fields", "[qp][admm]") {
 }
 
 TEST_CASE("ADMM polishing reaches KKT residuals of 1e-9 where plain ADMM at 1e-3 does not", "[qp][admm]") {
-  const auto [n, m, seed] = GENERATE(table<int, int, unsigned>({
-      {10, 20, 3u}, {30, 15, 4u}, {50, 80, 5u}, {60, 30, 6u}, {40, 60, 7u}}));
+  const auto [n, m, seed] =
+      GENERATE(table<int, int, unsigned>({{10, 20, 3u}, {30, 15, 4u}, {50, 80, 5u}, {60, 30, 6u}, {40, 60, 7u}}));
   const double equality_fraction = GENERATE(0.0, 0.2);
   CAPTURE(n, m, seed, equality_fraction);
   const Qp qp = mpc::test::random_qp(n, m, seed, 0.3, equality_fraction);
@@ -801,7 +800,7 @@ namespace {
 struct RandomReplay {
   long iterations = 0;
   int polished = 0;
-  int first_check = 0;  ///< steps ended by polishing at the first check (one iteration)
+  int first_check = 0;          ///< steps ended by polishing at the first check (one iteration)
   std::vector<double> rel_err;  ///< |f − f*| / max(1, |f*|) per step
 };
 

@@ -1,17 +1,16 @@
 // ADMM's stage-structured KKT solve and its polishing cache / active-set corrections.
-#include <catch2/catch.hpp>
-
 #include <Eigen/Dense>
+#include <catch2/catch.hpp>
 #include <cmath>
 
 #include "../engine/solvers/src/stage_kkt.hpp"
+#include "mpc/bench/random_mpc.hpp"
+#include "mpc/io/qp_io.hpp"
 #include "mpc/io/qp_record.hpp"
+#include "mpc/qp/qp_builder.hpp"
+#include "mpc/session/build_scenario.hpp"
 #include "mpc/solvers/admm.hpp"
 #include "mpc/solvers/ipm.hpp"
-#include "mpc/qp/qp_builder.hpp"
-#include "mpc/io/qp_io.hpp"
-#include "mpc/bench/random_mpc.hpp"
-#include "mpc/session/build_scenario.hpp"
 #include "session_fixtures.hpp"
 
 namespace {
@@ -101,7 +100,8 @@ TEST_CASE("StageKkt solves the reduced ADMM system of an MPC QP like a dense Cho
     CHECK((sol - want).lpNorm<Eigen::Infinity>() <= 1e-8 * std::max(1.0, want.lpNorm<Eigen::Infinity>()));
     // Weight 0 on the free class: ν_i = −r_i there, and x solves H with those rows left out.
     std::vector<double> w0(r.data(), r.data() + m);
-    for (int i = 0; i < m; ++i) if (cls[i] == 2) w0[i] = 0.0;
+    for (int i = 0; i < m; ++i)
+      if (cls[i] == 2) w0[i] = 0.0;
     const std::array<double, 3> wz = {w[0], w[1], 0.0};
     REQUIRE(kkt.factor(qp.P, sigma, wz));
     sol = rhs;

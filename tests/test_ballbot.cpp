@@ -6,8 +6,8 @@
 #include <string>
 
 #include "mpc/linalg/riccati_equations.hpp"
-#include "mpc/models/builtin.hpp"
 #include "mpc/model/robot_model.hpp"
+#include "mpc/models/builtin.hpp"
 #include "mpc/session/build_scenario.hpp"
 #include "mpc/session/session.hpp"
 #include "test_helpers.hpp"
@@ -22,8 +22,8 @@ Eigen::Vector4d open_loop_dynamics(const ModelParameters& p, const Eigen::Vector
 double energy(const ModelParameters& p, const Eigen::Vector4d& x);
 void open_loop_linearization(const ModelParameters& p, Eigen::Matrix4d& A, Eigen::Vector4d& B);
 Eigen::RowVector4d balancing_gain(const ModelParameters& p);
-double balancing_torque(const Eigen::RowVector4d& K, double torque_limit, const Eigen::Ref<const Eigen::VectorXd>& u_hat,
-                        const Eigen::Ref<const Eigen::VectorXd>& x);
+double balancing_torque(const Eigen::RowVector4d& K, double torque_limit,
+                        const Eigen::Ref<const Eigen::VectorXd>& u_hat, const Eigen::Ref<const Eigen::VectorXd>& x);
 double select_lean_command(const Eigen::Ref<const Eigen::VectorXd>& u_hat);
 double scale_mpc_command(double phi_mpc, double gain = 0.5);
 double low_pass_step(double beta, double raw, double previous);
@@ -153,8 +153,9 @@ TEST_CASE("closed-loop plant with setpoints equal to the state is the unforced b
 TEST_CASE("CARE solver matches the scalar closed form", "[ballbot][lqr]") {
   for (double a : {-2.0, 0.0, 3.0}) {
     const double b = 2.0, q = 5.0, r = 0.5;
-    const Eigen::MatrixXd S = mpc::solve_care(Eigen::MatrixXd::Constant(1, 1, a), Eigen::MatrixXd::Constant(1, 1, b),
-                                                  Eigen::MatrixXd::Constant(1, 1, q), Eigen::MatrixXd::Constant(1, 1, r), "test");
+    const Eigen::MatrixXd S =
+        mpc::solve_care(Eigen::MatrixXd::Constant(1, 1, a), Eigen::MatrixXd::Constant(1, 1, b),
+                        Eigen::MatrixXd::Constant(1, 1, q), Eigen::MatrixXd::Constant(1, 1, r), "test");
     // 2 a s − b² s² / r + q = 0, stabilizing root s = r (a + sqrt(a² + b² q / r)) / b².
     CHECK(S(0, 0) == Approx(r * (a + std::sqrt(a * a + b * b * q / r)) / (b * b)).epsilon(1e-12));
   }
@@ -279,7 +280,8 @@ TEST_CASE("ballbot ramp session tracks 0.1 m/s within 5 cm after the approach", 
     if (tr.t(k) < settle) continue;
     const double e = p.get("ball_radius") * (tr.x(0, k) - tr.x_ref(0, k));
     worst_after = std::max(worst_after, std::abs(e));
-    worst_true_after = std::max(worst_true_after, std::abs(e + p.get("ball_radius") * tr.x(1, k)));  // centre at r (θ + φ)
+    worst_true_after =
+        std::max(worst_true_after, std::abs(e + p.get("ball_radius") * tr.x(1, k)));  // centre at r (θ + φ)
   }
   INFO("max |ball position error| after " << settle << " s: " << worst_after << " m (centre " << worst_true_after
                                           << " m), max |phi| " << max_phi << " rad");

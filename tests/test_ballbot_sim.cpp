@@ -9,9 +9,9 @@
 #include <string>
 #include <vector>
 
-#include "mpc/models/builtin.hpp"
 #include "mpc/model/integrator.hpp"
 #include "mpc/model/robot_model.hpp"
+#include "mpc/models/builtin.hpp"
 
 // The model file's helpers (defined in models/ballbot.cpp).
 namespace mpc::ballbot {
@@ -77,7 +77,8 @@ TEST_CASE("ballbot simulation plant: open-loop eq. 12-16 with the torque actuato
   CHECK((d - ballbot::open_loop_dynamics(P, x, 3.5)).cwiseAbs().maxCoeff() < 1e-14);
   // The continuous loop (dynamics) is the open loop driven by the saturated law.
   plant->dynamics(0.0, x, u_hat, d);
-  CHECK((d - ballbot::open_loop_dynamics(P, x, std::clamp(K.dot(u_hat - x), -20.0, 20.0))).cwiseAbs().maxCoeff() < 1e-14);
+  CHECK((d - ballbot::open_loop_dynamics(P, x, std::clamp(K.dot(u_hat - x), -20.0, 20.0))).cwiseAbs().maxCoeff() <
+        1e-14);
   std::vector<std::string> names = plant->output_names();
   REQUIRE(names == std::vector<std::string>{"ball_position"});
   Eigen::VectorXd out(1);
@@ -223,7 +224,8 @@ TEST_CASE("ballbot3d is two planar ballbots: block-diagonal along its subsystems
   CHECK(model3d().state_names[4] == "theta_y");
   // Same parameter set as the planar model.
   REQUIRE(P.items().size() == planar().default_parameters().items().size());
-  for (size_t i = 0; i < P.items().size(); ++i) CHECK(P.items()[i].name == planar().default_parameters().items()[i].name);
+  for (size_t i = 0; i < P.items().size(); ++i)
+    CHECK(P.items()[i].name == planar().default_parameters().items()[i].name);
 
   const auto subs = plant->subsystems();
   REQUIRE(subs.size() == 2);

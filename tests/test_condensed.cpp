@@ -1,15 +1,14 @@
 // Condensed MPC QP (states eliminated) against the sparse QP it comes from, and the constraint
 // form conversions of the paper's eq. 24–26.
 #include <catch2/catch.hpp>
-
 #include <cmath>
 #include <random>
 
+#include "mpc/common/error.hpp"
+#include "mpc/qp/condensed.hpp"
+#include "mpc/qp/qp_builder.hpp"
 #include "mpc/solvers/active_set.hpp"
 #include "mpc/solvers/admm.hpp"
-#include "mpc/qp/condensed.hpp"
-#include "mpc/common/error.hpp"
-#include "mpc/qp/qp_builder.hpp"
 #include "test_helpers.hpp"
 
 // GCC 12 reports false -Wrestrict positives inside std::string's inlined copies at -O2/-O3
@@ -108,7 +107,8 @@ double rel_diff(const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
 
 TEST_CASE("Condensed QP has the sparse QP's minimizer (no bounds, dense KKT solves)", "[condensed]") {
   for (unsigned seed = 1; seed <= 5; ++seed) {
-    const int nx = 2 + static_cast<int>(seed % 3), nu = 1 + static_cast<int>(seed % 2), N = 3 + 2 * static_cast<int>(seed);
+    const int nx = 2 + static_cast<int>(seed % 3), nu = 1 + static_cast<int>(seed % 2),
+              N = 3 + 2 * static_cast<int>(seed);
     const MpcProblem p = random_problem(nx, nu, N, seed, false);
     const Step s = random_step(p, 100 + seed, 1.0);
     QpBuilder builder(p);
@@ -236,7 +236,8 @@ TEST_CASE("Condensed QP with bounds: active-set solution equals ADMM's on the sp
 
 namespace {
 
-bool satisfies(const mpc::SparseMatrix& A, const Eigen::VectorXd& l, const Eigen::VectorXd& u, const Eigen::VectorXd& x) {
+bool satisfies(const mpc::SparseMatrix& A, const Eigen::VectorXd& l, const Eigen::VectorXd& u,
+               const Eigen::VectorXd& x) {
   const Eigen::VectorXd Ax = A * x;
   for (int i = 0; i < Ax.size(); ++i) {
     if (l(i) > -kInfinity && Ax(i) < l(i)) return false;
@@ -256,12 +257,25 @@ mpc::Qp conversion_qp() {
   l.conservativeResize(m0 + 6);
   u.conservativeResize(m0 + 6);
   A.bottomRows(6).setZero();
-  A(m0 + 0, 0) = 1.0;  l(m0 + 0) = -1.0;  u(m0 + 0) = 1.0;          // identity row
-  A(m0 + 1, 1) = 2.0;  l(m0 + 1) = -kInfinity;  u(m0 + 1) = 1.0;    // 2 x_1 ≤ 1
-  A(m0 + 2, 2) = -0.5; l(m0 + 2) = -0.25;  u(m0 + 2) = kInfinity;   // −x_2/2 ≥ −1/4: x_2 ≤ 1/2
-  A(m0 + 3, 3) = 1.0;  l(m0 + 3) = 0.2;  u(m0 + 3) = 0.2;           // x_3 = 0.2
-  A(m0 + 4, 0) = 1.0;  l(m0 + 4) = -0.5;  u(m0 + 4) = 2.0;          // second row on x_0
-  A(m0 + 5, 4) = 1.0;  A(m0 + 5, 5) = 1.0;  l(m0 + 5) = -kInfinity;  u(m0 + 5) = kInfinity;  // free
+  A(m0 + 0, 0) = 1.0;
+  l(m0 + 0) = -1.0;
+  u(m0 + 0) = 1.0;  // identity row
+  A(m0 + 1, 1) = 2.0;
+  l(m0 + 1) = -kInfinity;
+  u(m0 + 1) = 1.0;  // 2 x_1 ≤ 1
+  A(m0 + 2, 2) = -0.5;
+  l(m0 + 2) = -0.25;
+  u(m0 + 2) = kInfinity;  // −x_2/2 ≥ −1/4: x_2 ≤ 1/2
+  A(m0 + 3, 3) = 1.0;
+  l(m0 + 3) = 0.2;
+  u(m0 + 3) = 0.2;  // x_3 = 0.2
+  A(m0 + 4, 0) = 1.0;
+  l(m0 + 4) = -0.5;
+  u(m0 + 4) = 2.0;  // second row on x_0
+  A(m0 + 5, 4) = 1.0;
+  A(m0 + 5, 5) = 1.0;
+  l(m0 + 5) = -kInfinity;
+  u(m0 + 5) = kInfinity;  // free
   qp.A = A.sparseView();
   qp.A.makeCompressed();
   qp.l = l;

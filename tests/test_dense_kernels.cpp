@@ -4,9 +4,8 @@
 // rows, 4-, 8-, 12- and 16-row blocks; eight-lane vectors in the avx512 variant: 1..7 leftover
 // rows, 8-, 16-, 24- and 32-row blocks; column blocks of 1..4, or 1..8 with AVX-512) and on
 // sub-blocks with a leading dimension. test_kernel_dispatch.cpp compares the variants.
-#include <catch2/catch.hpp>
-
 #include <Eigen/Dense>
+#include <catch2/catch.hpp>
 
 #include "mpc/linalg/dense_mv.hpp"
 
@@ -156,7 +155,9 @@ TEST_CASE("potrf_l: in-place Cholesky factor, whole or its first columns, and a 
     REQUIRE(potrf_l(m, m, F.data(), F.rows()));
     CHECK((F.triangularView<Eigen::Lower>().toDenseMatrix() - Lref).cwiseAbs().maxCoeff() <= 1e-12);
     CHECK((F.triangularView<Eigen::StrictlyUpper>().toDenseMatrix() -
-           S.triangularView<Eigen::StrictlyUpper>().toDenseMatrix()).cwiseAbs().maxCoeff() == 0.0);
+           S.triangularView<Eigen::StrictlyUpper>().toDenseMatrix())
+              .cwiseAbs()
+              .maxCoeff() == 0.0);
 
     // The diagonal blocks' inverses (written with AVX-512, where the triangular solves then
     // multiply by them): the solves with the factor must still be exact.
@@ -173,7 +174,8 @@ TEST_CASE("potrf_l: in-place Cholesky factor, whole or its first columns, and a 
       y = x;
       trsv_lt(m, F.data(), F.rows(), y.data(), inv.data(), blocks.data());
       CHECK((Lref.transpose() * y - x).cwiseAbs().maxCoeff() <= 1e-10);
-      for (int j = 0; dense_kernels().inv_blocks && j < m; j += 8) {  // L_bb L_bb⁻¹ = I, and the second matrix is its transpose
+      for (int j = 0; dense_kernels().inv_blocks && j < m;
+           j += 8) {  // L_bb L_bb⁻¹ = I, and the second matrix is its transpose
         const int nb = std::min(8, m - j);
         const Eigen::Map<const Eigen::Matrix<double, 8, 8>> Bi(blocks.data() + j / 8 * kInvBlock);
         const Eigen::Map<const Eigen::Matrix<double, 8, 8>> Bt(blocks.data() + j / 8 * kInvBlock + 64);
@@ -181,7 +183,8 @@ TEST_CASE("potrf_l: in-place Cholesky factor, whole or its first columns, and a 
                   .cwiseAbs()
                   .maxCoeff() <= 1e-12);
         CHECK((Bt - Bi.transpose()).cwiseAbs().maxCoeff() == 0.0);
-        if (nb < 8) CHECK(Bi.bottomRows(8 - nb).cwiseAbs().maxCoeff() + Bi.rightCols(8 - nb).cwiseAbs().maxCoeff() == 0.0);
+        if (nb < 8)
+          CHECK(Bi.bottomRows(8 - nb).cwiseAbs().maxCoeff() + Bi.rightCols(8 - nb).cwiseAbs().maxCoeff() == 0.0);
       }
     }
 

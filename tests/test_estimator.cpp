@@ -2,19 +2,18 @@
 // error covariance vs P), Joseph-form SPD over long runs, steady-state gain = limit of the
 // time-varying gain, KKF, tilt KF vs complementary filter, gating of corrupt IMU samples, EKF.
 #include <catch2/catch.hpp>
-
 #include <cmath>
 #include <numbers>
 
-#include "mpc/models/builtin.hpp"
-#include "mpc/common/error.hpp"
 #include "mpc/bench/estimation_bench.hpp"
+#include "mpc/common/error.hpp"
 #include "mpc/estimation/discrete_model.hpp"
 #include "mpc/estimation/ekf.hpp"
 #include "mpc/estimation/estimator.hpp"
 #include "mpc/estimation/kalman.hpp"
 #include "mpc/estimation/tilt.hpp"
 #include "mpc/model/robot_model.hpp"
+#include "mpc/models/builtin.hpp"
 
 using namespace mpc;
 
@@ -38,7 +37,9 @@ Eigen::VectorXd draw(GaussianRng& rng, const Eigen::MatrixXd& L) {
   return L * z;
 }
 
-double min_eig(const Eigen::MatrixXd& P) { return Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(P).eigenvalues().minCoeff(); }
+double min_eig(const Eigen::MatrixXd& P) {
+  return Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(P).eigenvalues().minCoeff();
+}
 
 }  // namespace
 
@@ -130,8 +131,8 @@ TEST_CASE("steady-state gain is the limit of the time-varying gain", "[estimator
   // The DARE residual vanishes.
   const Eigen::MatrixXd& P = ss.dare().P_prior;
   const Eigen::MatrixXd S = m.H * P * m.H.transpose() + m.R;
-  const Eigen::MatrixXd res = m.A * P * m.A.transpose() -
-                              m.A * P * m.H.transpose() * S.inverse() * m.H * P * m.A.transpose() + m.Q - P;
+  const Eigen::MatrixXd res =
+      m.A * P * m.A.transpose() - m.A * P * m.H.transpose() * S.inverse() * m.H * P * m.A.transpose() + m.Q - P;
   CHECK(res.cwiseAbs().maxCoeff() < 1e-10 * (1.0 + P.cwiseAbs().maxCoeff()));
   KalmanFilter kf(m);
   kf.reset(Eigen::Vector2d::Zero(), 100.0 * Eigen::Matrix2d::Identity());
@@ -254,8 +255,8 @@ TEST_CASE("gate verdicts: range, rate since the last accepted sample, NaN, Mahal
   };
   CHECK(feed(5.0) == GateVerdict::accepted);
   CHECK(feed(5.5) == GateVerdict::accepted);
-  CHECK(feed(8.0) == GateVerdict::too_fast);   // 2.5 in one sample
-  CHECK(feed(7.4) == GateVerdict::accepted);   // 1.9 over two samples since 5.5
+  CHECK(feed(8.0) == GateVerdict::too_fast);  // 2.5 in one sample
+  CHECK(feed(7.4) == GateVerdict::accepted);  // 1.9 over two samples since 5.5
   CHECK(feed(11.0) == GateVerdict::out_of_range);
   CHECK(feed(std::nan("")) == GateVerdict::non_finite);
   CHECK(g.counts().too_fast == 1);

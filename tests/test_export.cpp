@@ -2,8 +2,8 @@
 // flat layout, the C header by compiling and running a C99 program against it) and compared
 // exactly with the scenario.
 #include <catch2/catch.hpp>
-#include <chrono>
 #include <cctype>
+#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -16,11 +16,11 @@
 #include <vector>
 
 #include "mpc/common/error.hpp"
+#include "mpc/common/version.hpp"
 #include "mpc/io/export.hpp"
 #include "mpc/session/build_scenario.hpp"
 #include "mpc/session/session.hpp"
 #include "mpc/solvers/solver_factory.hpp"
-#include "mpc/common/version.hpp"
 
 namespace fs = std::filesystem;
 
@@ -641,9 +641,9 @@ TEST_CASE("every solver's whole settings table reaches all three formats", "[exp
     // Move every setting off its default (a boolean flips, a number changes), so a writer that
     // printed defaults instead of the session's values would be caught.
     for (const mpc::SettingInfo& info : mpc::solver_settings(s.solver)) {
-      const double changed = info.type == mpc::SettingType::boolean ? (info.value != 0 ? 0.0 : 1.0)
+      const double changed = info.type == mpc::SettingType::boolean   ? (info.value != 0 ? 0.0 : 1.0)
                              : info.type == mpc::SettingType::integer ? info.value + 3.0
-                                                                     : info.value * 1.5 + 0.25;
+                                                                      : info.value * 1.5 + 0.25;
       mpc::set_solver_setting(s.solver, info.name, changed);
     }
     const auto settings = mpc::solver_settings(s.solver);

@@ -14,9 +14,9 @@
 #include "app.hpp"
 #include "backend.hpp"
 #include "gui_state.hpp"
-#include "mpc/models/builtin.hpp"
 #include "mpc/common/error.hpp"
 #include "mpc/common/io.hpp"
+#include "mpc/models/builtin.hpp"
 #include "mpc/session/build_scenario.hpp"
 #include "mpc/session/session.hpp"
 #include "mpc/session/store.hpp"
@@ -63,11 +63,13 @@ std::size_t reddish_pixels(const Png& png) {
 
 /// Pixels within `tol` (per channel) of an ImGui color.
 std::size_t pixels_near(const Png& png, ImU32 color, int tol = 12) {
-  const int r = static_cast<int>((color >> IM_COL32_R_SHIFT) & 0xFF), g = static_cast<int>((color >> IM_COL32_G_SHIFT) & 0xFF),
+  const int r = static_cast<int>((color >> IM_COL32_R_SHIFT) & 0xFF),
+            g = static_cast<int>((color >> IM_COL32_G_SHIFT) & 0xFF),
             b = static_cast<int>((color >> IM_COL32_B_SHIFT) & 0xFF);
   std::size_t n = 0;
   for (std::size_t i = 0; i + 3 < png.rgba.size(); i += 4)
-    if (std::abs(png.rgba[i] - r) <= tol && std::abs(png.rgba[i + 1] - g) <= tol && std::abs(png.rgba[i + 2] - b) <= tol)
+    if (std::abs(png.rgba[i] - r) <= tol && std::abs(png.rgba[i + 1] - g) <= tol &&
+        std::abs(png.rgba[i + 2] - b) <= tol)
       ++n;
   return n;
 }
@@ -89,7 +91,7 @@ TEST_CASE("decimation keeps each column's extremes, at most two points per colum
     x[static_cast<std::size_t>(i)] = i * 1e-3;
     y[static_cast<std::size_t>(i)] = std::sin(i * 7e-4) + 0.1 * std::sin(i * 1.3);
   }
-  y[12345] = 5.0;   // spikes a plain subsampling would miss
+  y[12345] = 5.0;  // spikes a plain subsampling would miss
   y[67890] = -4.0;
   const mpc::gui::StridedSpan xs{x.data(), n, 1}, ys{y.data(), n, 1};
   std::vector<mpc::gui::PlotPoint> out;
@@ -302,7 +304,8 @@ std::vector<std::pair<std::string, std::string>> shipped_default_sessions() {
 std::size_t drawn_pixels(const Png& png, int x0, int y0, int x1, int y1, int tol = 18) {
   std::size_t n = 0;
   const ImU32 bg = mpc::gui::colors::kPlotBg;
-  const int br = static_cast<int>((bg >> IM_COL32_R_SHIFT) & 0xFF), bgc = static_cast<int>((bg >> IM_COL32_G_SHIFT) & 0xFF),
+  const int br = static_cast<int>((bg >> IM_COL32_R_SHIFT) & 0xFF),
+            bgc = static_cast<int>((bg >> IM_COL32_G_SHIFT) & 0xFF),
             bb = static_cast<int>((bg >> IM_COL32_B_SHIFT) & 0xFF);
   const auto at = [&](int x, int y) { return &png.rgba[(static_cast<std::size_t>(y) * png.width + x) * 4]; };
   // The window background: sampled at the robot panel's left edge, below its title.
@@ -311,7 +314,8 @@ std::size_t drawn_pixels(const Png& png, int x0, int y0, int x1, int y1, int tol
     for (int x = std::max(x0, 0); x < std::min(x1, png.width); ++x) {
       const unsigned char* p = at(x, y);
       const bool is_plot_bg = std::abs(p[0] - br) <= tol && std::abs(p[1] - bgc) <= tol && std::abs(p[2] - bb) <= tol;
-      const bool is_win_bg = std::abs(p[0] - wb[0]) <= tol && std::abs(p[1] - wb[1]) <= tol && std::abs(p[2] - wb[2]) <= tol;
+      const bool is_win_bg =
+          std::abs(p[0] - wb[0]) <= tol && std::abs(p[1] - wb[1]) <= tol && std::abs(p[2] - wb[2]) <= tol;
       if (!is_plot_bg && !is_win_bg) ++n;
     }
   return n;
@@ -355,7 +359,8 @@ TEST_CASE("shipped sessions are grouped by the model they run, with each model's
   CHECK(files(group("ballbot")).count("ballbot_ramp.yaml") == 1);
   CHECK(files(group("ballbot")).count("ballbot_step.yaml") == 1);
   CHECK(group("tumbller").default_index >= 0);
-  CHECK(group("ballbot").sessions[static_cast<std::size_t>(group("ballbot").default_index)].file == "ballbot_step.yaml");
+  CHECK(group("ballbot").sessions[static_cast<std::size_t>(group("ballbot").default_index)].file ==
+        "ballbot_step.yaml");
 
   // Sessions of a model nobody registered go to one trailing "other" group.
   std::vector<mpc::gui::SessionEntry> fake = {{"a/z.yaml", "z.yaml", "Z", "tumbller", "", ""},
@@ -387,7 +392,9 @@ TEST_CASE("a session file the engine refuses is listed with its name, model and 
   const auto dir = std::filesystem::temp_directory_path() / "mpcstudio_gui_catalog";
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
-  const auto write = [&](const char* file, const std::string& text) { mpc::write_file_atomic((dir / file).string(), text); };
+  const auto write = [&](const char* file, const std::string& text) {
+    mpc::write_file_atomic((dir / file).string(), text);
+  };
   write("hover.yaml", "name: Hover\nmodel: {name: hovercraft}\ncontroller: {dt: 0.01}\n");
   write("bare.yaml", "model: tumbller\n");
   write("broken.yaml", "model: [\n");
@@ -464,7 +471,7 @@ TEST_CASE("re-simulation on a worker thread shows the last good run until the ne
   const auto first = state.run;
   state.session.controller.R(0, 0) = 0.5;
   mpc::gui::refresh_run(state);
-  CHECK(state.run == first);  // still shown while the worker runs
+  CHECK(state.run == first);               // still shown while the worker runs
   state.session.controller.R(0, 0) = 0.7;  // edited again meanwhile: runs after the current one
   mpc::gui::refresh_run(state);
   mpc::gui::finish_pending_run(state);
@@ -603,7 +610,8 @@ TEST_CASE("reference kinds come from the engine and switching kind gives a valid
     const mpc::RobotModel& m = mpc::builtin_models().get(model);
     for (const std::string& kind : mpc::reference_kinds()) {
       INFO(model << " -> " << kind);
-      const mpc::ReferenceConfig c = mpc::gui::switch_reference_kind(s.reference, kind, m.state_names, m.nu(), s.source_dir);
+      const mpc::ReferenceConfig c =
+          mpc::gui::switch_reference_kind(s.reference, kind, m.state_names, m.nu(), s.source_dir);
       CHECK(c.kind == kind);
       const auto info = mpc::gui::reference_kind_ui(kind);
       std::string error;

@@ -44,9 +44,12 @@ bool same_values(const std::vector<SettingInfo>& a, const std::vector<SettingInf
 /// A valid-typed value different from `s.value`.
 double other_value(const SettingInfo& s) {
   switch (s.type) {
-    case SettingType::real: return s.value > 0.0 ? s.value * 3.0 : 0.25;
-    case SettingType::integer: return s.value + 2.0;
-    case SettingType::boolean: return s.value != 0.0 ? 0.0 : 1.0;
+    case SettingType::real:
+      return s.value > 0.0 ? s.value * 3.0 : 0.25;
+    case SettingType::integer:
+      return s.value + 2.0;
+    case SettingType::boolean:
+      return s.value != 0.0 ? 0.0 : 1.0;
   }
   return 0.0;
 }
@@ -78,7 +81,8 @@ TEST_CASE("solver panel rows are the selected solver's settings table", "[gui-so
   }
   // The rows change with the selection: riccati has eps_gap, ADMM has rho, neither has the other's.
   const auto has = [](const mpc::gui::SolverPanelModel& m, const std::string& n) {
-    return std::any_of(m.rows.begin(), m.rows.end(), [&](const mpc::gui::SettingRow& r) { return r.setting.name == n; });
+    return std::any_of(m.rows.begin(), m.rows.end(),
+                       [&](const mpc::gui::SettingRow& r) { return r.setting.name == n; });
   };
   CHECK(has(mpc::gui::solver_panel_model(config_of("riccati")), "eps_gap"));
   CHECK_FALSE(has(mpc::gui::solver_panel_model(config_of("riccati")), "rho"));
@@ -311,7 +315,8 @@ TEST_CASE("studio re-runs on a riccati setting edit and keeps the last good run 
   CHECK(state.revision == 2);
   CHECK(state.run == good);
   CHECK(state.run_error.find("controller.solver.settings.step_fraction") != std::string::npos);
-  const std::string invalid_png = (std::filesystem::temp_directory_path() / "mpcstudio_solver_panel_invalid.png").string();
+  const std::string invalid_png =
+      (std::filesystem::temp_directory_path() / "mpcstudio_solver_panel_invalid.png").string();
   mpc::gui::write_png(last, invalid_png);
   CHECK(std::filesystem::file_size(invalid_png) > 1000);
 

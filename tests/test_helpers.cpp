@@ -59,8 +59,10 @@ Qp random_qp(int n, int m, unsigned seed, double density, double equality_fracti
     qp.l[i] = Ax[i] - unit(rng);
     qp.u[i] = Ax[i] + unit(rng);
     const double side = unit(rng);
-    if (side < 0.15) qp.l[i] = -kInfinity;
-    else if (side < 0.3) qp.u[i] = kInfinity;
+    if (side < 0.15)
+      qp.l[i] = -kInfinity;
+    else if (side < 0.3)
+      qp.u[i] = kInfinity;
   }
   return qp;
 }

@@ -1,9 +1,8 @@
 // Interior-point QP solver: optimality on random QPs, known answers, degenerate structure
 // (duplicated equality rows, free variables, degenerate LPs), statuses, updates, an MPC QP against
 // ADMM and small Maros–Meszaros problems against their published optima and the absolute criterion.
-#include <catch2/catch.hpp>
-
 #include <algorithm>
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <fstream>
 #include <map>
@@ -12,12 +11,12 @@
 #include <string>
 #include <vector>
 
-#include "mpc/solvers/admm.hpp"
 #include "mpc/common/error.hpp"
-#include "mpc/solvers/ipm.hpp"
 #include "mpc/qp/qp.hpp"
 #include "mpc/qp/qp_builder.hpp"
 #include "mpc/session/build_scenario.hpp"
+#include "mpc/solvers/admm.hpp"
+#include "mpc/solvers/ipm.hpp"
 #include "session_fixtures.hpp"
 #include "test_helpers.hpp"
 
@@ -36,8 +35,8 @@ SparseMatrix sparse(const Eigen::MatrixXd& M) {
   return S;
 }
 
-Qp make_qp(const Eigen::MatrixXd& P_upper, const Eigen::VectorXd& q, const Eigen::MatrixXd& A,
-           const Eigen::VectorXd& l, const Eigen::VectorXd& u) {
+Qp make_qp(const Eigen::MatrixXd& P_upper, const Eigen::VectorXd& q, const Eigen::MatrixXd& A, const Eigen::VectorXd& l,
+           const Eigen::VectorXd& u) {
   Qp qp;
   qp.P = sparse(P_upper);
   qp.q = q;
@@ -233,8 +232,8 @@ TEST_CASE("IPM solves tiny QPs with known answers", "[ipm]") {
   }
   SECTION("projection onto a half-plane with an active lower bound") {
     // min ½‖x − (1, 2)‖² s.t. x0 + x1 ≥ 5: x = (2, 3), y = −1 (lower side active).
-    const Qp qp = make_qp(Eigen::MatrixXd::Identity(2, 2), vec({-1, -2}), Eigen::MatrixXd::Ones(1, 2),
-                          vec({5}), vec({kInfinity}));
+    const Qp qp = make_qp(Eigen::MatrixXd::Identity(2, 2), vec({-1, -2}), Eigen::MatrixXd::Ones(1, 2), vec({5}),
+                          vec({kInfinity}));
     const QpResult r = solve(qp, tight());
     REQUIRE(r.status == SolveStatus::solved);
     CHECK(r.x[0] == Approx(2.0).margin(1e-8));
@@ -253,8 +252,8 @@ TEST_CASE("IPM solves tiny QPs with known answers", "[ipm]") {
 }
 
 TEST_CASE("IPM meets the KKT conditions on random convex QPs", "[ipm]") {
-  const auto [n, m, seed] = GENERATE(table<int, int, unsigned>({
-      {1, 1, 1u}, {5, 3, 2u}, {10, 20, 3u}, {30, 15, 4u}, {50, 80, 5u}, {60, 30, 6u}, {100, 150, 7u}}));
+  const auto [n, m, seed] = GENERATE(table<int, int, unsigned>(
+      {{1, 1, 1u}, {5, 3, 2u}, {10, 20, 3u}, {30, 15, 4u}, {50, 80, 5u}, {60, 30, 6u}, {100, 150, 7u}}));
   const double equality_fraction = GENERATE(0.0, 0.2, 0.5);
   CAPTURE(n, m, seed, equality_fraction);
   const Qp qp = mpc::test::random_qp(n, m, seed, 0.3, equality_fraction);
@@ -452,8 +451,8 @@ TEST_CASE("IPM returns invalid_input for bad data", "[ipm]") {
   CHECK(solver->setup(bad) == SolveStatus::invalid_input);
   CHECK(solver->solve().status == SolveStatus::invalid_input);
 
-  const Qp good = make_qp(Eigen::MatrixXd::Identity(2, 2), vec({1, 2}), Eigen::MatrixXd::Identity(2, 2),
-                          vec({-1, -1}), vec({1, 1}));
+  const Qp good = make_qp(Eigen::MatrixXd::Identity(2, 2), vec({1, 2}), Eigen::MatrixXd::Identity(2, 2), vec({-1, -1}),
+                          vec({1, 1}));
   REQUIRE(solver->setup(good) == SolveStatus::unsolved);
   solver->update_q(vec({1, NAN}));
   CHECK(solver->solve().status == SolveStatus::invalid_input);
@@ -466,8 +465,8 @@ TEST_CASE("IPM returns invalid_input for bad data", "[ipm]") {
 }
 
 TEST_CASE("IPM reports a non-convex P", "[ipm]") {
-  const Qp qp = make_qp(-Eigen::MatrixXd::Identity(2, 2), vec({1, 1}), Eigen::MatrixXd::Identity(2, 2),
-                        vec({-1, -1}), vec({1, 1}));
+  const Qp qp = make_qp(-Eigen::MatrixXd::Identity(2, 2), vec({1, 1}), Eigen::MatrixXd::Identity(2, 2), vec({-1, -1}),
+                        vec({1, 1}));
   auto solver = mpc::make_ipm_solver();
   CHECK(solver->setup(qp) == SolveStatus::non_convex);
   CHECK(solver->solve().status == SolveStatus::non_convex);
@@ -561,8 +560,8 @@ TEST_CASE("IPM on the Tumbller MPC QP agrees with ADMM", "[ipm]") {
   REQUIRE(ipm->setup(qp) == SolveStatus::unsolved);
   const QpResult r = ipm->solve();
   REQUIRE(r.status == SolveStatus::solved);
-  WARN("Tumbller MPC QP (n = " << qp.n() << ", m = " << qp.m() << "): IPM " << r.iterations
-                               << " iterations, ADMM " << ra.iterations);
+  WARN("Tumbller MPC QP (n = " << qp.n() << ", m = " << qp.m() << "): IPM " << r.iterations << " iterations, ADMM "
+                               << ra.iterations);
   CHECK(r.objective == Approx(ra.objective).epsilon(1e-6));
   CHECK((r.x - ra.x).lpNorm<Eigen::Infinity>() < 1e-4);
   check_kkt(qp, r, 1e-7);
@@ -592,7 +591,8 @@ TEST_CASE("IPM solves small Maros-Meszaros problems to their optima", "[ipm]") {
   const QpResult r = solve(qp, s);
   REQUIRE(r.status == SolveStatus::solved);
   const double opt = maros_meszaros_optimum(root, name);
-  WARN(name << ": " << r.iterations << " iterations, objective " << r.objective + r_const << " (optimum " << opt << ")");
+  WARN(name << ": " << r.iterations << " iterations, objective " << r.objective + r_const << " (optimum " << opt
+            << ")");
   CHECK(r.primal_residual <= 1e-6);
   CHECK(r.dual_residual <= 1e-6);
   CHECK(duality_gap(qp, r) <= 1e-6);

@@ -3,9 +3,8 @@
 // blocks and tails (1..3 and 1..7 leftover rows, 4- to 32-row blocks, 1..8 column blocks) and
 // inside larger storage (entries outside the block untouched), and the variant in use is the
 // one MPCSTUDIO_KERNELS selects.
-#include <catch2/catch.hpp>
-
 #include <Eigen/Dense>
+#include <catch2/catch.hpp>
 #include <cstdlib>
 #include <string>
 #include <vector>

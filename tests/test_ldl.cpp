@@ -1,7 +1,6 @@
 // Sparse LDLᵀ of quasi-definite matrices: solves, refactorization, ordering, inertia.
-#include <catch2/catch.hpp>
-
 #include <Eigen/Dense>
+#include <catch2/catch.hpp>
 #include <random>
 #include <vector>
 
@@ -59,8 +58,8 @@ double solve_residual(SparseLdl& ldl, const Eigen::MatrixXd& K, unsigned seed) {
 }  // namespace
 
 TEST_CASE("LDL solves random quasi-definite systems", "[ldl]") {
-  const auto [n, m, seed] = GENERATE(table<int, int, unsigned>({
-      {1, 0, 1u}, {1, 1, 2u}, {5, 3, 3u}, {20, 10, 4u}, {40, 60, 5u}, {80, 30, 6u}}));
+  const auto [n, m, seed] = GENERATE(
+      table<int, int, unsigned>({{1, 0, 1u}, {1, 1, 2u}, {5, 3, 3u}, {20, 10, 4u}, {40, 60, 5u}, {80, 30, 6u}}));
   const double density = GENERATE(0.05, 0.3);
   CAPTURE(n, m, seed, density);
   const Eigen::MatrixXd K = random_quasi_definite(n, m, seed, density);

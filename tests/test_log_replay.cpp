@@ -1,16 +1,16 @@
 // CSV log reader and estimator replay: each malformed log (a small CSV in a temp file) gives an
 // error naming file, line and column; NaN samples are dropped and counted by the estimator;
 // a cut-off last line is dropped with a flag; replay equals the hand-written loop.
-#include <catch2/catch.hpp>
+#include <unistd.h>
 
+#include <catch2/catch.hpp>
 #include <filesystem>
 #include <fstream>
 #include <random>
-#include <unistd.h>
 
 #include "mpc/common/error.hpp"
-#include "mpc/estimation/kalman.hpp"
 #include "mpc/common/log.hpp"
+#include "mpc/estimation/kalman.hpp"
 #include "mpc/io/log_replay.hpp"
 
 using namespace mpc;
@@ -23,7 +23,8 @@ struct TempCsv {
   fs::path path;
   explicit TempCsv(const std::string& content) {
     std::random_device rd;
-    path = fs::temp_directory_path() / ("mpcstudio-log-test-" + std::to_string(::getpid()) + "-" + std::to_string(rd()) + ".csv");
+    path = fs::temp_directory_path() /
+           ("mpcstudio-log-test-" + std::to_string(::getpid()) + "-" + std::to_string(rd()) + ".csv");
     std::ofstream(path, std::ios::binary) << content;
   }
   ~TempCsv() {
@@ -93,7 +94,8 @@ TEST_CASE("log reader errors name file, line and column", "[log][bad-input]") {
   }
   {
     const TempCsv f("t,ax,ax\n0,1,2\n");
-    CHECK_THAT(read_error(f), Catch::Contains(f.str() + ":1") && Catch::Contains("column 3 'ax'") && Catch::Contains("duplicate"));
+    CHECK_THAT(read_error(f),
+               Catch::Contains(f.str() + ":1") && Catch::Contains("column 3 'ax'") && Catch::Contains("duplicate"));
   }
   {
     const TempCsv f("");
@@ -150,8 +152,8 @@ TEST_CASE("replay: NaN samples are dropped and counted, missing mapped columns a
   }
   KalmanFilter kf2 = scalar_kf();
   CHECK_THROWS_WITH(replay_estimator(log, {{"position"}, {"cmd"}}, kf2),
-                    Catch::Contains(f.str() + ":1") && Catch::Contains("'position'") && Catch::Contains("measurement 0") &&
-                        Catch::Contains("pos, cmd"));
+                    Catch::Contains(f.str() + ":1") && Catch::Contains("'position'") &&
+                        Catch::Contains("measurement 0") && Catch::Contains("pos, cmd"));
   CHECK_THROWS_WITH(replay_estimator(log, {{"pos"}, {"u"}}, kf2), Catch::Contains("'u'") && Catch::Contains("input 0"));
   CHECK_THROWS_WITH(replay_estimator(log, {{"pos", "cmd"}, {}}, kf2), Catch::Contains("replay.measurement"));
 }

@@ -18,7 +18,9 @@ namespace {
 
 using mpc::test::source_path;
 
-mpc::Scenario replay_scenario() { return mpc::build_scenario(mpc::load_session(source_path("sessions/tumbller_replay.yaml"))); }
+mpc::Scenario replay_scenario() {
+  return mpc::build_scenario(mpc::load_session(source_path("sessions/tumbller_replay.yaml")));
+}
 
 mpc::Log shipped_log() { return mpc::read_log_csv(source_path("sessions/logs/tumbller_imu.csv")); }
 
@@ -65,8 +67,10 @@ TEST_CASE("shipped Tumbller IMU log: estimate close to the truth, every corrupte
   // The raw a_z of those samples is at 0 or below; otherwise in the upright band.
   const Eigen::VectorXd az = column(log, "az_raw");
   for (int k = 0; k < r.samples; ++k) {
-    if (spike(k) == 1.0) CHECK(az(k) <= 0.0);
-    else CHECK((az(k) > 16500 && az(k) < 18500));
+    if (spike(k) == 1.0)
+      CHECK(az(k) <= 0.0);
+    else
+      CHECK((az(k) > 16500 && az(k) < 18500));
   }
 
   // Estimation error against the simulated truth (after a 0.5 s start-up).

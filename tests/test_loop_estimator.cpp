@@ -5,11 +5,11 @@
 #include <cmath>
 #include <random>
 
-#include "mpc/control/controller.hpp"
 #include "mpc/common/error.hpp"
+#include "mpc/control/controller.hpp"
 #include "mpc/estimation/kalman.hpp"
-#include "mpc/sim/loop_estimator.hpp"
 #include "mpc/session/build_scenario.hpp"
+#include "mpc/sim/loop_estimator.hpp"
 #include "session_fixtures.hpp"
 
 namespace {
@@ -55,7 +55,8 @@ LinearRun simulate_linear(const mpc::Scenario& sc, const mpc::LoopEstimator& le,
   const auto& m = sc.problem.model;
   const int nx = m.nx(), nu = m.nu();
   // The LQR gain stabilises the open-loop-unstable Tumbller so a long linear run stays bounded.
-  const Eigen::MatrixXd K = mpc::lqr_gain(m.A, m.B, Eigen::MatrixXd::Identity(nx, nx), Eigen::MatrixXd::Identity(nu, nu));
+  const Eigen::MatrixXd K =
+      mpc::lqr_gain(m.A, m.B, Eigen::MatrixXd::Identity(nx, nx), Eigen::MatrixXd::Identity(nu, nu));
   std::mt19937 rng(seed);
   std::normal_distribution<double> n01(0.0, 1.0);
   LinearRun r;

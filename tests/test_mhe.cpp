@@ -3,11 +3,10 @@
 // problems), state bounds, only q/l/u changing for a linear model, Gauss–Newton on the
 // differential drive, gating of missing samples, and the Table III comparison with the KKF.
 #include <catch2/catch.hpp>
-
 #include <cmath>
 
-#include "mpc/common/error.hpp"
 #include "mpc/bench/estimation_bench.hpp"
+#include "mpc/common/error.hpp"
 #include "mpc/estimation/discrete_model.hpp"
 #include "mpc/estimation/kalman.hpp"
 #include "mpc/estimation/mhe.hpp"
@@ -63,7 +62,8 @@ TEST_CASE("MHE variable count reproduces Table III (5N + 3 on the 3-state drive)
   s.noise = MheNoise::input;
   s.Q = Eigen::Vector2d(1e-4, 1e-3).asDiagonal();
   s.R = Eigen::Vector4d(1e-2, 1e-2, 1e-2, 1e-2).asDiagonal();
-  CHECK(MovingHorizonEstimator(make_diffdrive_discrete(0.1), diffdrive_position_accel_measurement(0.1), s).num_variables() == 33);
+  CHECK(MovingHorizonEstimator(make_diffdrive_discrete(0.1), diffdrive_position_accel_measurement(0.1), s)
+            .num_variables() == 33);
 }
 
 TEST_CASE("linear MHE on noise-free data reproduces the true trajectory", "[mhe]") {
@@ -221,8 +221,8 @@ TEST_CASE("nonlinear MHE on the differential drive: exact without noise, one Gau
     const Eigen::Vector2d p1 = k >= 1 ? Eigen::Vector2d(hist.col(k - 1).head(2)) : Eigen::Vector2d(x.head(2));
     const Eigen::Vector2d p2 = k >= 2 ? Eigen::Vector2d(hist.col(k - 2).head(2)) : p1;
     Eigen::Vector4d y;
-    y << x(0) + 0.1 * rng.normal(), x(1) + 0.1 * rng.normal(), (x.head(2) - 2.0 * p1 + p2) / (dt * dt) +
-                                                              Eigen::Vector2d(0.2 * rng.normal(), 0.2 * rng.normal());
+    y << x(0) + 0.1 * rng.normal(), x(1) + 0.1 * rng.normal(),
+        (x.head(2) - 2.0 * p1 + p2) / (dt * dt) + Eigen::Vector2d(0.2 * rng.normal(), 0.2 * rng.normal());
     gn1.update(y);
     gn5.update(y);
     const auto& st = gn5.gauss_newton_steps();

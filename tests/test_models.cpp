@@ -3,9 +3,9 @@
 #include <string>
 #include <vector>
 
-#include "mpc/models/builtin.hpp"
 #include "mpc/common/error.hpp"
 #include "mpc/model/robot_model.hpp"
+#include "mpc/models/builtin.hpp"
 
 using namespace mpc;
 

@@ -47,13 +47,27 @@ TEST_CASE("N = 2 QP matches the hand-assembled matrices", "[qp][builder]") {
   A(0, 0) = 1;
   A(1, 1) = 1;
   // q1 − A q0 − B u0 = c
-  A(2, 0) = -1; A(2, 1) = -0.1; A(2, 2) = 1; A(2, 6) = -0.005;
-  A(3, 1) = -1; A(3, 3) = 1; A(3, 6) = -0.1;
+  A(2, 0) = -1;
+  A(2, 1) = -0.1;
+  A(2, 2) = 1;
+  A(2, 6) = -0.005;
+  A(3, 1) = -1;
+  A(3, 3) = 1;
+  A(3, 6) = -0.1;
   // q2 − A q1 − B u1 = c
-  A(4, 2) = -1; A(4, 3) = -0.1; A(4, 4) = 1; A(4, 7) = -0.005;
-  A(5, 3) = -1; A(5, 5) = 1; A(5, 7) = -0.1;
-  A(6, 2) = 1; A(7, 3) = 1; A(8, 4) = 1; A(9, 5) = 1;  // state bounds q1, q2
-  A(10, 6) = 1; A(11, 7) = 1;                          // input bounds u0, u1
+  A(4, 2) = -1;
+  A(4, 3) = -0.1;
+  A(4, 4) = 1;
+  A(4, 7) = -0.005;
+  A(5, 3) = -1;
+  A(5, 5) = 1;
+  A(5, 7) = -0.1;
+  A(6, 2) = 1;
+  A(7, 3) = 1;
+  A(8, 4) = 1;
+  A(9, 5) = 1;  // state bounds q1, q2
+  A(10, 6) = 1;
+  A(11, 7) = 1;  // input bounds u0, u1
   CHECK((Eigen::MatrixXd(qp.A) - A).norm() == 0.0);
 
   Eigen::Vector2d x0(0.3, -0.4);
@@ -83,8 +97,7 @@ TEST_CASE("infinite bounds become solver infinities and zero weights keep the pa
   CHECK(b.qp().P.nonZeros() == 8);  // every diagonal entry stays structural
 }
 
-TEST_CASE("unconstrained QP minimizer equals the Riccati LQR solution and satisfies the dynamics",
-          "[qp][builder]") {
+TEST_CASE("unconstrained QP minimizer equals the Riccati LQR solution and satisfies the dynamics", "[qp][builder]") {
   MpcProblem p = small_problem();
   p.model.c.setZero();
   p.horizon = 6;

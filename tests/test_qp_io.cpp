@@ -1,22 +1,22 @@
 // QP sequence files (Matrix Market reading/writing, errors with file:line), recording a
 // session's QPs, replaying them through a solver, and the test-set success criterion.
-#include <catch2/catch.hpp>
+#include <unistd.h>
 
 #include <atomic>
+#include <catch2/catch.hpp>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <random>
 #include <string>
-#include <unistd.h>
 
-#include "mpc/io/qp_record.hpp"
-#include "mpc/solvers/admm.hpp"
-#include "mpc/control/controller.hpp"
-#include "mpc/common/error.hpp"
 #include "mpc/bench/qp_bench.hpp"
+#include "mpc/common/error.hpp"
+#include "mpc/control/controller.hpp"
 #include "mpc/io/qp_io.hpp"
+#include "mpc/io/qp_record.hpp"
 #include "mpc/session/build_scenario.hpp"
+#include "mpc/solvers/admm.hpp"
 #include "session_fixtures.hpp"
 #include "test_helpers.hpp"
 
@@ -30,8 +30,8 @@ struct TempDir {
   fs::path path;
   TempDir() {
     static std::atomic<int> counter{0};
-    path = fs::temp_directory_path() /
-           ("mpcstudio_qp_io_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
+    path =
+        fs::temp_directory_path() / ("mpcstudio_qp_io_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
     fs::remove_all(path);
     fs::create_directories(path);
   }
@@ -124,9 +124,10 @@ QpSequence make_small_mpc_sequence() {
   }
   seq.first = c.builder().qp();
   seq.select_step(0);
-  seq.readme = "Double integrator (position, velocity; force), dt 0.1 s, N = 3, three closed-loop steps from "
-               "x = (1, 0).\n\n" +
-               describe_mpc_layout(L, p.model.state_names, p.model.input_names);
+  seq.readme =
+      "Double integrator (position, velocity; force), dt 0.1 s, N = 3, three closed-loop steps from "
+      "x = (1, 0).\n\n" +
+      describe_mpc_layout(L, p.model.state_names, p.model.input_names);
   return seq;
 }
 
@@ -224,7 +225,8 @@ TEST_CASE("Maros-Meszaros HS21 and QPTEST load with their meta sizes and a symme
 TEST_CASE("general P with both triangles, symmetric lower and symmetric upper give the same Qp", "[qp-io]") {
   TempDir a, b, c;
   for (const TempDir* d : {&a, &b, &c}) write_small_qp(*d);
-  a.write("P.mtx", "%%MatrixMarket matrix coordinate real general\n% both triangles\n2 2 4\n1 1 4\n2 1 1\n1 2 1\n2 2 2\n");
+  a.write("P.mtx",
+          "%%MatrixMarket matrix coordinate real general\n% both triangles\n2 2 4\n1 1 4\n2 1 1\n1 2 1\n2 2 2\n");
   b.write("P.mtx", "%%MatrixMarket matrix coordinate real symmetric\n2 2 3\n1 1 4\n2 1 1\n2 2 2\n");
   c.write("P.mtx", "%%MatrixMarket matrix coordinate real symmetric\n2 2 3\n2 2 2\n1 2 1\n1 1 4\n");
   const QpSequence sa = load_qp_sequence(a.path.string()), sb = load_qp_sequence(b.path.string()),
@@ -251,7 +253,8 @@ TEST_CASE("malformed Matrix Market files are InputErrors naming file and line", 
       {"infinite matrix entry", co + "2 2 1\n1 1 inf\n", "P.mtx:3", "not finite"},
       {"row index out of range", co + "2 2 2\n1 1 1\n3 2 1\n", "P.mtx:4", "row index 3 out of range 1..2"},
       {"column index zero", co + "2 2 1\n1 0 1\n", "P.mtx:3", "column index 0 out of range"},
-      {"truncated coordinate", co + "2 2 3\n1 1 1\n2 2 1\n", "P.mtx:5", "unexpected end of file: expected 3 entries, got 2"},
+      {"truncated coordinate", co + "2 2 3\n1 1 1\n2 2 1\n", "P.mtx:5",
+       "unexpected end of file: expected 3 entries, got 2"},
       {"too many entries", co + "2 2 1\n1 1 1\n2 2 1\n", "P.mtx:4", "more entries"},
       {"not a number", co + "2 2 1\n1 1 1.2.3\n", "P.mtx:3", "'1.2.3' is not a number"},
       {"wrong header", "%%MatrixMarket matrix coordinate complex general\n2 2 0\n", "P.mtx:1", "complex"},
@@ -293,7 +296,8 @@ TEST_CASE("malformed Matrix Market files are InputErrors naming file and line", 
   CHECK_THAT(error_of([&] { load_qp_sequence(d.path.string()); }), Catch::Contains("q.mtx: expected 2 rows, got 3"));
   write_small_qp(d);
   d.write("q.mtx", ar + "2 1\n1\ninf\n");
-  CHECK_THAT(error_of([&] { load_qp_sequence(d.path.string()); }), Catch::Contains("q.mtx:4: value 'inf' is not finite"));
+  CHECK_THAT(error_of([&] { load_qp_sequence(d.path.string()); }),
+             Catch::Contains("q.mtx:4: value 'inf' is not finite"));
   write_small_qp(d);
   d.write("meta.txt", "name = small\nn = 3\n");
   CHECK_THAT(error_of([&] { load_qp_sequence(d.path.string()); }),
@@ -302,7 +306,8 @@ TEST_CASE("malformed Matrix Market files are InputErrors naming file and line", 
   CHECK_THAT(error_of([&] { load_qp_sequence(d.path.string()); }), Catch::Contains("meta.txt:1: r: expected"));
   fs::remove(d.path / "u.mtx");
   d.write("meta.txt", "r = 1.5\n");
-  CHECK_THAT(error_of([&] { load_qp_sequence(d.path.string()); }), Catch::Contains("u.mtx") && Catch::Contains("cannot open"));
+  CHECK_THAT(error_of([&] { load_qp_sequence(d.path.string()); }),
+             Catch::Contains("u.mtx") && Catch::Contains("cannot open"));
 }
 
 TEST_CASE("recorded Tumbller QPs replay through ADMM: every step solved, the controller's plans reproduced",

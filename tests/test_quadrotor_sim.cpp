@@ -4,9 +4,9 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 
-#include "mpc/models/builtin.hpp"
 #include "mpc/model/integrator.hpp"
 #include "mpc/model/robot_model.hpp"
+#include "mpc/models/builtin.hpp"
 
 using namespace mpc;
 
@@ -153,7 +153,8 @@ TEST_CASE("attitude PD at 2.5 ms settles like the first-order attitude model of 
     s_phi.add(t, x(6));
     s_theta.add(t, x(7));
     // Ideal continuous second-order response of the same loop (exact for a single axis).
-    const double y2 = 1 - std::exp(-zeta * wn * t) * (std::cos(wd * t) + zeta / std::sqrt(1 - zeta * zeta) * std::sin(wd * t));
+    const double y2 =
+        1 - std::exp(-zeta * wn * t) * (std::cos(wd * t) + zeta / std::sqrt(1 - zeta * zeta) * std::sin(wd * t));
     max_dev = std::max(max_dev, std::abs(x(6) / (k * phi_cmd) - y2));
     overshoot = std::max(overshoot, x(6) / (k * phi_cmd) - 1);
   });
@@ -184,7 +185,8 @@ TEST_CASE("quadrotor thrust saturates at thrust_max", "[quadrotor]") {
   CHECK(vz_rate == Approx(P.get("thrust_max") - P.get("gravity")).epsilon(1e-9));
 }
 
-TEST_CASE("quadrotor linearization matches finite differences with offsets and external forces", "[quadrotor][models]") {
+TEST_CASE("quadrotor linearization matches finite differences with offsets and external forces",
+          "[quadrotor][models]") {
   auto P = quad().default_parameters();
   P.set("roll_offset", 0.04);
   P.set("pitch_offset", -0.03);

@@ -1,15 +1,14 @@
 // Random MPC class (the OSQP benchmark suite's control problems): determinism for a seed,
 // the spectrum of A, QN as the DARE solution, and the closed-loop sequence keeping a box active
 // at every step in the exact (active-set) solution.
-#include <catch2/catch.hpp>
-
 #include <Eigen/Eigenvalues>
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <memory>
 
-#include "mpc/solvers/active_set.hpp"
-#include "mpc/qp/qp_builder.hpp"
 #include "mpc/bench/random_mpc.hpp"
+#include "mpc/qp/qp_builder.hpp"
+#include "mpc/solvers/active_set.hpp"
 
 namespace {
 

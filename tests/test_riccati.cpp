@@ -5,27 +5,26 @@
 // (against the classic one, and its fallback on semidefinite cost-to-go Hessians), and the
 // ballbot 5 m step (a long horizon with
 // large cost gradients) against the sparse IPM.
-#include <catch2/catch.hpp>
-
 #include <algorithm>
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <limits>
 #include <random>
 #include <string>
 #include <vector>
 
-#include "mpc/io/qp_record.hpp"
-#include "mpc/solvers/active_set.hpp"
-#include "mpc/solvers/admm.hpp"
-#include "mpc/control/controller.hpp"
 #include "mpc/common/error.hpp"
-#include "mpc/solvers/ipm.hpp"
-#include "mpc/qp/qp_builder.hpp"
+#include "mpc/control/controller.hpp"
 #include "mpc/io/qp_io.hpp"
-#include "mpc/sim/reference.hpp"
-#include "mpc/solvers/riccati.hpp"
+#include "mpc/io/qp_record.hpp"
+#include "mpc/qp/qp_builder.hpp"
 #include "mpc/session/build_scenario.hpp"
 #include "mpc/session/session.hpp"
+#include "mpc/sim/reference.hpp"
+#include "mpc/solvers/active_set.hpp"
+#include "mpc/solvers/admm.hpp"
+#include "mpc/solvers/ipm.hpp"
+#include "mpc/solvers/riccati.hpp"
 #include "session_fixtures.hpp"
 #include "test_helpers.hpp"
 
@@ -169,11 +168,10 @@ TEST_CASE("Riccati solver without constraints reproduces the finite-horizon LQR 
   check_kkt(b.qp(), r, 1e-8);
 }
 
-TEST_CASE("Riccati solver meets the KKT conditions and matches ADMM on random constrained MPC problems",
-          "[riccati]") {
+TEST_CASE("Riccati solver meets the KKT conditions and matches ADMM on random constrained MPC problems", "[riccati]") {
   const unsigned seed = GENERATE(range(1u, 9u));
-  const int nx = 2 + static_cast<int>(seed % 4);   // 2..5
-  const int nu = 1 + static_cast<int>(seed % 3);   // 1..3
+  const int nx = 2 + static_cast<int>(seed % 4);  // 2..5
+  const int nu = 1 + static_cast<int>(seed % 3);  // 1..3
   const int N = 5 + 3 * static_cast<int>(seed % 4);
   CAPTURE(seed, nx, nu, N);
   const MpcProblem p = random_problem(seed, nx, nu, N);
@@ -519,8 +517,8 @@ TEST_CASE("Riccati solver solves the ballbot 5 m step QP and agrees with the spa
     ipm->update_bounds(qp.l, qp.u);
     const QpResult ri = ipm->solve();
     REQUIRE(ri.status == SolveStatus::solved);
-    WARN("ballbot 5 m step, step " << k << ": riccati " << r.iterations << " iterations, objective "
-                                    << r.objective << "; ipm " << ri.iterations << ", " << ri.objective);
+    WARN("ballbot 5 m step, step " << k << ": riccati " << r.iterations << " iterations, objective " << r.objective
+                                   << "; ipm " << ri.iterations << ", " << ri.objective);
     CHECK(r.objective == Approx(ri.objective).epsilon(1e-6));
     CHECK(r.objective == Approx(qp.objective(r.x)).epsilon(1e-12));
     // Feasible, and stationary relative to the size of the cost gradient.

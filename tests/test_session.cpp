@@ -405,7 +405,7 @@ TEST_CASE("sessions carry every setting of every solver", "[session]") {
     const auto defaults = solver_settings(s.controller.solver);
     REQUIRE(!defaults.empty());
     for (const auto& info : defaults) {
-      const double changed = info.type == SettingType::boolean ? (info.value != 0 ? 0.0 : 1.0)
+      const double changed = info.type == SettingType::boolean   ? (info.value != 0 ? 0.0 : 1.0)
                              : info.type == SettingType::integer ? info.value + 3
                                                                  : (info.value != 0 ? info.value * 0.9 : 0.25);
       set_solver_setting(s.controller.solver, info.name, changed);
@@ -744,8 +744,8 @@ TEST_CASE("session_to_yaml round-trips every closed-loop field", "[session][clos
 
   SECTION("defaults are not written, so older files keep their text") {
     const std::string plain = session_to_yaml(test::tumbller_sine_session());
-    for (const char* key : {"fallback", "decoupled", "measured", "substeps", "inner_loop", "disturbance", "states:",
-                            "file:", "log:", "gate_probability"})
+    for (const char* key : {"fallback", "decoupled", "measured", "substeps", "inner_loop", "disturbance",
+                            "states:", "file:", "log:", "gate_probability"})
       CHECK_THAT(plain, !Contains(key));
     for (const auto& entry : fs::directory_iterator(test::source_path("sessions"))) {
       if (entry.path().extension() != ".yaml") continue;
@@ -784,8 +784,8 @@ TEST_CASE("bad closed-loop values are refused at their key path", "[session][clo
               "got a flat list of 4 numbers; write each row as a list");
   check_error(controller("  fallback:\n    kind: pd\n    gain: [[1, 2, 3, 4], 5]\n"), "controller.fallback.gain",
               "got 2 rows");
-  check_error(controller("  fallback:\n    kind: pd\n    gain: [[1, .nan, 3, 4]]\n"),
-              "controller.fallback.gain[0][1]", "finite");
+  check_error(controller("  fallback:\n    kind: pd\n    gain: [[1, .nan, 3, 4]]\n"), "controller.fallback.gain[0][1]",
+              "finite");
   check_error(controller("  fallback: {kind: lqr}\n"), "controller.fallback.kind",
               "unknown fallback 'lqr'; expected one of hold, pd");
   check_error(controller("  fallback: {kind: pd, gains: [[1, 2, 3, 4]]}\n"), "controller.fallback.gains",
@@ -794,7 +794,8 @@ TEST_CASE("bad closed-loop values are refused at their key path", "[session][clo
   check_error(controller("  decoupled: sometimes\n"), "controller.decoupled", "expected true or false");
 
   const auto estimator = [&](const std::string& body) { return edit("  kind: none\n", body); };
-  check_error(estimator("  kind: ukf\n"), "estimator.kind", "unknown estimator 'ukf'; expected one of none, kf, ekf, mhe");
+  check_error(estimator("  kind: ukf\n"), "estimator.kind",
+              "unknown estimator 'ukf'; expected one of none, kf, ekf, mhe");
   check_error(estimator("  kind: kf\n  measured: [x, z]\n"), "estimator.measured[1]",
               "unknown state 'z'; expected one of x, x_dot, theta, theta_dot");
   check_error(estimator("  kind: kf\n  measured: [x, x]\n"), "estimator.measured[1]", "listed twice");
@@ -803,8 +804,8 @@ TEST_CASE("bad closed-loop values are refused at their key path", "[session][clo
               "estimator.measurement_noise", "expected 2 entries (one per measured state: x, theta), got 3");
   check_error(estimator("  kind: kf\n  measurement_noise: [0.1, 0.1, 0.1]\n"), "estimator.measurement_noise",
               "expected 4 entries (one per measured state: x, x_dot, theta, theta_dot), got 3");
-  check_error(estimator("  kind: kf\n  measured: [x]\n  measurement_noise: [0]\n"),
-              "estimator.measurement_noise[0]", "must be > 0, got 0 (measured state x)");
+  check_error(estimator("  kind: kf\n  measured: [x]\n  measurement_noise: [0]\n"), "estimator.measurement_noise[0]",
+              "must be > 0, got 0 (measured state x)");
   check_error(estimator("  kind: kf\n  process_noise: [0, 0, -1, 0]\n"), "estimator.process_noise[2]", ">= 0");
   check_error(estimator("  kind: kf\n  initial_std: [1, 1]\n"), "estimator.initial_std", "got 2");
   check_error(estimator("  kind: kf\n  initial_error: [0, .inf, 0, 0]\n"), "estimator.initial_error[1]", "finite");
@@ -837,7 +838,8 @@ TEST_CASE("bad closed-loop values are refused at their key path", "[session][clo
   Session s = test::tumbller_sine_session();
   s.controller.fallback.kind = "pd";
   s.controller.fallback.gain = Eigen::MatrixXd::Zero(4, 1);
-  CHECK_THROWS_WITH(validate_session(s), Contains("controller.fallback.gain: expected a 1x4 matrix (one row per input), got a 4x1 matrix"));
+  CHECK_THROWS_WITH(validate_session(s),
+                    Contains("controller.fallback.gain: expected a 1x4 matrix (one row per input), got a 4x1 matrix"));
   s = test::tumbller_sine_session();
   s.simulation.disturbance.state_std = {1};
   CHECK_THROWS_WITH(validate_session(s), Contains("simulation.disturbance.state_std: expected 4 entries"));
@@ -856,5 +858,5 @@ TEST_CASE("a session's label is read without checking the rest", "[session]") {
   CHECK(read_session_label("name: [a, b]\nmodel: {name: [x]}").name.empty());
   CHECK(read_session_label("name: [a, b]\nmodel: {name: [x]}").model.empty());
   CHECK(read_session_label("model: [").model.empty());  // not YAML
-  CHECK(read_session_label("- 1").name.empty());         // not a mapping
+  CHECK(read_session_label("- 1").name.empty());        // not a mapping
 }

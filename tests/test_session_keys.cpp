@@ -148,7 +148,7 @@ TEST_CASE("the keys of a session list its model's parameters, solver settings an
   const std::vector<SessionKey> ballbot = session_keys(step);
   const SessionKey* size = find_key(ballbot, "reference.size");
   REQUIRE(size != nullptr);
-  CHECK(std::stod(size->value) == step.reference.params.at("size"));  // 2 m of ball travel in rad
+  CHECK(std::stod(size->value) == step.reference.params.at("size"));           // 2 m of ball travel in rad
   CHECK(find_key(ballbot, "controller.solver.settings.max_iter") != nullptr);  // active-set's own settings
 }
 

@@ -1,7 +1,7 @@
 // Every shipped session replays from its YAML file with asserted metrics. A session without
 // an entry here fails the test, so a new session must state its bounds and why.
-#include <catch2/catch.hpp>
 #include <algorithm>
+#include <catch2/catch.hpp>
 #include <filesystem>
 #include <map>
 
@@ -15,8 +15,8 @@ namespace {
 
 struct Expectation {
   std::string why;
-  std::map<std::string, double> max_rmse;  ///< state name -> bound
-  double max_abs_u = 0;                   ///< bound on every input's |u| (0 = from the session's bounds)
+  std::map<std::string, double> max_rmse;         ///< state name -> bound
+  double max_abs_u = 0;                           ///< bound on every input's |u| (0 = from the session's bounds)
   std::map<std::string, double> max_final_error;  ///< state name -> bound on |x − ref| at the last step
   std::map<std::string, double> max_estimation_rmse = {};  ///< state name -> bound on RMS of x − x̂
   double settle_time = 0;                                  ///< [s] start of the max_error_after window

@@ -59,8 +59,7 @@ TEST_CASE("the nonlinear cart-pole plant is stabilised by the linear MPC", "[sim
   CHECK(r.metrics.fallbacks == 0);
 }
 
-TEST_CASE("the paper's printed weights (QN < Q) give an unstable unconstrained loop and a warning",
-          "[sim][tuning]") {
+TEST_CASE("the paper's printed weights (QN < Q) give an unstable unconstrained loop and a warning", "[sim][tuning]") {
   Session s = test::tumbller_sine_session();
   const Scenario good = build_scenario(s);
   CHECK(good.unconstrained_radius < 1.0);

@@ -38,7 +38,8 @@ class RecordingPlant final : public Plant {
     xs.head(4) = x;
     xs(4) = 0.0;
   }
-  void inner_control(double t, const Eigen::Ref<const Eigen::VectorXd>&, const Eigen::Ref<const Eigen::VectorXd>& command,
+  void inner_control(double t, const Eigen::Ref<const Eigen::VectorXd>&,
+                     const Eigen::Ref<const Eigen::VectorXd>& command,
                      Eigen::Ref<Eigen::VectorXd> actuator) const override {
     inner_times.push_back(t);
     inner_commands.push_back(command(0));
@@ -250,9 +251,9 @@ TEST_CASE("runs with noise are bit-for-bit reproducible for a seed and differ fo
 
 TEST_CASE("a constant input offset leaves the steady-state error the linear loop predicts", "[simulator][noise]") {
   Session s = short_tumbller(30.0);
-  s.reference = ReferenceConfig{};  // constant zero reference
+  s.reference = ReferenceConfig{};          // constant zero reference
   s.controller.solver.name = "active-set";  // exact solves: the loop is the linear MPC law
-  const double d = 0.05;  // [N] on the cart
+  const double d = 0.05;                    // [N] on the cart
   s.simulation.disturbance.input_offset = {d};
   const Scenario sc = build_scenario(s);
   Simulator sim(sc);
@@ -277,8 +278,8 @@ TEST_CASE("a constant input offset leaves the steady-state error the linear loop
   INFO("x_ss = " << x_ss.transpose() << ", x(end) = " << tr.x.col(last).transpose());
   CHECK(std::abs(x_ss(0)) > 1e-3);  // a real offset: the MPC has no integral action
   CHECK(tr.x(0, last) == Approx(x_ss(0)).epsilon(1e-3));
-  CHECK(std::abs(tr.x(1, last)) < 1e-6);   // at rest
-  CHECK(std::abs(tr.x(2, last)) < 1e-6);   // upright
+  CHECK(std::abs(tr.x(1, last)) < 1e-6);             // at rest
+  CHECK(std::abs(tr.x(2, last)) < 1e-6);             // upright
   CHECK(tr.u(0, last) == Approx(-d).epsilon(1e-4));  // the command cancels the offset: net force zero
   // The opposite offset mirrors the error.
   Session neg = s;
@@ -395,8 +396,8 @@ TEST_CASE("the hold fallback keeps shifting the last plan", "[simulator][fallbac
   FallbackLaw bad;
   bad.kind = FallbackLaw::Kind::pd;
   bad.K = Eigen::MatrixXd::Zero(2, 4);
-  check_input_error([&] { MpcController c(sc.problem, make_solver(sc.solver), bad); },
-                    "controller.fallback.gain", "expected a 1x4 matrix (one row per input), got a 2x4 matrix");
+  check_input_error([&] { MpcController c(sc.problem, make_solver(sc.solver), bad); }, "controller.fallback.gain",
+                    "expected a 1x4 matrix (one row per input), got a 2x4 matrix");
 }
 
 TEST_CASE("lqr_gain refuses a singular R and names the gain to give instead", "[simulator][fallback]") {

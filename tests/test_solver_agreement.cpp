@@ -4,17 +4,16 @@
 // conditions to its own tolerance; and each solver stopped by its iteration or time limit
 // returns its finite last iterate with the matching status.
 #include <catch2/catch.hpp>
-
 #include <cmath>
 #include <map>
 #include <memory>
 #include <string>
 #include <vector>
 
-#include "mpc/io/qp_record.hpp"
 #include "mpc/bench/qp_bench.hpp"
-#include "mpc/io/qp_io.hpp"
 #include "mpc/bench/random_mpc.hpp"
+#include "mpc/io/qp_io.hpp"
+#include "mpc/io/qp_record.hpp"
 #include "mpc/session/build_scenario.hpp"
 #include "mpc/session/session.hpp"
 #include "mpc/solvers/solver_factory.hpp"
@@ -26,8 +25,8 @@ namespace {
 using mpc::MpcProblem;
 using mpc::Qp;
 using mpc::QpResult;
-using mpc::SolveStatus;
 using mpc::SolverConfig;
+using mpc::SolveStatus;
 
 struct Case {
   std::string name;
@@ -57,8 +56,8 @@ const std::vector<Case>& cases() {
       add_sequence_steps(c, mpc::random_mpc_name(nx, nx / 2, 10, 100 + static_cast<unsigned>(nx)),
                          mpc::random_mpc_sequence(p, 12, 1), p, {0, 5, 11});
     }
-    for (const unsigned seed : {1u, 2u, 3u}) c.push_back({"random_qp seed " + std::to_string(seed),
-                                                          mpc::test::random_qp(30, 40, seed, 0.3, 0.2), nullptr});
+    for (const unsigned seed : {1u, 2u, 3u})
+      c.push_back({"random_qp seed " + std::to_string(seed), mpc::test::random_qp(30, 40, seed, 0.3, 0.2), nullptr});
     add_session(c, mpc::test::tumbller_sine_session(), {0, 60, 150});
     add_session(c, mpc::load_session(mpc::test::source_path("sessions/drone_step.yaml")), {0, 27, 40});
     return c;

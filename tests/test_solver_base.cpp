@@ -2,7 +2,6 @@
 // per-iteration record (off by default, the same solution with it on, one record per iteration),
 // the traced steps of a QP sequence and their table, and the settings messages.
 #include <catch2/catch.hpp>
-
 #include <string>
 
 #include "mpc/bench/iteration_trace.hpp"
@@ -94,12 +93,14 @@ TEST_CASE("the iteration record is off by default and does not change the soluti
 TEST_CASE("the records hold each solver's measures", "[solvers][records]") {
   const std::string name = GENERATE("admm", "ipm", "riccati", "active-set");
   CAPTURE(name);
-  const std::vector<mpc::TracedStep> steps =
-      mpc::trace_iterations(sequence().seq, [&] {
+  const std::vector<mpc::TracedStep> steps = mpc::trace_iterations(
+      sequence().seq,
+      [&] {
         mpc::SolverConfig c;
         c.name = name;
         return c;
-      }(), &sequence().problem, 2, 3);
+      }(),
+      &sequence().problem, 2, 3);
   REQUIRE(steps.size() == 3);
   CHECK(steps.front().step == 2);
   const mpc::TracedStep& s = steps.front();

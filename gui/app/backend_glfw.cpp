@@ -1,5 +1,7 @@
 // Window backend: GLFW 3.3 with a legacy (compatibility) GL context and ImGui's GLFW
 // platform and OpenGL2 renderer backends, the same renderer the offscreen backend uses.
+#include "backend_glfw.hpp"
+
 #include <GLFW/glfw3.h>
 #include <backends/imgui_impl_glfw.h>
 #include <backends/imgui_impl_opengl2.h>
@@ -9,7 +11,6 @@
 #include <string>
 
 #include "backend.hpp"
-#include "backend_glfw.hpp"
 #include "mpc/common/error.hpp"
 
 namespace mpc::gui {
@@ -27,7 +28,8 @@ class GlfwBackend final : public Backend {
   ~GlfwBackend() override { shutdown(); }
 
   void init(const BackendOptions& options) override {
-    if (glfwInit() == GLFW_FALSE) throw InputError("GLFW", "glfwInit failed: " + glfw_error() + " (is a display available?)");
+    if (glfwInit() == GLFW_FALSE)
+      throw InputError("GLFW", "glfwInit failed: " + glfw_error() + " (is a display available?)");
     glfw_ = true;
     glfwWindowHint(GLFW_CONTEXT_VERSION_MAJOR, 2);
     glfwWindowHint(GLFW_CONTEXT_VERSION_MINOR, 1);

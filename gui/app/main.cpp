@@ -20,7 +20,9 @@ int main(int argc, char** argv) {
   double cursor = -1.0, time_window = 0.0;
   cli.add_option("session", session_path, "Session file (YAML)")->capture_default_str();
   cli.add_option("--screenshot", screenshot, "Render --frames frames, save the window as PNG and exit");
-  cli.add_option("--frames", frames, "Frames drawn before the screenshot")->capture_default_str()->check(CLI::Range(1, 100000));
+  cli.add_option("--frames", frames, "Frames drawn before the screenshot")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 100000));
   cli.add_option("--width", width, "Window width [px]")->capture_default_str()->check(CLI::Range(320, 8192));
   cli.add_option("--height", height, "Window height [px]")->capture_default_str()->check(CLI::Range(240, 8192));
   cli.add_option("--cursor", cursor, "Initial cursor time [s] (default: middle of the run)");

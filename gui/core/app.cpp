@@ -104,7 +104,8 @@ float draw_main_menu(GuiState& state) {
         if (g.sessions.empty()) continue;
         if (ImGui::BeginMenu(g.title.c_str())) {
           for (const SessionEntry& e : g.sessions) {
-            if (ImGui::MenuItem((e.name + "##" + e.path).c_str(), e.file.c_str(), e.path == state.session_path, e.error.empty()))
+            if (ImGui::MenuItem((e.name + "##" + e.path).c_str(), e.file.c_str(), e.path == state.session_path,
+                                e.error.empty()))
               to_load = e.path;
             if (!e.error.empty() && ImGui::IsItemHovered(ImGuiHoveredFlags_AllowWhenDisabled))
               ImGui::SetTooltip("%s", e.error.c_str());

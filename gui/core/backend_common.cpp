@@ -15,8 +15,7 @@ namespace mpc::gui {
 namespace {
 
 // Latin-1 (µ, ±, °), Greek (θ, φ, ρ), punctuation, arrows and maths operators (≤, ≥, ‖).
-constexpr ImWchar kGlyphRanges[] = {0x0020, 0x00FF, 0x0370, 0x03FF, 0x2010, 0x2044, 0x2190,
-                                    0x21FF, 0x2200, 0x22FF, 0};
+constexpr ImWchar kGlyphRanges[] = {0x0020, 0x00FF, 0x0370, 0x03FF, 0x2010, 0x2044, 0x2190, 0x21FF, 0x2200, 0x22FF, 0};
 
 void apply_studio_style() {
   ImGui::StyleColorsDark();
@@ -72,8 +71,7 @@ void apply_studio_style() {
 
 void load_fonts() {
   ImGuiIO& io = ImGui::GetIO();
-  const char* candidates[] = {"/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
-                              "/usr/share/fonts/TTF/DejaVuSans.ttf",
+  const char* candidates[] = {"/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf", "/usr/share/fonts/TTF/DejaVuSans.ttf",
                               "/usr/share/fonts/dejavu/DejaVuSans.ttf"};
   for (const char* path : candidates) {
     std::error_code ec;

@@ -20,12 +20,11 @@ class OsmesaBackend final : public Backend {
 
   void init(const BackendOptions& options) override {
     if (options.width <= 0 || options.height <= 0 || options.width > 16384 || options.height > 16384)
-      throw InputError("OSMesa", "bad image size " + std::to_string(options.width) + "x" +
-                                     std::to_string(options.height));
+      throw InputError("OSMesa",
+                       "bad image size " + std::to_string(options.width) + "x" + std::to_string(options.height));
     width_ = options.width;
     height_ = options.height;
-    const int attribs[] = {OSMESA_FORMAT,  OSMESA_RGBA,           OSMESA_DEPTH_BITS, 24,
-                           OSMESA_PROFILE, OSMESA_COMPAT_PROFILE, 0};
+    const int attribs[] = {OSMESA_FORMAT, OSMESA_RGBA, OSMESA_DEPTH_BITS, 24, OSMESA_PROFILE, OSMESA_COMPAT_PROFILE, 0};
     ctx_ = OSMesaCreateContextAttribs(attribs, nullptr);
     if (ctx_ == nullptr) throw InputError("OSMesa", "OSMesaCreateContextAttribs failed");
     buffer_.assign(static_cast<std::size_t>(width_) * static_cast<std::size_t>(height_) * 4, 0);

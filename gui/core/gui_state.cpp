@@ -8,9 +8,9 @@
 #include <cmath>
 #include <filesystem>
 
-#include "mpc/models/builtin.hpp"
 #include "mpc/common/error.hpp"
 #include "mpc/model/robot_model.hpp"
+#include "mpc/models/builtin.hpp"
 
 namespace mpc::gui {
 

@@ -15,9 +15,9 @@
 
 #include "mpc/bench/iteration_trace.hpp"
 #include "mpc/common/log.hpp"
-#include "mpc/sim/metrics.hpp"
 #include "mpc/session/build_scenario.hpp"
 #include "mpc/session/session.hpp"
+#include "mpc/sim/metrics.hpp"
 #include "mpc/sim/trace.hpp"
 #include "plot.hpp"
 #include "session_catalog.hpp"
@@ -72,13 +72,13 @@ struct ViewFlags {
   bool prediction = true;  ///< predicted horizon at the cursor
   bool reference = true;
   bool bounds = true;
-  bool estimate = false;   ///< x̂ next to x
+  bool estimate = false;  ///< x̂ next to x
 };
 
 struct GuiState {
   // Session being tuned.
-  Session session;         ///< edited by the tuning panel
-  Session loaded;          ///< as loaded from disk (for "Revert")
+  Session session;  ///< edited by the tuning panel
+  Session loaded;   ///< as loaded from disk (for "Revert")
   std::string session_path;
 
   // Closed-loop run, refreshed whenever `session` differs from the one last simulated.
@@ -95,7 +95,7 @@ struct GuiState {
   std::thread::id main_thread = std::this_thread::get_id();
 
   // Shipped sessions for the model and session pickers (scanned on first use).
-  std::string sessions_dir;             ///< "" = find_sessions_dir()
+  std::string sessions_dir;  ///< "" = find_sessions_dir()
   std::vector<ModelGroup> catalog;
   bool catalog_scanned = false;
 

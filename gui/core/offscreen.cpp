@@ -8,9 +8,9 @@
 
 #include "app.hpp"
 #include "backend.hpp"
-#include "mpc/models/builtin.hpp"
 #include "mpc/common/error.hpp"
 #include "mpc/model/robot_model.hpp"
+#include "mpc/models/builtin.hpp"
 #include "mpc/session/build_scenario.hpp"
 #include "panels.hpp"
 

@@ -10,10 +10,10 @@
 namespace mpc::gui {
 
 struct RenderOptions {
-  int width = 1600;          ///< [px]
-  int height = 1000;         ///< [px]
-  int frames = 3;            ///< frames drawn before the read-back (layout settles after the first)
-  double cursor_time = -1;   ///< [s]; < 0: middle of the run
+  int width = 1600;         ///< [px]
+  int height = 1000;        ///< [px]
+  int frames = 3;           ///< frames drawn before the read-back (layout settles after the first)
+  double cursor_time = -1;  ///< [s]; < 0: middle of the run
 };
 
 /// The studio's whole window for this session, rendered offscreen (OSMesa) into a PNG.

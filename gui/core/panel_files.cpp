@@ -8,8 +8,8 @@
 #include <sstream>
 
 #include "mpc/common/error.hpp"
-#include "mpc/io/export.hpp"
 #include "mpc/common/io.hpp"
+#include "mpc/io/export.hpp"
 #include "mpc/session/store.hpp"
 #include "panels.hpp"
 
@@ -39,9 +39,12 @@ const StudioRun* current_run(GuiState& state, const char* action) {
 
 const char* extension_for(int format) {
   switch (format) {
-    case 1: return ".h";
-    case 2: return ".json";
-    default: return ".yaml";
+    case 1:
+      return ".h";
+    case 2:
+      return ".json";
+    default:
+      return ".yaml";
   }
 }
 
@@ -57,8 +60,9 @@ void action_save_to_store(GuiState& state) {
     std::ostringstream csv;
     run->trace.write_csv(csv);
     const std::int64_t id = store.record_run(rev, metrics_to_json(run->metrics), csv.str());
-    report(state, true, "Saved revision " + std::to_string(rev) + " and run " + std::to_string(id) + " of '" + name +
-                            "' to " + state.store_path);
+    report(state, true,
+           "Saved revision " + std::to_string(rev) + " and run " + std::to_string(id) + " of '" + name + "' to " +
+               state.store_path);
   } catch (const std::exception& e) {
     report(state, false, std::string("Save to store failed: ") + e.what());
   }
@@ -79,7 +83,8 @@ void action_export(GuiState& state) {
   if (run == nullptr) return;
   try {
     const std::vector<std::string>& names = export_format_names();
-    const std::string& fmt = names[static_cast<std::size_t>(std::clamp(state.export_format, 0, static_cast<int>(names.size()) - 1))];
+    const std::string& fmt =
+        names[static_cast<std::size_t>(std::clamp(state.export_format, 0, static_cast<int>(names.size()) - 1))];
     write_file_atomic(state.export_path, export_controller(run->scenario, parse_export_format(fmt)));
     report(state, true, "Exported " + fmt + " to " + state.export_path);
   } catch (const std::exception& e) {
@@ -126,7 +131,8 @@ void draw_files_panel(GuiState& state, const PanelRect& rect) {
 
   if (!state.status.empty()) {
     ImGui::Spacing();
-    ImGui::PushStyleColor(ImGuiCol_Text, state.status_error ? ImVec4(0.98f, 0.45f, 0.45f, 1.0f) : ImVec4(0.45f, 0.85f, 0.55f, 1.0f));
+    ImGui::PushStyleColor(ImGuiCol_Text,
+                          state.status_error ? ImVec4(0.98f, 0.45f, 0.45f, 1.0f) : ImVec4(0.45f, 0.85f, 0.55f, 1.0f));
     ImGui::TextWrapped("%s", state.status.c_str());
     ImGui::PopStyleColor();
   }

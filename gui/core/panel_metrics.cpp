@@ -69,8 +69,8 @@ void inputs_table(const Metrics& m, const MpcProblem& p) {
     const auto jj = static_cast<std::size_t>(j);
     ImGui::TextUnformatted(jj < m.input_names.size() ? m.input_names[jj].c_str() : "?");
     value_cell("%.4g", m.max_abs_u(j));
-    const double b = j < p.u_max.size() && j < p.u_min.size() ? std::max(std::abs(p.u_min(j)), std::abs(p.u_max(j)))
-                                                               : INFINITY;
+    const double b =
+        j < p.u_max.size() && j < p.u_min.size() ? std::max(std::abs(p.u_min(j)), std::abs(p.u_max(j))) : INFINITY;
     if (b < 1e19)
       value_cell("%.4g", b);
     else {

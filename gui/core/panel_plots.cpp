@@ -108,8 +108,8 @@ StridedSpan horizon_times(PlotScratch& s, double t_k, double dt, int count) {
 }
 
 /// Cursor line, click-drag to move it, and a hover read-out of the series at the mouse.
-void cursor_and_hover(GuiState& state, Plot& plot, const Trace& tr, StridedSpan y, const char* name,
-                      StridedSpan ref, bool has_ref) {
+void cursor_and_hover(GuiState& state, Plot& plot, const Trace& tr, StridedSpan y, const char* name, StridedSpan ref,
+                      bool has_ref) {
   plot.vline(state.cursor_time, colors::kCursor, 1.5f);
   if (plot.dragging()) {
     const double t = plot.x_at(ImGui::GetIO().MousePos.x);
@@ -175,7 +175,8 @@ void state_plot(GuiState& state, const Trace& tr, const MpcProblem& pb, const Ro
     plot.hline("bounds", bmax, colors::kBound, 1.5f, true);
   }
   if (has_ref) plot.line("reference", t, r, colors::kReference, 1.0f, s, true);
-  if (has_est) plot.line("estimate", t, row_of(tr.x_hat, i), colors::with_alpha(colors::lighter(col, 0.3f), 160), 1.0f, s);
+  if (has_est)
+    plot.line("estimate", t, row_of(tr.x_hat, i), colors::with_alpha(colors::lighter(col, 0.3f), 160), 1.0f, s);
   plot.line(name.c_str(), t, x, col, 2.0f, s);
   if (pred) {
     const auto P = tr.predicted_states(k);
@@ -248,7 +249,8 @@ void draw_plot_stack(GuiState& state, const Trace& tr, const MpcProblem& problem
   const float h = std::max(130.0f, (avail.y - spacing * static_cast<float>(count - 1)) / static_cast<float>(count));
   // Each plot in its own child window: its own draw list, so no single list nears the
   // 16-bit index limit however many plots there are.
-  const float w = avail.x - (h * count + spacing * (count - 1) > avail.y + 1.0f ? ImGui::GetStyle().ScrollbarSize : 0.0f);
+  const float w =
+      avail.x - (h * count + spacing * (count - 1) > avail.y + 1.0f ? ImGui::GetStyle().ScrollbarSize : 0.0f);
   const int k = cursor_step(state, tr);
   const TimeWindow win = time_window(state, tr);
   const ImGuiWindowFlags child = ImGuiWindowFlags_NoScrollbar | ImGuiWindowFlags_NoScrollWithMouse;

@@ -47,7 +47,8 @@ struct Canvas {
 Canvas begin_canvas(const char* id) {
   Canvas c;
   c.p0 = ImGui::GetCursorScreenPos();
-  const ImVec2 size(std::max(ImGui::GetContentRegionAvail().x, 60.0f), std::max(ImGui::GetContentRegionAvail().y, 60.0f));
+  const ImVec2 size(std::max(ImGui::GetContentRegionAvail().x, 60.0f),
+                    std::max(ImGui::GetContentRegionAvail().y, 60.0f));
   ImGui::InvisibleButton(id, size);
   c.p1 = ImVec2(c.p0.x + size.x, c.p0.y + size.y);
   c.dl = ImGui::GetWindowDrawList();
@@ -72,8 +73,8 @@ void dashed_polyline(ImDrawList* dl, const ImVec2* pts, int n, ImU32 col, float 
       const float step = std::min(len - s, drawing ? on - phase : on + off - phase);
       if (drawing) {
         const float s1 = s + step;
-        dl->AddLine(ImVec2(a.x + dx * s / len, a.y + dy * s / len), ImVec2(a.x + dx * s1 / len, a.y + dy * s1 / len), col,
-                    thickness);
+        dl->AddLine(ImVec2(a.x + dx * s / len, a.y + dy * s / len), ImVec2(a.x + dx * s1 / len, a.y + dy * s1 / len),
+                    col, thickness);
       }
       s += step;
       phase += step;
@@ -119,9 +120,11 @@ void text_lines(ImDrawList* dl, ImVec2 at, std::initializer_list<const char*> li
 }
 
 /// Grid lines and tick labels over a view's visible world rectangle.
-void world_grid(ImDrawList* dl, const WorldToScreen& v, ImVec2 p0, ImVec2 p1, const char* x_label, const char* y_label) {
+void world_grid(ImDrawList* dl, const WorldToScreen& v, ImVec2 p0, ImVec2 p1, const char* x_label,
+                const char* y_label) {
   const double wx0 = v.world_x(p0.x), wx1 = v.world_x(p1.x), wy0 = v.world_y(p1.y), wy1 = v.world_y(p0.y);
-  const int nx = std::max(2, static_cast<int>((p1.x - p0.x) / 70.0f)), ny = std::max(2, static_cast<int>((p1.y - p0.y) / 45.0f));
+  const int nx = std::max(2, static_cast<int>((p1.x - p0.x) / 70.0f)),
+            ny = std::max(2, static_cast<int>((p1.y - p0.y) / 45.0f));
   char buf[32];
   for (double g : nice_ticks(wx0, wx1, nx)) {
     const float x = v.at(g, 0.0).x;
@@ -129,7 +132,8 @@ void world_grid(ImDrawList* dl, const WorldToScreen& v, ImVec2 p0, ImVec2 p1, co
     std::snprintf(buf, sizeof buf, "%.3g", std::abs(g) < 1e-12 ? 0.0 : g);
     const float tw = ImGui::CalcTextSize(buf).x;
     if (x - tw * 0.5f > p0.x + 2.0f && x + tw * 0.5f < p1.x - 2.0f)
-      dl->AddText(ImVec2(x - tw * 0.5f, p1.y - ImGui::GetFontSize() - 2.0f), colors::with_alpha(colors::kAxisText, 150), buf);
+      dl->AddText(ImVec2(x - tw * 0.5f, p1.y - ImGui::GetFontSize() - 2.0f), colors::with_alpha(colors::kAxisText, 150),
+                  buf);
   }
   for (double g : nice_ticks(wy0, wy1, ny)) {
     const float y = v.at(0.0, g).y;
@@ -161,8 +165,10 @@ void ground(ImDrawList* dl, const WorldToScreen& v, ImVec2 p0, ImVec2 p1) {
 
 /// Reference position on the ground: dashed vertical line and a triangle.
 void ground_reference(ImDrawList* dl, ImVec2 r, float top) {
-  for (float y = r.y; y > top; y -= 9.0f) dl->AddLine(ImVec2(r.x, y), ImVec2(r.x, std::max(y - 5.0f, top)), colors::kReference, 1.0f);
-  dl->AddTriangleFilled(ImVec2(r.x, r.y - 1.0f), ImVec2(r.x - 5.0f, r.y + 7.0f), ImVec2(r.x + 5.0f, r.y + 7.0f), colors::kReference);
+  for (float y = r.y; y > top; y -= 9.0f)
+    dl->AddLine(ImVec2(r.x, y), ImVec2(r.x, std::max(y - 5.0f, top)), colors::kReference, 1.0f);
+  dl->AddTriangleFilled(ImVec2(r.x, r.y - 1.0f), ImVec2(r.x - 5.0f, r.y + 7.0f), ImVec2(r.x + 5.0f, r.y + 7.0f),
+                        colors::kReference);
 }
 
 /// Horizontal arrow (an applied force) of signed length `len` [px] from `at`.
@@ -194,7 +200,8 @@ double parameter_or(const StudioRun& run, const char* name, double fallback) {
 }
 
 bool has_prediction(const GuiState& state, const Trace& tr, int k) {
-  return state.view.prediction && tr.horizon > 0 && tr.pred_x.rows() == tr.nx * (tr.horizon + 1) && k < tr.pred_x.cols();
+  return state.view.prediction && tr.horizon > 0 && tr.pred_x.rows() == tr.nx * (tr.horizon + 1) &&
+         k < tr.pred_x.cols();
 }
 
 bool has_reference(const Trace& tr) { return tr.x_ref.rows() == tr.nx && tr.x_ref.cols() == tr.steps(); }
@@ -234,7 +241,9 @@ void draw_cart_pole_robot(ImDrawList* dl, const WorldToScreen& v, double x, doub
   const double roll = x / kWheelRadius;
   for (int i = 0; i < 3; ++i) {
     const double a = roll + i * 2.0943951;
-    dl->AddLine(axle, ImVec2(axle.x + rw * 0.85f * static_cast<float>(std::cos(a)), axle.y + rw * 0.85f * static_cast<float>(std::sin(a))),
+    dl->AddLine(axle,
+                ImVec2(axle.x + rw * 0.85f * static_cast<float>(std::cos(a)),
+                       axle.y + rw * 0.85f * static_cast<float>(std::sin(a))),
                 kSpoke, 1.5f);
   }
   dl->AddCircleFilled(axle, 3.0f, IM_COL32(210, 212, 218, 255));
@@ -312,14 +321,16 @@ void draw_ballbot_robot(ImDrawList* dl, const WorldToScreen& v, const BallbotPos
   dl->AddQuadFilled(q[0], q[1], q[2], q[3], body);
   dl->AddQuad(q[0], q[1], q[2], q[3], colors::lighter(body, 0.35f), 1.0f);
   // Centre of mass of the body.
-  const float fc = static_cast<float>(std::clamp(com / std::max(std::hypot(p.top_x - p.ball_x, p.top_y - p.ball_y), 1e-9), 0.0, 1.0));
+  const float fc = static_cast<float>(
+      std::clamp(com / std::max(std::hypot(p.top_x - p.ball_x, p.top_y - p.ball_y), 1e-9), 0.0, 1.0));
   dl->AddCircleFilled(ImVec2(c.x + dx * fc, c.y + dy * fc), std::max(2.5f, bw * 0.3f), IM_COL32(230, 232, 238, 255));
   dl->AddCircleFilled(c, rb, IM_COL32(196, 92, 70, 255), 32);
   dl->AddCircle(c, rb, IM_COL32(235, 160, 140, 255), 32, 1.5f);
   for (int i = 0; i < 3; ++i) {  // spokes: ψ turns the ball clockwise as it rolls towards +x
     const double a = p.rotation + i * 2.0943951;
-    dl->AddLine(c, ImVec2(c.x + rb * 0.9f * static_cast<float>(std::sin(a)), c.y - rb * 0.9f * static_cast<float>(std::cos(a))),
-                IM_COL32(250, 220, 210, 255), 1.5f);
+    dl->AddLine(
+        c, ImVec2(c.x + rb * 0.9f * static_cast<float>(std::sin(a)), c.y - rb * 0.9f * static_cast<float>(std::cos(a))),
+        IM_COL32(250, 220, 210, 255), 1.5f);
   }
 }
 
@@ -343,8 +354,7 @@ void draw_ballbot_side(const GuiState& state, const StudioRun& run, ImDrawList* 
   // Ground at the bottom of the canvas (fit_world centres vertically).
   v.centre.y += static_cast<float>((p1.y - 22.0f) - v.at(0.0, 0.0).y);
   ground(dl, v, p0, p1);
-  if (has_reference(tr))
-    ground_reference(dl, v.at(r * (tr.x_ref(ith, k) + tr.x_ref(iph, k)), 0.0), p0.y + top_text);
+  if (has_reference(tr)) ground_reference(dl, v.at(r * (tr.x_ref(ith, k) + tr.x_ref(iph, k)), 0.0), p0.y + top_text);
   if (has_prediction(state, tr, k)) {
     const auto P = tr.predicted_states(k);
     const ImU32 ghost = colors::with_alpha(colors::lighter(colors::series(ith), 0.5f), 120);
@@ -354,8 +364,8 @@ void draw_ballbot_side(const GuiState& state, const StudioRun& run, ImDrawList* 
   draw_ballbot_robot(dl, v, pose, r, com, kBody, false);
   char l1[160], l2[160];
   std::snprintf(l1, sizeof l1, "t = %.2f s    ball %s= %.3f m", tr.t(k), plane, shown(pose.ball_x, 5e-4));
-  std::snprintf(l2, sizeof l2, "lean \xcf\x86 = %.2f\xc2\xb0    ball angle \xce\xb8 = %.1f rad", shown(tr.x(iph, k) * kRadToDeg),
-                shown(tr.x(ith, k), 0.05));
+  std::snprintf(l2, sizeof l2, "lean \xcf\x86 = %.2f\xc2\xb0    ball angle \xce\xb8 = %.1f rad",
+                shown(tr.x(iph, k) * kRadToDeg), shown(tr.x(ith, k), 0.05));
   text_lines(dl, ImVec2(p0.x + 8.0f, p0.y + 6.0f), {l1, l2});
 }
 
@@ -434,7 +444,7 @@ MarkerFn quad_side_marker(const Trace& tr) {
   return [&tr, ith, iT](ImDrawList* dl, const WorldToScreen&, ImVec2 c, int k) {
     const double th = ith >= 0 ? tr.x(ith, k) : 0.0;
     const float ux = static_cast<float>(std::sin(th)), uy = -static_cast<float>(std::cos(th));  // body up, screen
-    const float bx = -uy, by = ux;                                                             // body right, screen
+    const float bx = -uy, by = ux;                                                              // body right, screen
     constexpr float half = 14.0f;
     const ImVec2 a(c.x - bx * half, c.y - by * half), b(c.x + bx * half, c.y + by * half);
     dl->AddLine(a, b, IM_COL32(225, 228, 235, 255), 3.0f);
@@ -458,7 +468,8 @@ MarkerFn heading_marker(const Trace& tr, int ih) {
     const float fx = static_cast<float>(std::cos(h)), fy = -static_cast<float>(std::sin(h));
     const float lx = -fy, ly = fx;
     const ImVec2 nose(c.x + fx * 14.0f, c.y + fy * 14.0f);
-    const ImVec2 l(c.x - fx * 8.0f + lx * 8.0f, c.y - fy * 8.0f + ly * 8.0f), r(c.x - fx * 8.0f - lx * 8.0f, c.y - fy * 8.0f - ly * 8.0f);
+    const ImVec2 l(c.x - fx * 8.0f + lx * 8.0f, c.y - fy * 8.0f + ly * 8.0f),
+        r(c.x - fx * 8.0f - lx * 8.0f, c.y - fy * 8.0f - ly * 8.0f);
     dl->AddTriangleFilled(nose, l, r, kBody);
     dl->AddTriangle(nose, l, r, IM_COL32(225, 228, 235, 255), 1.5f);
     arrow(dl, c, ImVec2(c.x + fx * 26.0f, c.y + fy * 26.0f), colors::series(6), 1.5f);
@@ -480,8 +491,8 @@ void draw_aerial(GuiState& state, const StudioRun& run, const Canvas& cv) {
   char title[160];
   std::snprintf(title, sizeof title, "top (x-y)   t = %.2f s", tr.t(k));
   path_view(state, tr, cv.dl, s.a0, s.a1, x, y, title, "x [m]", "y [m]", quad_top_marker(tr), colors::series(0));
-  std::snprintf(title, sizeof title, "side (x-z)   x = %.2f  y = %.2f  z = %.2f m", shown(tr.x(x.a, k)), shown(tr.x(y.a, k)),
-                shown(tr.x(z.a, k)));
+  std::snprintf(title, sizeof title, "side (x-z)   x = %.2f  y = %.2f  z = %.2f m", shown(tr.x(x.a, k)),
+                shown(tr.x(y.a, k)), shown(tr.x(z.a, k)));
   path_view(state, tr, cv.dl, s.b0, s.b1, x, z, title, "x [m]", "z [m]", quad_side_marker(tr), colors::series(2));
 }
 
@@ -492,11 +503,12 @@ void draw_ground_vehicle(GuiState& state, const StudioRun& run, const Canvas& cv
   const int k = cursor_step(state, tr);
   char title[160];
   if (ih >= 0)
-    std::snprintf(title, sizeof title, "top (x-y)   t = %.2f s   heading %.1f\xc2\xb0", tr.t(k), tr.x(ih, k) * kRadToDeg);
+    std::snprintf(title, sizeof title, "top (x-y)   t = %.2f s   heading %.1f\xc2\xb0", tr.t(k),
+                  tr.x(ih, k) * kRadToDeg);
   else
     std::snprintf(title, sizeof title, "top (x-y)   t = %.2f s", tr.t(k));
-  path_view(state, tr, cv.dl, cv.p0, cv.p1, x, y, title, "x [m]", "y [m]", ih >= 0 ? heading_marker(tr, ih) : dot_marker(),
-            colors::series(0));
+  path_view(state, tr, cv.dl, cv.p0, cv.p1, x, y, title, "x [m]", "y [m]",
+            ih >= 0 ? heading_marker(tr, ih) : dot_marker(), colors::series(0));
 }
 
 void draw_ballbot3d(GuiState& state, const StudioRun& run, const Canvas& cv) {
@@ -551,10 +563,12 @@ void draw_state_bars(const GuiState& state, const StudioRun& run, const Canvas& 
     const auto px = [&](double val) {
       return x0 + static_cast<float>(std::clamp((val - lo) / (hi - lo), 0.0, 1.0)) * (x1 - x0);
     };
-    dl->AddText(ImVec2(cv.p0.x + 8.0f, y), colors::kAxisText, i < static_cast<int>(tr.state_names.size()) ? tr.state_names[i].c_str() : "x");
+    dl->AddText(ImVec2(cv.p0.x + 8.0f, y), colors::kAxisText,
+                i < static_cast<int>(tr.state_names.size()) ? tr.state_names[i].c_str() : "x");
     dl->AddRectFilled(ImVec2(x0, y + 3.0f), ImVec2(x1, y + row - 5.0f), colors::kGrid);
     const float zero = px(std::clamp(0.0, lo, hi)), val = px(tr.x(i, k));
-    dl->AddRectFilled(ImVec2(std::min(zero, val), y + 3.0f), ImVec2(std::max(zero, val) + 1.0f, y + row - 5.0f), colors::series(i));
+    dl->AddRectFilled(ImVec2(std::min(zero, val), y + 3.0f), ImVec2(std::max(zero, val) + 1.0f, y + row - 5.0f),
+                      colors::series(i));
     if (has_reference(tr)) {
       const float r = px(tr.x_ref(i, k));
       dl->AddLine(ImVec2(r, y), ImVec2(r, y + row - 2.0f), colors::kReference, 2.0f);
@@ -599,13 +613,24 @@ void draw_robot_panel(GuiState& state, const StudioRun* run, const PanelRect& re
                         index_of(tr.state_names, "phi"), "");
       cv.dl->PopClipRect();
       break;
-    case RobotViewKind::ballbot3d: draw_ballbot3d(state, *run, cv); break;
-    case RobotViewKind::aerial: draw_aerial(state, *run, cv); break;
-    case RobotViewKind::ground: draw_ground_vehicle(state, *run, cv, true); break;
-    case RobotViewKind::path2d: draw_ground_vehicle(state, *run, cv, false); break;
-    case RobotViewKind::state_bars: draw_state_bars(state, *run, cv); break;
+    case RobotViewKind::ballbot3d:
+      draw_ballbot3d(state, *run, cv);
+      break;
+    case RobotViewKind::aerial:
+      draw_aerial(state, *run, cv);
+      break;
+    case RobotViewKind::ground:
+      draw_ground_vehicle(state, *run, cv, true);
+      break;
+    case RobotViewKind::path2d:
+      draw_ground_vehicle(state, *run, cv, false);
+      break;
+    case RobotViewKind::state_bars:
+      draw_state_bars(state, *run, cv);
+      break;
   }
-  if (ImGui::IsItemHovered()) ImGui::SetTooltip("%s of %s at the cursor (move it in the plots or play)", to_string(kind), model.c_str());
+  if (ImGui::IsItemHovered())
+    ImGui::SetTooltip("%s of %s at the cursor (move it in the plots or play)", to_string(kind), model.c_str());
   ImGui::End();
 }
 

@@ -12,8 +12,8 @@
 #include <limits>
 #include <string>
 
-#include "mpc/models/builtin.hpp"
 #include "mpc/model/robot_model.hpp"
+#include "mpc/models/builtin.hpp"
 #include "panels.hpp"
 #include "reference_edit.hpp"
 #include "solver_panel_model.hpp"
@@ -98,7 +98,8 @@ void weight_block(GuiState& state, const char* title, const char* key, Eigen::Ma
       if (r != c && M(r, c) != 0.0) off_diagonal = true;
   if (off_diagonal) help_marker("Full matrix: only its diagonal is edited here; off-diagonal entries are kept.");
   if (!ImGui::BeginTable(key, 3, ImGuiTableFlags_SizingFixedFit)) return;
-  ImGui::TableSetupColumn("name", ImGuiTableColumnFlags_WidthFixed, name_column_width(names, static_cast<int>(n), prefix));
+  ImGui::TableSetupColumn("name", ImGuiTableColumnFlags_WidthFixed,
+                          name_column_width(names, static_cast<int>(n), prefix));
   ImGui::TableSetupColumn("on", ImGuiTableColumnFlags_WidthFixed);
   ImGui::TableSetupColumn("value", ImGuiTableColumnFlags_WidthStretch);
   for (Eigen::Index i = 0; i < n; ++i) {
@@ -144,13 +145,15 @@ void bound_row(GuiState& state, const std::string& key, const std::string& label
   ImGui::TableNextColumn();
   if (bounded) {
     const float w = (ImGui::GetContentRegionAvail().x - ImGui::GetStyle().ItemInnerSpacing.x) * 0.5f;
-    const double speed = std::max(0.005 * std::max(std::abs(std::isfinite(l) ? l : 0.0), std::abs(std::isfinite(h) ? h : 0.0)), 1e-3);
+    const double speed =
+        std::max(0.005 * std::max(std::abs(std::isfinite(l) ? l : 0.0), std::abs(std::isfinite(h) ? h : 0.0)), 1e-3);
     double tl = l, th = h;
     const double lmax = std::isfinite(h) ? h : 1e9, hmin = std::isfinite(l) ? l : -1e9;
     const double big = 1e9;
     const double neg_big = -big;
     ImGui::SetNextItemWidth(w);
-    if (ImGui::DragScalar("##min", ImGuiDataType_Double, &tl, static_cast<float>(speed), &neg_big, &lmax, format.c_str())) {
+    if (ImGui::DragScalar("##min", ImGuiDataType_Double, &tl, static_cast<float>(speed), &neg_big, &lmax,
+                          format.c_str())) {
       l = tl;
       changed = true;
     }
@@ -175,9 +178,9 @@ void bound_row(GuiState& state, const std::string& key, const std::string& label
   ImGui::PopID();
 }
 
-void bound_block(GuiState& state, const char* title, const char* key, std::vector<double>& lo,
-                 std::vector<double>& hi, int n, const std::vector<std::string>& names,
-                 const std::vector<std::string>& units, const char* prefix) {
+void bound_block(GuiState& state, const char* title, const char* key, std::vector<double>& lo, std::vector<double>& hi,
+                 int n, const std::vector<std::string>& names, const std::vector<std::string>& units,
+                 const char* prefix) {
   ImGui::TextDisabled("%s", title);
   if (!ImGui::BeginTable(key, 3, ImGuiTableFlags_SizingFixedFit)) return;
   ImGui::TableSetupColumn("name", ImGuiTableColumnFlags_WidthFixed, name_column_width(names, n, prefix));
@@ -221,10 +224,12 @@ void section_pickers(GuiState& state) {
       if (ImGui::Selectable(item.c_str(), g.model == s.model) && has_default)
         to_load = g.sessions[static_cast<std::size_t>(g.default_index)].path;
       ImGui::EndDisabled();
-      const std::string tip = g.model + (has_default ? ": opens " + g.default_file
-                                                     : ": no default session shipped (" +
-                                                           (g.default_file.empty() ? std::string("none named")
-                                                                                   : "sessions/" + g.default_file + " missing") + ")");
+      const std::string tip =
+          g.model + (has_default ? ": opens " + g.default_file
+                                 : ": no default session shipped (" +
+                                       (g.default_file.empty() ? std::string("none named")
+                                                               : "sessions/" + g.default_file + " missing") +
+                                       ")");
       if (ImGui::IsItemHovered(ImGuiHoveredFlags_AllowWhenDisabled)) ImGui::SetTooltip("%s", tip.c_str());
     }
     ImGui::EndCombo();
@@ -244,7 +249,8 @@ void section_pickers(GuiState& state) {
       for (std::size_t i = 0; i < g.sessions.size(); ++i) {
         const SessionEntry& e = g.sessions[i];
         const bool selected = static_cast<int>(gi) == current_group && static_cast<int>(i) == current_index;
-        const std::string item = "   " + e.name + (static_cast<int>(i) == g.default_index ? "  (default)" : "") + "##" + e.path;
+        const std::string item =
+            "   " + e.name + (static_cast<int>(i) == g.default_index ? "  (default)" : "") + "##" + e.path;
         ImGui::BeginDisabled(!e.error.empty());
         if (ImGui::Selectable(item.c_str(), selected) && e.error.empty()) to_load = e.path;
         ImGui::EndDisabled();
@@ -259,9 +265,10 @@ void section_pickers(GuiState& state) {
         }
       }
     }
-    if (state.catalog.empty() || std::all_of(state.catalog.begin(), state.catalog.end(),
-                                             [](const ModelGroup& g) { return g.sessions.empty(); }))
-      ImGui::TextDisabled("No sessions found%s", state.sessions_dir.empty() ? "" : (" in " + state.sessions_dir).c_str());
+    if (state.catalog.empty() ||
+        std::all_of(state.catalog.begin(), state.catalog.end(), [](const ModelGroup& g) { return g.sessions.empty(); }))
+      ImGui::TextDisabled("No sessions found%s",
+                          state.sessions_dir.empty() ? "" : (" in " + state.sessions_dir).c_str());
     ImGui::Separator();
     if (ImGui::Selectable("Rescan sessions folder")) refresh_catalog(state, true);
     ImGui::EndCombo();
@@ -344,8 +351,8 @@ void section_bounds(GuiState& state, const RobotModel* robot) {
   ControllerConfig& c = state.session.controller;
   const int nx = robot != nullptr ? robot->nx() : static_cast<int>(c.Q.rows());
   const int nu = robot != nullptr ? robot->nu() : static_cast<int>(c.R.rows());
-  bound_block(state, "Inputs", "input", c.input_min, c.input_max, nu,
-              robot != nullptr ? robot->input_names : kNoNames, robot != nullptr ? robot->input_units : kNoNames, "u");
+  bound_block(state, "Inputs", "input", c.input_min, c.input_max, nu, robot != nullptr ? robot->input_names : kNoNames,
+              robot != nullptr ? robot->input_units : kNoNames, "u");
   bound_block(state, "States (q1..qN)", "state", c.state_min, c.state_max, nx,
               robot != nullptr ? robot->state_names : kNoNames, robot != nullptr ? robot->state_units : kNoNames, "x");
 }
@@ -354,9 +361,15 @@ void section_bounds(GuiState& state, const RobotModel* robot) {
 std::string setting_tip(const SettingRow& row, bool zero_checkbox) {
   char def[48];
   switch (row.setting.type) {
-    case SettingType::real: std::snprintf(def, sizeof def, "%.6g", row.default_value); break;
-    case SettingType::integer: std::snprintf(def, sizeof def, "%.0f", row.default_value); break;
-    case SettingType::boolean: std::snprintf(def, sizeof def, "%s", row.default_value != 0.0 ? "on" : "off"); break;
+    case SettingType::real:
+      std::snprintf(def, sizeof def, "%.6g", row.default_value);
+      break;
+    case SettingType::integer:
+      std::snprintf(def, sizeof def, "%.0f", row.default_value);
+      break;
+    case SettingType::boolean:
+      std::snprintf(def, sizeof def, "%s", row.default_value != 0.0 ? "on" : "off");
+      break;
   }
   static const char* const kTypes[] = {"real", "integer", "on/off"};
   std::string tip = row.setting.name + " (" + kTypes[static_cast<int>(row.setting.type)] + "), default " + def;
@@ -393,8 +406,8 @@ bool real_setting_widget(GuiState& state, const std::string& key, const SettingR
       if (on) {
         const auto it = state.parked.find(key);
         v = it != state.parked.end() && it->second != 0.0 ? it->second
-            : row.default_value != 0.0                   ? row.default_value
-                                                         : 1.0;
+            : row.default_value != 0.0                    ? row.default_value
+                                                          : 1.0;
       } else {
         state.parked[key] = v;
         v = 0.0;
@@ -468,8 +481,7 @@ void error_lines(const std::vector<std::string>& messages) {
 }
 
 /// The widget of one setting by its type; returns true when `v` changed.
-bool setting_widget(GuiState& state, const SolverConfig& sc, const SettingRow& row, const std::string& tip,
-                    double& v) {
+bool setting_widget(GuiState& state, const SolverConfig& sc, const SettingRow& row, const std::string& tip, double& v) {
   switch (row.setting.type) {
     case SettingType::real:
       return real_setting_widget(state, "solver." + sc.name + "." + row.setting.name, row, tip, v);
@@ -603,7 +615,8 @@ void reference_driven(ReferenceConfig& r, const ReferenceKindUi& info, const std
     char buf[512];
     std::snprintf(buf, sizeof buf, "%s", r.file.c_str());
     if (ImGui::InputText("##ref_file", buf, sizeof buf, ImGuiInputTextFlags_EnterReturnsTrue)) r.file = buf;
-    tooltip_if_hovered("CSV file: time column first, then one column per driven state (relative to the session file); Enter applies");
+    tooltip_if_hovered(
+        "CSV file: time column first, then one column per driven state (relative to the session file); Enter applies");
   }
 }
 
@@ -616,7 +629,8 @@ void reference_param_row(GuiState& state, ReferenceConfig& r, const ReferencePar
   bool set = it != r.params.end();
   ImGui::AlignTextToFramePadding();
   ImGui::TextUnformatted(key.c_str());
-  const std::string tip = p.description + (p.unit.empty() ? "" : " [" + p.unit + "]") + (p.required ? " (required)" : "");
+  const std::string tip =
+      p.description + (p.unit.empty() ? "" : " [" + p.unit + "]") + (p.required ? " (required)" : "");
   tooltip_if_hovered(tip.c_str());
   ImGui::SameLine(96.0f);
   if (!p.required) {
@@ -638,7 +652,8 @@ void reference_param_row(GuiState& state, ReferenceConfig& r, const ReferencePar
     double v = cur->second;
     const std::string format = p.unit.empty() ? std::string("%.4g") : "%.4g " + p.unit;
     if (ImGui::DragScalar("##v", ImGuiDataType_Double, &v, static_cast<float>(std::max(std::abs(v) * 0.005, 1e-3)),
-                          nullptr, nullptr, format.c_str()) && std::isfinite(v))
+                          nullptr, nullptr, format.c_str()) &&
+        std::isfinite(v))
       cur->second = v;
     tooltip_if_hovered(tip.c_str());
   } else {
@@ -652,7 +667,8 @@ void reference_param_row(GuiState& state, ReferenceConfig& r, const ReferencePar
 void reference_base(ReferenceConfig& r, const RobotModel* robot, const std::vector<std::string>& names) {
   if (names.empty() || !ImGui::TreeNode("Base values (states not driven)")) return;
   if (ImGui::BeginTable("##ref_base", 2, ImGuiTableFlags_SizingFixedFit)) {
-    ImGui::TableSetupColumn("name", ImGuiTableColumnFlags_WidthFixed, name_column_width(names, static_cast<int>(names.size()), "x"));
+    ImGui::TableSetupColumn("name", ImGuiTableColumnFlags_WidthFixed,
+                            name_column_width(names, static_cast<int>(names.size()), "x"));
     ImGui::TableSetupColumn("value", ImGuiTableColumnFlags_WidthStretch);
     for (std::size_t i = 0; i < names.size(); ++i) {
       ImGui::PushID(static_cast<int>(i));
@@ -662,10 +678,12 @@ void reference_base(ReferenceConfig& r, const RobotModel* robot, const std::vect
       ImGui::TextUnformatted(names[i].c_str());
       ImGui::TableNextColumn();
       double v = i < r.base.size() ? r.base[i] : 0.0;
-      const std::string unit = robot != nullptr ? unit_or_empty(robot->state_units, static_cast<int>(i)) : std::string();
+      const std::string unit =
+          robot != nullptr ? unit_or_empty(robot->state_units, static_cast<int>(i)) : std::string();
       const std::string format = unit.empty() ? std::string("%.4g") : "%.4g " + unit;
       ImGui::SetNextItemWidth(-FLT_MIN);
-      if (ImGui::DragScalar("##b", ImGuiDataType_Double, &v, 0.005f, nullptr, nullptr, format.c_str()) && std::isfinite(v)) {
+      if (ImGui::DragScalar("##b", ImGuiDataType_Double, &v, 0.005f, nullptr, nullptr, format.c_str()) &&
+          std::isfinite(v)) {
         if (r.base.size() != names.size()) r.base.resize(names.size(), 0.0);
         r.base[i] = v;
       }
@@ -716,8 +734,9 @@ void section_simulation(GuiState& state) {
     if (hierarchical) {
       label("inner loop");
       ImGui::Checkbox("##inner", &s.inner_loop);
-      tooltip_if_hovered("Checked: the inner loop runs as a discrete controller at its own rate with the MPC's command "
-                         "held (the real robot); unchecked: the ideal continuous inner loop");
+      tooltip_if_hovered(
+          "Checked: the inner loop runs as a discrete controller at its own rate with the MPC's command "
+          "held (the real robot); unchecked: the ideal continuous inner loop");
     }
   }
 }
@@ -751,7 +770,8 @@ void section_model(GuiState& state, const RobotModel* robot) {
     ImGui::SetNextItemWidth(-FLT_MIN - reset_w);
     const std::string format = p.unit.empty() ? "%.4g" : "%.4g " + p.unit;
     if (ImGui::DragScalar("##par", ImGuiDataType_Double, &v, static_cast<float>(std::max(std::abs(v) * 0.005, 1e-5)),
-                          nullptr, nullptr, format.c_str()) && std::isfinite(v))
+                          nullptr, nullptr, format.c_str()) &&
+        std::isfinite(v))
       state.session.parameters[p.name] = v;
     tooltip_if_hovered(tip.c_str());
     if (overridden) {

@@ -13,9 +13,9 @@ struct PanelRect {
 };
 
 /// Flags shared by the docked panel windows (fixed position and size, no collapsing).
-inline constexpr ImGuiWindowFlags kPanelFlags =
-    ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoResize | ImGuiWindowFlags_NoCollapse |
-    ImGuiWindowFlags_NoBringToFrontOnFocus | ImGuiWindowFlags_NoSavedSettings;
+inline constexpr ImGuiWindowFlags kPanelFlags = ImGuiWindowFlags_NoMove | ImGuiWindowFlags_NoResize |
+                                                ImGuiWindowFlags_NoCollapse | ImGuiWindowFlags_NoBringToFrontOnFocus |
+                                                ImGuiWindowFlags_NoSavedSettings;
 
 /// Places the next window at `r` (every frame: the layout follows the display size).
 void place_panel(const PanelRect& r);

@@ -8,13 +8,20 @@ namespace mpc::gui {
 
 const char* to_string(RobotViewKind kind) {
   switch (kind) {
-    case RobotViewKind::cart_pole: return "cart-pole side view";
-    case RobotViewKind::ballbot: return "ballbot side view";
-    case RobotViewKind::ballbot3d: return "ballbot top and side views";
-    case RobotViewKind::aerial: return "top and side views";
-    case RobotViewKind::ground: return "top view with heading";
-    case RobotViewKind::path2d: return "top view";
-    case RobotViewKind::state_bars: break;
+    case RobotViewKind::cart_pole:
+      return "cart-pole side view";
+    case RobotViewKind::ballbot:
+      return "ballbot side view";
+    case RobotViewKind::ballbot3d:
+      return "ballbot top and side views";
+    case RobotViewKind::aerial:
+      return "top and side views";
+    case RobotViewKind::ground:
+      return "top view with heading";
+    case RobotViewKind::path2d:
+      return "top view";
+    case RobotViewKind::state_bars:
+      break;
   }
   return "state bars";
 }

@@ -41,9 +41,9 @@ struct WorldBox {
 /// Equal-aspect map of a world rectangle (x right, y up) into a screen rectangle (y down),
 /// centred, leaving `margin` pixels on each side.
 struct WorldToScreen {
-  double cx = 0.0, cy = 0.0;   ///< world point at the screen centre
-  double scale = 1.0;          ///< [px/m]
-  ImVec2 centre;               ///< screen centre [px]
+  double cx = 0.0, cy = 0.0;  ///< world point at the screen centre
+  double scale = 1.0;         ///< [px/m]
+  ImVec2 centre;              ///< screen centre [px]
   ImVec2 at(double x, double y) const {
     return {centre.x + static_cast<float>((x - cx) * scale), centre.y - static_cast<float>((y - cy) * scale)};
   }
@@ -60,9 +60,9 @@ WorldToScreen fit_world(const WorldBox& box, ImVec2 p0, ImVec2 p1, float margin,
 /// length `body_length` from the ball centre, leaning by phi (positive towards +x).
 ///   ball rotation ψ = θ + φ, ball centre (r ψ, r), body top = centre + L (sin φ, cos φ).
 struct BallbotPose {
-  double ball_x = 0.0;    ///< [m] r (θ + φ)
-  double ball_y = 0.0;    ///< [m] r (centre height)
-  double rotation = 0.0;  ///< [rad] ψ = θ + φ, clockwise seen with +x to the right
+  double ball_x = 0.0;              ///< [m] r (θ + φ)
+  double ball_y = 0.0;              ///< [m] r (centre height)
+  double rotation = 0.0;            ///< [rad] ψ = θ + φ, clockwise seen with +x to the right
   double top_x = 0.0, top_y = 0.0;  ///< [m] end of the body
 };
 BallbotPose ballbot_pose(double theta, double phi, double radius, double body_length);

@@ -5,8 +5,8 @@
 #include <filesystem>
 
 #include "mpc/common/io.hpp"
-#include "mpc/models/builtin.hpp"
 #include "mpc/model/robot_model.hpp"
+#include "mpc/models/builtin.hpp"
 #include "mpc/session/session.hpp"
 
 #ifndef MPCSTUDIO_SOURCE_DIR

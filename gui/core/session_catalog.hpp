@@ -8,20 +8,20 @@ namespace mpc::gui {
 
 /// One session file found on disk.
 struct SessionEntry {
-  std::string path;         ///< file path as found (absolute or relative to the working directory)
-  std::string file;         ///< file name ("ballbot_step.yaml")
-  std::string name;         ///< session name (the file stem when the file could not be read)
-  std::string model;        ///< model.name of the session ("" when unreadable)
+  std::string path;   ///< file path as found (absolute or relative to the working directory)
+  std::string file;   ///< file name ("ballbot_step.yaml")
+  std::string name;   ///< session name (the file stem when the file could not be read)
+  std::string model;  ///< model.name of the session ("" when unreadable)
   std::string description;
-  std::string error;        ///< why load_session rejected it ("" = loads)
+  std::string error;  ///< why load_session rejected it ("" = loads)
 };
 
 /// Sessions of one model, for the picker.
 struct ModelGroup {
-  std::string model;            ///< registry name; "" collects sessions of unknown models
-  std::string title;            ///< RobotModel::title (or "Other sessions")
-  std::string default_file;     ///< RobotModel::default_session ("" when none)
-  int default_index = -1;       ///< index into `sessions` of the default session, -1 when not shipped
+  std::string model;                   ///< registry name; "" collects sessions of unknown models
+  std::string title;                   ///< RobotModel::title (or "Other sessions")
+  std::string default_file;            ///< RobotModel::default_session ("" when none)
+  int default_index = -1;              ///< index into `sessions` of the default session, -1 when not shipped
   std::vector<SessionEntry> sessions;  ///< sorted by file name
 };
 

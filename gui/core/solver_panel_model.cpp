@@ -83,7 +83,8 @@ SolverPanelModel solver_panel_model(const SolverConfig& config) {
   }
   for (const std::string& message : config.validate()) {
     const std::string name = setting_named_by(message);
-    const auto it = std::find_if(m.rows.begin(), m.rows.end(), [&](const SettingRow& r) { return r.setting.name == name; });
+    const auto it =
+        std::find_if(m.rows.begin(), m.rows.end(), [&](const SettingRow& r) { return r.setting.name == name; });
     if (it != m.rows.end())
       it->problems.push_back(message);
     else
@@ -97,8 +98,10 @@ double sanitize_setting_value(SettingType type, double value) {
     case SettingType::integer:
       if (!std::isfinite(value)) return value < 0.0 ? 0.0 : 2e9;
       return std::clamp(std::round(value), 0.0, 2e9);
-    case SettingType::boolean: return value != 0.0 ? 1.0 : 0.0;
-    case SettingType::real: break;
+    case SettingType::boolean:
+      return value != 0.0 ? 1.0 : 0.0;
+    case SettingType::real:
+      break;
   }
   return value;
 }
@@ -121,7 +124,8 @@ bool reset_solver_settings(SolverConfig& config) {
   SolverConfig defaults;
   defaults.name = config.name;
   bool changed = false;
-  for (const SettingInfo& s : solver_settings(defaults)) changed = apply_solver_setting(config, s.name, s.value) || changed;
+  for (const SettingInfo& s : solver_settings(defaults))
+    changed = apply_solver_setting(config, s.name, s.value) || changed;
   return changed;
 }
 

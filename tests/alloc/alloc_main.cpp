@@ -2,14 +2,12 @@
 // nothing after setup. glibc lets an executable interpose malloc and friends; the real
 // allocator stays reachable as __libc_malloc etc.
 #define CATCH_CONFIG_MAIN
-#include <catch2/catch.hpp>
-
+#include <Eigen/Dense>
 #include <atomic>
+#include <catch2/catch.hpp>
 #include <cerrno>
 #include <cstdlib>
 #include <vector>
-
-#include <Eigen/Dense>
 
 #include "alloc_counter.hpp"
 

@@ -4,9 +4,9 @@
 
 #include "../session_fixtures.hpp"
 #include "alloc_counter.hpp"
-#include "mpc/solvers/active_set.hpp"
 #include "mpc/qp/condensed.hpp"
 #include "mpc/session/build_scenario.hpp"
+#include "mpc/solvers/active_set.hpp"
 
 using namespace mpc;
 

@@ -2,14 +2,13 @@
 // updates and refactorizations, with polishing, with the shifted MPC warm start), matrix value
 // updates.
 #include <catch2/catch.hpp>
-
 #include <cmath>
 
 #include "alloc_counter.hpp"
 #include "alloc_qp.hpp"
-#include "mpc/solvers/admm.hpp"
-#include "mpc/qp/qp_builder.hpp"
 #include "mpc/bench/random_mpc.hpp"
+#include "mpc/qp/qp_builder.hpp"
+#include "mpc/solvers/admm.hpp"
 
 TEST_CASE("ADMM update_q, update_bounds, warm_start and solve allocate nothing", "[alloc][admm]") {
   const mpc::Qp qp = mpc::test::small_qp(20, 15, 1);

@@ -2,7 +2,6 @@
 // complementary filter, EKF, linear MHE (window filling and sliding) and the nonlinear
 // Gauss–Newton MHE on the differential drive (matrix updates every step).
 #include <catch2/catch.hpp>
-
 #include <cmath>
 
 #include "alloc_counter.hpp"
@@ -93,7 +92,8 @@ TEST_CASE("EKF allocates nothing per step", "[alloc][estimator]") {
 
 TEST_CASE("MHE predict/update allocate nothing after setup", "[alloc][mhe]") {
   SECTION("linear, window filling and sliding") {
-    auto model = std::make_shared<LinearDiscreteModel>(Eigen::Matrix2d{{1.0, 0.1}, {0.0, 1.0}}, Eigen::Vector2d(0.005, 0.1));
+    auto model =
+        std::make_shared<LinearDiscreteModel>(Eigen::Matrix2d{{1.0, 0.1}, {0.0, 1.0}}, Eigen::Vector2d(0.005, 0.1));
     MheSettings s;
     s.horizon = 10;
     s.Q = 1e-3 * Eigen::Matrix2d::Identity();

@@ -2,7 +2,6 @@
 // solves, explicit warm starts, matrix value updates, infeasible and iteration-limit exits.
 #include <catch2/catch.hpp>
 
-
 #include "alloc_counter.hpp"
 #include "alloc_qp.hpp"
 #include "mpc/solvers/ipm.hpp"

@@ -1,7 +1,6 @@
 // The sparse LDLᵀ refactorization and solve allocate nothing after analyze(), for the
 // up-looking (simplicial) and the supernodal factorization.
 #include <catch2/catch.hpp>
-
 #include <random>
 
 #include "alloc_counter.hpp"

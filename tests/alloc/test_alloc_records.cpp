@@ -1,7 +1,6 @@
 // With the per-iteration record on, a solve still allocates nothing: the record's room is
 // reserved when it is turned on; every solver, over a binding random MPC sequence.
 #include <catch2/catch.hpp>
-
 #include <string>
 
 #include "alloc_counter.hpp"

@@ -3,7 +3,6 @@
 // iteration-limit exits, for every stage-block storage (compile-time sizes, stack-sized
 // dynamic blocks, heap-sized blocks beyond 16 states).
 #include <catch2/catch.hpp>
-
 #include <random>
 #include <string>
 
@@ -109,8 +108,8 @@ void run_hot_path(int nx, int nu, int N) {
 
 TEST_CASE("Riccati update_q, update_bounds, warm_start, update_matrices and solve allocate nothing",
           "[alloc][riccati]") {
-  run_hot_path(4, 1, 20);   // compile-time 4/1 blocks (Tumbller)
-  run_hot_path(8, 3, 10);   // compile-time 8/3 blocks (quadrotor)
-  run_hot_path(5, 2, 12);   // stack-sized dynamic blocks
-  run_hot_path(17, 2, 4);   // heap blocks sized at setup
+  run_hot_path(4, 1, 20);  // compile-time 4/1 blocks (Tumbller)
+  run_hot_path(8, 3, 10);  // compile-time 8/3 blocks (quadrotor)
+  run_hot_path(5, 2, 12);  // stack-sized dynamic blocks
+  run_hot_path(17, 2, 4);  // heap blocks sized at setup
 }

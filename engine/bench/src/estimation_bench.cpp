@@ -7,11 +7,11 @@
 #include <cstdio>
 #include <numbers>
 
-#include "mpc/solvers/admm.hpp"
 #include "mpc/common/error.hpp"
 #include "mpc/estimation/kalman.hpp"
 #include "mpc/estimation/tilt.hpp"
 #include "mpc/models/diffdrive.hpp"
+#include "mpc/solvers/admm.hpp"
 
 namespace mpc {
 

@@ -64,7 +64,6 @@ std::string number(const char* format, double v) {
   return buf;
 }
 
-
 }  // namespace
 
 std::string format_step_summary(const TracedStep& s) {
@@ -81,9 +80,12 @@ IterationTable iteration_table(const TracedStep& s) {
     double IterationRecord::*field;
   };
   static const Column columns[] = {
-      {"prim res", &IterationRecord::primal_residual}, {"dual res", &IterationRecord::dual_residual},
-      {"gap", &IterationRecord::gap},                  {"mu", &IterationRecord::mu},
-      {"rho", &IterationRecord::rho},                  {"step", &IterationRecord::step},
+      {"prim res", &IterationRecord::primal_residual},
+      {"dual res", &IterationRecord::dual_residual},
+      {"gap", &IterationRecord::gap},
+      {"mu", &IterationRecord::mu},
+      {"rho", &IterationRecord::rho},
+      {"step", &IterationRecord::step},
       {"dual step", &IterationRecord::dual_step},
   };
   auto any = [&](auto has) { return std::any_of(s.records.begin(), s.records.end(), has); };

@@ -288,14 +288,15 @@ std::vector<BaselineRow> read_osqp_baseline(const std::string& path) {
         if (!col.count(name)) throw InputError(where, std::string("missing column '") + name + "'");
       continue;
     }
-    if (f.size() < col.size()) throw InputError(where, "expected " + std::to_string(col.size()) + " fields, got " +
-                                                           std::to_string(f.size()));
+    if (f.size() < col.size())
+      throw InputError(where, "expected " + std::to_string(col.size()) + " fields, got " + std::to_string(f.size()));
     auto num = [&](const char* name) {
       const std::string& v = f[col[name]];
       if (v.empty() || v == "nan" || v == "inf" || v == "None") return kInf;
       char* end = nullptr;
       const double d = std::strtod(v.c_str(), &end);
-      if (end == v.c_str() || *end != '\0') throw InputError(where, std::string(name) + ": '" + v + "' is not a number");
+      if (end == v.c_str() || *end != '\0')
+        throw InputError(where, std::string(name) + ": '" + v + "' is not a number");
       return d;
     };
     BaselineRow r;

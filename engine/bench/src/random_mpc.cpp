@@ -8,10 +8,10 @@
 #include <complex>
 #include <memory>
 
-#include "mpc/solvers/active_set.hpp"
-#include "mpc/common/error.hpp"
 #include "mpc/bench/estimation_bench.hpp"
+#include "mpc/common/error.hpp"
 #include "mpc/qp/qp_builder.hpp"
+#include "mpc/solvers/active_set.hpp"
 
 // GCC 12 reports false -Wrestrict positives inside std::string's inlined copies at -O2/-O3
 // (GCC bug 105329, fixed in GCC 13): here "x" + std::to_string(i).
@@ -79,14 +79,14 @@ std::string random_mpc_name(int nx, int nu, int N, std::uint64_t seed) {
 
 MpcProblem random_mpc_problem(int nx, int nu, int N, std::uint64_t seed) {
   if (nx < 1 || nu < 1 || N < 1)
-    throw InputError("random_mpc", "need nx, nu, N >= 1, got " + std::to_string(nx) + ", " + std::to_string(nu) +
-                                       ", " + std::to_string(N));
+    throw InputError("random_mpc", "need nx, nu, N >= 1, got " + std::to_string(nx) + ", " + std::to_string(nu) + ", " +
+                                       std::to_string(N));
   GaussianRng rng(seed);
   MpcProblem p;
   p.horizon = N;
   LinearModel& m = p.model;
-  m.A = shrink_spectrum(Eigen::MatrixXd::Identity(nx, nx) + 0.1 * standard_normal(rng, nx, nx),
-                        kRandomMpcSpectralRadius);
+  m.A =
+      shrink_spectrum(Eigen::MatrixXd::Identity(nx, nx) + 0.1 * standard_normal(rng, nx, nx), kRandomMpcSpectralRadius);
   m.B = standard_normal(rng, nx, nu);
   m.c = Eigen::VectorXd::Zero(nx);
   m.dt = 1.0;
@@ -105,7 +105,8 @@ MpcProblem random_mpc_problem(int nx, int nu, int N, std::uint64_t seed) {
   p.R = 0.1 * Eigen::MatrixXd::Identity(nu, nu);
   const LqrSolution lqr = solve_lqr(m.A, m.B, p.Q, p.R);
   if (!lqr.converged || !lqr.X.allFinite())
-    throw InputError("random_mpc", "the Riccati equation for QN did not converge (" + random_mpc_name(nx, nu, N, seed) + ")");
+    throw InputError("random_mpc",
+                     "the Riccati equation for QN did not converge (" + random_mpc_name(nx, nu, N, seed) + ")");
   p.QN = lqr.X;
 
   p.x_max.resize(nx);

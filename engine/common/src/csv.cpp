@@ -85,11 +85,12 @@ Log parse_log_csv(const std::string& text, const std::string& source) {
   const auto header = split(lines[0]);
   if (header.size() < 2) throw InputError(where(source, 1), "header needs a time column and at least one data column");
   for (std::size_t i = 0; i < header.size(); ++i) {
-    if (header[i].empty()) throw InputError(where(source, 1), "column " + std::to_string(i + 1) + ": empty column name");
+    if (header[i].empty())
+      throw InputError(where(source, 1), "column " + std::to_string(i + 1) + ": empty column name");
     for (std::size_t j = 0; j < i; ++j)
       if (header[j] == header[i])
         throw InputError(where(source, 1), "column " + std::to_string(i + 1) + " '" + std::string(header[i]) +
-                                              "': duplicate of column " + std::to_string(j + 1));
+                                               "': duplicate of column " + std::to_string(j + 1));
   }
   log.time_column = std::string(header[0]);
   for (std::size_t i = 1; i < header.size(); ++i) log.columns.emplace_back(header[i]);
@@ -116,13 +117,13 @@ Log parse_log_csv(const std::string& text, const std::string& source) {
                     std::to_string(nc) + " fields); dropped");
         break;
       }
-      throw InputError(where(source, line_no), "expected " + std::to_string(nc) + " fields, got " +
-                                                   std::to_string(fields.size()));
+      throw InputError(where(source, line_no),
+                       "expected " + std::to_string(nc) + " fields, got " + std::to_string(fields.size()));
     }
     double t = 0.0;
     if (!parse_number(fields[0], t) || !std::isfinite(t))
-      throw InputError(where(source, line_no), column_label(log, 0) + ": time must be a finite number, got '" +
-                                                   std::string(fields[0]) + "'");
+      throw InputError(where(source, line_no),
+                       column_label(log, 0) + ": time must be a finite number, got '" + std::string(fields[0]) + "'");
     if (!times.empty() && !(t > times.back()))
       throw InputError(where(source, line_no), column_label(log, 0) + ": time must increase, got " +
                                                    std::string(fields[0]) + " after " + std::to_string(times.back()));
@@ -136,7 +137,8 @@ Log parse_log_csv(const std::string& text, const std::string& source) {
       } else if (!parse_number(fields[f], v) || std::isinf(v)) {
         // A truncated last line whose final field was cut mid-number parses as a number; only
         // a missing field count is detectable, so anything else that is not a number is an error.
-        throw InputError(where(source, line_no), column_label(log, f) + ": not a number: '" + std::string(fields[f]) + "'");
+        throw InputError(where(source, line_no),
+                         column_label(log, f) + ": not a number: '" + std::string(fields[f]) + "'");
       }
       values.push_back(v);
     }

@@ -32,13 +32,15 @@ Eigen::MatrixXd lqr_gain(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, con
   const std::string where = "controller.fallback.gain";
   const Eigen::LLT<Eigen::MatrixXd> r_llt(R);
   if (R.rows() == 0 || r_llt.info() != Eigen::Success) {
-    throw InputError(where, "the default (LQR) gain needs R positive definite; give the gain explicitly "
-                            "(one row per input) or raise R");
+    throw InputError(where,
+                     "the default (LQR) gain needs R positive definite; give the gain explicitly "
+                     "(one row per input) or raise R");
   }
   const LqrSolution lqr = solve_lqr(A, B, Q, R, 1e-12, 200);
   if (!lqr.converged || !lqr.X.allFinite()) {
-    throw InputError(where, "the LQR Riccati equation of the MPC model did not converge ((A, B) must be "
-                            "stabilizable and Q must see the unstable modes); give the gain explicitly");
+    throw InputError(where,
+                     "the LQR Riccati equation of the MPC model did not converge ((A, B) must be "
+                     "stabilizable and Q must see the unstable modes); give the gain explicitly");
   }
   return lqr.K;
 }
@@ -87,8 +89,8 @@ const StepInfo& MpcController::step(const Eigen::Ref<const Eigen::VectorXd>& x_h
   info_.iterations = r.iterations;
   info_.objective = r.objective;
   info_.solve_time = std::chrono::duration<double>(t1 - t0).count();
-  info_.fallback = !is_success(r.status) || setup_status_ == SolveStatus::invalid_input ||
-                   setup_status_ == SolveStatus::non_convex;
+  info_.fallback =
+      !is_success(r.status) || setup_status_ == SolveStatus::invalid_input || setup_status_ == SolveStatus::non_convex;
   if (!info_.fallback) {
     for (int k = 0; k <= L.N; ++k) pred_x_.col(k) = r.x.segment(L.state(k), L.nx);
     for (int k = 0; k < L.N; ++k) pred_u_.col(k) = r.x.segment(L.input(k), L.nu);
@@ -156,8 +158,9 @@ std::vector<SubProblem> decouple_problem(const MpcProblem& p, const std::vector<
         }
         int& owner = (*part)[static_cast<std::size_t>(i)];
         if (owner >= 0) {
-          throw InputError(where, std::string("the model's subsystems '") + subsystems[static_cast<std::size_t>(owner)].name +
-                                      "' and '" + sub.name + "' share " + what + " " + std::to_string(i));
+          throw InputError(where, std::string("the model's subsystems '") +
+                                      subsystems[static_cast<std::size_t>(owner)].name + "' and '" + sub.name +
+                                      "' share " + what + " " + std::to_string(i));
         }
         owner = static_cast<int>(s);
       }

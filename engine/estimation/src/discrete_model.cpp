@@ -14,7 +14,8 @@ LinearDiscreteModel::LinearDiscreteModel(Eigen::MatrixXd A, Eigen::MatrixXd B, E
   if (B_.size() == 0) B_ = Eigen::MatrixXd::Zero(A_.rows(), 0);
   if (B_.rows() != A_.rows()) throw InputError("estimator.model.B", "expected " + std::to_string(A_.rows()) + " rows");
   if (c_.size() == 0) c_ = Eigen::VectorXd::Zero(A_.rows());
-  if (c_.size() != A_.rows()) throw InputError("estimator.model.c", "expected " + std::to_string(A_.rows()) + " entries");
+  if (c_.size() != A_.rows())
+    throw InputError("estimator.model.c", "expected " + std::to_string(A_.rows()) + " entries");
 }
 
 void LinearDiscreteModel::step(const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& u,
@@ -65,8 +66,9 @@ void PlantDiscretization::step(const Eigen::Ref<const Eigen::VectorXd>& x, const
   }
 }
 
-void PlantDiscretization::jacobians(const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& u,
-                                    Eigen::Ref<Eigen::MatrixXd> Fx, Eigen::Ref<Eigen::MatrixXd> Fu) {
+void PlantDiscretization::jacobians(const Eigen::Ref<const Eigen::VectorXd>& x,
+                                    const Eigen::Ref<const Eigen::VectorXd>& u, Eigen::Ref<Eigen::MatrixXd> Fx,
+                                    Eigen::Ref<Eigen::MatrixXd> Fu) {
   up_ = u;
   for (int j = 0; j < nx_; ++j) {
     const double hj = h_ * (1.0 + std::abs(x(j)));

@@ -17,7 +17,9 @@ ExtendedKalmanFilter::ExtendedKalmanFilter(std::shared_ptr<DiscreteModel> f, std
   nx_ = f_->nx();
   nu_ = f_->nu();
   ny_ = h_->ny();
-  if (h_->nx() != nx_) throw InputError("estimator.measurement", "measurement model has " + std::to_string(h_->nx()) + " states, dynamics " + std::to_string(nx_));
+  if (h_->nx() != nx_)
+    throw InputError("estimator.measurement",
+                     "measurement model has " + std::to_string(h_->nx()) + " states, dynamics " + std::to_string(nx_));
   require_size(Q_, nx_, nx_, "estimator.Q");
   require_size(R_, ny_, ny_, "estimator.R");
   require_spd(Q_, "estimator.Q", true);
@@ -45,7 +47,8 @@ ExtendedKalmanFilter::ExtendedKalmanFilter(std::shared_ptr<DiscreteModel> f, std
 }
 
 void ExtendedKalmanFilter::reset(const Eigen::VectorXd& x0, const Eigen::MatrixXd& P0) {
-  if (x0.size() != nx_) throw InputError("estimator.x0", "expected " + std::to_string(nx_) + " entries, got " + std::to_string(x0.size()));
+  if (x0.size() != nx_)
+    throw InputError("estimator.x0", "expected " + std::to_string(nx_) + " entries, got " + std::to_string(x0.size()));
   require_size(P0, nx_, nx_, "estimator.P0");
   x_ = x0;
   P_ = P0;

@@ -67,11 +67,16 @@ double chi2_quantile(int dof, double p) {
 
 const char* to_string(GateVerdict v) {
   switch (v) {
-    case GateVerdict::accepted: return "accepted";
-    case GateVerdict::non_finite: return "non_finite";
-    case GateVerdict::out_of_range: return "out_of_range";
-    case GateVerdict::too_fast: return "too_fast";
-    case GateVerdict::innovation: return "innovation";
+    case GateVerdict::accepted:
+      return "accepted";
+    case GateVerdict::non_finite:
+      return "non_finite";
+    case GateVerdict::out_of_range:
+      return "out_of_range";
+    case GateVerdict::too_fast:
+      return "too_fast";
+    case GateVerdict::innovation:
+      return "innovation";
   }
   return "unknown";
 }
@@ -92,7 +97,8 @@ std::vector<std::string> GateSettings::validate(int ny) const {
     for (int i = 0; i < max_rate.size(); ++i)
       if (!(max_rate(i) > 0.0))
         out.push_back("gate.max_rate: entry " + std::to_string(i) + " must be > 0, got " + std::to_string(max_rate(i)));
-    if (!(dt > 0.0) || !std::isfinite(dt)) out.push_back("gate.dt: must be > 0 with max_rate, got " + std::to_string(dt));
+    if (!(dt > 0.0) || !std::isfinite(dt))
+      out.push_back("gate.dt: must be > 0 with max_rate, got " + std::to_string(dt));
   }
   if (chi2_probability != 0.0 && !(chi2_probability > 0.0 && chi2_probability < 1.0))
     out.push_back("gate.chi2_probability: must be 0 (off) or in (0, 1), got " + std::to_string(chi2_probability));
@@ -146,10 +152,18 @@ void MeasurementGate::record(GateVerdict v, const Eigen::Ref<const Eigen::Vector
       }
       since_last_ = 0;
       break;
-    case GateVerdict::non_finite: ++counts_.non_finite; break;
-    case GateVerdict::out_of_range: ++counts_.out_of_range; break;
-    case GateVerdict::too_fast: ++counts_.too_fast; break;
-    case GateVerdict::innovation: ++counts_.innovation; break;
+    case GateVerdict::non_finite:
+      ++counts_.non_finite;
+      break;
+    case GateVerdict::out_of_range:
+      ++counts_.out_of_range;
+      break;
+    case GateVerdict::too_fast:
+      ++counts_.too_fast;
+      break;
+    case GateVerdict::innovation:
+      ++counts_.innovation;
+      break;
   }
 }
 

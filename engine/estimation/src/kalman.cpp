@@ -16,9 +16,12 @@ void KalmanModel::validate() const {
   const Eigen::Index n = A.rows();
   if (n < 1) throw InputError("estimator.A", "must have at least one state");
   require_size(A, n, n, "estimator.A");
-  if (B.rows() != n && !(B.size() == 0)) throw InputError("estimator.B", "expected " + std::to_string(n) + " rows, got " + std::to_string(B.rows()));
-  if (c.size() != 0 && c.size() != n) throw InputError("estimator.c", "expected " + std::to_string(n) + " entries, got " + std::to_string(c.size()));
-  if (H.cols() != n || H.rows() < 1) throw InputError("estimator.H", "expected ny x " + std::to_string(n) + ", got " + dims(H.rows(), H.cols()));
+  if (B.rows() != n && !(B.size() == 0))
+    throw InputError("estimator.B", "expected " + std::to_string(n) + " rows, got " + std::to_string(B.rows()));
+  if (c.size() != 0 && c.size() != n)
+    throw InputError("estimator.c", "expected " + std::to_string(n) + " entries, got " + std::to_string(c.size()));
+  if (H.cols() != n || H.rows() < 1)
+    throw InputError("estimator.H", "expected ny x " + std::to_string(n) + ", got " + dims(H.rows(), H.cols()));
   require_size(Q, n, n, "estimator.Q");
   require_size(R, H.rows(), H.rows(), "estimator.R");
   require_spd(Q, "estimator.Q", true);
@@ -49,7 +52,8 @@ KalmanFilter::KalmanFilter(KalmanModel model, const GateSettings& gate) : m_(std
 }
 
 void KalmanFilter::reset(const Eigen::VectorXd& x0, const Eigen::MatrixXd& P0) {
-  if (x0.size() != nx()) throw InputError("estimator.x0", "expected " + std::to_string(nx()) + " entries, got " + std::to_string(x0.size()));
+  if (x0.size() != nx())
+    throw InputError("estimator.x0", "expected " + std::to_string(nx()) + " entries, got " + std::to_string(x0.size()));
   require_size(P0, nx(), nx(), "estimator.P0");
   x_ = x0;
   P_ = P0;
@@ -137,7 +141,8 @@ SteadyStateKalmanFilter::SteadyStateKalmanFilter(KalmanModel model, const GateSe
 }
 
 void SteadyStateKalmanFilter::reset(const Eigen::VectorXd& x0, const Eigen::MatrixXd&) {
-  if (x0.size() != nx()) throw InputError("estimator.x0", "expected " + std::to_string(nx()) + " entries, got " + std::to_string(x0.size()));
+  if (x0.size() != nx())
+    throw InputError("estimator.x0", "expected " + std::to_string(nx()) + " entries, got " + std::to_string(x0.size()));
   x_ = x0;
   gate_.reset();
 }

@@ -11,7 +11,8 @@ namespace mpc::kalman_detail {
 inline std::string dims(Eigen::Index r, Eigen::Index c) { return std::to_string(r) + " x " + std::to_string(c); }
 
 inline void require_size(const Eigen::MatrixXd& M, Eigen::Index r, Eigen::Index c, const std::string& where) {
-  if (M.rows() != r || M.cols() != c) throw InputError(where, "expected " + dims(r, c) + ", got " + dims(M.rows(), M.cols()));
+  if (M.rows() != r || M.cols() != c)
+    throw InputError(where, "expected " + dims(r, c) + ", got " + dims(M.rows(), M.cols()));
   if (!M.allFinite()) throw InputError(where, "contains a non-finite entry");
 }
 
@@ -29,9 +30,9 @@ inline void require_spd(const Eigen::MatrixXd& M, const std::string& where, bool
 ///   S = H P Hᵀ + R, K = P Hᵀ S⁻¹, x += K ν, P = (I − K H) P (I − K H)ᵀ + K R Kᵀ, P ← (P + Pᵀ)/2.
 /// S and its factor must already be computed (S_ and llt). No allocation.
 inline void joseph_correct(Eigen::VectorXd& x, Eigen::MatrixXd& P, const Eigen::MatrixXd& H, const Eigen::MatrixXd& R,
-                    const Eigen::VectorXd& nu, const Eigen::LLT<Eigen::MatrixXd>& llt, const Eigen::MatrixXd& PHt,
-                    Eigen::MatrixXd& Kt, Eigen::MatrixXd& K, Eigen::MatrixXd& IKH, Eigen::MatrixXd& KR,
-                    Eigen::MatrixXd& tmp, const Eigen::MatrixXd& I) {
+                           const Eigen::VectorXd& nu, const Eigen::LLT<Eigen::MatrixXd>& llt,
+                           const Eigen::MatrixXd& PHt, Eigen::MatrixXd& Kt, Eigen::MatrixXd& K, Eigen::MatrixXd& IKH,
+                           Eigen::MatrixXd& KR, Eigen::MatrixXd& tmp, const Eigen::MatrixXd& I) {
   Kt = PHt.transpose();
   llt.solveInPlace(Kt);  // Kt = S⁻¹ H P = Kᵀ (S, P symmetric)
   K = Kt.transpose();

@@ -1,9 +1,10 @@
 // Moving horizon estimation as a QP (eq. 35–38), linear or Gauss–Newton for nonlinear dynamics.
+#include "mpc/estimation/mhe.hpp"
+
 #include <algorithm>
 #include <cmath>
 
 #include "mpc/common/error.hpp"
-#include "mpc/estimation/mhe.hpp"
 
 namespace mpc {
 
@@ -14,7 +15,8 @@ constexpr double kOpen = 1e30;  // an infinite bound as the solvers read it (|v|
 std::string dims(Eigen::Index r, Eigen::Index c) { return std::to_string(r) + " x " + std::to_string(c); }
 
 bool spd(const Eigen::MatrixXd& M) {
-  if (!M.allFinite() || (M - M.transpose()).cwiseAbs().maxCoeff() > 1e-9 * (1.0 + M.cwiseAbs().maxCoeff())) return false;
+  if (!M.allFinite() || (M - M.transpose()).cwiseAbs().maxCoeff() > 1e-9 * (1.0 + M.cwiseAbs().maxCoeff()))
+    return false;
   return Eigen::LLT<Eigen::MatrixXd>(M).info() == Eigen::Success;
 }
 
@@ -44,14 +46,18 @@ std::vector<std::string> MheSettings::validate(int nx, int nu, int ny) const {
   check_matrix(out, R, ny, "R");
   if (arrival_covariance.size() != 0) check_matrix(out, arrival_covariance, nx, "arrival_covariance");
   if (x_min.size() != 0 && x_min.size() != nx)
-    out.push_back("estimator.mhe.x_min: expected " + std::to_string(nx) + " entries, got " + std::to_string(x_min.size()));
+    out.push_back("estimator.mhe.x_min: expected " + std::to_string(nx) + " entries, got " +
+                  std::to_string(x_min.size()));
   if (x_max.size() != 0 && x_max.size() != nx)
-    out.push_back("estimator.mhe.x_max: expected " + std::to_string(nx) + " entries, got " + std::to_string(x_max.size()));
+    out.push_back("estimator.mhe.x_max: expected " + std::to_string(nx) + " entries, got " +
+                  std::to_string(x_max.size()));
   if (x_min.size() == nx && x_max.size() == nx)
     for (int i = 0; i < nx; ++i)
-      if (!(x_min(i) <= x_max(i))) out.push_back("estimator.mhe.x_min: entry " + std::to_string(i) + " must be <= x_max");
+      if (!(x_min(i) <= x_max(i)))
+        out.push_back("estimator.mhe.x_min: entry " + std::to_string(i) + " must be <= x_max");
   if (gauss_newton_iterations < 1)
-    out.push_back("estimator.mhe.gauss_newton_iterations: must be >= 1, got " + std::to_string(gauss_newton_iterations));
+    out.push_back("estimator.mhe.gauss_newton_iterations: must be >= 1, got " +
+                  std::to_string(gauss_newton_iterations));
   if (gate.chi2_probability != 0.0)
     out.push_back("estimator.mhe.gate.chi2_probability: MHE has no innovation covariance; must be 0");
   for (const auto& m : gate.validate(ny)) out.push_back("estimator.mhe." + m);
@@ -121,8 +127,8 @@ void MovingHorizonEstimator::compute_weights() {
   }
   Qinv_ = s_.Q.llt().solve(Eigen::MatrixXd::Identity(nw_, nw_));
   Pinv0_ = Eigen::MatrixXd::Identity(nx_, nx_);
-  Pinv_arrival_ = s_.arrival_covariance.size() ? s_.arrival_covariance.llt().solve(Eigen::MatrixXd::Identity(nx_, nx_))
-                                               : Pinv0_;
+  Pinv_arrival_ =
+      s_.arrival_covariance.size() ? s_.arrival_covariance.llt().solve(Eigen::MatrixXd::Identity(nx_, nx_)) : Pinv0_;
 }
 
 void MovingHorizonEstimator::build_hessian_pattern() {
@@ -214,8 +220,10 @@ void MovingHorizonEstimator::setup_solver() {
 }
 
 void MovingHorizonEstimator::reset(const Eigen::VectorXd& x0, const Eigen::MatrixXd& P0) {
-  if (x0.size() != nx_) throw InputError("estimator.x0", "expected " + std::to_string(nx_) + " entries, got " + std::to_string(x0.size()));
-  if (P0.rows() != nx_ || P0.cols() != nx_ || !spd(P0)) throw InputError("estimator.P0", "expected a symmetric positive definite " + dims(nx_, nx_) + " matrix");
+  if (x0.size() != nx_)
+    throw InputError("estimator.x0", "expected " + std::to_string(nx_) + " entries, got " + std::to_string(x0.size()));
+  if (P0.rows() != nx_ || P0.cols() != nx_ || !spd(P0))
+    throw InputError("estimator.P0", "expected a symmetric positive definite " + dims(nx_, nx_) + " matrix");
   Pinv0_ = P0.llt().solve(Eigen::MatrixXd::Identity(nx_, nx_));
   if (s_.arrival_covariance.size() == 0) Pinv_arrival_ = Pinv0_;
   x_prior_ = x0;
@@ -237,7 +245,8 @@ void MovingHorizonEstimator::reset(const Eigen::VectorXd& x0, const Eigen::Matri
 }
 
 void MovingHorizonEstimator::predict(const Eigen::Ref<const Eigen::VectorXd>& u) {
-  if (u.size() != nu_) throw InputError("estimator.u", "expected " + std::to_string(nu_) + " entries, got " + std::to_string(u.size()));
+  if (u.size() != nu_)
+    throw InputError("estimator.u", "expected " + std::to_string(nu_) + " entries, got " + std::to_string(u.size()));
   const int ns = (N_ + 1) * nx_;
   if (count_ < N_ + 1) {
     U_.col(count_ - 1) = u;
@@ -275,7 +284,8 @@ void MovingHorizonEstimator::predict(const Eigen::Ref<const Eigen::VectorXd>& u)
 }
 
 bool MovingHorizonEstimator::update(const Eigen::Ref<const Eigen::VectorXd>& y) {
-  if (y.size() != ny_) throw InputError("estimator.y", "expected " + std::to_string(ny_) + " entries, got " + std::to_string(y.size()));
+  if (y.size() != ny_)
+    throw InputError("estimator.y", "expected " + std::to_string(ny_) + " entries, got " + std::to_string(y.size()));
   const GateVerdict v = gate_.screen(y);
   gate_.record(v, y);
   if (v != GateVerdict::accepted) return false;

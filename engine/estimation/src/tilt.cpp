@@ -49,7 +49,8 @@ void TiltKalmanFilter::reset(const Eigen::VectorXd& x0, const Eigen::MatrixXd& P
 void TiltKalmanFilter::predict(const Eigen::Ref<const Eigen::VectorXd>& u) { kf_.predict(u); }
 
 bool TiltKalmanFilter::update(const Eigen::Ref<const Eigen::VectorXd>& y) {
-  if (y.size() != 2) throw InputError("estimator.y", "tilt filter expects [a_x, a_z], got " + std::to_string(y.size()) + " entries");
+  if (y.size() != 2)
+    throw InputError("estimator.y", "tilt filter expects [a_x, a_z], got " + std::to_string(y.size()) + " entries");
   const GateVerdict v = raw_gate_.screen(y);
   raw_gate_.record(v, y);
   if (v != GateVerdict::accepted) return false;
@@ -64,7 +65,8 @@ bool TiltKalmanFilter::update(const Eigen::Ref<const Eigen::VectorXd>& y) {
 ComplementaryFilter::ComplementaryFilter(double dt, double alpha, const GateSettings& gate)
     : dt_(dt), alpha_(alpha), gate_(raw_part(gate), 2), x_(Eigen::VectorXd::Zero(1)) {
   if (!(dt > 0.0)) throw InputError("estimator.dt", "must be > 0, got " + std::to_string(dt));
-  if (!(alpha >= 0.0 && alpha <= 1.0)) throw InputError("estimator.alpha", "must be in [0, 1], got " + std::to_string(alpha));
+  if (!(alpha >= 0.0 && alpha <= 1.0))
+    throw InputError("estimator.alpha", "must be in [0, 1], got " + std::to_string(alpha));
   if (gate.chi2_probability != 0.0)
     throw InputError("gate.chi2_probability", "the complementary filter has no innovation covariance; use 0");
 }

@@ -14,8 +14,8 @@
 #include <sstream>
 
 #include "mpc/common/error.hpp"
-#include "mpc/solvers/solver_factory.hpp"
 #include "mpc/common/version.hpp"
+#include "mpc/solvers/solver_factory.hpp"
 
 namespace mpc {
 
@@ -36,7 +36,6 @@ struct ExportData {
   std::string solver_name;
   std::vector<SettingInfo> settings;  ///< the solver's settings table, in its fixed order
 };
-
 
 std::string size_text(Eigen::Index rows, Eigen::Index cols) {
   return std::to_string(rows) + "x" + std::to_string(cols);
@@ -125,7 +124,6 @@ ExportData resolve(const Scenario& s) {
   return d;
 }
 
-
 /// Shortest decimal text that reads back to exactly v (at most 17 significant digits),
 /// always with a decimal point in the mantissa ("1.0", "1.0e+20") so every YAML and C reader
 /// types it as a real.
@@ -148,9 +146,12 @@ std::string real_text(double v) {
 /// (YAML) or 0/1 (C).
 std::string setting_text(const SettingInfo& info, bool c_syntax) {
   switch (info.type) {
-    case SettingType::integer: return std::to_string(static_cast<long long>(info.value));
-    case SettingType::boolean: return c_syntax ? (info.value != 0 ? "1" : "0") : (info.value != 0 ? "true" : "false");
-    case SettingType::real: break;
+    case SettingType::integer:
+      return std::to_string(static_cast<long long>(info.value));
+    case SettingType::boolean:
+      return c_syntax ? (info.value != 0 ? "1" : "0") : (info.value != 0 ? "true" : "false");
+    case SettingType::real:
+      break;
   }
   return real_text(info.value);
 }
@@ -533,9 +534,15 @@ std::string export_json(const Scenario& s, const ExportOptions& options) {
   Json settings = Json::object();
   for (const SettingInfo& info : d.settings) {
     switch (info.type) {
-      case SettingType::real: settings[info.name] = info.value; break;
-      case SettingType::integer: settings[info.name] = static_cast<long long>(info.value); break;
-      case SettingType::boolean: settings[info.name] = info.value != 0; break;
+      case SettingType::real:
+        settings[info.name] = info.value;
+        break;
+      case SettingType::integer:
+        settings[info.name] = static_cast<long long>(info.value);
+        break;
+      case SettingType::boolean:
+        settings[info.name] = info.value != 0;
+        break;
     }
   }
   solver["settings"] = std::move(settings);

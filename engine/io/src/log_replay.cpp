@@ -9,10 +9,10 @@
 #include <random>
 
 #include "mpc/common/error.hpp"
-#include "mpc/estimation/estimator.hpp"
-#include "mpc/model/integrator.hpp"
 #include "mpc/common/io.hpp"
 #include "mpc/common/log.hpp"
+#include "mpc/estimation/estimator.hpp"
+#include "mpc/model/integrator.hpp"
 #include "mpc/sim/loop_estimator.hpp"
 #include "mpc/sim/reference.hpp"
 #include "mpc/sim/scenario.hpp"
@@ -50,8 +50,8 @@ ReplayResult replay_estimator(const Log& log, const LogMapping& mapping, Estimat
   const std::vector<int> ym = log_columns(log, mapping.measurement, mapped_to("measurement"));
   const std::vector<int> um = log_columns(log, mapping.input, mapped_to("input"));
   if (static_cast<int>(ym.size()) != est.ny())
-    throw InputError("replay.measurement", "estimator takes " + std::to_string(est.ny()) + " measurements, mapping gives " +
-                                               std::to_string(ym.size()));
+    throw InputError("replay.measurement", "estimator takes " + std::to_string(est.ny()) +
+                                               " measurements, mapping gives " + std::to_string(ym.size()));
 
   ReplayResult r;
   const int ns = log.samples();
@@ -64,8 +64,10 @@ ReplayResult replay_estimator(const Log& log, const LogMapping& mapping, Estimat
     if (k > 0) {
       for (std::size_t j = 0; j < um.size(); ++j) {
         const double v = log.data(um[j], k - 1);
-        if (std::isfinite(v)) u(j) = v;
-        else ++r.held_inputs;
+        if (std::isfinite(v))
+          u(j) = v;
+        else
+          ++r.held_inputs;
       }
       est.predict(u);
       const double dt = log.t(k) - log.t(k - 1);
@@ -144,7 +146,8 @@ LogReplayReport start_report(const Log& log, const Scenario& sc, const LoopEstim
   if (r.samples == 0) throw InputError(where(log.source, 2), "the log has no samples");
   if (sc.estimator.log.time != log.time_column)
     throw InputError(where(log.source, 1), "time column is '" + log.time_column +
-                                               "', the session's estimator.log.time says '" + sc.estimator.log.time + "'");
+                                               "', the session's estimator.log.time says '" + sc.estimator.log.time +
+                                               "'");
   return r;
 }
 
@@ -159,8 +162,9 @@ void read_logged_inputs(LogReplayReport& r, const Log& log, int nu, const std::v
     r.u_logged.resize(nu, r.samples);
     for (int j = 0; j < nu; ++j) r.u_logged.row(j) = log.data.row(um[static_cast<std::size_t>(j)]);
   } else {
-    r.warnings.push_back("estimator.log.input is empty: the estimator predicts with the operating input and the "
-                         "MPC is not compared");
+    r.warnings.push_back(
+        "estimator.log.input is empty: the estimator predicts with the operating input and the "
+        "MPC is not compared");
   }
 }
 
@@ -176,8 +180,10 @@ void estimate_over_log(LogReplayReport& r, const Log& log, const Scenario& sc, L
     if (k > 0) {
       for (int j = 0; j < static_cast<int>(um.size()); ++j) {
         const double v = log.data(um[static_cast<std::size_t>(j)], k - 1);
-        if (std::isfinite(v)) u(j) = v;
-        else ++r.held_inputs;
+        if (std::isfinite(v))
+          u(j) = v;
+        else
+          ++r.held_inputs;
       }
       est.predict(u);
       const double d = log.t(k) - log.t(k - 1);
@@ -245,8 +251,9 @@ void compare_inputs(LogReplayReport& r, const Log& log, int nu) {
 
 LogReplayReport replay_log(const Log& log, const Scenario& sc) {
   if (sc.estimator.kind == "none")
-    throw InputError("estimator.kind", "replay-log runs the session's estimator over the log; the session has 'none'. "
-                                       "Set estimator.kind to kf, ekf or mhe");
+    throw InputError("estimator.kind",
+                     "replay-log runs the session's estimator over the log; the session has 'none'. "
+                     "Set estimator.kind to kf, ekf or mhe");
   LoopEstimator le = make_loop_estimator(sc);
   LogReplayReport r = start_report(log, sc, le);
   auto mapped_by = [](const char* key) {
@@ -321,8 +328,7 @@ struct RawSensors {
 class SimulatedRobot {
  public:
   SimulatedRobot(const Scenario& sc, const LogGenerationSettings& g, const LoopEstimator& le)
-      : sc_(sc), g_(g), le_(le), tumbller_(is_tumbller(sc)), rng_(g.seed), rk4_(sc.problem.nx()),
-        ua_(sc.problem.nu()) {
+      : sc_(sc), g_(g), le_(le), tumbller_(is_tumbller(sc)), rng_(g.seed), rk4_(sc.problem.nx()), ua_(sc.problem.nu()) {
     ix_ = state_index("x");
     ith_ = state_index("theta");
     ithd_ = state_index("theta_dot");
@@ -358,8 +364,9 @@ class SimulatedRobot {
     if (spike) s.az = std::round(g_.spike_min + (g_.spike_max - g_.spike_min) * u01_(rng_));
     s.ax = std::clamp(s.ax, kInt16Min, kInt16Max);
     s.az = std::clamp(s.az, kInt16Min, kInt16Max);
-    s.gyro = std::clamp(std::round((thd + g_.gyro_bias + g_.gyro_noise * n01_(rng_)) * kRad2Deg * g_.gyro_counts_per_dps),
-                        kInt16Min, kInt16Max);
+    s.gyro =
+        std::clamp(std::round((thd + g_.gyro_bias + g_.gyro_noise * n01_(rng_)) * kRad2Deg * g_.gyro_counts_per_dps),
+                   kInt16Min, kInt16Max);
     const double enc_res = 2.0 * std::numbers::pi / g_.encoder_edges_per_rev;
     s.wheel = std::round(x(ix_) / g_.wheel_radius / enc_res) * enc_res;
     return s;
@@ -370,10 +377,14 @@ class SimulatedRobot {
   void measure(const Eigen::VectorXd& x, const RawSensors& raw, Eigen::VectorXd& y) {
     for (int i = 0; i < le_.ny(); ++i) {
       const int si = le_.measured[static_cast<std::size_t>(i)];
-      if (tumbller_ && si == ix_) y(i) = raw.wheel * g_.wheel_radius;
-      else if (tumbller_ && si == ith_) y(i) = std::atan2(raw.ax, raw.az);
-      else if (tumbller_ && si == ithd_) y(i) = raw.gyro / g_.gyro_counts_per_dps / kRad2Deg;
-      else y(i) = x(si) + le_.noise_std(i) * n01_(rng_);
+      if (tumbller_ && si == ix_)
+        y(i) = raw.wheel * g_.wheel_radius;
+      else if (tumbller_ && si == ith_)
+        y(i) = std::atan2(raw.ax, raw.az);
+      else if (tumbller_ && si == ithd_)
+        y(i) = raw.gyro / g_.gyro_counts_per_dps / kRad2Deg;
+      else
+        y(i) = x(si) + le_.noise_std(i) * n01_(rng_);
     }
   }
 
@@ -403,15 +414,12 @@ class SimulatedRobot {
       if (!dist.input_std.empty()) ua_(j) += dist.input_std[uj] * n01_(rng_);
     }
     const Plant& plant = *sc_.plant;
-    rk4_.integrate_steps(
-        [&](double ts, const Eigen::Ref<const Eigen::VectorXd>& xi, Eigen::Ref<Eigen::VectorXd> xdot) {
-          plant.dynamics(ts, xi, ua_, xdot);
-        },
-        t, dt / substeps, substeps, x);
+    rk4_.integrate_steps([&](double ts, const Eigen::Ref<const Eigen::VectorXd>& xi,
+                             Eigen::Ref<Eigen::VectorXd> xdot) { plant.dynamics(ts, xi, ua_, xdot); },
+                         t, dt / substeps, substeps, x);
     if (!dist.state_std.empty())
       for (Eigen::Index i = 0; i < x.size(); ++i) x(i) += dist.state_std[static_cast<std::size_t>(i)] * n01_(rng_);
-    if (!x.allFinite())
-      throw InputError("simulation", "the simulated robot diverged at t = " + fmt_num(t) + " s");
+    if (!x.allFinite()) throw InputError("simulation", "the simulated robot diverged at t = " + fmt_num(t) + " s");
   }
 
  private:

@@ -198,11 +198,11 @@ void read_value_line(const std::vector<std::string_view>& tok, const std::string
   const long long lim[2] = {out.rows, out.cols};
   for (int k = 0; k < 2; ++k) {
     if (!parse_integer(tok[static_cast<std::size_t>(k)], ij[k]))
-      throw InputError(at(path, line_no), std::string(what[k]) + " index '" + std::string(tok[static_cast<std::size_t>(k)]) +
-                                              "' is not an integer");
+      throw InputError(at(path, line_no), std::string(what[k]) + " index '" +
+                                              std::string(tok[static_cast<std::size_t>(k)]) + "' is not an integer");
     if (ij[k] < 1 || ij[k] > lim[k])
-      throw InputError(at(path, line_no), std::string(what[k]) + " index " + std::to_string(ij[k]) + " out of range 1.." +
-                                              std::to_string(lim[k]));
+      throw InputError(at(path, line_no), std::string(what[k]) + " index " + std::to_string(ij[k]) +
+                                              " out of range 1.." + std::to_string(lim[k]));
   }
   out.entries.push_back({static_cast<int>(ij[0] - 1), static_cast<int>(ij[1] - 1), v, line_no});
 }
@@ -313,10 +313,11 @@ SparseMatrix upper_from_parsed(Parsed p, const std::string& path) {
     const double mirror = value_at(e.col, e.row, found);
     const double tol = 1e-10 * std::max(std::abs(e.value), std::abs(mirror));
     if (std::abs(e.value - mirror) > tol) {
-      const std::string here = "P(" + std::to_string(e.row + 1) + ", " + std::to_string(e.col + 1) + ") = " + fmt(e.value);
+      const std::string here =
+          "P(" + std::to_string(e.row + 1) + ", " + std::to_string(e.col + 1) + ") = " + fmt(e.value);
       const std::string there = "P(" + std::to_string(e.col + 1) + ", " + std::to_string(e.row + 1) + ")";
-      throw InputError(at(path, e.line), "not symmetric: " + here + " but " + there +
-                                             (found ? " = " + fmt(mirror) : " is not stored"));
+      throw InputError(at(path, e.line),
+                       "not symmetric: " + here + " but " + there + (found ? " = " + fmt(mirror) : " is not stored"));
     }
     if (e.row < e.col) upper.push_back(e);
   }
@@ -435,7 +436,8 @@ std::string format_matrix_market(const Eigen::MatrixXd& M, const std::string& co
 
 void QpSequence::select_step(int k) {
   if (k < 0 || k >= steps())
-    throw InputError("qp_sequence.step", "step " + std::to_string(k) + " out of range 0.." + std::to_string(steps() - 1));
+    throw InputError("qp_sequence.step",
+                     "step " + std::to_string(k) + " out of range 0.." + std::to_string(steps() - 1));
   first.q = q.col(k);
   first.l = l.col(k);
   first.u = u.col(k);
@@ -463,14 +465,17 @@ QpSequence load_qp_sequence(const std::string& dir) {
     size_error(pA, "expected " + std::to_string(n) + " columns (P is " + std::to_string(n) + " x " + std::to_string(n) +
                        "), got " + std::to_string(seq.first.A.cols()));
   if (seq.q.rows() != n) size_error(pq, "expected " + std::to_string(n) + " rows, got " + std::to_string(seq.q.rows()));
-  if (seq.l.rows() != m) size_error(pl, "expected " + std::to_string(m) + " rows (A's), got " + std::to_string(seq.l.rows()));
-  if (seq.u.rows() != m) size_error(pu, "expected " + std::to_string(m) + " rows (A's), got " + std::to_string(seq.u.rows()));
+  if (seq.l.rows() != m)
+    size_error(pl, "expected " + std::to_string(m) + " rows (A's), got " + std::to_string(seq.l.rows()));
+  if (seq.u.rows() != m)
+    size_error(pu, "expected " + std::to_string(m) + " rows (A's), got " + std::to_string(seq.u.rows()));
   const Eigen::Index K = std::max({seq.q.cols(), seq.l.cols(), seq.u.cols()});
   if (K == 0) size_error(pq, "no steps (0 columns)");
   for (auto [M, path] : {std::pair{&seq.q, &pq}, std::pair{&seq.l, &pl}, std::pair{&seq.u, &pu}}) {
     if (M->cols() == K) continue;
     if (M->cols() != 1)
-      size_error(*path, "expected " + std::to_string(K) + " columns (one per step) or 1, got " + std::to_string(M->cols()));
+      size_error(*path,
+                 "expected " + std::to_string(K) + " columns (one per step) or 1, got " + std::to_string(M->cols()));
     const Eigen::VectorXd c = M->col(0);
     *M = c.replicate(1, K);
   }
@@ -512,7 +517,8 @@ QpSequence load_qp_sequence(const std::string& dir) {
         if (!value.empty()) seq.name = value;
       } else if (key == "n" || key == "m") {
         long long v = 0;
-        if (!parse_integer(value, v)) throw InputError(at(pm, line_no), key + ": expected an integer, got '" + value + "'");
+        if (!parse_integer(value, v))
+          throw InputError(at(pm, line_no), key + ": expected an integer, got '" + value + "'");
         const long long actual = key == "n" ? n : m;
         if (v != actual)
           throw InputError(at(pm, line_no), key + " = " + value + " but the matrices give " + std::to_string(actual));
@@ -543,17 +549,17 @@ void write_qp_sequence(const std::string& dir, const QpSequence& seq) {
   fs::create_directories(dir, ec);
   if (ec) throw InputError(dir, "cannot create folder: " + ec.message());
   const std::string what = "minimize 1/2 x'Px + q'x + r  s.t.  l <= A x <= u";
-  write_file_atomic(join(dir, "P.mtx"), format_matrix_market(seq.first.P, true, seq.name + ": " + what +
-                                                                                   "\nP stored as lower triangle (symmetric)"));
+  write_file_atomic(
+      join(dir, "P.mtx"),
+      format_matrix_market(seq.first.P, true, seq.name + ": " + what + "\nP stored as lower triangle (symmetric)"));
   write_file_atomic(join(dir, "A.mtx"), format_matrix_market(seq.first.A, false, seq.name + ": " + what));
   const std::string per_step = "one column per step";
   write_file_atomic(join(dir, "q.mtx"), format_matrix_market(seq.q, seq.name + ": q, " + per_step));
   write_file_atomic(join(dir, "l.mtx"),
                     format_matrix_market(Eigen::MatrixXd(seq.l.unaryExpr(&canonical_bound)),
                                          seq.name + ": l, " + per_step + "; -1e30 means -infinity"));
-  write_file_atomic(join(dir, "u.mtx"),
-                    format_matrix_market(Eigen::MatrixXd(seq.u.unaryExpr(&canonical_bound)),
-                                         seq.name + ": u, " + per_step + "; 1e30 means +infinity"));
+  write_file_atomic(join(dir, "u.mtx"), format_matrix_market(Eigen::MatrixXd(seq.u.unaryExpr(&canonical_bound)),
+                                                             seq.name + ": u, " + per_step + "; 1e30 means +infinity"));
   std::string meta;
   if (!seq.name.empty()) meta += "name = " + seq.name + "\n";
   meta += "n = " + std::to_string(n) + "\nm = " + std::to_string(m) + "\nsteps = " + std::to_string(seq.q.cols()) +

@@ -22,12 +22,12 @@ QpSequence record_qp_sequence(const Session& session, int max_steps, int qp_hori
   // horizon, the same problem with N = qp_horizon.
   MpcProblem posed = scenario.problem;
   if (qp_horizon > 0) posed.horizon = qp_horizon;
-  QpBuilder builder = qp_horizon > 0 && qp_horizon != scenario.problem.horizon ? QpBuilder(posed)
-                                                                               : sim.controller().builder();
+  QpBuilder builder =
+      qp_horizon > 0 && qp_horizon != scenario.problem.horizon ? QpBuilder(posed) : sim.controller().builder();
   const SparseLayout& L = builder.layout();
   const MpcProblem& p = posed;
-  const auto reference = make_reference(scenario.reference, scenario.robot->state_names, scenario.robot->nu(),
-                                        scenario.source_dir);
+  const auto reference =
+      make_reference(scenario.reference, scenario.robot->state_names, scenario.robot->nu(), scenario.source_dir);
   Eigen::MatrixXd x_ref(L.nx, L.N + 1), u_ref(L.nu, L.N);
 
   QpSequence seq;

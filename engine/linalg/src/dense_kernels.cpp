@@ -28,9 +28,9 @@
 #include <string>
 #include <type_traits>
 
+#include "mpc/common/log.hpp"
 #include "mpc/linalg/dense_mv.hpp"
 #include "mpc/linalg/kernels.hpp"
-#include "mpc/common/log.hpp"
 
 #if defined(__x86_64__) || defined(__i386__)
 #include <cpuid.h>

@@ -23,8 +23,7 @@ namespace {
 
 void check_upper_pattern(const SparseMatrix& K) {
   if (K.rows() != K.cols()) {
-    throw InputError("ldl.K", "must be square, got " + std::to_string(K.rows()) + " x " +
-                                  std::to_string(K.cols()));
+    throw InputError("ldl.K", "must be square, got " + std::to_string(K.rows()) + " x " + std::to_string(K.cols()));
   }
   if (!K.isCompressed()) throw InputError("ldl.K", "must be compressed");
   const int* outer = K.outerIndexPtr();
@@ -74,8 +73,8 @@ inline void sub_store4(double* p, Vec4 v, bool assign) {
 /// dimension ldc), A is m x k (lda), B is n x k (ldb), d has k ≥ 1 entries. coef: 4 kBlockK
 /// doubles. Blocked over rows and k so that a kBlockM x kBlockK block of A stays in cache while
 /// every group of 4 columns of C is updated from it, with a 12 x 4 block of C in registers.
-void rank_update(int m, int n, int k, const double* A, int lda, const double* B, int ldb, const double* d,
-                 double* C, int ldc, bool assign, double* coef) {
+void rank_update(int m, int n, int k, const double* A, int lda, const double* B, int ldb, const double* d, double* C,
+                 int ldc, bool assign, double* coef) {
   for (int p0 = 0; p0 < k; p0 += kBlockK) {
     const int p1 = std::min(k, p0 + kBlockK);
     const bool first = assign && p0 == 0;
@@ -456,8 +455,7 @@ void SparseLdl::map_values_to_supernodes() {
       const int* re = sn_rows_.data() + sn_row_ptr_[us + 1];
       const auto row = static_cast<std::size_t>(std::lower_bound(rb, re, k) - rb);
       const auto nr = static_cast<std::size_t>(re - rb);
-      c_to_sn[static_cast<std::size_t>(p)] =
-          sn_val_ptr_[us] + static_cast<std::size_t>(i - sn_first_[us]) * nr + row;
+      c_to_sn[static_cast<std::size_t>(p)] = sn_val_ptr_[us] + static_cast<std::size_t>(i - sn_first_[us]) * nr + row;
     }
   }
   // Values of K grouped by supernode (the one of their column in C's lower part).
@@ -466,7 +464,8 @@ void SparseLdl::map_values_to_supernodes() {
   for (std::size_t p = 0; p < nnz; ++p) {
     const auto slot = static_cast<std::size_t>(k_to_c_[p]);
     const int dest_s = static_cast<int>(std::upper_bound(sn_val_ptr_.begin(), sn_val_ptr_.end(), c_to_sn[slot]) -
-                                        sn_val_ptr_.begin()) - 1;
+                                        sn_val_ptr_.begin()) -
+                       1;
     owner[p] = dest_s;
     ++sn_k_ptr_[static_cast<std::size_t>(dest_s) + 1];
   }
@@ -550,7 +549,6 @@ bool SparseLdl::factor(const double* K_values) {
 }
 
 bool SparseLdl::factor_simplicial() {
-
   const int n = n_;
   double* y = work_y_.data();
   int* flag = work_flag_.data();
@@ -624,7 +622,8 @@ void SparseLdl::queue_update(int d, int p) {
   sn_next_row_[static_cast<std::size_t>(d)] = p;
   const int row_begin = sn_row_ptr_[static_cast<std::size_t>(d)];
   if (p < sn_row_ptr_[static_cast<std::size_t>(d) + 1] - row_begin) {
-    const auto t = static_cast<std::size_t>(super_of_[static_cast<std::size_t>(sn_rows_[static_cast<std::size_t>(row_begin + p)])]);
+    const auto t = static_cast<std::size_t>(
+        super_of_[static_cast<std::size_t>(sn_rows_[static_cast<std::size_t>(row_begin + p)])]);
     sn_link_[static_cast<std::size_t>(d)] = sn_head_[t];
     sn_head_[t] = d;
   }
@@ -635,7 +634,8 @@ void SparseLdl::assemble_supernode(int s, const double* K_values) {
   const int* R = sn_rows_.data() + sn_row_ptr_[static_cast<std::size_t>(s)];
   const int nr = sn_row_ptr_[static_cast<std::size_t>(s) + 1] - sn_row_ptr_[static_cast<std::size_t>(s)];
   for (int i = 0; i < nr; ++i) sn_relmap_[static_cast<std::size_t>(R[i])] = i;
-  std::fill(values + sn_val_ptr_[static_cast<std::size_t>(s)], values + sn_val_ptr_[static_cast<std::size_t>(s) + 1], 0.0);
+  std::fill(values + sn_val_ptr_[static_cast<std::size_t>(s)], values + sn_val_ptr_[static_cast<std::size_t>(s) + 1],
+            0.0);
   for (int e = sn_k_ptr_[static_cast<std::size_t>(s)]; e < sn_k_ptr_[static_cast<std::size_t>(s) + 1]; ++e) {
     values[sn_k_dest_[static_cast<std::size_t>(e)]] = K_values[sn_k_src_[static_cast<std::size_t>(e)]];
   }
@@ -702,8 +702,8 @@ bool SparseLdl::factor_supernode(int s) {
   for (int c0 = 0; c0 < w; c0 += kPanel) {
     const int c1 = std::min(w, c0 + kPanel);
     if (c0 > 0) {
-      rank_update(nr - c0, c1 - c0, c0, Ls + c0, nr, Ls + c0, nr, dv + f, Ls + c0 + static_cast<std::size_t>(c0) * nr, nr,
-                  false, coef);
+      rank_update(nr - c0, c1 - c0, c0, Ls + c0, nr, Ls + c0, nr, dv + f, Ls + c0 + static_cast<std::size_t>(c0) * nr,
+                  nr, false, coef);
     }
     for (int c = c0; c < c1; ++c) {
       double* col = Ls + static_cast<std::size_t>(c) * nr;

@@ -12,7 +12,8 @@ namespace {
 std::string dims(Eigen::Index r, Eigen::Index c) { return std::to_string(r) + " x " + std::to_string(c); }
 
 void require_size(const Eigen::MatrixXd& M, Eigen::Index r, Eigen::Index c, const std::string& where) {
-  if (M.rows() != r || M.cols() != c) throw InputError(where, "expected " + dims(r, c) + ", got " + dims(M.rows(), M.cols()));
+  if (M.rows() != r || M.cols() != c)
+    throw InputError(where, "expected " + dims(r, c) + ", got " + dims(M.rows(), M.cols()));
   if (!M.allFinite()) throw InputError(where, "contains a non-finite entry");
 }
 
@@ -28,8 +29,8 @@ DareSolution solve_dare(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, cons
   DareSolution r;
   for (int it = 1; it <= max_iter; ++it) {
     const Eigen::PartialPivLU<Eigen::MatrixXd> W(I + Gk * Hk);
-    const Eigen::MatrixXd WA = W.solve(Ak);        // W⁻¹ A
-    const Eigen::MatrixXd WG = W.solve(Gk);        // W⁻¹ G
+    const Eigen::MatrixXd WA = W.solve(Ak);  // W⁻¹ A
+    const Eigen::MatrixXd WG = W.solve(Gk);  // W⁻¹ G
     const Eigen::MatrixXd Hn = Hk + Ak.transpose() * Hk * WA;
     Gk = Gk + Ak * WG * Ak.transpose();
     Gk = 0.5 * (Gk + Gk.transpose()).eval();

@@ -15,8 +15,8 @@ void check_continuous(const ContinuousModel& m) {
     throw InputError("model.B", "expected " + std::to_string(m.A.rows()) + " rows (one per state), got " +
                                     std::to_string(m.B.rows()));
   if (m.c.size() != 0 && m.c.size() != m.A.rows())
-    throw InputError("model.c", "expected " + std::to_string(m.A.rows()) + " entries, got " +
-                                    std::to_string(m.c.size()));
+    throw InputError("model.c",
+                     "expected " + std::to_string(m.A.rows()) + " entries, got " + std::to_string(m.c.size()));
   if (!m.A.allFinite() || !m.B.allFinite() || (m.c.size() && !m.c.allFinite()))
     throw InputError("model", "A, B and c must be finite");
 }

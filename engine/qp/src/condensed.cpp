@@ -62,7 +62,7 @@ CondensedQp::CondensedQp(const MpcProblem& problem) : problem_(problem) {
   xhi_.resize(mg_);
   for (int r = 0; r < mg_; ++r) {
     const int srow = general_rows_[static_cast<std::size_t>(r)] - layout_.state_bound_row(1);  // (k-1) nx + i
-    const int qrow = nx + srow;                                                              // k nx + i
+    const int qrow = nx + srow;                                                                // k nx + i
     G_.row(r) = Gamma.row(qrow);
     PhiG_.row(r) = Phi.row(qrow);
     xlo_(r) = clamp_inf(problem_.x_min(srow % nx));
@@ -80,7 +80,8 @@ CondensedQp::CondensedQp(const MpcProblem& problem) : problem_(problem) {
   Bt_ = B.transpose();
   for (int k = 1; k <= N; ++k)
     for (int i = 0; i < nx; ++i)
-      if (row_to_general_[static_cast<std::size_t>((k - 1) * nx + i)] < 0) free_rows_.push_back(layout_.state_bound_row(k) + i);
+      if (row_to_general_[static_cast<std::size_t>((k - 1) * nx + i)] < 0)
+        free_rows_.push_back(layout_.state_bound_row(k) + i);
   e_.resize(nx, N);
   for (int k = 0; k < N; ++k) e_.col(k) = problem_.model.c;
   lam_.resize(nx);
@@ -125,7 +126,8 @@ void CondensedQp::recompute_affine() {
     tmp_.noalias() = A.transpose() * lam_;
     lam_ = QbarD_.col(k) + tmp_;
   }
-  for (int r = 0; r < mg_; ++r) dG_(r) = d_(nx + general_rows_[static_cast<std::size_t>(r)] - layout_.state_bound_row(1));
+  for (int r = 0; r < mg_; ++r)
+    dG_(r) = d_(nx + general_rows_[static_cast<std::size_t>(r)] - layout_.state_bound_row(1));
 }
 
 void CondensedQp::assemble_g() {
@@ -168,7 +170,8 @@ void CondensedQp::update(const Eigen::Ref<const Eigen::VectorXd>& x0, const Eige
   assemble_bounds();
 }
 
-bool CondensedQp::update_from_sparse(const Eigen::Ref<const Eigen::VectorXd>& q, const Eigen::Ref<const Eigen::VectorXd>& l,
+bool CondensedQp::update_from_sparse(const Eigen::Ref<const Eigen::VectorXd>& q,
+                                     const Eigen::Ref<const Eigen::VectorXd>& l,
                                      const Eigen::Ref<const Eigen::VectorXd>& u) {
   const bool ok_q = update_linear(q);
   const bool ok_b = update_bounds_from_sparse(l, u);

@@ -17,7 +17,8 @@ void check_weight(const Eigen::MatrixXd& W, int n, const std::string& where) {
   if (!W.allFinite()) throw InputError(where, "weights must be finite");
   if ((W - W.transpose()).cwiseAbs().maxCoeff() > 1e-9 * (1.0 + W.cwiseAbs().maxCoeff()))
     throw InputError(where, "must be symmetric");
-  const double min_eig = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(W, Eigen::EigenvaluesOnly).eigenvalues().minCoeff();
+  const double min_eig =
+      Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(W, Eigen::EigenvaluesOnly).eigenvalues().minCoeff();
   if (min_eig < -1e-9 * (1.0 + W.cwiseAbs().maxCoeff()))
     throw InputError(where, "must be positive semidefinite (smallest eigenvalue " + std::to_string(min_eig) +
                                 "); weights must be >= 0");
@@ -25,8 +26,10 @@ void check_weight(const Eigen::MatrixXd& W, int n, const std::string& where) {
 
 void check_bounds(const Eigen::VectorXd& lo, const Eigen::VectorXd& hi, int n, const std::string& lo_key,
                   const std::string& hi_key) {
-  if (lo.size() != n) throw InputError(lo_key, "expected " + std::to_string(n) + " entries, got " + std::to_string(lo.size()));
-  if (hi.size() != n) throw InputError(hi_key, "expected " + std::to_string(n) + " entries, got " + std::to_string(hi.size()));
+  if (lo.size() != n)
+    throw InputError(lo_key, "expected " + std::to_string(n) + " entries, got " + std::to_string(lo.size()));
+  if (hi.size() != n)
+    throw InputError(hi_key, "expected " + std::to_string(n) + " entries, got " + std::to_string(hi.size()));
   for (int i = 0; i < n; ++i) {
     if (std::isnan(lo(i))) throw InputError(lo_key + "[" + std::to_string(i) + "]", "is NaN; use -.inf for no bound");
     if (std::isnan(hi(i))) throw InputError(hi_key + "[" + std::to_string(i) + "]", "is NaN; use .inf for no bound");

@@ -30,11 +30,13 @@ void check_csc(const SparseMatrix& M, const char* field, bool upper) {
   for (int j = 0; j < M.cols(); ++j) {
     for (int p = outer[j]; p < outer[j + 1]; ++p) {
       const int i = inner[p];
-      if (upper && i > j) throw InputError(field, "must be upper triangular: entry " + entry(i, j) + " is below the diagonal");
+      if (upper && i > j)
+        throw InputError(field, "must be upper triangular: entry " + entry(i, j) + " is below the diagonal");
       if (p > outer[j] && i <= inner[p - 1]) {
         throw InputError(field, "row indices of column " + std::to_string(j) + " must be sorted and unique");
       }
-      if (!std::isfinite(values[p])) throw InputError(field, "entry " + entry(i, j) + " is not finite (" + num(values[p]) + ")");
+      if (!std::isfinite(values[p]))
+        throw InputError(field, "entry " + entry(i, j) + " is not finite (" + num(values[p]) + ")");
     }
   }
 }
@@ -48,19 +50,25 @@ void Qp::validate() const {
   const int nn = n();
   const int mm = m();
   check_csc(P, "qp.P", true);
-  if (q.size() != nn) throw InputError("qp.q", "expected " + std::to_string(nn) + " entries, got " + std::to_string(q.size()));
+  if (q.size() != nn)
+    throw InputError("qp.q", "expected " + std::to_string(nn) + " entries, got " + std::to_string(q.size()));
   for (int i = 0; i < nn; ++i) {
-    if (!std::isfinite(q[i])) throw InputError("qp.q", "entry " + std::to_string(i) + " is not finite (" + num(q[i]) + ")");
+    if (!std::isfinite(q[i]))
+      throw InputError("qp.q", "entry " + std::to_string(i) + " is not finite (" + num(q[i]) + ")");
   }
-  if (A.cols() != nn) throw InputError("qp.A", "expected " + std::to_string(nn) + " columns, got " + std::to_string(A.cols()));
+  if (A.cols() != nn)
+    throw InputError("qp.A", "expected " + std::to_string(nn) + " columns, got " + std::to_string(A.cols()));
   check_csc(A, "qp.A", false);
-  if (l.size() != mm) throw InputError("qp.l", "expected " + std::to_string(mm) + " entries, got " + std::to_string(l.size()));
-  if (u.size() != mm) throw InputError("qp.u", "expected " + std::to_string(mm) + " entries, got " + std::to_string(u.size()));
+  if (l.size() != mm)
+    throw InputError("qp.l", "expected " + std::to_string(mm) + " entries, got " + std::to_string(l.size()));
+  if (u.size() != mm)
+    throw InputError("qp.u", "expected " + std::to_string(mm) + " entries, got " + std::to_string(u.size()));
   for (int i = 0; i < mm; ++i) {
     if (std::isnan(l[i])) throw InputError("qp.l", "entry " + std::to_string(i) + " is NaN");
     if (std::isnan(u[i])) throw InputError("qp.u", "entry " + std::to_string(i) + " is NaN");
     if (l[i] >= kInfinity) throw InputError("qp.l", "entry " + std::to_string(i) + " is +infinite (" + num(l[i]) + ")");
-    if (u[i] <= -kInfinity) throw InputError("qp.u", "entry " + std::to_string(i) + " is -infinite (" + num(u[i]) + ")");
+    if (u[i] <= -kInfinity)
+      throw InputError("qp.u", "entry " + std::to_string(i) + " is -infinite (" + num(u[i]) + ")");
     if (l[i] > u[i]) {
       std::ostringstream s;
       s << "l(" << i << ") = " << l[i] << " exceeds u(" << i << ") = " << u[i];
@@ -115,15 +123,24 @@ void symmetric_upper_multiply(const SparseMatrix& P_upper, const Eigen::Ref<cons
 
 const char* to_string(SolveStatus s) {
   switch (s) {
-    case SolveStatus::solved: return "solved";
-    case SolveStatus::solved_inaccurate: return "solved_inaccurate";
-    case SolveStatus::max_iterations: return "max_iterations";
-    case SolveStatus::time_limit: return "time_limit";
-    case SolveStatus::primal_infeasible: return "primal_infeasible";
-    case SolveStatus::dual_infeasible: return "dual_infeasible";
-    case SolveStatus::non_convex: return "non_convex";
-    case SolveStatus::invalid_input: return "invalid_input";
-    case SolveStatus::unsolved: return "unsolved";
+    case SolveStatus::solved:
+      return "solved";
+    case SolveStatus::solved_inaccurate:
+      return "solved_inaccurate";
+    case SolveStatus::max_iterations:
+      return "max_iterations";
+    case SolveStatus::time_limit:
+      return "time_limit";
+    case SolveStatus::primal_infeasible:
+      return "primal_infeasible";
+    case SolveStatus::dual_infeasible:
+      return "dual_infeasible";
+    case SolveStatus::non_convex:
+      return "non_convex";
+    case SolveStatus::invalid_input:
+      return "invalid_input";
+    case SolveStatus::unsolved:
+      return "unsolved";
   }
   return "unknown";
 }
@@ -133,23 +150,38 @@ bool is_success(SolveStatus s) { return s == SolveStatus::solved || s == SolveSt
 std::vector<std::pair<const char*, double>> info_fields(const SolverInfo& info) {
   auto b = [](bool v) { return v ? 1.0 : 0.0; };
   if (const auto* a = std::get_if<AdmmInfo>(&info)) {
-    return {{"polish_attempted", b(a->polish_attempted)}, {"polished", b(a->polished)},
-            {"polish_factorizations", a->polish_factorizations}, {"polish_reuses", a->polish_reuses},
-            {"polish_corrections", a->polish_corrections}, {"shifted_start", b(a->shifted_start)},
-            {"kept_rows", a->kept_rows}, {"rho", a->rho}, {"rho_updates", a->rho_updates},
-            {"stage_solver", b(a->stage_solver)}, {"polish_stage", b(a->polish_stage)}};
+    return {{"polish_attempted", b(a->polish_attempted)},
+            {"polished", b(a->polished)},
+            {"polish_factorizations", a->polish_factorizations},
+            {"polish_reuses", a->polish_reuses},
+            {"polish_corrections", a->polish_corrections},
+            {"shifted_start", b(a->shifted_start)},
+            {"kept_rows", a->kept_rows},
+            {"rho", a->rho},
+            {"rho_updates", a->rho_updates},
+            {"stage_solver", b(a->stage_solver)},
+            {"polish_stage", b(a->polish_stage)}};
   }
   if (const auto* i = std::get_if<IpmInfo>(&info)) {
-    return {{"polish_attempts", i->polish_attempts}, {"polished", b(i->polished)},
-            {"factor_retries", i->factor_retries}, {"mu", i->mu}, {"rho", i->rho}, {"delta", i->delta}};
+    return {{"polish_attempts", i->polish_attempts},
+            {"polished", b(i->polished)},
+            {"factor_retries", i->factor_retries},
+            {"mu", i->mu},
+            {"rho", i->rho},
+            {"delta", i->delta}};
   }
   if (const auto* r = std::get_if<RiccatiInfo>(&info)) {
-    return {{"polish_attempts", r->polish_attempts}, {"polished", b(r->polished)},
-            {"square_root", b(r->square_root)}, {"mu", r->mu}};
+    return {{"polish_attempts", r->polish_attempts},
+            {"polished", b(r->polished)},
+            {"square_root", b(r->square_root)},
+            {"mu", r->mu}};
   }
   const auto& s = std::get<ActiveSetInfo>(info);
-  return {{"working_set_size", s.working_set_size}, {"adds", s.adds}, {"drops", s.drops},
-          {"hot_started", b(s.hot_started)}, {"regularization", s.regularization}};
+  return {{"working_set_size", s.working_set_size},
+          {"adds", s.adds},
+          {"drops", s.drops},
+          {"hot_started", b(s.hot_started)},
+          {"regularization", s.regularization}};
 }
 
 void IterationLog::reserve(int capacity) {

@@ -52,16 +52,15 @@ Scenario build_scenario(const Session& session) {
 
   const auto& x0 = session.simulation.initial_state;
   if (!x0.empty() && static_cast<int>(x0.size()) != nx)
-    throw InputError("simulation.initial_state", "expected " + std::to_string(nx) + " entries, got " +
-                                                     std::to_string(x0.size()));
+    throw InputError("simulation.initial_state",
+                     "expected " + std::to_string(nx) + " entries, got " + std::to_string(x0.size()));
   s.x0 = x0.empty() ? Eigen::VectorXd::Zero(nx) : vector_or_fill(x0, nx, 0.0);
   if (session.simulation.plant != "linear" && session.simulation.plant != "nonlinear")
     throw InputError("simulation.plant", "expected 'linear' or 'nonlinear', got '" + session.simulation.plant + "'");
-  if (!(session.simulation.duration > 0))
-    throw InputError("simulation.duration", "must be > 0");
+  if (!(session.simulation.duration > 0)) throw InputError("simulation.duration", "must be > 0");
 
   if (session.simulation.plant == "nonlinear" && session.simulation.inner_loop)
-    inner_updates_per_period(*s.plant, c.dt);  // throws for a period that does not divide dt
+    inner_updates_per_period(*s.plant, c.dt);                         // throws for a period that does not divide dt
   if (c.decoupled) decouple_problem(p, subsystem_indices(*s.plant));  // throws when coupled
   s.solver = c.solver;
   s.fallback = fallback_law(c.fallback, p);
@@ -82,8 +81,9 @@ Scenario build_scenario(const Session& session) {
     s.warnings.emplace_back(buf);
   }
   if ((p.QN - p.Q).diagonal().minCoeff() < 0)
-    s.warnings.emplace_back("QN has a diagonal entry below Q's: a terminal weight smaller than the stage weight "
-                            "often destabilises short horizons.");
+    s.warnings.emplace_back(
+        "QN has a diagonal entry below Q's: a terminal weight smaller than the stage weight "
+        "often destabilises short horizons.");
   for (const auto& w : s.warnings) log_warning(w);
   return s;
 }

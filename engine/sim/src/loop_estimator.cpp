@@ -36,16 +36,16 @@ Eigen::VectorXd std_list(const std::vector<double>& v, int n, double fill, const
                          const std::string& per, bool allow_zero) {
   if (v.empty()) return Eigen::VectorXd::Constant(n, fill);
   if (static_cast<int>(v.size()) != n)
-    throw InputError("estimator." + field, "expected " + std::to_string(n) + " entries (" + per + "), got " +
-                                               std::to_string(v.size()));
+    throw InputError("estimator." + field,
+                     "expected " + std::to_string(n) + " entries (" + per + "), got " + std::to_string(v.size()));
   Eigen::VectorXd out(n);
   for (int i = 0; i < n; ++i) {
     const double x = v[static_cast<std::size_t>(i)];
     const bool ok = std::isfinite(x) && (allow_zero ? x >= 0.0 : x > 0.0);
     if (!ok)
-      throw InputError("estimator." + field + "[" + std::to_string(i) + "]",
-                       std::string("must be a finite standard deviation ") + (allow_zero ? ">= 0" : "> 0") +
-                           ", got " + num(x));
+      throw InputError(
+          "estimator." + field + "[" + std::to_string(i) + "]",
+          std::string("must be a finite standard deviation ") + (allow_zero ? ">= 0" : "> 0") + ", got " + num(x));
     out(i) = x;
   }
   return out;
@@ -98,7 +98,8 @@ void check_gate_and_log(const EstimatorConfig& e, int ny, int nu, const std::str
     throw InputError("estimator.gate_probability",
                      "the mhe has no innovation covariance for a chi-square gate; set 0 or use kind kf or ekf");
   if (e.kind == "mhe" && e.horizon < 1)
-    throw InputError("estimator.horizon", "the mhe window must be >= 1 sample periods, got " + std::to_string(e.horizon));
+    throw InputError("estimator.horizon",
+                     "the mhe window must be >= 1 sample periods, got " + std::to_string(e.horizon));
   if (!e.log.measurement.empty() && static_cast<int>(e.log.measurement.size()) != ny)
     throw InputError("estimator.log.measurement", "expected " + std::to_string(ny) + " column names (" + per_meas +
                                                       "), got " + std::to_string(e.log.measurement.size()));
@@ -162,8 +163,7 @@ LoopEstimator make_loop_estimator(const Scenario& scenario) {
   const EstimatorConfig& e = scenario.estimator;
   const LinearModel& md = scenario.problem.model;
   const int nx = md.nx(), nu = md.nu();
-  const std::vector<std::string>& names =
-      scenario.robot != nullptr ? scenario.robot->state_names : md.state_names;
+  const std::vector<std::string>& names = scenario.robot != nullptr ? scenario.robot->state_names : md.state_names;
 
   const auto kinds = estimator_kinds();
   if (std::find(kinds.begin(), kinds.end(), e.kind) == kinds.end())
@@ -178,8 +178,8 @@ LoopEstimator make_loop_estimator(const Scenario& scenario) {
   const std::string per_state = "one per state: " + join(names);
 
   le.noise_std = std_list(e.measurement_noise, ny, kDefaultMeasurementNoise, "measurement_noise", per_meas, false);
-  const Eigen::VectorXd q_std = std_list(e.process_noise, nx, kDefaultProcessNoise, "process_noise", per_state,
-                                         e.kind != "mhe");
+  const Eigen::VectorXd q_std =
+      std_list(e.process_noise, nx, kDefaultProcessNoise, "process_noise", per_state, e.kind != "mhe");
   const Eigen::VectorXd p0_std = std_list(e.initial_std, nx, kDefaultInitialStd, "initial_std", per_state, false);
   le.P0 = p0_std.array().square().matrix().asDiagonal();
   le.x0 = initial_estimate(e, scenario.x0, nx, per_state);
@@ -192,9 +192,12 @@ LoopEstimator make_loop_estimator(const Scenario& scenario) {
 
   const Eigen::MatrixXd Q = q_std.array().square().matrix().asDiagonal();
   const Eigen::MatrixXd R = le.noise_std.array().square().matrix().asDiagonal();
-  if (e.kind == "kf") le.estimator = make_kf(md, le, Q, R);
-  else if (e.kind == "ekf") le.estimator = make_ekf(scenario, le, Q, R);
-  else le.estimator = make_mhe(scenario, le, Q, R);
+  if (e.kind == "kf")
+    le.estimator = make_kf(md, le, Q, R);
+  else if (e.kind == "ekf")
+    le.estimator = make_ekf(scenario, le, Q, R);
+  else
+    le.estimator = make_mhe(scenario, le, Q, R);
   return le;
 }
 

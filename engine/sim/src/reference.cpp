@@ -8,8 +8,8 @@
 #include <filesystem>
 #include <limits>
 
-#include "mpc/common/error.hpp"
 #include "mpc/common/csv.hpp"
+#include "mpc/common/error.hpp"
 
 namespace mpc {
 namespace {
@@ -556,8 +556,8 @@ double base_of_axis(const Eigen::VectorXd& base, const std::vector<int>& idx, st
 std::unique_ptr<Reference> make_helix_reference(const ReferenceConfig& c, const std::vector<std::string>& state_names,
                                                 const Eigen::VectorXd& base, const Params& p) {
   const bool spiral = c.kind == "spiral";
-  const std::vector<int> idx = spiral ? path_states(c, state_names, {3, 6}, kSpiralStates)
-                                      : path_states(c, state_names, {2, 4}, kCircleStates);
+  const std::vector<int> idx =
+      spiral ? path_states(c, state_names, {3, 6}, kSpiralStates) : path_states(c, state_names, {2, 4}, kCircleStates);
   const bool has_period = p.has("period"), has_omega = p.has("omega");
   if (has_period == has_omega)
     throw InputError(has_period ? "reference.omega" : "reference.period",

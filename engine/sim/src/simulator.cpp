@@ -53,8 +53,8 @@ int inner_updates_per_period(const Plant& plant, double dt) {
 Simulator::Simulator(const Scenario& scenario)
     : scenario_(scenario),
       controller_(scenario.problem, make_solver(scenario.solver, &scenario.problem), scenario.fallback),
-      reference_(make_reference(scenario.reference, scenario.robot->state_names, scenario.robot->nu(),
-                                scenario.source_dir)) {
+      reference_(
+          make_reference(scenario.reference, scenario.robot->state_names, scenario.robot->nu(), scenario.source_dir)) {
   const SimulationConfig& sc = scenario_.simulation;
   const MpcProblem& p = scenario_.problem;
   const Plant& plant = *scenario_.plant;
@@ -106,7 +106,8 @@ Simulator::Simulator(const Scenario& scenario)
   input_offset_ = vector_or_fill(d.input_offset, nu, 0.0);
   input_std_ = vector_or_fill(d.input_std, nu, 0.0);
   state_std_ = vector_or_fill(d.state_std, nx, 0.0);
-  if (input_offset_.size() != nu) throw InputError("simulation.disturbance.input_offset", "expected one entry per input");
+  if (input_offset_.size() != nu)
+    throw InputError("simulation.disturbance.input_offset", "expected one entry per input");
   if (input_std_.size() != nu) throw InputError("simulation.disturbance.input_std", "expected one entry per input");
   if (state_std_.size() != nx) throw InputError("simulation.disturbance.state_std", "expected one entry per state");
   has_input_noise_ = input_std_.cwiseAbs().maxCoeff() > 0.0;
@@ -120,20 +121,16 @@ void Simulator::saturate_actuator() { act_ = act_.cwiseMax(act_min_).cwiseMin(ac
 
 void Simulator::integrate_mpc_state(double t, double h, int steps) {
   const Plant& plant = *scenario_.plant;
-  rk4_.integrate_steps(
-      [&](double ts, const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> xdot) {
-        plant.dynamics(ts, x, u_dist_, xdot);
-      },
-      t, h, steps, x_);
+  rk4_.integrate_steps([&](double ts, const Eigen::Ref<const Eigen::VectorXd>& x,
+                           Eigen::Ref<Eigen::VectorXd> xdot) { plant.dynamics(ts, x, u_dist_, xdot); },
+                       t, h, steps, x_);
 }
 
 void Simulator::integrate_sim_state(double t, double h, int steps) {
   const Plant& plant = *scenario_.plant;
-  rk4_.integrate_steps(
-      [&](double ts, const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> xdot) {
-        plant.sim_dynamics(ts, x, act_, xdot);
-      },
-      t, h, steps, xs_);
+  rk4_.integrate_steps([&](double ts, const Eigen::Ref<const Eigen::VectorXd>& x,
+                           Eigen::Ref<Eigen::VectorXd> xdot) { plant.sim_dynamics(ts, x, act_, xdot); },
+                       t, h, steps, xs_);
 }
 
 const Trace& Simulator::run() {

@@ -170,7 +170,8 @@ void ActiveSetSolver::reset_working_set() {
   have_set_ = true;
 }
 
-void ActiveSetSolver::warm_start(const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& y) {
+void ActiveSetSolver::warm_start(const Eigen::Ref<const Eigen::VectorXd>& x,
+                                 const Eigen::Ref<const Eigen::VectorXd>& y) {
   // The working set is guessed from the signs of y on the bound rows (x is implied by it);
   // constraints whose normals depend on earlier ones are skipped.
   (void)x;

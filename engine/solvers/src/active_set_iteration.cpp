@@ -175,8 +175,7 @@ void ActiveSetSolver::compute_eqp() {
 void ActiveSetSolver::compute_multipliers() {
   // t₁ = v = R⁻ᵀ b_W, u = R⁻¹ (v + w₁) with w = Jᵀ g given.
   const int q = nact_;
-  for (int j = 0; j < q; ++j)
-    t_(j) = rhs(active_[static_cast<std::size_t>(j)], side_[static_cast<std::size_t>(j)]);
+  for (int j = 0; j < q; ++j) t_(j) = rhs(active_[static_cast<std::size_t>(j)], side_[static_cast<std::size_t>(j)]);
   if (q > 0) R_.topLeftCorner(q, q).triangularView<Eigen::Upper>().transpose().solveInPlace(t_.head(q));
   u_.head(q) = t_.head(q) + w_.head(q);
   if (q > 0) R_.topLeftCorner(q, q).triangularView<Eigen::Upper>().solveInPlace(u_.head(q));
@@ -202,8 +201,8 @@ void ActiveSetSolver::compute_gx() {
   mv(B, x_.data(), sim);  // q_1 = B x_0
   for (int k = 1; k < L.N; ++k) {
     double* next = sim + k * nx;
-    mv(A, sim + (k - 1) * nx, next);              // A q_k
-    mv(B, x_.data() + k * nu, next, true);        // + B x_k
+    mv(A, sim + (k - 1) * nx, next);        // A q_k
+    mv(B, x_.data() + k * nu, next, true);  // + B x_k
   }
   for (int r = 0; r < mg_; ++r) Gx_(r) = sim[g_state_[static_cast<std::size_t>(r)]];
 }

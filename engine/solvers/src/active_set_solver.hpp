@@ -56,51 +56,51 @@ class ActiveSetSolver final : public SolverBase {
   bool is_equality(int c) const { return lower(c) == upper(c); }
   /// b of the one-sided form n = σ a: σ lb for the lower side (σ = +1), −ub for the upper.
   double rhs(int c, int side) const { return side > 0 ? lower(c) : -upper(c); }
-  void compute_d(int c, int side);           // d = Jᵀ n
+  void compute_d(int c, int side);  // d = Jᵀ n
   /// Appends c to W; uses d_ = Jᵀ n_c and, when have_z, z_ = J₂ d₂ for the current J.
   void add_constraint(int c, int side, double multiplier, bool have_z);
   void drop_constraint(int pos);
-  void compute_eqp();                        // x, u from (J, R, W)
-  void compute_multipliers();                // u (and t₁ = R⁻ᵀ b_W) from w = Jᵀ g
-  void compute_gx();                         // Gx = G x (structured), sets gx_current_
+  void compute_eqp();                               // x, u from (J, R, W)
+  void compute_multipliers();                       // u (and t₁ = R⁻ᵀ b_W) from w = Jᵀ g
+  void compute_gx();                                // Gx = G x (structured), sets gx_current_
   int most_violated(int& side, double& violation);  // −1 if none beyond tolerance
   SolveStatus iterate(int& changes);
   /// The iteration record of a working-set change: the violation of the constraint being added
   /// (NaN for a drop before the iteration), the step t and the working set after it.
   void record_change(int changes, double violation, double step, const char* event);
   void finish(SolveStatus status, int changes);
-  void recover_dual(bool homogeneous);       // sparse y (or certificate) from condensed u
+  void recover_dual(bool homogeneous);  // sparse y (or certificate) from condensed u
 
   ActiveSetSettings settings_;
   ActiveSetInfo& info_as_ = std::get<ActiveSetInfo>(info_);
   CondensedQp cqp_;
   SparseMatrix expected_P_, expected_A_;
-  int nv_ = 0, mg_ = 0;  // condensed variables, general rows
-  bool have_set_ = false;  // W and (J, R) are valid to hot start from
+  int nv_ = 0, mg_ = 0;            // condensed variables, general rows
+  bool have_set_ = false;          // W and (J, R) are valid to hot start from
   bool warm_set_pending_ = false;  // warm_start() set W: start from it even without hot_start
 
-  Eigen::MatrixXd Gt_;       // n x mg, Gᵀ (columns are the general normals)
-  Eigen::VectorXd g_inv_norm_;  // mg, 1 / ‖G_i‖₂ (0 for a zero row)
-  std::vector<int> g_len_;   // mg, G_i is zero beyond its first g_len_ entries (k nu for stage k)
-  std::vector<int> g_state_; // mg, index of G_i's state component in [q_1..q_N]
-  bool g_by_dynamics_ = false;  // G x by the state recursion (cheaper than the stored rows)
-  Eigen::MatrixXd At_, Bt_;  // Aᵀ (nx x nx), Bᵀ (nu x nx)
-  Eigen::VectorXd sim_;      // N nx, [q_1..q_N] of the recursion
-  Eigen::VectorXd rot_c_, rot_s_;  // n, Givens coefficients of one add or drop
-  Eigen::MatrixXd J0_;       // n x n, L⁻ᵀ (upper triangular)
-  Eigen::MatrixXd J_;        // n x n
-  Eigen::MatrixXd R_;        // n x n, leading q x q upper triangle used
-  std::vector<int> active_;  // n, constraint id per position
-  std::vector<signed char> side_;  // n, +1 lower side, −1 upper side
+  Eigen::MatrixXd Gt_;               // n x mg, Gᵀ (columns are the general normals)
+  Eigen::VectorXd g_inv_norm_;       // mg, 1 / ‖G_i‖₂ (0 for a zero row)
+  std::vector<int> g_len_;           // mg, G_i is zero beyond its first g_len_ entries (k nu for stage k)
+  std::vector<int> g_state_;         // mg, index of G_i's state component in [q_1..q_N]
+  bool g_by_dynamics_ = false;       // G x by the state recursion (cheaper than the stored rows)
+  Eigen::MatrixXd At_, Bt_;          // Aᵀ (nx x nx), Bᵀ (nu x nx)
+  Eigen::VectorXd sim_;              // N nx, [q_1..q_N] of the recursion
+  Eigen::VectorXd rot_c_, rot_s_;    // n, Givens coefficients of one add or drop
+  Eigen::MatrixXd J0_;               // n x n, L⁻ᵀ (upper triangular)
+  Eigen::MatrixXd J_;                // n x n
+  Eigen::MatrixXd R_;                // n x n, leading q x q upper triangle used
+  std::vector<int> active_;          // n, constraint id per position
+  std::vector<signed char> side_;    // n, +1 lower side, −1 upper side
   std::vector<signed char> in_set_;  // n + mg, side if in W, else 0
   int nact_ = 0;
-  Eigen::VectorXd u_;        // n, multipliers of W (≥ 0 on inequalities)
+  Eigen::VectorXd u_;                           // n, multipliers of W (≥ 0 on inequalities)
   Eigen::VectorXd x_, w_, t_, d_, z_, r_, Gx_;  // n, n, n, n, n, n, mg
-  Eigen::VectorXd qs_;       // n_sparse, sparse linear cost (for y and the objective)
-  Eigen::VectorXd ls_, us_;  // m_sparse, the last valid sparse bounds
-  Eigen::VectorXd lam_, wq_, tmp_, res_;  // nx, nx, max(nx, nu), nu
-  bool gx_current_ = false;      // Gx_ = G x_ for the current x_
-  bool certificate_set_ = true;  // the certificate vector holds nonzeros
+  Eigen::VectorXd qs_;                          // n_sparse, sparse linear cost (for y and the objective)
+  Eigen::VectorXd ls_, us_;                     // m_sparse, the last valid sparse bounds
+  Eigen::VectorXd lam_, wq_, tmp_, res_;        // nx, nx, max(nx, nu), nu
+  bool gx_current_ = false;                     // Gx_ = G x_ for the current x_
+  bool certificate_set_ = true;                 // the certificate vector holds nonzeros
   // Certificate data of the last infeasibility: p, its side, r (dual step).
   int infeasible_p_ = -1, infeasible_side_ = 0;
   bool infeasible_alone_ = false;  // p's normal is zero: the certificate is p's row alone

@@ -74,8 +74,8 @@ inline void update_zy(int m, double alpha, const double* __restrict nu, const do
 /// positive part where u is infinite, no negative part where l is infinite), and each row's term
 /// of uᵀ max(δy, 0) + lᵀ min(δy, 0). Distinct arrays (restrict): vectorized. No allocation.
 inline void polar_difference(int m, double c, const double* __restrict e, const double* __restrict y,
-                             const double* __restrict y_prev, const double* __restrict l,
-                             const double* __restrict u, double* __restrict dy, double* __restrict support) {
+                             const double* __restrict y_prev, const double* __restrict l, const double* __restrict u,
+                             double* __restrict dy, double* __restrict support) {
   for (int i = 0; i < m; ++i) {
     double d = e[i] * (y[i] - y_prev[i]) / c;
     if (u[i] >= kInfinity) d = std::min(d, 0.0);

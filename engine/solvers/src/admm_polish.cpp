@@ -129,10 +129,14 @@ bool AdmmSolver::correct_active_set() {
   for (int i = 0; i < m; ++i) {
     if (l[i] == u[i]) continue;
     signed char a = active[i];
-    if (a < 0 && y[i] > 0.0) a = 0;
-    else if (a > 0 && y[i] < 0.0) a = 0;
-    else if (a == 0 && ax[i] > u[i]) a = 1;
-    else if (a == 0 && ax[i] < l[i]) a = -1;
+    if (a < 0 && y[i] > 0.0)
+      a = 0;
+    else if (a > 0 && y[i] < 0.0)
+      a = 0;
+    else if (a == 0 && ax[i] > u[i])
+      a = 1;
+    else if (a == 0 && ax[i] < l[i])
+      a = -1;
     changed = changed || a != active[i];
     active[i] = a;
   }
@@ -312,7 +316,7 @@ AdmmSolver::PolishOutcome AdmmSolver::judge_polished(bool early, bool strict) {
     const int m = mk_;
     int wrong = 0;
     for (int i = 0; i < m; ++i) {
-      const int lower = active[i] < 0, upper = active[i] > 0;
+      const int lower = active[i]<0, upper = active[i]> 0;
       wrong |= ((lower & std::isgreater(y[i], sign_tol)) | (upper & std::isless(y[i], -sign_tol))) & (l[i] != u[i]);
     }
     if (wrong) return PolishOutcome::rejected;

@@ -216,8 +216,7 @@ void AdmmSolver::set_stage_rows() {
 }
 
 void AdmmSolver::compute_scaling() {
-  ruiz_equilibrate(qp_.P, Ak_, qp_.q, settings_.scaling_iterations, true, P_scaled_, A_scaled_, D_, E_, c_,
-                           col_norm_);
+  ruiz_equilibrate(qp_.P, Ak_, qp_.q, settings_.scaling_iterations, true, P_scaled_, A_scaled_, D_, E_, c_, col_norm_);
   D_inv_ = D_.cwiseInverse();
   E_inv_ = E_.cwiseInverse();
 }
@@ -283,8 +282,7 @@ void AdmmSolver::update_q(const Eigen::Ref<const Eigen::VectorXd>& q) {
   data_updated_ = true;
 }
 
-void AdmmSolver::update_bounds(const Eigen::Ref<const Eigen::VectorXd>& l,
-                               const Eigen::Ref<const Eigen::VectorXd>& u) {
+void AdmmSolver::update_bounds(const Eigen::Ref<const Eigen::VectorXd>& l, const Eigen::Ref<const Eigen::VectorXd>& u) {
   if (!accepts_data()) return;
   check_bounds_size(l, u);
   qp_.l = l;

@@ -19,24 +19,24 @@
 
 namespace mpc::detail::admm {
 
-constexpr double kRhoMin = 1e-6;            ///< ρ bounds; rows free on both sides use kRhoMin
+constexpr double kRhoMin = 1e-6;  ///< ρ bounds; rows free on both sides use kRhoMin
 constexpr double kRhoMax = 1e6;
-constexpr double kRhoEqualityFactor = 1e3;  ///< ρ_i = 1e3 ρ on equality rows
-constexpr double kEqualityTolerance = 1e-4; ///< a row with u_i − l_i ≤ this is an equality
-constexpr double kDivisionFloor = 1e-30;    ///< guards the norm ratios of the ρ estimate
+constexpr double kRhoEqualityFactor = 1e3;   ///< ρ_i = 1e3 ρ on equality rows
+constexpr double kEqualityTolerance = 1e-4;  ///< a row with u_i − l_i ≤ this is an equality
+constexpr double kDivisionFloor = 1e-30;     ///< guards the norm ratios of the ρ estimate
 /// P + σI counts as positive semidefinite if its smallest LDLᵀ pivot is ≥ −this · max(1, max |P_jj|).
 constexpr double kConvexityTolerance = 1e-9;
-constexpr double kInaccurateFactor = 10.0;  ///< solved_inaccurate: residuals within this × tolerance
-constexpr int kLongSolveChecks = 2;            ///< acceleration and final polish after this many checks
-constexpr int kAndersonStallIterations = 50;  ///< residual progress is tested over this many iterations
-constexpr double kAndersonProgress = 0.8;       ///< ... and must shrink by this factor
-constexpr double kAndersonRestart = 1e4;        ///< restart when ‖f‖² exceeds this × its best
-constexpr double kAndersonRegularization = 1e-10; ///< λ of the normal equations, × mean ‖Δf‖²
-constexpr double kPolishAcceptFloor = 1e-10;  ///< polished residuals below this are always good enough
-constexpr double kPolishRefineStop = 1e-10;   ///< polishing refinement: residual at rounding level, relative
-constexpr double kPolishRefineTolerance = 1e-6;  ///< ... and at most this × eps_abs
-constexpr double kPolishExact = 1e-9;         ///< an exact polished point: primal residual, relative
-constexpr double kPolishSignTolerance = 1e-9; ///< wrong-sign y allowed, relative to max(1, ‖y‖∞)
+constexpr double kInaccurateFactor = 10.0;         ///< solved_inaccurate: residuals within this × tolerance
+constexpr int kLongSolveChecks = 2;                ///< acceleration and final polish after this many checks
+constexpr int kAndersonStallIterations = 50;       ///< residual progress is tested over this many iterations
+constexpr double kAndersonProgress = 0.8;          ///< ... and must shrink by this factor
+constexpr double kAndersonRestart = 1e4;           ///< restart when ‖f‖² exceeds this × its best
+constexpr double kAndersonRegularization = 1e-10;  ///< λ of the normal equations, × mean ‖Δf‖²
+constexpr double kPolishAcceptFloor = 1e-10;       ///< polished residuals below this are always good enough
+constexpr double kPolishRefineStop = 1e-10;        ///< polishing refinement: residual at rounding level, relative
+constexpr double kPolishRefineTolerance = 1e-6;    ///< ... and at most this × eps_abs
+constexpr double kPolishExact = 1e-9;              ///< an exact polished point: primal residual, relative
+constexpr double kPolishSignTolerance = 1e-9;      ///< wrong-sign y allowed, relative to max(1, ‖y‖∞)
 
 /// The stage solver's row classes (row_class_; StageKkt weighs each class by one factor).
 enum RowClass : int { kClassInequality = 0, kClassEquality = 1, kClassFree = 2 };
@@ -69,8 +69,7 @@ class AdmmSolver final : public SolverBase {
   const char* name() const override { return "admm"; }
   SolveStatus setup(const Qp& qp) override;
   void update_q(const Eigen::Ref<const Eigen::VectorXd>& q) override;
-  void update_bounds(const Eigen::Ref<const Eigen::VectorXd>& l,
-                     const Eigen::Ref<const Eigen::VectorXd>& u) override;
+  void update_bounds(const Eigen::Ref<const Eigen::VectorXd>& l, const Eigen::Ref<const Eigen::VectorXd>& u) override;
   bool update_matrices(const SparseMatrix& P_upper, const SparseMatrix& A) override;
   const QpResult& solve() override;
 
@@ -113,8 +112,7 @@ class AdmmSolver final : public SolverBase {
   void set_stage_rows();
   /// Ā x̄ and Āᵀ ȳ (scaled units): the stage blocks' dense products on the stage path, else
   /// A_scaled_'s entries.
-  void scaled_products(const Eigen::VectorXd& xs, const Eigen::VectorXd& ys, Eigen::VectorXd& Ax,
-                       Eigen::VectorXd& Aty);
+  void scaled_products(const Eigen::VectorXd& xs, const Eigen::VectorXd& ys, Eigen::VectorXd& Ax, Eigen::VectorXd& Aty);
   /// A x and Aᵀ y in the original units for x = D x̄ (xu), y = E ȳ / c (yu): on the stage path
   /// from the scaled products (A x = E⁻¹ Ā x̄, Aᵀ y = D⁻¹ Āᵀ ȳ / c), else from A's entries.
   void unscaled_products(const Eigen::VectorXd& xs, const Eigen::VectorXd& ys, const Eigen::VectorXd& xu,
@@ -163,12 +161,12 @@ class AdmmSolver final : public SolverBase {
   // The steps of solve() (admm_iteration.cpp).
   /// One solve's iteration loop.
   struct Loop {
-    bool warm = false;               ///< started from a previous or given point
-    int iter = 0;                    ///< iterations done
-    int long_solve = 0;              ///< from this iteration on: acceleration, long-solve polishing
-    int early_attempts = 0;          ///< early polishing attempts
-    bool anderson = false;           ///< accelerating (until the progress test gives it up)
-    bool residuals_current = false;  ///< compute_residuals() ran on the current iterate
+    bool warm = false;                           ///< started from a previous or given point
+    int iter = 0;                                ///< iterations done
+    int long_solve = 0;                          ///< from this iteration on: acceleration, long-solve polishing
+    int early_attempts = 0;                      ///< early polishing attempts
+    bool anderson = false;                       ///< accelerating (until the progress test gives it up)
+    bool residuals_current = false;              ///< compute_residuals() ran on the current iterate
     SolveStatus status = SolveStatus::unsolved;  ///< set by the check that stops the loop
   };
   /// The starting point: an explicit warm start, the previous solution (after new data with the
@@ -217,31 +215,31 @@ class AdmmSolver final : public SolverBase {
   int mk_ = 0;  ///< kept rows
 
   // Kept rows.
-  std::vector<int> kept_;          ///< mk: row of A of kept row i
-  std::vector<int> row_slot_;      ///< m: kept index of a row of A, −1 if dropped
-  std::vector<int> a_to_ak_;       ///< nnz(A): value index in A_k, −1 if the row is dropped
-  SparseMatrix Ak_;                ///< mk x n, kept rows of A (original units)
-  Eigen::VectorXd lk_, uk_;        ///< mk, their bounds
+  std::vector<int> kept_;      ///< mk: row of A of kept row i
+  std::vector<int> row_slot_;  ///< m: kept index of a row of A, −1 if dropped
+  std::vector<int> a_to_ak_;   ///< nnz(A): value index in A_k, −1 if the row is dropped
+  SparseMatrix Ak_;            ///< mk x n, kept rows of A (original units)
+  Eigen::VectorXd lk_, uk_;    ///< mk, their bounds
 
   // KKT matrix K = [P + σI, Aᵀ; A, −R⁻¹] on the kept rows, (n + mk) x (n + mk), and where its
   // values come from (K_.p_slot: nnz(P), a diagonal entry gets + σ; K_.a_slot: nnz(A_k);
   // K_.diag[n + i]: −1/ρ_i).
   KktMatrix K_;
-  SparseMatrix P_scaled_;          ///< n x n, P̄ = c D P D (upper, pattern of P)
-  SparseMatrix A_scaled_;          ///< mk x n, Ā = E A_k D (pattern of A_k)
+  SparseMatrix P_scaled_;                           ///< n x n, P̄ = c D P D (upper, pattern of P)
+  SparseMatrix A_scaled_;                           ///< mk x n, Ā = E A_k D (pattern of A_k)
   Eigen::VectorXd q_scaled_, l_scaled_, u_scaled_;  ///< n, mk, mk
-  Eigen::VectorXd D_;              ///< n, variable scaling
-  Eigen::VectorXd E_;              ///< mk, constraint scaling
-  Eigen::VectorXd D_inv_, E_inv_;  ///< n, mk
-  double c_ = 1.0;                 ///< cost scaling
-  Eigen::VectorXd col_norm_;       ///< n + mk, equilibration workspace
+  Eigen::VectorXd D_;                               ///< n, variable scaling
+  Eigen::VectorXd E_;                               ///< mk, constraint scaling
+  Eigen::VectorXd D_inv_, E_inv_;                   ///< n, mk
+  double c_ = 1.0;                                  ///< cost scaling
+  Eigen::VectorXd col_norm_;                        ///< n + mk, equilibration workspace
   SparseLdl kkt_;
   SparseLdl p_check_;
-  StageKkt stage_kkt_;     ///< the KKT solve over the MPC stages (use_stage_)
+  StageKkt stage_kkt_;  ///< the KKT solve over the MPC stages (use_stage_)
   bool use_stage_ = false;
-  std::vector<int> row_class_;     ///< mk: the stage solver's ρ class of each row
+  std::vector<int> row_class_;  ///< mk: the stage solver's ρ class of each row
   bool factor_ok_ = false;
-  double convexity_floor_ = 0.0;   ///< −kConvexityTolerance · max(1, max |P_jj|)
+  double convexity_floor_ = 0.0;  ///< −kConvexityTolerance · max(1, max |P_jj|)
 
   // Step sizes.
   double rho_ = 0.1;
@@ -249,7 +247,7 @@ class AdmmSolver final : public SolverBase {
   Eigen::VectorXd rho_vec_;        ///< mk, ρ_i
   Eigen::VectorXd rho_inv_;        ///< mk, 1/ρ_i
 
-  bool data_updated_ = false;      ///< update_q / update_bounds since the last solve
+  bool data_updated_ = false;  ///< update_q / update_bounds since the last solve
 
   // Iterates and workspace, all sized at setup.
   Eigen::VectorXd x_, z_, y_;                 ///< n, mk, mk (scaled: x̄, z̄, ȳ)
@@ -264,7 +262,12 @@ class AdmmSolver final : public SolverBase {
 
   // Anderson acceleration of the iteration s = (x̄, z̄, R⁻¹ȳ) ↦ g(s) (sized at setup).
   /// Empties the history (a new solve, or a new ρ changing the map).
-  void anderson_reset() { aa_count_ = 0; aa_head_ = 0; aa_have_prev_ = false; aa_best_ = kInfinity; }
+  void anderson_reset() {
+    aa_count_ = 0;
+    aa_head_ = 0;
+    aa_have_prev_ = false;
+    aa_best_ = kInfinity;
+  }
   /// After a plain step from aa_s_: s ← g − ΔG γ with γ = argmin ‖f − ΔF γ‖₂, f = g − s. No allocation.
   void anderson_step();
   /// Appends the step's differences Δf, Δg to the history and ΔFᵀΔF's new entries.
@@ -274,15 +277,15 @@ class AdmmSolver final : public SolverBase {
   bool anderson_solve();
   int aa_dim_ = 0;
   Eigen::VectorXd aa_s_, aa_g_, aa_f_, aa_g_prev_, aa_f_prev_;  ///< aa_dim_ = n + 2 mk
-  Eigen::MatrixXd aa_dF_, aa_dG_;             ///< aa_dim_ x memory, ring buffers of differences
-  Eigen::MatrixXd aa_gram_;                   ///< memory x memory, ΔFᵀΔF
-  Eigen::MatrixXd aa_chol_;                   ///< memory x memory, its regularised Cholesky factor
-  Eigen::VectorXd aa_gamma_;                  ///< memory
+  Eigen::MatrixXd aa_dF_, aa_dG_;                               ///< aa_dim_ x memory, ring buffers of differences
+  Eigen::MatrixXd aa_gram_;                                     ///< memory x memory, ΔFᵀΔF
+  Eigen::MatrixXd aa_chol_;                                     ///< memory x memory, its regularised Cholesky factor
+  Eigen::VectorXd aa_gamma_;                                    ///< memory
   int aa_count_ = 0, aa_head_ = 0;
   bool aa_have_prev_ = false;
-  double aa_best_ = 0.0;                      ///< smallest ‖f‖² since the last reset
-  double aa_mile_ratio_ = 0.0;                ///< residual_ratio() at the last progress test
-  int aa_mile_iter_ = 0;                      ///< iteration of the last progress test
+  double aa_best_ = 0.0;                         ///< smallest ‖f‖² since the last reset
+  double aa_mile_ratio_ = 0.0;                   ///< residual_ratio() at the last progress test
+  int aa_mile_iter_ = 0;                         ///< iteration of the last progress test
   Eigen::VectorXd x_start_, z_start_, y_start_;  ///< n, mk, mk: the solve's starting point
 
   // Polishing workspace (sized at setup when polish is on).
@@ -295,33 +298,33 @@ class AdmmSolver final : public SolverBase {
   /// a new active set costs one factorization.
   bool polish_by_stage_ = false;
   StageKkt polish_stage_;
-  Eigen::VectorXd polish_diag_;               ///< n, the active single-entry rows' a² / δ
-  Eigen::VectorXd polish_weight_;             ///< mk, 1/δ on the factorization's active rows, else 0
+  Eigen::VectorXd polish_diag_;    ///< n, the active single-entry rows' a² / δ
+  Eigen::VectorXd polish_weight_;  ///< mk, 1/δ on the factorization's active rows, else 0
   /// v ← K̂⁻¹ v for the factorization of the last polish (polish_ldl_ or polish_stage_), whose
   /// active rows are those of active_.
   void polish_solve(Eigen::VectorXd& v);
   /// polish_stage_'s equality-row Gram matrix from A_scaled_ (after its values or the row
   /// types change).
   void set_polish_rows();
-  std::vector<double> polish_values_;         ///< nnz(K)
-  std::vector<signed char> active_;           ///< mk: −1 lower, +1 upper, 0 inactive
-  std::vector<signed char> active_prev_;      ///< mk: the guess at the previous check
-  std::vector<signed char> active_tried_;     ///< mk: the set of the last early polish
-  bool have_guess_ = false;                   ///< active_prev_ is from this solve
-  bool have_tried_ = false;                   ///< active_tried_ is from this solve
+  std::vector<double> polish_values_;      ///< nnz(K)
+  std::vector<signed char> active_;        ///< mk: −1 lower, +1 upper, 0 inactive
+  std::vector<signed char> active_prev_;   ///< mk: the guess at the previous check
+  std::vector<signed char> active_tried_;  ///< mk: the set of the last early polish
+  bool have_guess_ = false;                ///< active_prev_ is from this solve
+  bool have_tried_ = false;                ///< active_tried_ is from this solve
   /// The polishing matrix depends only on which rows are active (not on their sides, ρ or the
   /// data q, l, u): polish_ldl_ holds the factor for the rows in polish_rows_ while
   /// polish_cached_, across solves, until the matrices change.
-  std::vector<char> polish_rows_;             ///< mk: row active in the cached factorization
+  std::vector<char> polish_rows_;  ///< mk: row active in the cached factorization
   bool polish_cached_ = false;
   /// True if active_ has the cached factorization's active rows.
   bool polish_cache_hit() const;
-  Eigen::VectorXd pol_b_;                     ///< mk, b_act (0 on inactive rows)
-  Eigen::VectorXd pol_sol_, pol_res_;         ///< n + mk
-  Eigen::VectorXd pol_xs_, pol_ys_;           ///< n, mk: polished x̄, ȳ
-  Eigen::VectorXd pol_Px_, pol_Aty_, pol_Ax_; ///< n, n, mk
-  Eigen::VectorXd pol_x_, pol_y_, pol_z_;     ///< n, mk, mk (original units)
-  KktResiduals pol_res_kkt_;                  ///< their residuals
+  Eigen::VectorXd pol_b_;                      ///< mk, b_act (0 on inactive rows)
+  Eigen::VectorXd pol_sol_, pol_res_;          ///< n + mk
+  Eigen::VectorXd pol_xs_, pol_ys_;            ///< n, mk: polished x̄, ȳ
+  Eigen::VectorXd pol_Px_, pol_Aty_, pol_Ax_;  ///< n, n, mk
+  Eigen::VectorXd pol_x_, pol_y_, pol_z_;      ///< n, mk, mk (original units)
+  KktResiduals pol_res_kkt_;                   ///< their residuals
 
   KktResiduals res_;     ///< of the last compute_residuals()
   double norm_q_ = 0.0;  ///< ‖q‖∞

@@ -59,8 +59,12 @@ void IpmSolver::set_kkt_diagonal() {
   for (int i = 0; i < m_; ++i) {
     double w;
     switch (row_type_[i]) {
-      case RowType::free_row: w = kFreeRowWeight; break;
-      case RowType::equality: w = delta_; break;
+      case RowType::free_row:
+        w = kFreeRowWeight;
+        break;
+      case RowType::equality:
+        w = delta_;
+        break;
       default: {
         // W = (Σ 1/w_side)⁻¹ with w_side = s/z + δ.
         double theta = 0.0;
@@ -258,8 +262,8 @@ bool IpmSolver::evaluate_termination() {
   gap_ = std::abs(xPx + qx + bound_term);
   const double ea = settings_.eps_abs;
   const double er = settings_.eps_rel;
-  const bool gap_ok = !settings_.check_duality_gap ||
-                      gap_ <= ea + er * std::max({std::abs(xPx), std::abs(qx), std::abs(bound_term)});
+  const bool gap_ok =
+      !settings_.check_duality_gap || gap_ <= ea + er * std::max({std::abs(xPx), std::abs(qx), std::abs(bound_term)});
   return res_.within(ea, er) && gap_ok && std::isfinite(gap_);
 }
 
@@ -403,7 +407,7 @@ bool IpmSolver::dual_infeasible() {
   }
   if (!(norm > 0.0) || !std::isfinite(norm)) return false;
   return unbounded_ray_test(qp_.P, qp_.A, qp_.l, qp_.u, cert_x_, qdx, settings_.eps_dual_inf * norm, cert_Px_,
-                                    cert_Ax_);
+                            cert_Ax_);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -455,8 +459,8 @@ const QpResult& IpmSolver::solve() {
       if (has_u_[i] && zu_[i] < kMultiplierFloor) zu_[i] += kMultiplierFloor;
       if (has_l_[i] && zl_[i] < kMultiplierFloor) zl_[i] += kMultiplierFloor;
     }
-    if (reg_floor_ > settings_.reg_finetune_limit &&
-        ((no_primal_update_ > kStallCount && rho_ <= reg_floor_) || (no_dual_update_ > kStallCount && delta_ <= reg_floor_))) {
+    if (reg_floor_ > settings_.reg_finetune_limit && ((no_primal_update_ > kStallCount && rho_ <= reg_floor_) ||
+                                                      (no_dual_update_ > kStallCount && delta_ <= reg_floor_))) {
       reg_floor_ = settings_.reg_finetune_limit;
     }
     if (!factor_with_retries()) {

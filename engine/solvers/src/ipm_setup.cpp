@@ -53,18 +53,51 @@ SolveStatus IpmSolver::setup(const Qp& qp) {
   // Workspace.
   auto zn = [n]() { return Eigen::VectorXd::Zero(n); };
   auto zm = [m]() { return Eigen::VectorXd::Zero(m); };
-  x_ = zn(); xi_ = zn(); dx_ = zn(); F1_ = zn(); Px_ = zn(); Aty_ = zn(); rd_ = zn();
-  y_ = zm(); zl_ = zm(); zu_ = zm(); sl_ = zm(); su_ = zm();
-  lam_ = zm(); nul_ = zm(); nuu_ = zm();
-  dy_ = zm(); dzl_ = zm(); dzu_ = zm(); dsl_ = zm(); dsu_ = zm(); corr_l_ = zm(); corr_u_ = zm();
-  wl_ = zm(); wu_ = zm(); W_ = zm(); F2_ = zm(); F3_ = zm(); F4_ = zm(); gl_ = zm(); gu_ = zm();
+  x_ = zn();
+  xi_ = zn();
+  dx_ = zn();
+  F1_ = zn();
+  Px_ = zn();
+  Aty_ = zn();
+  rd_ = zn();
+  y_ = zm();
+  zl_ = zm();
+  zu_ = zm();
+  sl_ = zm();
+  su_ = zm();
+  lam_ = zm();
+  nul_ = zm();
+  nuu_ = zm();
+  dy_ = zm();
+  dzl_ = zm();
+  dzu_ = zm();
+  dsl_ = zm();
+  dsu_ = zm();
+  corr_l_ = zm();
+  corr_u_ = zm();
+  wl_ = zm();
+  wu_ = zm();
+  W_ = zm();
+  F2_ = zm();
+  F3_ = zm();
+  F4_ = zm();
+  gl_ = zm();
+  gu_ = zm();
   Ax_ = zm();
   rhs_ = Eigen::VectorXd::Zero(nk);
   sol_ = Eigen::VectorXd::Zero(nk);
   kres_ = Eigen::VectorXd::Zero(nk);
   kd_ = Eigen::VectorXd::Zero(nk);
-  xu_ = zn(); Pxu_ = zn(); Atyu_ = zn(); yu_ = zm(); Axu_ = zm();
-  cert_y_ = zm(); cert_x_ = zn(); cert_Ax_ = zm(); cert_Px_ = zn(); cert_Aty_ = zn();
+  xu_ = zn();
+  Pxu_ = zn();
+  Atyu_ = zn();
+  yu_ = zm();
+  Axu_ = zm();
+  cert_y_ = zm();
+  cert_x_ = zn();
+  cert_Ax_ = zm();
+  cert_Px_ = zn();
+  cert_Aty_ = zn();
 
   check_convexity();
   return end_setup(convex_ ? SolveStatus::unsolved : SolveStatus::non_convex);
@@ -100,8 +133,8 @@ bool IpmSolver::classify_rows() {
 }
 
 void IpmSolver::compute_scaling() {
-  ruiz_equilibrate(qp_.P, qp_.A, qp_.q, settings_.scaling_iterations, settings_.scale_cost, P_scaled_, A_scaled_,
-                           D_, E_, c_, col_norm_);
+  ruiz_equilibrate(qp_.P, qp_.A, qp_.q, settings_.scaling_iterations, settings_.scale_cost, P_scaled_, A_scaled_, D_,
+                   E_, c_, col_norm_);
 }
 
 void IpmSolver::scale_q() {

@@ -45,8 +45,7 @@ class IpmSolver final : public SolverBase {
   const char* name() const override { return "ipm"; }
   SolveStatus setup(const Qp& qp) override;
   void update_q(const Eigen::Ref<const Eigen::VectorXd>& q) override;
-  void update_bounds(const Eigen::Ref<const Eigen::VectorXd>& l,
-                     const Eigen::Ref<const Eigen::VectorXd>& u) override;
+  void update_bounds(const Eigen::Ref<const Eigen::VectorXd>& l, const Eigen::Ref<const Eigen::VectorXd>& u) override;
   bool update_matrices(const SparseMatrix& P_upper, const SparseMatrix& A) override;
   const QpResult& solve() override;
 
@@ -106,10 +105,10 @@ class IpmSolver final : public SolverBase {
   struct Loop {
     int iter = 0;
     double alpha_p = IterationRecord::kNone, alpha_d = IterationRecord::kNone;  ///< of the last step
-    double best_measure = 0.0;  ///< the best termination_measure() (10 % steps) ...
-    int best_iter = 0;          ///< ... and its iteration (the polishing stall trigger)
-    int polish_attempts = 0;    ///< stall polishing attempts
-    double prev_prim = 0.0, prev_dual = 0.0;  ///< the last iterate's residuals (proximal updates)
+    double best_measure = 0.0;                   ///< the best termination_measure() (10 % steps) ...
+    int best_iter = 0;                           ///< ... and its iteration (the polishing stall trigger)
+    int polish_attempts = 0;                     ///< stall polishing attempts
+    double prev_prim = 0.0, prev_dual = 0.0;     ///< the last iterate's residuals (proximal updates)
     SolveStatus status = SolveStatus::unsolved;  ///< set by the test that stops the loop
   };
   /// The starting point (warm_start()'s pair, the previous solution or the cold start) and its
@@ -134,7 +133,7 @@ class IpmSolver final : public SolverBase {
 
   // KKT matrix K = [P̄ + ρI, Āᵀ; Ā, −W], (n + m) x (n + m); its diagonal from pdiag_, ρ and W.
   KktMatrix K_;
-  Eigen::VectorXd pdiag_;         ///< n, P̄_jj
+  Eigen::VectorXd pdiag_;  ///< n, P̄_jj
   SparseLdl kkt_;
   SparseLdl p_check_;
   bool convex_ = false;
@@ -147,37 +146,37 @@ class IpmSolver final : public SolverBase {
   Eigen::VectorXd col_norm_;
 
   // Rows.
-  std::vector<RowType> row_type_;  ///< m
+  std::vector<RowType> row_type_;    ///< m
   std::vector<char> has_l_, has_u_;  ///< m, finite lower / upper side of an inequality row
   int n_sides_ = 0;
 
   // Iterates (scaled) and proximal centres.
   Eigen::VectorXd x_, y_, zl_, zu_, sl_, su_;  ///< n, m, m, m, m, m
-  Eigen::VectorXd xi_, lam_, nul_, nuu_;      ///< n, m, m, m
+  Eigen::VectorXd xi_, lam_, nul_, nuu_;       ///< n, m, m, m
   double rho_ = 0.0, delta_ = 0.0, mu_ = 0.0, reg_floor_ = 0.0;
   int no_primal_update_ = 0, no_dual_update_ = 0;
 
   // Directions and workspace.
   Eigen::VectorXd dx_, dy_, dzl_, dzu_, dsl_, dsu_;  ///< n, m, m, m, m, m
-  Eigen::VectorXd corr_l_, corr_u_;  ///< m: predictor ds∘dz per side
-  Eigen::VectorXd wl_, wu_, W_;      ///< m
-  Eigen::VectorXd F1_, F2_, F3_, F4_;  ///< n, m, m, m
-  Eigen::VectorXd gl_, gu_;           ///< m
-  Eigen::VectorXd rhs_, sol_, kres_, kd_;  ///< n + m
-  Eigen::VectorXd Ax_, Px_, Aty_, rd_;  ///< m, n, n, n (scaled)
+  Eigen::VectorXd corr_l_, corr_u_;                  ///< m: predictor ds∘dz per side
+  Eigen::VectorXd wl_, wu_, W_;                      ///< m
+  Eigen::VectorXd F1_, F2_, F3_, F4_;                ///< n, m, m, m
+  Eigen::VectorXd gl_, gu_;                          ///< m
+  Eigen::VectorXd rhs_, sol_, kres_, kd_;            ///< n + m
+  Eigen::VectorXd Ax_, Px_, Aty_, rd_;               ///< m, n, n, n (scaled)
   double prim_nr_ = 0.0, dual_nr_ = 0.0;
 
   // Original units.
-  Eigen::VectorXd xu_, yu_, Axu_, Pxu_, Atyu_;  ///< n, m, m, n, n
+  Eigen::VectorXd xu_, yu_, Axu_, Pxu_, Atyu_;                      ///< n, m, m, n, n
   Eigen::VectorXd cert_y_, cert_x_, cert_Ax_, cert_Px_, cert_Aty_;  ///< m, n, m, n, n
-  KktResiduals res_;   ///< of the last evaluate_termination()
-  double gap_ = 0.0;   ///< its duality gap
+  KktResiduals res_;                                                ///< of the last evaluate_termination()
+  double gap_ = 0.0;                                                ///< its duality gap
 
   // Polishing workspace (pattern of K).
-  SparseMatrix K_polish_;            ///< reduced KKT matrix without δ_p, for refinement
-  std::vector<double> polish_values_;  ///< nnz(K): the factored values (with δ_p)
+  SparseMatrix K_polish_;                                  ///< reduced KKT matrix without δ_p, for refinement
+  std::vector<double> polish_values_;                      ///< nnz(K): the factored values (with δ_p)
   Eigen::VectorXd polish_rhs_, polish_sol_, polish_best_;  ///< n + m
-  Eigen::VectorXd keep_x_, keep_y_;          ///< n, m: the iterate before polishing
+  Eigen::VectorXd keep_x_, keep_y_;                        ///< n, m: the iterate before polishing
 };
 
 }  // namespace mpc::detail::ipm

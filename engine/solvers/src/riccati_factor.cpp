@@ -58,8 +58,8 @@ void RiccatiSolver<NX, NU, MaxX, MaxU>::stage_start(int k) {
 
 template <int NX, int NU, int MaxX, int MaxU>
 bool RiccatiSolver<NX, NU, MaxX, MaxU>::factor_sqrt() {
-  using Eigen::Lower;
   using detail::Store;
+  using Eigen::Lower;
   const Idx nx = nx_, nu = nu_, nw = nu_ + nx_;
   const int N = N_;
   {
@@ -152,7 +152,7 @@ void RiccatiSolver<NX, NU, MaxX, MaxU>::lq_solve_sqrt() {
     for (Idx i = 0; i < nx; ++i) p[i] = grad_[xi(k) + i];
     detail::gemv_n<Store::add>(nu, nx, s.BAt.data(), nw, w_.data(), lu);
     detail::gemv_n<Store::add>(nx, nx, s.BAt.data() + nu, nw, w_.data(), p);
-    detail::trsv_ln(nu, s.W.data(), ldw, lu, s.W_inv.data());   // ℓ_u = L_u⁻¹ l_u
+    detail::trsv_ln(nu, s.W.data(), ldw, lu, s.W_inv.data());     // ℓ_u = L_u⁻¹ l_u
     detail::gemv_n<Store::sub>(nx, nu, &s.W(nu, 0), ldw, lu, p);  // − L_xu ℓ_u
   }
   // Forward sweep: dq_0 = −r_e,0; du_k = −L_u⁻ᵀ (L_xuᵀ dq_k + ℓ_u); dq_{k+1} = A dq_k + B du_k − r_e,k+1.

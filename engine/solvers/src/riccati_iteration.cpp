@@ -88,8 +88,7 @@ void RiccatiSolver<NX, NU, MaxX, MaxU>::initialize() {
   if (!warm) {
     w_.noalias() = mul(stage_[0].Q, xs(z_, 0));
     w_ += xs(h_, 0);
-    mu0 = std::max({mu0, w_.template lpNorm<Eigen::Infinity>(),
-                    h_.tail(n_ - nx).template lpNorm<Eigen::Infinity>()});
+    mu0 = std::max({mu0, w_.template lpNorm<Eigen::Infinity>(), h_.tail(n_ - nx).template lpNorm<Eigen::Infinity>()});
   }
   // Slacks from the box residuals, floored; multipliers of absent sides zero.
   const double floor_t = warm ? settings_.warm_push : kColdSlackFloor;
@@ -213,8 +212,7 @@ bool RiccatiSolver<NX, NU, MaxX, MaxU>::converged() const {
   const double dual_tol = eps + settings_.eps_rel * scale_d_;
   const double prim_tol = eps + settings_.eps_rel * scale_p_;
   return norm_d_ <= dual_tol && norm_e_ <= prim_tol && norm_p_ <= prim_tol &&
-         comp_max_ <= eps * std::max(1.0, lam_max_) &&
-         gap_ <= settings_.eps_gap * std::max(1.0, std::abs(objective_));
+         comp_max_ <= eps * std::max(1.0, lam_max_) && gap_ <= settings_.eps_gap * std::max(1.0, std::abs(objective_));
 }
 
 template <int NX, int NU, int MaxX, int MaxU>
@@ -242,8 +240,9 @@ bool RiccatiSolver<NX, NU, MaxX, MaxU>::factor() {
 
 template <int NX, int NU, int MaxX, int MaxU>
 void RiccatiSolver<NX, NU, MaxX, MaxU>::keep_iterate(bool restore) {
-  const std::pair<Eigen::VectorXd*, Eigen::VectorXd*> kept[] = {
-      {&z_, &keep_z_}, {&pi_, &keep_pi_}, {&t_l_, &keep_tl_}, {&t_u_, &keep_tu_}, {&lam_l_, &keep_ll_}, {&lam_u_, &keep_lu_}};
+  const std::pair<Eigen::VectorXd*, Eigen::VectorXd*> kept[] = {{&z_, &keep_z_},      {&pi_, &keep_pi_},
+                                                                {&t_l_, &keep_tl_},   {&t_u_, &keep_tu_},
+                                                                {&lam_l_, &keep_ll_}, {&lam_u_, &keep_lu_}};
   for (const auto& [v, k] : kept) {
     if (restore) {
       *v = *k;

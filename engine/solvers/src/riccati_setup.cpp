@@ -47,18 +47,19 @@ RiccatiSolver<NX, NU, MaxX, MaxU>::RiccatiSolver(const SparseLayout& layout, con
   M_ = MatWX::Zero(nu_ + nx_, nx_);
   lw_ = VecW::Zero(nu_ + nx_);
   w2_ = VecX::Zero(nx_);
-  for (Eigen::VectorXd* v : {&h_, &h_diag_, &lb_, &ub_, &has_l_, &has_u_, &z_, &t_l_, &t_u_, &lam_l_, &lam_u_, &hz_, &aty_,
-                             &r_d_, &r_pl_, &r_pu_, &grad_, &dz_, &dt_l_, &dt_u_, &dlam_l_, &dlam_u_, &rc_l_, &rc_u_,
-                             &dt_l_aff_, &dt_u_aff_, &dlam_l_aff_, &dlam_u_aff_, &inv_tl_, &inv_tu_, &inv_ll_,
-                             &inv_lu_}) {
+  for (Eigen::VectorXd* v :
+       {&h_,        &h_diag_,   &lb_,         &ub_,         &has_l_,  &has_u_,  &z_,      &t_l_,
+        &t_u_,      &lam_l_,    &lam_u_,      &hz_,         &aty_,    &r_d_,    &r_pl_,   &r_pu_,
+        &grad_,     &dz_,       &dt_l_,       &dt_u_,       &dlam_l_, &dlam_u_, &rc_l_,   &rc_u_,
+        &dt_l_aff_, &dt_u_aff_, &dlam_l_aff_, &dlam_u_aff_, &inv_tl_, &inv_tu_, &inv_ll_, &inv_lu_}) {
     *v = Eigen::VectorXd::Zero(n_);
   }
   for (Eigen::VectorXd* v : {&b_, &pi_, &r_e_, &p_, &dpi_, &pr_}) *v = Eigen::VectorXd::Zero(ne_);
   guess_.assign(static_cast<std::size_t>(n_), 0);
   last_guess_.assign(static_cast<std::size_t>(n_), 0);
   tried_guess_.assign(static_cast<std::size_t>(n_), 0);
-  for (Eigen::VectorXd* v : {&pen_, &y_box_, &keep_z_, &keep_tl_, &keep_tu_, &keep_ll_, &keep_lu_, &atp_, &keep_hz_,
-                             &keep_atp_}) {
+  for (Eigen::VectorXd* v :
+       {&pen_, &y_box_, &keep_z_, &keep_tl_, &keep_tu_, &keep_ll_, &keep_lu_, &atp_, &keep_hz_, &keep_atp_}) {
     *v = Eigen::VectorXd::Zero(n_);
   }
   keep_pi_ = Eigen::VectorXd::Zero(ne_);
@@ -237,7 +238,7 @@ void RiccatiSolver<NX, NU, MaxX, MaxU>::update_q(const Eigen::Ref<const Eigen::V
 
 template <int NX, int NU, int MaxX, int MaxU>
 void RiccatiSolver<NX, NU, MaxX, MaxU>::update_bounds(const Eigen::Ref<const Eigen::VectorXd>& l,
-                                              const Eigen::Ref<const Eigen::VectorXd>& u) {
+                                                      const Eigen::Ref<const Eigen::VectorXd>& u) {
   if (!accepts_data()) return;
   check_bounds_size(l, u);
   load_bounds(l, u);
@@ -245,7 +246,7 @@ void RiccatiSolver<NX, NU, MaxX, MaxU>::update_bounds(const Eigen::Ref<const Eig
 
 template <int NX, int NU, int MaxX, int MaxU>
 void RiccatiSolver<NX, NU, MaxX, MaxU>::load_bounds(const Eigen::Ref<const Eigen::VectorXd>& l,
-                                            const Eigen::Ref<const Eigen::VectorXd>& u) {
+                                                    const Eigen::Ref<const Eigen::VectorXd>& u) {
   bounds_valid_ = true;
   // Equality rows: x̂ and c_k, l = u required.
   for (int i = 0; i < ne_; ++i) {
@@ -320,10 +321,14 @@ std::unique_ptr<QpSolver> make_riccati_solver(const MpcProblem& problem, const R
   // the stage kernels; other sizes up to kMaxStageSize use stack-sized blocks, larger ones heap
   // blocks sized here.
   constexpr int D = Eigen::Dynamic;
-  if (layout.nx == 4 && layout.nu == 1) return std::make_unique<detail::riccati::RiccatiSolver<4, 1, 4, 1>>(layout, settings);
-  if (layout.nx == 8 && layout.nu == 3) return std::make_unique<detail::riccati::RiccatiSolver<8, 3, 8, 3>>(layout, settings);
+  if (layout.nx == 4 && layout.nu == 1)
+    return std::make_unique<detail::riccati::RiccatiSolver<4, 1, 4, 1>>(layout, settings);
+  if (layout.nx == 8 && layout.nu == 3)
+    return std::make_unique<detail::riccati::RiccatiSolver<8, 3, 8, 3>>(layout, settings);
   if (layout.nx <= detail::riccati::kMaxStageSize && layout.nu <= detail::riccati::kMaxStageSize) {
-    return std::make_unique<detail::riccati::RiccatiSolver<D, D, detail::riccati::kMaxStageSize, detail::riccati::kMaxStageSize>>(layout, settings);
+    return std::make_unique<
+        detail::riccati::RiccatiSolver<D, D, detail::riccati::kMaxStageSize, detail::riccati::kMaxStageSize>>(layout,
+                                                                                                              settings);
   }
   return std::make_unique<detail::riccati::RiccatiSolver<D, D, D, D>>(layout, settings);
 }

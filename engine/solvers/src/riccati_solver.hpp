@@ -18,15 +18,15 @@ namespace mpc::detail::riccati {
 
 using Idx = Eigen::Index;
 
-constexpr double kUnitTolerance = 1e-12;         ///< identity entries of A must be 1 within this
-constexpr double kEqualityRowTolerance = 1e-9;   ///< |l − u| ≤ this · max(1, |l|) on equality rows
+constexpr double kUnitTolerance = 1e-12;        ///< identity entries of A must be 1 within this
+constexpr double kEqualityRowTolerance = 1e-9;  ///< |l − u| ≤ this · max(1, |l|) on equality rows
 /// A weight block W counts as positive semidefinite if W + kConvexityTolerance · max(1, max |W_ii|) I
 /// has a Cholesky factor.
 constexpr double kConvexityTolerance = 1e-9;
-constexpr double kColdSlackFloor = 1.0;          ///< smallest cold-start slack
-constexpr double kDivergence = 1e30;             ///< iterates beyond this are a breakdown
-constexpr double kMinBoundaryGap = 1e-5;         ///< 1 − the largest fraction to the boundary
-constexpr int kMaxStageSize = 16;                ///< nx, nu up to this use stack-sized blocks
+constexpr double kColdSlackFloor = 1.0;   ///< smallest cold-start slack
+constexpr double kDivergence = 1e30;      ///< iterates beyond this are a breakdown
+constexpr double kMinBoundaryGap = 1e-5;  ///< 1 − the largest fraction to the boundary
+constexpr int kMaxStageSize = 16;         ///< nx, nu up to this use stack-sized blocks
 /// Polishing: penalty ρ_p = this · max(1, max diag H) on the guessed components, augmented-
 /// Lagrangian sweeps per attempt (one suffices: the iterate's multipliers start it close and
 /// the held components' multipliers are then recomputed exactly; more only cost time),
@@ -37,7 +37,7 @@ constexpr int kPolishMaxAttempts = 4;
 /// Guess corrections per polishing attempt (wrong-signed held sides released, violated free
 /// sides held, then solved again).
 constexpr int kPolishCorrections = 2;
-constexpr double kPolishNearMu = 100.0;        ///< polish once μ < this · eps_abs
+constexpr double kPolishNearMu = 100.0;  ///< polish once μ < this · eps_abs
 
 /// Solver for stage blocks of NX states and NU inputs, each a compile-time size or
 /// Eigen::Dynamic with at most MaxX / MaxU (Eigen::Dynamic: any size).
@@ -67,22 +67,21 @@ class RiccatiSolver final : public SolverBase {
   const char* name() const override { return "riccati"; }
   SolveStatus setup(const Qp& qp) override;
   void update_q(const Eigen::Ref<const Eigen::VectorXd>& q) override;
-  void update_bounds(const Eigen::Ref<const Eigen::VectorXd>& l,
-                     const Eigen::Ref<const Eigen::VectorXd>& u) override;
+  void update_bounds(const Eigen::Ref<const Eigen::VectorXd>& l, const Eigen::Ref<const Eigen::VectorXd>& u) override;
   bool update_matrices(const SparseMatrix& P_upper, const SparseMatrix& A) override;
   const QpResult& solve() override;
 
  private:
   /// Per-stage data and factorization, k = 0..N (A, B, R, K, H unused at k = N).
   struct Stage {
-    MatXX A;      ///< nx x nx, dynamics (read by the classic recursion and the fixed-size
-    MatXU B;      ///< nx x nu   products; the square-root path reads only BAt)
-    MatXX Q;      ///< nx x nx, state weight (QN at k = N)
-    MatUU R;      ///< nu x nu, input weight
-    MatXX P;      ///< nx x nx, cost-to-go Hessian of the Newton system
-    MatUX K;      ///< nu x nx, H_k⁻¹ B_kᵀ P_{k+1} A_k (the input step is −K dq − H⁻¹ h)
+    MatXX A;              ///< nx x nx, dynamics (read by the classic recursion and the fixed-size
+    MatXU B;              ///< nx x nu   products; the square-root path reads only BAt)
+    MatXX Q;              ///< nx x nx, state weight (QN at k = N)
+    MatUU R;              ///< nu x nu, input weight
+    MatXX P;              ///< nx x nx, cost-to-go Hessian of the Newton system
+    MatUX K;              ///< nu x nx, H_k⁻¹ B_kᵀ P_{k+1} A_k (the input step is −K dq − H⁻¹ h)
     Eigen::LLT<MatUU> H;  ///< Cholesky of R̃_k + B_kᵀ P_{k+1} B_k
-    MatWX BAt;    ///< nw x nx, [B_kᵀ; A_kᵀ] (A q + B u is its transpose's product with [u; q])
+    MatWX BAt;            ///< nw x nx, [B_kᵀ; A_kᵀ] (A q + B u is its transpose's product with [u; q])
     /// nw x nw, lower Cholesky factor [L_u 0; L_xu L_x] of the stage matrix
     ///   W_k = blkdiag(R̃_k, Q̃_k) + [B_k A_k]ᵀ P_{k+1} [B_k A_k]   (square-root recursion),
     /// so L_x L_xᵀ = P_k. At k = N only L_x (Cholesky of Q̃_N); at k = 0 only L_u and L_xu are
@@ -90,13 +89,13 @@ class RiccatiSolver final : public SolverBase {
     /// Only the lower triangle is ever written: the strict upper one stays 0, as the triangular
     /// kernels of dense_mv.hpp need.
     MatWW W;
-    VecW W_inv;  ///< 1 / diag(L) of W's factored columns: the LQ sweeps multiply instead of divide
+    VecW W_inv;                 ///< 1 / diag(L) of W's factored columns: the LQ sweeps multiply instead of divide
     bool diagonal = false;      ///< Q_k and R_k are diagonal
     Eigen::LLT<MatXX> q_check;  ///< convexity check of Q_k
     Eigen::LLT<MatUU> r_check;  ///< convexity check of R_k
   };
 
-  Eigen::Index xi(int k) const { return static_cast<Eigen::Index>(k) * nx_; }                  ///< q_k in z
+  Eigen::Index xi(int k) const { return static_cast<Eigen::Index>(k) * nx_; }                 ///< q_k in z
   Eigen::Index ui(int k) const { return static_cast<Eigen::Index>(N_ + 1) * nx_ + k * nu_; }  ///< u_k in z
   /// The stage-k state (xs) or input (us) segment of a per-variable or per-equality vector.
   template <class V>
@@ -201,19 +200,19 @@ class RiccatiSolver final : public SolverBase {
 
   std::vector<Stage> stage_;  ///< N + 1
   // Factorization scratch.
-  MatXU PB_;   ///< nx x nu
-  MatXX PA_;   ///< nx x nx, P_{k+1} (A − B K)
-  MatXX Acl_;  ///< nx x nx, A − B K
-  MatUU Huu_;  ///< nu x nu, R̃ + Bᵀ P B
-  MatUU Rt_;   ///< nu x nu, R̃ = R + D_u
-  MatUX Hux_;  ///< nu x nx, R̃ K
-  MatXX Psym_; ///< nx x nx
-  VecX w_;     ///< nx
-  VecU hu_;    ///< nu
-  VecU vu_;    ///< nu
-  MatWX M_;    ///< nw x nx, [B A]ᵀ L_{k+1}
-  VecW lw_;    ///< nw: [B A]ᵀ π_{k+1} in compute_residuals; [u_k; q_k] (or the step's) for [B A] products
-  VecX w2_;    ///< nx
+  MatXU PB_;          ///< nx x nu
+  MatXX PA_;          ///< nx x nx, P_{k+1} (A − B K)
+  MatXX Acl_;         ///< nx x nx, A − B K
+  MatUU Huu_;         ///< nu x nu, R̃ + Bᵀ P B
+  MatUU Rt_;          ///< nu x nu, R̃ = R + D_u
+  MatUX Hux_;         ///< nu x nx, R̃ K
+  MatXX Psym_;        ///< nx x nx
+  VecX w_;            ///< nx
+  VecU hu_;           ///< nu
+  VecU vu_;           ///< nu
+  MatWX M_;           ///< nw x nx, [B A]ᵀ L_{k+1}
+  VecW lw_;           ///< nw: [B A]ᵀ π_{k+1} in compute_residuals; [u_k; q_k] (or the step's) for [B A] products
+  VecX w2_;           ///< nx
   bool sqrt_ = true;  ///< the last factorization is the square-root one
   /// xs(pr_, k + 1) = P_{k+1} r_e,k+1 for the square-root LQ solve: it depends only on the
   /// factorization and r_e, which the predictor and corrector share (pr_valid_; reset by a
@@ -222,32 +221,32 @@ class RiccatiSolver final : public SolverBase {
   bool pr_valid_ = false;
 
   // Problem vectors.
-  Eigen::VectorXd h_;      ///< n, linear cost (the sparse q)
-  Eigen::VectorXd b_;      ///< ne = (N+1) nx, right-hand side of the equality rows (x̂, c_0..c_{N-1})
+  Eigen::VectorXd h_;              ///< n, linear cost (the sparse q)
+  Eigen::VectorXd b_;              ///< ne = (N+1) nx, right-hand side of the equality rows (x̂, c_0..c_{N-1})
   Eigen::VectorXd lb_, ub_;        ///< n, box bounds (0 where absent; entries of q_0 always absent)
   Eigen::VectorXd has_l_, has_u_;  ///< n, 1 where the side is a constraint, else 0
   int n_constraints_ = 0;          ///< finite box sides
   Eigen::VectorXd h_diag_;         ///< n, diagonal of P (the weights' diagonals)
 
   // Iterates (sized n for every per-variable quantity, the q_0 entries unused).
-  Eigen::VectorXd z_, pi_;                      ///< n, ne
-  Eigen::VectorXd t_l_, t_u_, lam_l_, lam_u_;   ///< n
+  Eigen::VectorXd z_, pi_;                     ///< n, ne
+  Eigen::VectorXd t_l_, t_u_, lam_l_, lam_u_;  ///< n
   // Residuals.
   Eigen::VectorXd hz_, aty_, r_d_, r_e_, r_pl_, r_pu_;  ///< n, n, n, ne, n, n
-  Eigen::VectorXd atp_;  ///< n, the equality rows' part of Aᵀ y (Eᵀ π)
-  double mu_ = 0.0;         ///< mean complementarity
-  double gap_ = 0.0;        ///< t_lᵀλ_l + t_uᵀλ_u
-  double comp_max_ = 0.0;   ///< max_i λ_i t_i
-  double lam_max_ = 0.0;    ///< max_i λ_i
-  double objective_ = 0.0;  ///< ½ zᵀ H z + hᵀ z
+  Eigen::VectorXd atp_;                                 ///< n, the equality rows' part of Aᵀ y (Eᵀ π)
+  double mu_ = 0.0;                                     ///< mean complementarity
+  double gap_ = 0.0;                                    ///< t_lᵀλ_l + t_uᵀλ_u
+  double comp_max_ = 0.0;                               ///< max_i λ_i t_i
+  double lam_max_ = 0.0;                                ///< max_i λ_i
+  double objective_ = 0.0;                              ///< ½ zᵀ H z + hᵀ z
   double norm_d_ = 0.0, norm_e_ = 0.0, norm_p_ = 0.0, norm_y_ = 0.0, norm_aty_ = 0.0;
   double scale_d_ = 0.0;  ///< max(‖H z‖∞, ‖h‖∞, ‖Aᵀy‖∞), of the stationarity test
   double scale_p_ = 0.0;  ///< max(‖z‖∞, ‖b‖∞), of the feasibility tests
   // Newton step.
-  Eigen::VectorXd grad_, p_;                    ///< n, ne: LQ gradient and affine cost-to-go terms
-  Eigen::VectorXd dz_, dpi_;                    ///< n, ne
-  Eigen::VectorXd dt_l_, dt_u_, dlam_l_, dlam_u_;  ///< n
-  Eigen::VectorXd rc_l_, rc_u_;                 ///< n, complementarity residuals of this step
+  Eigen::VectorXd grad_, p_;                                       ///< n, ne: LQ gradient and affine cost-to-go terms
+  Eigen::VectorXd dz_, dpi_;                                       ///< n, ne
+  Eigen::VectorXd dt_l_, dt_u_, dlam_l_, dlam_u_;                  ///< n
+  Eigen::VectorXd rc_l_, rc_u_;                                    ///< n, complementarity residuals of this step
   Eigen::VectorXd dt_l_aff_, dt_u_aff_, dlam_l_aff_, dlam_u_aff_;  ///< n, predictor step
   /// n: 1 / t and 1 / λ of the iterate (0 for λ on a side without a bound), set with D in
   /// factor(): the Newton steps and the step length multiply instead of divide.
@@ -256,7 +255,7 @@ class RiccatiSolver final : public SolverBase {
   // Polishing: active-set guess (+1 upper, −1 lower, 0 none) of this and the last iteration,
   // penalty weights and the iterate kept while a polished point is tried.
   std::vector<signed char> guess_, last_guess_, tried_guess_;  ///< n (tried: the last polished guess)
-  Eigen::VectorXd pen_, y_box_;                  ///< n
+  Eigen::VectorXd pen_, y_box_;                                ///< n
   double polish_rho_ = 0.0;  ///< ρ_p = kPolishPenalty · max(1, max diag(Q, R)), from extract_matrices
   Eigen::VectorXd keep_z_, keep_pi_, keep_tl_, keep_tu_, keep_ll_, keep_lu_;  ///< n, ne, n, n, n, n
   Eigen::VectorXd keep_hz_, keep_atp_, keep_re_;  ///< n, n, ne: the iterate's stage products
@@ -264,9 +263,9 @@ class RiccatiSolver final : public SolverBase {
 
 /// The stage shapes make_riccati_solver chooses from; every source of the solver instantiates the
 /// members it defines for each of them.
-#define MPC_RICCATI_INSTANTIATE                                           \
-  template class RiccatiSolver<4, 1, 4, 1>;                               \
-  template class RiccatiSolver<8, 3, 8, 3>;                               \
+#define MPC_RICCATI_INSTANTIATE                                                               \
+  template class RiccatiSolver<4, 1, 4, 1>;                                                   \
+  template class RiccatiSolver<8, 3, 8, 3>;                                                   \
   template class RiccatiSolver<Eigen::Dynamic, Eigen::Dynamic, kMaxStageSize, kMaxStageSize>; \
   template class RiccatiSolver<Eigen::Dynamic, Eigen::Dynamic, Eigen::Dynamic, Eigen::Dynamic>;
 

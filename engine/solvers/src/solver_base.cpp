@@ -103,7 +103,9 @@ SolveStatus SolverBase::end_setup(SolveStatus status) {
   return status;
 }
 
-void SolverBase::check_q_size(const Eigen::Ref<const Eigen::VectorXd>& q) const { check_size("qp", ".q", q.size(), n_); }
+void SolverBase::check_q_size(const Eigen::Ref<const Eigen::VectorXd>& q) const {
+  check_size("qp", ".q", q.size(), n_);
+}
 
 void SolverBase::check_bounds_size(const Eigen::Ref<const Eigen::VectorXd>& l,
                                    const Eigen::Ref<const Eigen::VectorXd>& u) const {

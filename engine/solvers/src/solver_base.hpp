@@ -84,8 +84,8 @@ class SolverBase : public QpSolver {
     if (recording_) log_.mark(event);
   }
 
-  int n_ = 0;  ///< variables of the QP (x)
-  int m_ = 0;  ///< rows of the QP (y)
+  int n_ = 0;                                              ///< variables of the QP (x)
+  int m_ = 0;                                              ///< rows of the QP (y)
   SolveStatus setup_status_ = SolveStatus::invalid_input;  ///< unsolved once setup succeeded
   QpResult result_;
   SolverInfo info_;

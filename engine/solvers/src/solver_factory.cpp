@@ -20,60 +20,38 @@ struct Field {
 const std::vector<Field<AdmmSettings>>& admm_fields() {
   using S = AdmmSettings;
   static const std::vector<Field<S>> f = {
-      {"rho", &S::rho,
-       "ADMM step size; adapted during the solve when adaptive_rho is on"},
-      {"sigma", &S::sigma,
-       "primal regularization of the linear system (keeps it definite)"},
-      {"alpha", &S::alpha,
-       "over-relaxation of the iterates, in (0, 2); 1.6 is the usual choice"},
-      {"eps_abs", &S::eps_abs,
-       "absolute tolerance of the primal and dual residual tests"},
-      {"eps_rel", &S::eps_rel,
-       "relative tolerance of the residual tests (scaled by the iterate norms)"},
-      {"eps_prim_inf", &S::eps_prim_inf,
-       "tolerance of the primal infeasibility certificate"},
-      {"eps_dual_inf", &S::eps_dual_inf,
-       "tolerance of the dual infeasibility (unboundedness) certificate"},
-      {"max_iter", &S::max_iter,
-       "iteration limit of one solve; the best iterate is returned with max_iterations"},
+      {"rho", &S::rho, "ADMM step size; adapted during the solve when adaptive_rho is on"},
+      {"sigma", &S::sigma, "primal regularization of the linear system (keeps it definite)"},
+      {"alpha", &S::alpha, "over-relaxation of the iterates, in (0, 2); 1.6 is the usual choice"},
+      {"eps_abs", &S::eps_abs, "absolute tolerance of the primal and dual residual tests"},
+      {"eps_rel", &S::eps_rel, "relative tolerance of the residual tests (scaled by the iterate norms)"},
+      {"eps_prim_inf", &S::eps_prim_inf, "tolerance of the primal infeasibility certificate"},
+      {"eps_dual_inf", &S::eps_dual_inf, "tolerance of the dual infeasibility (unboundedness) certificate"},
+      {"max_iter", &S::max_iter, "iteration limit of one solve; the best iterate is returned with max_iterations"},
       {"check_interval", &S::check_interval,
        "iterations between termination checks (a check costs a few matrix-vector products)"},
-      {"time_limit", &S::time_limit,
-       "wall-time limit of one solve in seconds; 0 = none"},
-      {"warm_start", &S::warm_start,
-       "start each solve from the previous solution"},
-      {"adaptive_rho", &S::adaptive_rho,
-       "re-estimate rho from the residual balance (refactors only when it changes)"},
-      {"scaling_iterations", &S::scaling_iterations,
-       "Ruiz equilibration passes on the KKT matrix; 0 = no scaling"},
-      {"adaptive_rho_interval", &S::adaptive_rho_interval,
-       "iterations between rho estimates"},
+      {"time_limit", &S::time_limit, "wall-time limit of one solve in seconds; 0 = none"},
+      {"warm_start", &S::warm_start, "start each solve from the previous solution"},
+      {"adaptive_rho", &S::adaptive_rho, "re-estimate rho from the residual balance (refactors only when it changes)"},
+      {"scaling_iterations", &S::scaling_iterations, "Ruiz equilibration passes on the KKT matrix; 0 = no scaling"},
+      {"adaptive_rho_interval", &S::adaptive_rho_interval, "iterations between rho estimates"},
       {"adaptive_rho_tolerance", &S::adaptive_rho_tolerance,
        "refactor only when the new rho differs by more than this factor"},
-      {"polish", &S::polish,
-       "after a solve, re-solve the equality QP on the guessed active set for exact digits"},
-      {"polish_delta", &S::polish_delta,
-       "regularization of the polishing system and its activity threshold"},
-      {"polish_refine_iter", &S::polish_refine_iter,
-       "iterative-refinement passes of the polishing solve"},
+      {"polish", &S::polish, "after a solve, re-solve the equality QP on the guessed active set for exact digits"},
+      {"polish_delta", &S::polish_delta, "regularization of the polishing system and its activity threshold"},
+      {"polish_refine_iter", &S::polish_refine_iter, "iterative-refinement passes of the polishing solve"},
       {"polish_corrections", &S::polish_corrections,
        "active-set corrections of a rejected early polishing point (each a factorization)"},
       {"shift_warm_start", &S::shift_warm_start,
        "MPC only: warm start from the previous solution shifted by one stage"},
-      {"drop_free_rows", &S::drop_free_rows,
-       "leave rows free on both sides out of the iteration"},
+      {"drop_free_rows", &S::drop_free_rows, "leave rows free on both sides out of the iteration"},
       {"stage_solver_min_block", &S::stage_solver_min_block,
        "MPC only: block Cholesky over the stages when nx + nu is at least this (0 = always)"},
-      {"anderson_memory", &S::anderson_memory,
-       "Anderson acceleration memory (past steps combined); 0 = off"},
-      {"early_polish", &S::early_polish,
-       "try polishing during the solve once the residuals are near the tolerance"},
-      {"early_polish_factor", &S::early_polish_factor,
-       "how near: residuals within this factor of the tolerances"},
-      {"early_polish_max", &S::early_polish_max,
-       "early polishing attempts per solve"},
-      {"warm_polish", &S::warm_polish,
-       "a warm-started solve tries polishing (with corrections) at its first check"},
+      {"anderson_memory", &S::anderson_memory, "Anderson acceleration memory (past steps combined); 0 = off"},
+      {"early_polish", &S::early_polish, "try polishing during the solve once the residuals are near the tolerance"},
+      {"early_polish_factor", &S::early_polish_factor, "how near: residuals within this factor of the tolerances"},
+      {"early_polish_max", &S::early_polish_max, "early polishing attempts per solve"},
+      {"warm_polish", &S::warm_polish, "a warm-started solve tries polishing (with corrections) at its first check"},
   };
   return f;
 }
@@ -81,20 +59,13 @@ const std::vector<Field<AdmmSettings>>& admm_fields() {
 const std::vector<Field<IpmSettings>>& ipm_fields() {
   using S = IpmSettings;
   static const std::vector<Field<S>> f = {
-      {"eps_abs", &S::eps_abs,
-       "absolute tolerance of the primal, dual and duality-gap tests"},
-      {"eps_rel", &S::eps_rel,
-       "relative tolerance of those tests"},
-      {"max_iter", &S::max_iter,
-       "iteration limit of one solve"},
-      {"time_limit", &S::time_limit,
-       "wall-time limit of one solve in seconds; 0 = none"},
-      {"step_fraction", &S::step_fraction,
-       "fraction of the step to the boundary taken, in (0, 1]"},
-      {"warm_start", &S::warm_start,
-       "start from the previous solution (interior points gain little from it)"},
-      {"scaling_iterations", &S::scaling_iterations,
-       "Ruiz equilibration passes; 0 = no scaling"},
+      {"eps_abs", &S::eps_abs, "absolute tolerance of the primal, dual and duality-gap tests"},
+      {"eps_rel", &S::eps_rel, "relative tolerance of those tests"},
+      {"max_iter", &S::max_iter, "iteration limit of one solve"},
+      {"time_limit", &S::time_limit, "wall-time limit of one solve in seconds; 0 = none"},
+      {"step_fraction", &S::step_fraction, "fraction of the step to the boundary taken, in (0, 1]"},
+      {"warm_start", &S::warm_start, "start from the previous solution (interior points gain little from it)"},
+      {"scaling_iterations", &S::scaling_iterations, "Ruiz equilibration passes; 0 = no scaling"},
       {"polish", &S::polish,
        "at a limit or a stall, solve the equality QP on the guessed active set and keep it if better"},
   };
@@ -104,22 +75,14 @@ const std::vector<Field<IpmSettings>>& ipm_fields() {
 const std::vector<Field<RiccatiSettings>>& riccati_fields() {
   using S = RiccatiSettings;
   static const std::vector<Field<S>> f = {
-      {"eps_abs", &S::eps_abs,
-       "absolute tolerance of stationarity, feasibility and complementarity"},
-      {"eps_rel", &S::eps_rel,
-       "relative part of the stationarity and feasibility tests"},
-      {"eps_gap", &S::eps_gap,
-       "duality gap relative to the objective: the relative objective accuracy"},
-      {"max_iter", &S::max_iter,
-       "iteration limit of one solve"},
-      {"time_limit", &S::time_limit,
-       "wall-time limit of one solve in seconds; 0 = none"},
-      {"step_fraction", &S::step_fraction,
-       "fraction of the step to the boundary taken, in (0, 1)"},
-      {"warm_start", &S::warm_start,
-       "start from the previous solution shifted by one stage"},
-      {"polish", &S::polish,
-       "once the active-set guess settles, solve with those boxes held and stop if exact"},
+      {"eps_abs", &S::eps_abs, "absolute tolerance of stationarity, feasibility and complementarity"},
+      {"eps_rel", &S::eps_rel, "relative part of the stationarity and feasibility tests"},
+      {"eps_gap", &S::eps_gap, "duality gap relative to the objective: the relative objective accuracy"},
+      {"max_iter", &S::max_iter, "iteration limit of one solve"},
+      {"time_limit", &S::time_limit, "wall-time limit of one solve in seconds; 0 = none"},
+      {"step_fraction", &S::step_fraction, "fraction of the step to the boundary taken, in (0, 1)"},
+      {"warm_start", &S::warm_start, "start from the previous solution shifted by one stage"},
+      {"polish", &S::polish, "once the active-set guess settles, solve with those boxes held and stop if exact"},
   };
   return f;
 }
@@ -127,14 +90,10 @@ const std::vector<Field<RiccatiSettings>>& riccati_fields() {
 const std::vector<Field<ActiveSetSettings>>& active_set_fields() {
   using S = ActiveSetSettings;
   static const std::vector<Field<S>> f = {
-      {"max_iter", &S::max_iter,
-       "working-set changes (adds and drops) per solve"},
-      {"tolerance", &S::tolerance,
-       "constraint violation and multiplier-sign tolerance, in the constraint units"},
-      {"time_limit", &S::time_limit,
-       "wall-time limit of one solve in seconds; 0 = none"},
-      {"hot_start", &S::hot_start,
-       "start from the previous working set and its factorization"},
+      {"max_iter", &S::max_iter, "working-set changes (adds and drops) per solve"},
+      {"tolerance", &S::tolerance, "constraint violation and multiplier-sign tolerance, in the constraint units"},
+      {"time_limit", &S::time_limit, "wall-time limit of one solve in seconds; 0 = none"},
+      {"hot_start", &S::hot_start, "start from the previous working set and its factorization"},
   };
   return f;
 }
@@ -240,8 +199,8 @@ void set_solver_setting(SolverConfig& c, const std::string& name, double value) 
 std::unique_ptr<QpSolver> make_solver(const SolverConfig& config, const MpcProblem* problem) {
   detail::throw_if_invalid(config.validate());
   if (solver_needs_structure(config.name) && !problem)
-    throw InputError("controller.solver", "solver '" + config.name +
-                                              "' works on the MPC structure; use it through a session or controller");
+    throw InputError("controller.solver",
+                     "solver '" + config.name + "' works on the MPC structure; use it through a session or controller");
   if (config.name == "ipm") return make_ipm_solver(config.ipm);
   if (config.name == "riccati") return make_riccati_solver(*problem, config.riccati);
   if (config.name == "active-set") return make_active_set_solver(*problem, config.active_set);

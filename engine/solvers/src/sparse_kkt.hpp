@@ -35,7 +35,9 @@ struct KktMatrix {
 struct KktResiduals {
   double primal = 0.0, dual = 0.0;
   double norm_Ax = 0.0, norm_z = 0.0, norm_Px = 0.0, norm_Aty = 0.0, norm_q = 0.0;
-  double primal_tolerance(double eps_abs, double eps_rel) const { return eps_abs + eps_rel * std::max(norm_Ax, norm_z); }
+  double primal_tolerance(double eps_abs, double eps_rel) const {
+    return eps_abs + eps_rel * std::max(norm_Ax, norm_z);
+  }
   double dual_tolerance(double eps_abs, double eps_rel) const {
     return eps_abs + eps_rel * std::max({norm_Px, norm_Aty, norm_q});
   }

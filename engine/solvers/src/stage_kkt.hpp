@@ -82,7 +82,7 @@ class StageKkt {
   void allocate_panels();
   void group_rows(const SparseMatrix& A);
   void set_value_slots(const SparseMatrix& P_upper, int m);
-  int index(int stage, int row, int col) const;  ///< value index of H_kk(row, col), row ≥ col
+  int index(int stage, int row, int col) const;      ///< value index of H_kk(row, col), row ≥ col
   int sub_index(int stage, int row, int col) const;  ///< value index of H_{k+1,k}(row, col)
   /// Value index of H(i, j) for variables i, j (the lower-triangle entry), −1 if outside.
   int entry(int i, int j) const;
@@ -95,14 +95,14 @@ class StageKkt {
 
   bool analyzed_ = false;
   int n_ = 0, N_ = 0;
-  std::vector<int> stage_of_;    ///< n: stage of variable j
-  std::vector<int> offset_of_;   ///< n: position of variable j in its stage block
-  std::vector<int> perm_;        ///< n: variable at stage-order position p
-  std::vector<int> size_;        ///< N+1: b_k, rows of block k
-  std::vector<int> start_;       ///< N+1: first stage-order position of block k
-  std::vector<int> coupled_;     ///< N+1: c_k, leading rows of block k+1 coupled to block k (c_N = 0)
-  std::vector<int> panel_at_;    ///< N+1: value index of panel k ((b_k + c_k) x b_k, column major)
-  int values_ = 0;               ///< size of one block storage
+  std::vector<int> stage_of_;   ///< n: stage of variable j
+  std::vector<int> offset_of_;  ///< n: position of variable j in its stage block
+  std::vector<int> perm_;       ///< n: variable at stage-order position p
+  std::vector<int> size_;       ///< N+1: b_k, rows of block k
+  std::vector<int> start_;      ///< N+1: first stage-order position of block k
+  std::vector<int> coupled_;    ///< N+1: c_k, leading rows of block k+1 coupled to block k (c_N = 0)
+  std::vector<int> panel_at_;   ///< N+1: value index of panel k ((b_k + c_k) x b_k, column major)
+  int values_ = 0;              ///< size of one block storage
 
   // Row access to A: row i's entries are a_values[a_pos_[p]], columns a_col_[p], p in
   // [a_row_[i], a_row_[i+1]).
@@ -121,17 +121,17 @@ class StageKkt {
   std::vector<int> empty_rows_;  ///< rows without entries
 
   std::array<std::vector<double>, kClasses> gram_;  ///< G_c in block storage
-  std::vector<double> factor_;   ///< L_k and W_k in the panels
-  std::vector<double> diag_inv_; ///< n: 1 / diag(L) in stage order
+  std::vector<double> factor_;                      ///< L_k and W_k in the panels
+  std::vector<double> diag_inv_;                    ///< n: 1 / diag(L) in stage order
   /// The inverses of the 8 x 8 diagonal blocks of each L_k (potrf_l's inv_blocks; with AVX-512
   /// the stage solves multiply by them), stage k's from inv_at_[k].
   std::vector<double> inv_blocks_;
-  std::vector<int> inv_at_;      ///< N+1
-  std::vector<int> p_slot_;      ///< nnz(P): value index of each entry of the P given to analyze()
-  std::vector<int> diag_slot_;   ///< n: value index of H(j, j)
-  std::vector<double> work_;     ///< n, stage-order right-hand side
-  std::vector<double> work2_;    ///< n, stage-order product (multiply)
-  std::vector<double> row_work_; ///< m, row-order vector (reduced_solve)
+  std::vector<int> inv_at_;       ///< N+1
+  std::vector<int> p_slot_;       ///< nnz(P): value index of each entry of the P given to analyze()
+  std::vector<int> diag_slot_;    ///< n: value index of H(j, j)
+  std::vector<double> work_;      ///< n, stage-order right-hand side
+  std::vector<double> work2_;     ///< n, stage-order product (multiply)
+  std::vector<double> row_work_;  ///< m, row-order vector (reduced_solve)
 };
 
 }  // namespace mpc::detail

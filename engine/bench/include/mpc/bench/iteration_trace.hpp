@@ -16,10 +16,10 @@ struct TracedStep {
   int step = 0;
   SolveStatus status = SolveStatus::unsolved;
   int iterations = 0;
-  double objective = 0.0;               ///< ½ xᵀPx + q_kᵀx of the returned x
-  SolverInfo info;                      ///< the solver's info after the step
+  double objective = 0.0;                ///< ½ xᵀPx + q_kᵀx of the returned x
+  SolverInfo info;                       ///< the solver's info after the step
   std::vector<IterationRecord> records;  ///< one per iteration (QpSolver::iteration_log)
-  int dropped = 0;                      ///< records beyond the log's room
+  int dropped = 0;                       ///< records beyond the log's room
 };
 
 /// Replays `seq` through the solver of `config` as bench_qp_sequence does (setup, then per step

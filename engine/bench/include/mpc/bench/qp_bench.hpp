@@ -7,8 +7,8 @@
 #include <string>
 #include <vector>
 
-#include "mpc/qp/qp.hpp"
 #include "mpc/io/qp_io.hpp"
+#include "mpc/qp/qp.hpp"
 #include "mpc/solvers/solver_factory.hpp"
 
 namespace mpc {
@@ -28,12 +28,12 @@ struct SequenceBenchResult {
   std::string solver;
   SolveStatus setup_status = SolveStatus::unsolved;
   int steps = 0, repeats = 0;
-  double setup_us = 0.0;  ///< [µs], median over the passes
+  double setup_us = 0.0;                               ///< [µs], median over the passes
   double median_us = 0.0, p90_us = 0.0, max_us = 0.0;  ///< [µs], update + solve over all steps and passes
   double median_iter = 0.0;
   int max_iter = 0;
-  int failures = 0;    ///< steps whose status is not a success (is_success) in any pass
-  int inaccurate = 0;  ///< steps that ended solved_inaccurate (last pass)
+  int failures = 0;                    ///< steps whose status is not a success (is_success) in any pass
+  int inaccurate = 0;                  ///< steps that ended solved_inaccurate (last pass)
   std::vector<SequenceStep> per_step;  ///< steps, from the last pass (us: median over passes)
 };
 
@@ -86,10 +86,10 @@ struct TestsetResult {
   double eps = 0.0;  ///< tolerance the solver was given
   SolveStatus status = SolveStatus::unsolved;
   int iterations = 0;
-  double time_s = 0.0;     ///< [s], setup + solve (wall clock)
-  double objective = 0.0;  ///< ½ xᵀPx + qᵀx + r
+  double time_s = 0.0;                               ///< [s], setup + solve (wall clock)
+  double objective = 0.0;                            ///< ½ xᵀPx + qᵀx + r
   double prim_res = 0.0, dual_res = 0.0, gap = 0.0;  ///< OptimalityMeasures
-  std::string error;       ///< set if the problem could not be read (status then invalid_input)
+  std::string error;  ///< set if the problem could not be read (status then invalid_input)
   /// qpbenchmark's success: the solver says solved and r_p, r_d, r_g ≤ eps (absolute).
   bool success_at(double tol) const;
 };

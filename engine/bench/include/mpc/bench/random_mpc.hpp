@@ -18,8 +18,8 @@
 #include <string>
 
 #include "mpc/control/controller.hpp"
-#include "mpc/qp/mpc_problem.hpp"
 #include "mpc/io/qp_io.hpp"
+#include "mpc/qp/mpc_problem.hpp"
 
 namespace mpc {
 

@@ -18,7 +18,7 @@ struct StepInfo {
   int iterations = 0;
   double solve_time = 0.0;  ///< [s], update + solve
   double objective = 0.0;
-  bool fallback = false;    ///< true if u0 did not come from a successful solve
+  bool fallback = false;  ///< true if u0 did not come from a successful solve
 };
 
 /// What u0 is when a solve fails or stops at a limit (session key `controller.fallback`).
@@ -30,9 +30,9 @@ struct FallbackLaw {
   Eigen::MatrixXd K;  ///< nu x nx baseline gain (pd)
 };
 
-/// The gain K of solve_lqr (mpc/linalg/riccati_equations.hpp) for the fallback law. Throws InputError("controller.fallback.gain")
-/// if R is not positive definite or the Riccati equation does not converge ((A, B) not
-/// stabilizable), saying to give the gain explicitly.
+/// The gain K of solve_lqr (mpc/linalg/riccati_equations.hpp) for the fallback law. Throws
+/// InputError("controller.fallback.gain") if R is not positive definite or the Riccati equation does not converge ((A,
+/// B) not stabilizable), saying to give the gain explicitly.
 Eigen::MatrixXd lqr_gain(const Eigen::MatrixXd& A, const Eigen::MatrixXd& B, const Eigen::MatrixXd& Q,
                          const Eigen::MatrixXd& R);
 
@@ -49,9 +49,9 @@ class MpcController {
   const StepInfo& step(const Eigen::Ref<const Eigen::VectorXd>& x_hat, const Eigen::Ref<const Eigen::MatrixXd>& x_ref,
                        const Eigen::Ref<const Eigen::MatrixXd>& u_ref);
 
-  const Eigen::VectorXd& u0() const { return u0_; }                        ///< nu
-  const Eigen::MatrixXd& predicted_states() const { return pred_x_; }      ///< nx x (N+1)
-  const Eigen::MatrixXd& predicted_inputs() const { return pred_u_; }      ///< nu x N
+  const Eigen::VectorXd& u0() const { return u0_; }                    ///< nu
+  const Eigen::MatrixXd& predicted_states() const { return pred_x_; }  ///< nx x (N+1)
+  const Eigen::MatrixXd& predicted_inputs() const { return pred_u_; }  ///< nu x N
   const StepInfo& last_step() const { return info_; }
   const QpBuilder& builder() const { return builder_; }
   const QpSolver& solver() const { return *solver_; }
@@ -117,8 +117,8 @@ class DecoupledController {
  private:
   std::vector<SubProblem> sub_;
   std::vector<MpcController> ctl_;
-  std::vector<Eigen::VectorXd> xh_;            // per part: x̂ of the part
-  std::vector<Eigen::MatrixXd> xr_, ur_;       // per part: reference windows
+  std::vector<Eigen::VectorXd> xh_;       // per part: x̂ of the part
+  std::vector<Eigen::MatrixXd> xr_, ur_;  // per part: reference windows
   Eigen::VectorXd u0_;
   Eigen::MatrixXd pred_x_, pred_u_;
   StepInfo info_;

@@ -41,10 +41,10 @@ double chi2_quantile(int dof, double p);
 double regularized_gamma_p(double a, double x);
 
 struct GateSettings {
-  Eigen::VectorXd y_min;       ///< ny, per-channel lower limit (empty = no range check; −inf ok)
-  Eigen::VectorXd y_max;       ///< ny, per-channel upper limit (empty = no range check; +inf ok)
-  Eigen::VectorXd max_rate;    ///< ny, [unit/s] largest |y − y_prev| / dt (empty = no rate check)
-  double dt = 0.0;             ///< [s] sample period for the rate check (> 0 if max_rate is set)
+  Eigen::VectorXd y_min;     ///< ny, per-channel lower limit (empty = no range check; −inf ok)
+  Eigen::VectorXd y_max;     ///< ny, per-channel upper limit (empty = no range check; +inf ok)
+  Eigen::VectorXd max_rate;  ///< ny, [unit/s] largest |y − y_prev| / dt (empty = no rate check)
+  double dt = 0.0;           ///< [s] sample period for the rate check (> 0 if max_rate is set)
   /// Mahalanobis gate on the innovation: reject if νᵀS⁻¹ν > chi2_quantile(ny, p); 0 = off.
   /// Needs an estimator with an innovation covariance (KF, EKF, tilt KF), not MHE.
   double chi2_probability = 0.0;
@@ -85,9 +85,9 @@ class MeasurementGate {
   GateSettings s_;
   double threshold_ = 0.0;
   GateCounts counts_;
-  Eigen::VectorXd y_last_;   ///< ny, last accepted sample
+  Eigen::VectorXd y_last_;  ///< ny, last accepted sample
   bool have_last_ = false;
-  int since_last_ = 0;       ///< samples screened since the last accepted one
+  int since_last_ = 0;  ///< samples screened since the last accepted one
 };
 
 }  // namespace mpc

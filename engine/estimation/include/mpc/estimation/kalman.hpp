@@ -43,18 +43,18 @@ class KalmanFilter : public Estimator {
   int dropped() const override { return gate_.dropped(); }
 
   const KalmanModel& model() const { return m_; }
-  const Eigen::MatrixXd& gain() const { return K_; }             ///< nx x ny, of the last update
-  const Eigen::VectorXd& innovation() const { return nu_; }      ///< ny, of the last update
+  const Eigen::MatrixXd& gain() const { return K_; }                   ///< nx x ny, of the last update
+  const Eigen::VectorXd& innovation() const { return nu_; }            ///< ny, of the last update
   const Eigen::MatrixXd& innovation_covariance() const { return S_; }  ///< ny x ny
-  double nis() const { return nis_; }  ///< νᵀS⁻¹ν of the last screened sample
+  double nis() const { return nis_; }                                  ///< νᵀS⁻¹ν of the last screened sample
   const MeasurementGate& gate() const { return gate_; }
 
  private:
   KalmanModel m_;
   MeasurementGate gate_;
-  Eigen::VectorXd x_, xtmp_, nu_, sinv_nu_;      // nx, nx, ny, ny
+  Eigen::VectorXd x_, xtmp_, nu_, sinv_nu_;  // nx, nx, ny, ny
   Eigen::MatrixXd P_, tmp_, K_, Kt_, PHt_, S_, IKH_, KR_;
-  Eigen::MatrixXd I_;                             // nx x nx identity
+  Eigen::MatrixXd I_;  // nx x nx identity
   Eigen::LLT<Eigen::MatrixXd> llt_;
   double nis_ = 0.0;
 };
@@ -89,7 +89,7 @@ class SteadyStateKalmanFilter : public Estimator {
   KalmanModel m_;
   MeasurementGate gate_;
   DareResult dare_;
-  Eigen::MatrixXd S_;                      // ny x ny, H P_prior Hᵀ + R
+  Eigen::MatrixXd S_;  // ny x ny, H P_prior Hᵀ + R
   Eigen::LLT<Eigen::MatrixXd> s_llt_;
   Eigen::VectorXd x_, xtmp_, nu_, sinv_nu_;
 };

@@ -27,9 +27,9 @@ struct MheMeasurement {
 };
 
 struct MheSettings {
-  int horizon = 10;             ///< N ≥ 1: N transitions, N+1 states and samples in the window
-  Eigen::MatrixXd Q;            ///< nw x nw process noise covariance (SPD): weight Q⁻¹ on w_k
-  Eigen::MatrixXd R;            ///< ny x ny measurement noise covariance (SPD): weight R⁻¹
+  int horizon = 10;   ///< N ≥ 1: N transitions, N+1 states and samples in the window
+  Eigen::MatrixXd Q;  ///< nw x nw process noise covariance (SPD): weight Q⁻¹ on w_k
+  Eigen::MatrixXd R;  ///< ny x ny measurement noise covariance (SPD): weight R⁻¹
   /// nx x nx constant arrival-cost covariance P_x (weight P_x⁻¹ on x_0 − x̃_0) once the window
   /// slides; empty = the P0 given to reset(). Until the window is full, position 0 is the
   /// reset time and carries the prior (x0, P0⁻¹): the estimator is then full-information.
@@ -38,7 +38,7 @@ struct MheSettings {
   MheNoise noise = MheNoise::additive;
   /// Gauss–Newton iterations per update for nonlinear models (≥ 1; linear models use 1).
   int gauss_newton_iterations = 1;
-  SolverConfig solver;          ///< QP solver and its settings
+  SolverConfig solver;  ///< QP solver and its settings
   /// Range and rate checks (the MHE has no innovation covariance: chi2_probability must be 0).
   GateSettings gate;
   /// Messages naming bad fields ("estimator.mhe.Q: expected 2 x 2, got 3 x 3"); empty if valid.
@@ -73,9 +73,9 @@ class MovingHorizonEstimator : public Estimator {
   int dropped() const override { return gate_.dropped(); }
 
   int horizon() const { return N_; }
-  int num_variables() const { return n_; }     ///< (N+1) nx + N nw
-  int num_constraints() const { return m_; }   ///< N nx + (N+1) nx
-  int window_size() const { return count_; }   ///< states in the window now (1..N+1)
+  int num_variables() const { return n_; }    ///< (N+1) nx + N nw
+  int num_constraints() const { return m_; }  ///< N nx + (N+1) nx
+  int window_size() const { return count_; }  ///< states in the window now (1..N+1)
   /// nx x (N+1), the window estimate (columns ≥ window_size() are extrapolation).
   const Eigen::MatrixXd& window_states() const { return X_; }
   const Eigen::MatrixXd& window_noise() const { return W_; }  ///< nw x N
@@ -83,28 +83,28 @@ class MovingHorizonEstimator : public Estimator {
   const std::vector<double>& gauss_newton_steps() const { return gn_steps_; }
   int last_iterations() const { return last_iterations_; }  ///< QP iterations, summed over GN
   int failed_solves() const { return failed_solves_; }
-  int matrix_updates() const { return matrix_updates_; }    ///< update_matrices calls so far
+  int matrix_updates() const { return matrix_updates_; }  ///< update_matrices calls so far
   const Qp& qp() const { return qp_; }
 
  private:
   // Construction, in order.
-  void check_inputs();             // model, measurement sizes, settings; sets nx_, nu_, ny_
-  void compute_weights();          // depth_, Rinv_ per window position, Qinv_, Pinv0_, Pinv_arrival_
-  void build_hessian_pattern();    // qp_.P: banded state blocks, Q⁻¹ per w_k
-  void build_constraint_pattern(); // qp_.A: dynamics and bound rows, fx_pos_, g_pos_; q, l, u sized
-  void allocate_window();          // window data and workspace
-  void setup_solver();             // the first QP, the solver and its setup
+  void check_inputs();              // model, measurement sizes, settings; sets nx_, nu_, ny_
+  void compute_weights();           // depth_, Rinv_ per window position, Qinv_, Pinv0_, Pinv_arrival_
+  void build_hessian_pattern();     // qp_.P: banded state blocks, Q⁻¹ per w_k
+  void build_constraint_pattern();  // qp_.A: dynamics and bound rows, fx_pos_, g_pos_; q, l, u sized
+  void allocate_window();           // window data and workspace
+  void setup_solver();              // the first QP, the solver and its setup
   // Per update.
-  void assemble_hessian();     // P values from weights and the measurement mask
-  void linearize_window();     // A values and d_k around X_, W_
-  void fill_vectors();         // q, l, u
+  void assemble_hessian();  // P values from weights and the measurement mask
+  void linearize_window();  // A values and d_k around X_, W_
+  void fill_vectors();      // q, l, u
   bool solve_window();
 
   std::shared_ptr<DiscreteModel> model_;
   MheMeasurement meas_;
   MheSettings s_;
   int nx_, nu_, nw_, ny_, N_, S_, n_, m_;
-  std::vector<int> depth_;     // ny, stencil depth of each channel
+  std::vector<int> depth_;  // ny, stencil depth of each channel
   Eigen::MatrixXd Rinv_, Qinv_, Pinv0_, Pinv_arrival_;
   std::unique_ptr<QpSolver> solver_;
   SolveStatus setup_status_ = SolveStatus::unsolved;
@@ -112,16 +112,16 @@ class MovingHorizonEstimator : public Estimator {
   MeasurementGate gate_;
   // Value positions in qp_.A of −F_k(i, j) and −G_k(i, j), column-major per k.
   std::vector<int> fx_pos_, g_pos_;
-  std::vector<int> p_row_;     // per value of qp_.P: row (column is implied by the CSC loop)
-  Eigen::MatrixXd Hd_;         // (N+1) nx square, dense state part of P
-  Eigen::MatrixXd Wk_;         // ny x ny, masked weight of one sample
-  Eigen::MatrixXd CW_;         // nx x ny
-  Eigen::VectorXd d_;          // nx x N flattened affine terms
+  std::vector<int> p_row_;  // per value of qp_.P: row (column is implied by the CSC loop)
+  Eigen::MatrixXd Hd_;      // (N+1) nx square, dense state part of P
+  Eigen::MatrixXd Wk_;      // ny x ny, masked weight of one sample
+  Eigen::MatrixXd CW_;      // nx x ny
+  Eigen::VectorXd d_;       // nx x N flattened affine terms
   // Window data, position 0 = oldest.
-  Eigen::MatrixXd X_, W_, U_, Y_;  // nx x (N+1), nw x N, nu x N, ny x (N+1)
+  Eigen::MatrixXd X_, W_, U_, Y_;          // nx x (N+1), nw x N, nu x N, ny x (N+1)
   std::vector<char> have_y_, mask_built_;  // N+1, measurement present / mask P was built with
   bool arrival_built_ = false, built_once_ = false;
-  bool slid_ = false;                      // window has slid at least once since reset
+  bool slid_ = false;  // window has slid at least once since reset
   int count_ = 1;
   Eigen::VectorXd x_prior_, x_hat_;
   Eigen::VectorXd z_warm_, y_warm_, z_prev_;

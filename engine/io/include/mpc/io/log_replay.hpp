@@ -24,11 +24,11 @@ struct LogMapping {
 };
 
 struct ReplayResult {
-  Eigen::VectorXd t;           ///< samples, [s]
-  Eigen::MatrixXd estimate;    ///< nx x samples, x̂ after each sample's update
-  std::vector<char> accepted;  ///< samples, 1 if the update took the sample
-  int dropped = 0;             ///< samples the estimator's gate dropped during the replay
-  int held_inputs = 0;         ///< input entries that were missing and held at their last value
+  Eigen::VectorXd t;                  ///< samples, [s]
+  Eigen::MatrixXd estimate;           ///< nx x samples, x̂ after each sample's update
+  std::vector<char> accepted;         ///< samples, 1 if the update took the sample
+  int dropped = 0;                    ///< samples the estimator's gate dropped during the replay
+  int held_inputs = 0;                ///< input entries that were missing and held at their last value
   double dt_min = 0.0, dt_max = 0.0;  ///< [s] smallest / largest log sample spacing
 };
 
@@ -45,38 +45,38 @@ ReplayResult replay_estimator(const Log& log, const LogMapping& mapping, Estimat
 
 /// The re-run MPC's command against the logged one, for one input.
 struct InputComparison {
-  std::string name;          ///< input name (the model's)
-  std::string column;        ///< log column it was compared with
-  int samples = 0;           ///< samples with a logged value (NaN entries are skipped)
-  double rms = 0.0;          ///< [input units] sqrt(mean (u_new − u_logged)²)
-  double max_abs = 0.0;      ///< [input units] max |u_new − u_logged|
-  double max_time = 0.0;     ///< [s] log time of that largest difference
+  std::string name;       ///< input name (the model's)
+  std::string column;     ///< log column it was compared with
+  int samples = 0;        ///< samples with a logged value (NaN entries are skipped)
+  double rms = 0.0;       ///< [input units] sqrt(mean (u_new − u_logged)²)
+  double max_abs = 0.0;   ///< [input units] max |u_new − u_logged|
+  double max_time = 0.0;  ///< [s] log time of that largest difference
 };
 
 struct LogReplayReport {
-  std::string source;                       ///< the log's file name
-  std::string estimator;                    ///< estimator.kind
-  std::vector<std::string> state_names;     ///< nx
-  std::vector<std::string> input_names;     ///< nu
+  std::string source;                            ///< the log's file name
+  std::string estimator;                         ///< estimator.kind
+  std::vector<std::string> state_names;          ///< nx
+  std::vector<std::string> input_names;          ///< nu
   std::vector<std::string> measurement_columns;  ///< ny log columns, in estimator.measured order
-  std::vector<std::string> input_columns;   ///< nu log columns of the applied command (empty = not logged)
-  double dt = 0.0;                          ///< [s] the estimator's / controller's period
-  Eigen::VectorXd t;                        ///< samples, log time [s]
-  Eigen::MatrixXd x_hat;                    ///< nx x samples, estimate after each sample
-  Eigen::MatrixXd x_ref;                    ///< nx x samples, the session's reference at t − t_0
-  Eigen::MatrixXd u_logged;                 ///< nu x samples (NaN = missing); 0 columns if not logged
-  Eigen::MatrixXd u_new;                    ///< nu x samples, the session's MPC on x̂; 0 columns if not logged
-  std::vector<char> accepted;               ///< samples, 1 if the estimator took the sample
+  std::vector<std::string> input_columns;        ///< nu log columns of the applied command (empty = not logged)
+  double dt = 0.0;                               ///< [s] the estimator's / controller's period
+  Eigen::VectorXd t;                             ///< samples, log time [s]
+  Eigen::MatrixXd x_hat;                         ///< nx x samples, estimate after each sample
+  Eigen::MatrixXd x_ref;                         ///< nx x samples, the session's reference at t − t_0
+  Eigen::MatrixXd u_logged;                      ///< nu x samples (NaN = missing); 0 columns if not logged
+  Eigen::MatrixXd u_new;                         ///< nu x samples, the session's MPC on x̂; 0 columns if not logged
+  std::vector<char> accepted;                    ///< samples, 1 if the estimator took the sample
   int samples = 0;
-  int dropped = 0;                          ///< samples not taken (gated or with a missing value)
-  int dropped_missing = 0;                  ///< of those: a mapped measurement was missing (NaN/empty)
-  int missing_values = 0;                   ///< missing entries in the mapped columns
-  int held_inputs = 0;                      ///< missing input entries held at their last value
-  bool truncated_last_line = false;         ///< the log's cut-off last line was dropped
-  double dt_min = 0.0, dt_max = 0.0;        ///< [s] log sample spacing
-  std::vector<InputComparison> inputs;      ///< nu when the log has the commands, else empty
-  int mpc_fallbacks = 0;                    ///< re-run steps whose solve failed (fallback input)
-  std::vector<std::string> warnings;        ///< also sent to the log sink
+  int dropped = 0;                      ///< samples not taken (gated or with a missing value)
+  int dropped_missing = 0;              ///< of those: a mapped measurement was missing (NaN/empty)
+  int missing_values = 0;               ///< missing entries in the mapped columns
+  int held_inputs = 0;                  ///< missing input entries held at their last value
+  bool truncated_last_line = false;     ///< the log's cut-off last line was dropped
+  double dt_min = 0.0, dt_max = 0.0;    ///< [s] log sample spacing
+  std::vector<InputComparison> inputs;  ///< nu when the log has the commands, else empty
+  int mpc_fallbacks = 0;                ///< re-run steps whose solve failed (fallback input)
+  std::vector<std::string> warnings;    ///< also sent to the log sink
 };
 
 /// Replays a log through a session: columns mapped by estimator.log (time; measurement: ny
@@ -110,31 +110,31 @@ Trace replay_trace(const LogReplayReport& r);
 /// the state plus white noise of estimator.measurement_noise.
 struct LogGenerationSettings {
   unsigned seed = 1;
-  double duration = 0.0;                 ///< [s]; 0 = simulation.duration
+  double duration = 0.0;  ///< [s]; 0 = simulation.duration
   /// Input disturbance: white noise std added to the applied input each period [input units]
   /// (on top of simulation.disturbance), the unmodelled part of the robot.
   double input_noise_std = 0.02;
   // Tumbller IMU (raw counts as the firmware reads them over I²C)
-  double accel_counts_per_g = 17500.0;   ///< [counts/g] upright a_z reads 17000–18000
-  double accel_noise_counts = 120.0;     ///< white noise std per axis [counts]
+  double accel_counts_per_g = 17500.0;               ///< [counts/g] upright a_z reads 17000–18000
+  double accel_noise_counts = 120.0;                 ///< white noise std per axis [counts]
   double accel_bias_x = 40.0, accel_bias_z = -60.0;  ///< [counts]
-  double gyro_counts_per_dps = 131.0;    ///< [counts/(°/s)] (±250 °/s range)
-  double gyro_noise = 0.01;              ///< [rad/s] white noise std
-  double gyro_bias = 0.005;              ///< [rad/s] constant bias
-  double wheel_radius = 0.034;           ///< [m]
-  int encoder_edges_per_rev = 780;       ///< quadrature edges per wheel revolution
+  double gyro_counts_per_dps = 131.0;                ///< [counts/(°/s)] (±250 °/s range)
+  double gyro_noise = 0.01;                          ///< [rad/s] white noise std
+  double gyro_bias = 0.005;                          ///< [rad/s] constant bias
+  double wheel_radius = 0.034;                       ///< [m]
+  int encoder_edges_per_rev = 780;                   ///< quadrature edges per wheel revolution
   /// I²C corruption of the raw a_z: samples (a Poisson process of this rate, never sample 0)
   /// whose a_z reads a value uniform in [spike_min, spike_max] counts instead (0 = none).
-  double spike_rate = 1.5;               ///< [1/s]
+  double spike_rate = 1.5;                      ///< [1/s]
   double spike_min = -3000.0, spike_max = 0.0;  ///< [counts]
 };
 
 struct GeneratedLog {
-  std::string csv;                 ///< the log text (header + one line per control period)
-  std::vector<int> spike_samples;  ///< sample indices whose raw a_z was corrupted
+  std::string csv;                   ///< the log text (header + one line per control period)
+  std::vector<int> spike_samples;    ///< sample indices whose raw a_z was corrupted
   std::vector<std::string> columns;  ///< header, time first
   int samples = 0;
-  double estimator_rmse = 0.0;     ///< the robot's own estimate vs the truth, over every state
+  double estimator_rmse = 0.0;  ///< the robot's own estimate vs the truth, over every state
 };
 
 /// Simulates the robot closed loop as it would run: the nonlinear plant (RK4, simulation.substeps

@@ -53,13 +53,13 @@ std::string format_matrix_market(const SparseMatrix& M, bool symmetric, const st
 std::string format_matrix_market(const Eigen::MatrixXd& M, const std::string& comment = {});
 
 struct QpSequence {
-  Qp first;                 ///< P (upper), A, and the step-0 vectors q, l, u
-  Eigen::MatrixXd q;        ///< n x steps
-  Eigen::MatrixXd l;        ///< m x steps, ±1e30 for infinite
-  Eigen::MatrixXd u;        ///< m x steps, ±1e30 for infinite
+  Qp first;                         ///< P (upper), A, and the step-0 vectors q, l, u
+  Eigen::MatrixXd q;                ///< n x steps
+  Eigen::MatrixXd l;                ///< m x steps, ±1e30 for infinite
+  Eigen::MatrixXd u;                ///< m x steps, ±1e30 for infinite
   double objective_constant = 0.0;  ///< r, added to ½xᵀPx + qᵀx to give the problem's objective
-  std::string name;         ///< folder name when loaded, or what the recorder names it
-  std::string readme;       ///< README.txt content (variable and row order), may be empty
+  std::string name;                 ///< folder name when loaded, or what the recorder names it
+  std::string readme;               ///< README.txt content (variable and row order), may be empty
   int steps() const { return static_cast<int>(q.cols()); }
   int n() const { return first.n(); }
   int m() const { return first.m(); }

@@ -144,44 +144,44 @@ class SparseLdl {
   std::vector<int> k_to_c_;  ///< nnz(K): value k of K goes to value k_to_c_[k] of C
 
   // Elimination tree of C and the factor L (CSC, strictly lower, rows in pivot order).
-  std::vector<int> parent_;    ///< n, etree parent, −1 at a root
-  std::vector<int> l_outer_;   ///< n + 1, from the column counts
-  std::vector<int> l_rows_;    ///< nnz(L)
+  std::vector<int> parent_;       ///< n, etree parent, −1 at a root
+  std::vector<int> l_outer_;      ///< n + 1, from the column counts
+  std::vector<int> l_rows_;       ///< nnz(L)
   std::vector<double> l_values_;  ///< nnz(L)
-  std::vector<double> d_;      ///< n
-  std::vector<double> d_inv_;  ///< n, 1 / d_ after a successful factorization
+  std::vector<double> d_;         ///< n
+  std::vector<double> d_inv_;     ///< n, 1 / d_ after a successful factorization
 
   // Workspaces of factor() / solve_in_place(), sized at analysis.
-  std::vector<double> work_y_;    ///< n, dense row k of L D being formed
-  std::vector<int> work_flag_;    ///< n, last row that visited a node
-  std::vector<int> work_stack_;   ///< n, row pattern of L in topological order
-  std::vector<int> work_fill_;    ///< n, entries stored so far per column of L
-  std::vector<double> work_x_;    ///< n, permuted right-hand side
+  std::vector<double> work_y_;   ///< n, dense row k of L D being formed
+  std::vector<int> work_flag_;   ///< n, last row that visited a node
+  std::vector<int> work_stack_;  ///< n, row pattern of L in topological order
+  std::vector<int> work_fill_;   ///< n, entries stored so far per column of L
+  std::vector<double> work_x_;   ///< n, permuted right-hand side
 
   Method requested_method_ = Method::automatic;
   Method method_ = Method::simplicial;
   // Supernodal factor: supernode s has the columns [sn_first_[s], sn_first_[s + 1]) and the rows
   // sn_rows_[sn_row_ptr_[s] .. sn_row_ptr_[s + 1]) (its own columns first, ascending); its block
   // (rows x columns, column-major, lower trapezoid used) starts at sn_values_[sn_val_ptr_[s]].
-  std::vector<int> sn_first_;     ///< S + 1
-  std::vector<int> sn_row_ptr_;   ///< S + 1
-  std::vector<int> sn_rows_;      ///< Σ rows
+  std::vector<int> sn_first_;            ///< S + 1
+  std::vector<int> sn_row_ptr_;          ///< S + 1
+  std::vector<int> sn_rows_;             ///< Σ rows
   std::vector<std::size_t> sn_val_ptr_;  ///< S + 1
   std::vector<double> sn_values_;        ///< Σ rows x columns
-  std::vector<int> super_of_;     ///< n, supernode of a column
+  std::vector<int> super_of_;            ///< n, supernode of a column
   // Values of K by supernode: entries sn_k_ptr_[s] .. sn_k_ptr_[s + 1] copy value sn_k_src_[e]
   // of K to sn_values_[sn_k_dest_[e]].
-  std::vector<int> sn_k_ptr_;             ///< S + 1
-  std::vector<std::size_t> sn_k_dest_;    ///< nnz(K)
-  std::vector<int> sn_k_src_;             ///< nnz(K)
+  std::vector<int> sn_k_ptr_;           ///< S + 1
+  std::vector<std::size_t> sn_k_dest_;  ///< nnz(K)
+  std::vector<int> sn_k_src_;           ///< nnz(K)
   // Workspaces of factor_supernodal(), sized at analysis.
-  std::vector<int> sn_head_;      ///< S, first descendant waiting to update a supernode (−1: none)
-  std::vector<int> sn_link_;      ///< S, next descendant in the same list
-  std::vector<int> sn_next_row_;  ///< S, first row of a supernode not yet used in updates
-  std::vector<int> sn_relmap_;    ///< n, row of the current supernode → local row
-  std::vector<int> sn_rowmap_;    ///< max rows, local rows in s of a descendant's rows
-  std::vector<double> sn_update_; ///< dense update block of one descendant
-  std::vector<double> sn_coef_;   ///< (max supernode width) x 4, scaled rows of B in the products
+  std::vector<int> sn_head_;       ///< S, first descendant waiting to update a supernode (−1: none)
+  std::vector<int> sn_link_;       ///< S, next descendant in the same list
+  std::vector<int> sn_next_row_;   ///< S, first row of a supernode not yet used in updates
+  std::vector<int> sn_relmap_;     ///< n, row of the current supernode → local row
+  std::vector<int> sn_rowmap_;     ///< max rows, local rows in s of a descendant's rows
+  std::vector<double> sn_update_;  ///< dense update block of one descendant
+  std::vector<double> sn_coef_;    ///< (max supernode width) x 4, scaled rows of B in the products
 };
 
 }  // namespace mpc

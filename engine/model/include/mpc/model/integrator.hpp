@@ -9,7 +9,8 @@ namespace mpc {
 
 /// x' = f(t, x) written into xdot. Must not allocate for the integrators to stay allocation-free
 /// (a lambda capturing references fits std::function's small buffer).
-using OdeRhs = std::function<void(double t, const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> xdot)>;
+using OdeRhs =
+    std::function<void(double t, const Eigen::Ref<const Eigen::VectorXd>& x, Eigen::Ref<Eigen::VectorXd> xdot)>;
 
 /// Classical 4th-order Runge–Kutta with a fixed number of steps over [t0, t1].
 class Rk4 {
@@ -25,16 +26,16 @@ class Rk4 {
 };
 
 struct Rk45Settings {
-  double rtol = 1e-6;       ///< relative tolerance (> 0)
-  double atol = 1e-9;       ///< absolute tolerance (> 0)
-  double h_min = 1e-10;     ///< [s] smallest step before giving up (> 0)
-  double h_max = 0.0;       ///< [s] largest step, 0 = the interval
-  int max_steps = 100000;   ///< accepted + rejected steps per integrate() call
+  double rtol = 1e-6;      ///< relative tolerance (> 0)
+  double atol = 1e-9;      ///< absolute tolerance (> 0)
+  double h_min = 1e-10;    ///< [s] smallest step before giving up (> 0)
+  double h_max = 0.0;      ///< [s] largest step, 0 = the interval
+  int max_steps = 100000;  ///< accepted + rejected steps per integrate() call
 };
 
 struct Rk45Stats {
   int accepted = 0, rejected = 0;
-  bool ok = true;           ///< false if h fell below h_min or max_steps was hit
+  bool ok = true;  ///< false if h fell below h_min or max_steps was hit
 };
 
 /// Dormand–Prince 5(4) with FSAL and the standard step-size controller

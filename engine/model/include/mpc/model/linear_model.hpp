@@ -8,9 +8,9 @@ namespace mpc {
 
 /// Continuous-time affine model  x' = A x + B u + c.
 struct ContinuousModel {
-  Eigen::MatrixXd A;  ///< nx x nx
-  Eigen::MatrixXd B;  ///< nx x nu
-  Eigen::VectorXd c;  ///< nx (affine term; zero if empty)
+  Eigen::MatrixXd A;                     ///< nx x nx
+  Eigen::MatrixXd B;                     ///< nx x nu
+  Eigen::VectorXd c;                     ///< nx (affine term; zero if empty)
   std::vector<std::string> state_names;  ///< nx (optional)
   std::vector<std::string> input_names;  ///< nu (optional)
   int nx() const { return static_cast<int>(A.rows()); }
@@ -19,10 +19,10 @@ struct ContinuousModel {
 
 /// Discrete-time affine model  x[k+1] = A x[k] + B u[k] + c, sample time dt [s].
 struct LinearModel {
-  Eigen::MatrixXd A;  ///< nx x nx
-  Eigen::MatrixXd B;  ///< nx x nu
-  Eigen::VectorXd c;  ///< nx (always sized; zero when the model has no affine term)
-  double dt = 0.0;    ///< sample time [s]
+  Eigen::MatrixXd A;                     ///< nx x nx
+  Eigen::MatrixXd B;                     ///< nx x nu
+  Eigen::VectorXd c;                     ///< nx (always sized; zero when the model has no affine term)
+  double dt = 0.0;                       ///< sample time [s]
   std::vector<std::string> state_names;  ///< nx
   std::vector<std::string> input_names;  ///< nu
   int nx() const { return static_cast<int>(A.rows()); }

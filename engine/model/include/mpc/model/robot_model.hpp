@@ -16,11 +16,11 @@
 namespace mpc {
 
 struct Parameter {
-  std::string name;         ///< key used in sessions (model.parameters.<name>)
+  std::string name;  ///< key used in sessions (model.parameters.<name>)
   double value = 0.0;
-  std::string unit;         ///< SI unit, "" for dimensionless
+  std::string unit;  ///< SI unit, "" for dimensionless
   std::string description;
-  std::string source;       ///< where the value comes from
+  std::string source;  ///< where the value comes from
 };
 
 class ModelParameters {
@@ -116,9 +116,9 @@ class Plant {
   /// partition of both): A and B have no coupling between them, and Q, R, QN are expected block
   /// diagonal along them. controller.decoupled runs one MPC per subsystem. Empty = not decoupled.
   struct Subsystem {
-    std::string name;          ///< "x plane"
-    std::vector<int> states;   ///< indices into the MPC state
-    std::vector<int> inputs;   ///< indices into the MPC input
+    std::string name;         ///< "x plane"
+    std::vector<int> states;  ///< indices into the MPC state
+    std::vector<int> inputs;  ///< indices into the MPC input
   };
   virtual std::vector<Subsystem> subsystems() const { return {}; }
 };
@@ -130,12 +130,12 @@ ContinuousModel linearize_numeric(const Plant& plant, const Eigen::VectorXd& x, 
 class RobotModel {
  public:
   virtual ~RobotModel() = default;
-  std::string name;         ///< registry key ("tumbller")
-  std::string title;        ///< human name ("Tumbller self-balancing robot")
+  std::string name;   ///< registry key ("tumbller")
+  std::string title;  ///< human name ("Tumbller self-balancing robot")
   std::string description;
   std::vector<std::string> state_names, state_units;  ///< nx each
   std::vector<std::string> input_names, input_units;  ///< nu each
-  std::string default_session;  ///< file in sessions/ ("tumbller_sine.yaml")
+  std::string default_session;                        ///< file in sessions/ ("tumbller_sine.yaml")
   int nx() const { return static_cast<int>(state_names.size()); }
   int nu() const { return static_cast<int>(input_names.size()); }
   virtual ModelParameters default_parameters() const = 0;

@@ -37,14 +37,14 @@ class CondensedQp {
   int num_variables() const { return n_; }  ///< N nu
   int num_general() const { return mg_; }   ///< number of general rows (bounded state components)
 
-  const Eigen::MatrixXd& H() const { return H_; }      ///< n x n, symmetric positive (semi)definite
-  const Eigen::MatrixXd& G() const { return G_; }      ///< mg x n
-  const Eigen::VectorXd& g() const { return g_; }      ///< n (current step)
-  const Eigen::VectorXd& lbU() const { return lbU_; }  ///< n
-  const Eigen::VectorXd& ubU() const { return ubU_; }  ///< n
-  const Eigen::VectorXd& lbA() const { return lbA_; }  ///< mg
-  const Eigen::VectorXd& ubA() const { return ubA_; }  ///< mg
-  const Eigen::MatrixXd& F_x() const { return Fx_; }   ///< n x nx, g's dependence on x̂
+  const Eigen::MatrixXd& H() const { return H_; }         ///< n x n, symmetric positive (semi)definite
+  const Eigen::MatrixXd& G() const { return G_; }         ///< mg x n
+  const Eigen::VectorXd& g() const { return g_; }         ///< n (current step)
+  const Eigen::VectorXd& lbU() const { return lbU_; }     ///< n
+  const Eigen::VectorXd& ubU() const { return ubU_; }     ///< n
+  const Eigen::VectorXd& lbA() const { return lbA_; }     ///< mg
+  const Eigen::VectorXd& ubA() const { return ubA_; }     ///< mg
+  const Eigen::MatrixXd& F_x() const { return Fx_; }      ///< n x nx, g's dependence on x̂
   const Eigen::MatrixXd& Phi_G() const { return PhiG_; }  ///< mg x nx, G-rows of Φ
   /// mg: the sparse-layout row (a state-bound row) each general row stands for.
   const std::vector<int>& general_rows() const { return general_rows_; }
@@ -70,7 +70,8 @@ class CondensedQp {
   /// valid call) when the sizes differ, an equality row has l ≠ u, l > u somewhere, a value is
   /// NaN, or a state-bound row without a general row gets a finite bound (needs a new
   /// CondensedQp).
-  bool update_bounds_from_sparse(const Eigen::Ref<const Eigen::VectorXd>& l, const Eigen::Ref<const Eigen::VectorXd>& u);
+  bool update_bounds_from_sparse(const Eigen::Ref<const Eigen::VectorXd>& l,
+                                 const Eigen::Ref<const Eigen::VectorXd>& u);
 
   /// States rebuilt from U: x_sparse = [q_0..q_N, u_0..u_{N-1}] with q_0 = x̂,
   /// q_{k+1} = A q_k + B u_k + e_k. U: n; x_sparse: n_sparse. Allocates nothing.
@@ -90,25 +91,25 @@ class CondensedQp {
   MpcProblem problem_;
   SparseLayout layout_;
   int n_ = 0, mg_ = 0;
-  Eigen::MatrixXd H_;      // n x n
-  Eigen::MatrixXd G_;      // mg x n
-  Eigen::MatrixXd Fx_;     // n x nx
-  Eigen::MatrixXd PhiG_;   // mg x nx
-  Eigen::MatrixXd e_;      // nx x N, dynamics offsets e_k
-  Eigen::VectorXd gc_;     // n, Γᵀ Q̄ d
-  Eigen::VectorXd dG_;     // mg, d at the general rows
-  Eigen::VectorXd gq_;     // n, Γᵀ q_x + q_u
-  Eigen::VectorXd gx_;     // n, F_x x̂ + g_c
-  Eigen::VectorXd x0_;     // nx
+  Eigen::MatrixXd H_;          // n x n
+  Eigen::MatrixXd G_;          // mg x n
+  Eigen::MatrixXd Fx_;         // n x nx
+  Eigen::MatrixXd PhiG_;       // mg x nx
+  Eigen::MatrixXd e_;          // nx x N, dynamics offsets e_k
+  Eigen::VectorXd gc_;         // n, Γᵀ Q̄ d
+  Eigen::VectorXd dG_;         // mg, d at the general rows
+  Eigen::VectorXd gq_;         // n, Γᵀ q_x + q_u
+  Eigen::VectorXd gx_;         // n, F_x x̂ + g_c
+  Eigen::VectorXd x0_;         // nx
   Eigen::VectorXd xlo_, xhi_;  // mg, state bounds of the general rows
   Eigen::VectorXd g_, lbU_, ubU_, lbA_, ubA_;
-  std::vector<int> general_rows_;   // mg
-  std::vector<int> row_to_general_; // N nx, for the state-bound rows, −1 if none
-  std::vector<int> free_rows_;      // state-bound rows without a general row
-  Eigen::MatrixXd At_, Bt_;         // Aᵀ (nx x nx), Bᵀ (nu x nx)
+  std::vector<int> general_rows_;    // mg
+  std::vector<int> row_to_general_;  // N nx, for the state-bound rows, −1 if none
+  std::vector<int> free_rows_;       // state-bound rows without a general row
+  Eigen::MatrixXd At_, Bt_;          // Aᵀ (nx x nx), Bᵀ (nu x nx)
   // Workspace.
-  Eigen::VectorXd lam_, tmp_, d_;   // nx, nx, (N+1) nx
-  Eigen::MatrixXd QbarD_;           // nx x (N+1): Q̄_k d_k
+  Eigen::VectorXd lam_, tmp_, d_;  // nx, nx, (N+1) nx
+  Eigen::MatrixXd QbarD_;          // nx x (N+1): Q̄_k d_k
 };
 
 // --- Constraint forms (paper eq. 24–26) -------------------------------------------------
@@ -119,9 +120,9 @@ class CondensedQp {
 /// the same x_j intersect; every other row with a finite side is a general row. Rows with both
 /// sides infinite are dropped. Infinite values are ±kInfinity.
 struct BoundsPlusGeneral {
-  Eigen::VectorXd lb, ub;       ///< n, simple bounds (±kInfinity where none)
-  SparseMatrix A;               ///< m_g x n, general rows
-  Eigen::VectorXd lbA, ubA;     ///< m_g
+  Eigen::VectorXd lb, ub;         ///< n, simple bounds (±kInfinity where none)
+  SparseMatrix A;                 ///< m_g x n, general rows
+  Eigen::VectorXd lbA, ubA;       ///< m_g
   std::vector<int> general_rows;  ///< m_g, the original row of each general row
 };
 BoundsPlusGeneral to_bounds_plus_general(const SparseMatrix& A, const Eigen::VectorXd& l, const Eigen::VectorXd& u);

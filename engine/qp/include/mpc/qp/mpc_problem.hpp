@@ -10,10 +10,10 @@ namespace mpc {
 
 struct MpcProblem {
   LinearModel model;
-  int horizon = 20;     ///< N ≥ 1
-  Eigen::MatrixXd Q;    ///< nx x nx, symmetric PSD stage state weight
-  Eigen::MatrixXd QN;   ///< nx x nx, symmetric PSD terminal weight (on q_N alone)
-  Eigen::MatrixXd R;    ///< nu x nu, symmetric PSD input weight
+  int horizon = 20;              ///< N ≥ 1
+  Eigen::MatrixXd Q;             ///< nx x nx, symmetric PSD stage state weight
+  Eigen::MatrixXd QN;            ///< nx x nx, symmetric PSD terminal weight (on q_N alone)
+  Eigen::MatrixXd R;             ///< nu x nu, symmetric PSD input weight
   Eigen::VectorXd x_min, x_max;  ///< nx, state bounds on q_1..q_N (±inf allowed)
   Eigen::VectorXd u_min, u_max;  ///< nu, input bounds on u_0..u_{N-1}
   int nx() const { return model.nx(); }
@@ -29,8 +29,8 @@ struct SparseLayout {
   /// Rows: (N+1) nx equalities (initial state + dynamics), then N nx state-bound rows for
   /// q_1..q_N, then N nu input-bound rows.
   int m() const { return (N + 1) * nx + N * nx + N * nu; }
-  int state(int k) const { return k * nx; }               ///< index of q_k in x
-  int input(int k) const { return (N + 1) * nx + k * nu; }  ///< index of u_k in x
+  int state(int k) const { return k * nx; }                                 ///< index of q_k in x
+  int input(int k) const { return (N + 1) * nx + k * nu; }                  ///< index of u_k in x
   int state_bound_row(int k) const { return (N + 1) * nx + (k - 1) * nx; }  ///< k ≥ 1
   int input_bound_row(int k) const { return (N + 1) * nx + N * nx + k * nu; }
 };

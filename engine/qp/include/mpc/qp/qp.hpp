@@ -52,9 +52,9 @@ bool is_success(SolveStatus s);
 /// What a solve returns. A non-success status still carries the last iterate.
 struct QpResult {
   SolveStatus status = SolveStatus::unsolved;
-  Eigen::VectorXd x;          ///< n, primal solution (or last iterate)
-  Eigen::VectorXd y;          ///< m, dual solution (y > 0 on active upper bounds)
-  double objective = 0.0;     ///< ½ xᵀ P x + qᵀ x
+  Eigen::VectorXd x;       ///< n, primal solution (or last iterate)
+  Eigen::VectorXd y;       ///< m, dual solution (y > 0 on active upper bounds)
+  double objective = 0.0;  ///< ½ xᵀ P x + qᵀ x
   int iterations = 0;
   double primal_residual = 0.0;  ///< ‖A x − z‖∞
   double dual_residual = 0.0;    ///< ‖P x + q + Aᵀ y‖∞
@@ -85,8 +85,7 @@ class QpSolver {
   /// Returns false if the pattern differs (then a new setup() is needed).
   virtual bool update_matrices(const SparseMatrix& P_upper, const SparseMatrix& A) = 0;
   /// Start the next solve from this primal/dual pair.
-  virtual void warm_start(const Eigen::Ref<const Eigen::VectorXd>& x,
-                          const Eigen::Ref<const Eigen::VectorXd>& y) = 0;
+  virtual void warm_start(const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& y) = 0;
   virtual const QpResult& solve() = 0;
   virtual const QpResult& result() const = 0;
   /// What the last solve did beyond QpResult: the alternative of this solver (AdmmInfo, ...).

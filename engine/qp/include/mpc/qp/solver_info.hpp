@@ -45,9 +45,9 @@ struct RiccatiInfo {
 
 /// Active set (make_active_set_solver): the last solve.
 struct ActiveSetInfo {
-  int working_set_size = 0;  ///< active constraints at the end of the last solve
-  int adds = 0, drops = 0;   ///< working-set changes of the last solve
-  bool hot_started = false;  ///< the last solve started from a carried-over working set
+  int working_set_size = 0;     ///< active constraints at the end of the last solve
+  int adds = 0, drops = 0;      ///< working-set changes of the last solve
+  bool hot_started = false;     ///< the last solve started from a carried-over working set
   double regularization = 0.0;  ///< δ added to H's diagonal (0 when H is positive definite)
 };
 

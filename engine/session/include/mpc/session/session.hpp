@@ -40,9 +40,9 @@ struct FallbackConfig {
 };
 
 struct ControllerConfig {
-  double dt = 0.01;     ///< control period [s] > 0
-  int horizon = 20;     ///< N ≥ 1
-  Eigen::MatrixXd Q, QN, R;  ///< written as diagonal lists or full matrices (list of rows)
+  double dt = 0.01;                          ///< control period [s] > 0
+  int horizon = 20;                          ///< N ≥ 1
+  Eigen::MatrixXd Q, QN, R;                  ///< written as diagonal lists or full matrices (list of rows)
   std::vector<double> state_min, state_max;  ///< nx or empty (= unbounded); ±.inf allowed
   std::vector<double> input_min, input_max;  ///< nu or empty
   SolverConfig solver;
@@ -56,8 +56,8 @@ struct Session {
   int version = kSessionVersion;
   std::string name;
   std::string description;
-  std::string model;                          ///< registry name (model.name)
-  std::map<std::string, double> parameters;   ///< overrides (model.parameters)
+  std::string model;                         ///< registry name (model.name)
+  std::map<std::string, double> parameters;  ///< overrides (model.parameters)
   ControllerConfig controller;
   ReferenceConfig reference;
   EstimatorConfig estimator;

@@ -28,7 +28,7 @@ struct RevisionInfo {
   std::optional<std::int64_t> parent;
   std::string created;  ///< ISO 8601 UTC
   std::string note;
-  std::string yaml;     ///< the session file text of this revision
+  std::string yaml;  ///< the session file text of this revision
 };
 
 struct RunInfo {
@@ -54,7 +54,7 @@ class SessionStore {
   std::int64_t save_revision(const std::string& session, const std::string& yaml, const std::string& note = "",
                              std::optional<std::int64_t> parent = std::nullopt);
   std::optional<std::int64_t> latest_revision(const std::string& session) const;
-  std::vector<std::string> sessions() const;  ///< names, sorted
+  std::vector<std::string> sessions() const;                              ///< names, sorted
   std::vector<RevisionInfo> revisions(const std::string& session) const;  ///< oldest first
   /// Throws InputError if the id does not exist.
   RevisionInfo revision(std::int64_t id) const;

@@ -12,16 +12,16 @@ namespace mpc {
 struct DisturbanceConfig {
   std::vector<double> input_offset;  ///< nu, constant offset added to the applied input (empty = none)
   std::vector<double> input_std;     ///< nu, white-noise std added to the applied input, redrawn every control period
-  std::vector<double> state_std;     ///< nx, process-noise std added to the plant state each control period [state units]
+  std::vector<double> state_std;  ///< nx, process-noise std added to the plant state each control period [state units]
 };
 
 struct SimulationConfig {
-  double duration = 10.0;              ///< [s] > 0
-  std::string plant = "linear";        ///< "linear" (discrete model) | "nonlinear" (model dynamics, RK4)
-  std::vector<double> initial_state;   ///< nx (empty = zeros)
+  double duration = 10.0;             ///< [s] > 0
+  std::string plant = "linear";       ///< "linear" (discrete model) | "nonlinear" (model dynamics, RK4)
+  std::vector<double> initial_state;  ///< nx (empty = zeros)
   unsigned seed = 1;
-  int substeps = 10;                   ///< nonlinear plant: RK4 steps per control period (≥ 1); with an
-                                       ///< inner loop, rounded up to a whole number per inner period
+  int substeps = 10;  ///< nonlinear plant: RK4 steps per control period (≥ 1); with an
+                      ///< inner loop, rounded up to a whole number per inner period
   /// Nonlinear plant of a hierarchical model (Plant::inner_period() > 0): true runs the inner loop
   /// as a discrete controller at its own rate with the MPC command held between updates (the real
   /// robot); false integrates the ideal continuous inner loop (Plant::dynamics).
@@ -38,7 +38,7 @@ struct LogColumnsConfig {
 
 /// State estimation in the loop (session key `estimator:`).
 struct EstimatorConfig {
-  std::string kind = "none";  ///< "none": the controller sees the true state | "kf" | "ekf" | "mhe"
+  std::string kind = "none";              ///< "none": the controller sees the true state | "kf" | "ekf" | "mhe"
   std::vector<std::string> measured;      ///< measured state names, y = those states (empty = all states)
   std::vector<double> measurement_noise;  ///< ny std devs [state units]: the simulated sensor noise and the filter's R
   std::vector<double> process_noise;      ///< nx std devs per control period: the filter's Q (empty = 1e-3)

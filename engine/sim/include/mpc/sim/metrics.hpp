@@ -12,17 +12,17 @@ namespace mpc {
 struct Metrics {
   std::vector<std::string> state_names, input_names;
   int steps = 0;
-  Eigen::VectorXd rmse;           ///< nx, RMS of x − ref over the run
-  Eigen::VectorXd max_abs_error;  ///< nx, max |x − ref|
-  Eigen::VectorXd max_abs_u;      ///< nu
-  int state_violations = 0;       ///< steps where some state left its bounds (tol 1e-6)
-  double max_state_violation = 0; ///< largest excursion beyond a state bound
-  int input_violations = 0;       ///< steps where some input left its bounds (tol 1e-6)
+  Eigen::VectorXd rmse;            ///< nx, RMS of x − ref over the run
+  Eigen::VectorXd max_abs_error;   ///< nx, max |x − ref|
+  Eigen::VectorXd max_abs_u;       ///< nu
+  int state_violations = 0;        ///< steps where some state left its bounds (tol 1e-6)
+  double max_state_violation = 0;  ///< largest excursion beyond a state bound
+  int input_violations = 0;        ///< steps where some input left its bounds (tol 1e-6)
   double max_input_violation = 0;
   Eigen::VectorXd estimation_rmse;  ///< nx, RMS of x − x̂ over the run (zeros without an estimator)
-  int dropped_samples = 0;        ///< measurements the estimator gated out
-  int fallbacks = 0;              ///< steps that used the fallback input
-  int failed_solves = 0;          ///< steps whose status was not solved/solved_inaccurate
+  int dropped_samples = 0;          ///< measurements the estimator gated out
+  int fallbacks = 0;                ///< steps that used the fallback input
+  int failed_solves = 0;            ///< steps whose status was not solved/solved_inaccurate
   double solve_us_median = 0, solve_us_p99 = 0, solve_us_max = 0;
   double iterations_median = 0;
   int iterations_max = 0;

@@ -19,21 +19,21 @@
 namespace mpc {
 
 struct Scenario {
-  std::string name;             ///< the session's name (reports, exports)
-  std::string model;            ///< the model's registry name (robot->name when robot is set)
+  std::string name;   ///< the session's name (reports, exports)
+  std::string model;  ///< the model's registry name (robot->name when robot is set)
   const RobotModel* robot = nullptr;
-  ModelParameters parameters;   ///< defaults with the session's overrides applied
+  ModelParameters parameters;  ///< defaults with the session's overrides applied
   std::shared_ptr<const Plant> plant;
-  ContinuousModel continuous;   ///< linearization the MPC plans on
-  MpcProblem problem;           ///< discretized (ZOH) with weights and bounds
-  Eigen::VectorXd x0;           ///< nx initial state (simulation.initial_state, zeros if empty)
-  SolverConfig solver;          ///< the MPC's QP solver
+  ContinuousModel continuous;  ///< linearization the MPC plans on
+  MpcProblem problem;          ///< discretized (ZOH) with weights and bounds
+  Eigen::VectorXd x0;          ///< nx initial state (simulation.initial_state, zeros if empty)
+  SolverConfig solver;         ///< the MPC's QP solver
   /// What the controller applies when a solve fails: hold, or pd with the gain K
   /// (controller.fallback.gain, or the LQR gain of the MPC's A, B, Q, R when the session gives none).
   FallbackLaw fallback;
-  bool decoupled = false;       ///< one MPC per subsystem the plant declares (controller.decoupled)
+  bool decoupled = false;  ///< one MPC per subsystem the plant declares (controller.decoupled)
   ReferenceConfig reference;
-  std::string source_dir;       ///< where relative paths (reference.file) resolve
+  std::string source_dir;  ///< where relative paths (reference.file) resolve
   EstimatorConfig estimator;
   SimulationConfig simulation;  ///< initial_state is read into x0; the simulator reads x0
   /// Spectral radius of the unconstrained receding-horizon loop on the MPC model (≥ 1: the

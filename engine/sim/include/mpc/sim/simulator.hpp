@@ -66,15 +66,15 @@ class Simulator {
 
  private:
   // One run: start_run(), then per control period k at t = k dt the steps below, in order.
-  void start_run();                  // generators reseeded, controller and estimator reset, x_ = x0
-  bool sense_and_estimate(int k);    // y_ (sensor noise), predict/update: x_hat_; true if y_ was dropped
-  const StepInfo& control(double t); // reference window, MPC step, u_ saturated to the input bounds
-  void disturb_input();              // u_dist_ = u_ + input offset + input noise
+  void start_run();                   // generators reseeded, controller and estimator reset, x_ = x0
+  bool sense_and_estimate(int k);     // y_ (sensor noise), predict/update: x_hat_; true if y_ was dropped
+  const StepInfo& control(double t);  // reference window, MPC step, u_ saturated to the input bounds
+  void disturb_input();               // u_dist_ = u_ + input offset + input noise
   void record(int k, double t, const StepInfo& info, bool dropped);  // trace column k
-  void advance_plant(double t);      // x_ (and xs_) over [t, t + dt) with u_dist_; out_ at t
-  void add_process_noise();          // state noise on x_ (and xs_)
-  void integrate_mpc_state(double t, double h, int steps);      // RK4 of Plant::dynamics on x_ (input u_dist_)
-  void integrate_sim_state(double t, double h, int steps);      // RK4 of Plant::sim_dynamics on xs_ (input act_)
+  void advance_plant(double t);                             // x_ (and xs_) over [t, t + dt) with u_dist_; out_ at t
+  void add_process_noise();                                 // state noise on x_ (and xs_)
+  void integrate_mpc_state(double t, double h, int steps);  // RK4 of Plant::dynamics on x_ (input u_dist_)
+  void integrate_sim_state(double t, double h, int steps);  // RK4 of Plant::sim_dynamics on xs_ (input act_)
   void saturate_actuator();
 
   Scenario scenario_;
@@ -86,7 +86,7 @@ class Simulator {
   Eigen::MatrixXd x_ref_win_, u_ref_win_;
   Eigen::VectorXd x_, x_next_, u_, u_dist_, x_hat_, y_;
   Eigen::VectorXd xs_, act_, act_min_, act_max_, out_;
-  Rk4 rk4_{0};  ///< sized for the integrated state (sim_nx with a simulation state, else nx)
+  Rk4 rk4_{0};            ///< sized for the integrated state (sim_nx with a simulation state, else nx)
   Eigen::VectorXd u_op_;  ///< nu, the plant's operating input (added to the input reference)
   Eigen::VectorXd input_offset_, input_std_, state_std_;  ///< nu, nu, nx (zeros = none)
   GaussianRng disturbance_rng_{1}, sensor_rng_{2};

@@ -10,31 +10,29 @@
 namespace mpc {
 
 struct Trace {
-  std::vector<std::string> state_names;  ///< nx
-  std::vector<std::string> input_names;  ///< nu
+  std::vector<std::string> state_names;   ///< nx
+  std::vector<std::string> input_names;   ///< nu
   std::vector<std::string> output_names;  ///< n_out, the plant's derived signals (Plant::output_names)
   int nx = 0, nu = 0, horizon = 0, n_out = 0;
-  double dt = 0.0;  ///< control period [s]
-  Eigen::VectorXd t;      ///< steps, time of each control step [s]
-  Eigen::MatrixXd x;      ///< nx x steps, true state at t_k
-  Eigen::MatrixXd x_hat;  ///< nx x steps, state the controller used
-  Eigen::MatrixXd u;      ///< nu x steps, input commanded over [t_k, t_k + dt) (saturated; without disturbances)
+  double dt = 0.0;          ///< control period [s]
+  Eigen::VectorXd t;        ///< steps, time of each control step [s]
+  Eigen::MatrixXd x;        ///< nx x steps, true state at t_k
+  Eigen::MatrixXd x_hat;    ///< nx x steps, state the controller used
+  Eigen::MatrixXd u;        ///< nu x steps, input commanded over [t_k, t_k + dt) (saturated; without disturbances)
   Eigen::MatrixXd outputs;  ///< n_out x steps, Plant::outputs at t_k (state and first actuator value of the period)
-  Eigen::MatrixXd x_ref;  ///< nx x steps, reference r(t_k)
-  Eigen::MatrixXd pred_x; ///< nx*(N+1) x steps, predicted q_0..q_N stacked per step
-  Eigen::MatrixXd pred_u; ///< nu*N x steps, predicted u_0..u_{N-1} stacked per step
-  std::vector<SolveStatus> status;  ///< steps
-  Eigen::VectorXi iterations;       ///< steps
-  Eigen::VectorXd solve_us;         ///< steps, update + solve time [µs]
+  Eigen::MatrixXd x_ref;    ///< nx x steps, reference r(t_k)
+  Eigen::MatrixXd pred_x;   ///< nx*(N+1) x steps, predicted q_0..q_N stacked per step
+  Eigen::MatrixXd pred_u;   ///< nu*N x steps, predicted u_0..u_{N-1} stacked per step
+  std::vector<SolveStatus> status;      ///< steps
+  Eigen::VectorXi iterations;           ///< steps
+  Eigen::VectorXd solve_us;             ///< steps, update + solve time [µs]
   std::vector<unsigned char> fallback;  ///< steps, 1 if the step used the fallback input
   std::vector<unsigned char> dropped;   ///< steps, 1 if the estimator gated out the step's measurement
   int steps() const { return static_cast<int>(t.size()); }
   /// Sizes every buffer (allocates; keeps capacity when sizes are unchanged).
   void resize(int steps, int nx_, int nu_, int N, int n_out_ = 0);
   /// Predicted states of step k as an nx x (N+1) map.
-  Eigen::Map<const Eigen::MatrixXd> predicted_states(int k) const {
-    return {pred_x.col(k).data(), nx, horizon + 1};
-  }
+  Eigen::Map<const Eigen::MatrixXd> predicted_states(int k) const { return {pred_x.col(k).data(), nx, horizon + 1}; }
   Eigen::Map<const Eigen::MatrixXd> predicted_inputs(int k) const { return {pred_u.col(k).data(), nu, horizon}; }
   /// CSV: t, x.<name>..., x_hat.<name>..., ref.<name>..., u.<name>..., out.<name>..., status, iterations,
   /// solve_us, fallback, dropped

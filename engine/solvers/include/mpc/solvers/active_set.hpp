@@ -54,10 +54,10 @@
 namespace mpc {
 
 struct ActiveSetSettings {
-  int max_iter = 1000;       ///< working-set changes (adds + drops) per solve (≥ 1)
-  double tolerance = 1e-9;   ///< constraint violation and multiplier-sign tolerance (> 0)
-  double time_limit = 0.0;   ///< [s], 0 = none
-  bool hot_start = true;     ///< start from the previous working set and its factorization
+  int max_iter = 1000;      ///< working-set changes (adds + drops) per solve (≥ 1)
+  double tolerance = 1e-9;  ///< constraint violation and multiplier-sign tolerance (> 0)
+  double time_limit = 0.0;  ///< [s], 0 = none
+  bool hot_start = true;    ///< start from the previous working set and its factorization
   /// One message per bad field ("active_set.max_iter: must be >= 1, got 0"); empty if valid.
   std::vector<std::string> validate() const;
 };

@@ -30,8 +30,8 @@ struct AdmmSettings {
   /// Check termination every this many iterations (≥ 1), and after the first iteration of a
   /// warm-started solve (a closed loop at rest is often solved by its start).
   int check_interval = 5;
-  double time_limit = 0.0;     ///< [s], 0 = none
-  bool warm_start = true;      ///< start from the previous solution
+  double time_limit = 0.0;  ///< [s], 0 = none
+  bool warm_start = true;   ///< start from the previous solution
   /// Adapt ρ from the ratio of scaled primal and dual residuals:
   ///   ρ ← ρ · sqrt((‖r_prim‖∞ / max(‖Ax‖∞, ‖z‖∞)) / (‖r_dual‖∞ / max(‖Px‖∞, ‖Aᵀy‖∞, ‖q‖∞)))
   /// refactoring the KKT matrix only when ρ moves by more than adaptive_rho_tolerance.
@@ -40,7 +40,7 @@ struct AdmmSettings {
   /// the solver iterates on P̄ = c D P D, q̄ = c D q, Ā = E A D, [l̄, ū] = E [l, u]; tolerances
   /// and results are always in the original units.
   int scaling_iterations = 10;
-  int adaptive_rho_interval = 25;        ///< iterations between ρ estimates (≥ 1)
+  int adaptive_rho_interval = 25;  ///< iterations between ρ estimates (≥ 1)
   /// Refactor when the ρ estimate differs from ρ by more than this factor (> 1). OSQP uses 5;
   /// 2 follows the estimate more closely, which on binding MPC problems saves more iterations
   /// than the extra factorizations cost.
@@ -77,8 +77,8 @@ struct AdmmSettings {
   /// loop pays one extra factorization per step for digits its tracking does not need; turn it
   /// on for high-accuracy or absolute-gap benchmarks (the Maros–Meszaros runner).
   bool polish = false;
-  double polish_delta = 1e-6;    ///< polishing: regularization δ and the |y| active threshold (> 0)
-  int polish_refine_iter = 3;    ///< polishing: iterative refinement steps (≥ 0)
+  double polish_delta = 1e-6;  ///< polishing: regularization δ and the |y| active threshold (> 0)
+  int polish_refine_iter = 3;  ///< polishing: iterative refinement steps (≥ 0)
   /// An early polishing point rejected for its residuals or multiplier signs gets up to this many
   /// primal-dual active-set corrections (a wrong-sign active row leaves, a violated inactive row
   /// joins), each a new factorization and solve (≥ 0). On the stage path (stage_solver_min_block)

@@ -43,8 +43,8 @@ struct RiccatiSettings {
   /// feasible point it bounds how far the objective is above the optimum, so this is the
   /// relative objective accuracy.
   double eps_gap = 1e-9;
-  int max_iter = 50;             ///< iteration limit (≥ 1)
-  double time_limit = 0.0;       ///< [s], 0 = none
+  int max_iter = 50;        ///< iteration limit (≥ 1)
+  double time_limit = 0.0;  ///< [s], 0 = none
   /// Start from the previous solution shifted by one stage (q_k ← q_{k+1}, u_k ← u_{k+1}, last
   /// stage repeated), with slacks and multipliers pushed into the interior.
   bool warm_start = true;

@@ -10,11 +10,11 @@
 #include <string>
 #include <vector>
 
+#include "mpc/qp/mpc_problem.hpp"
+#include "mpc/qp/qp.hpp"
 #include "mpc/solvers/active_set.hpp"
 #include "mpc/solvers/admm.hpp"
 #include "mpc/solvers/ipm.hpp"
-#include "mpc/qp/mpc_problem.hpp"
-#include "mpc/qp/qp.hpp"
 #include "mpc/solvers/riccati.hpp"
 
 namespace mpc {
@@ -39,7 +39,7 @@ enum class SettingType { real, integer, boolean };
 struct SettingInfo {
   std::string name;
   SettingType type = SettingType::real;
-  double value = 0.0;  ///< integers and booleans as doubles (true = 1)
+  double value = 0.0;       ///< integers and booleans as doubles (true = 1)
   std::string description;  ///< what the setting does, one line
 };
 /// The settings of the solver `config.name` with their current values, in a fixed order

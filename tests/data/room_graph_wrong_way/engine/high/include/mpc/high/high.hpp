@@ -1,2 +1,4 @@
 #pragma once
-namespace mpc { inline int high() { return 1; } }
+namespace mpc {
+inline int high() { return 1; }
+}  // namespace mpc
