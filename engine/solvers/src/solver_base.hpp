@@ -31,8 +31,8 @@ class SolverBase : public QpSolver {
   void record_iterations(bool on) final;
   const IterationLog& iteration_log() const final { return log_; }
   /// Keeps x (n) and y (m) as the start of the next solve; throws InputError("<name>.warm_start.x"
-  /// or ".y") for a wrong size. Ignored until a setup succeeded; a non-finite entry makes the
-  /// next solve return invalid_input.
+  /// or ".y") for a wrong size. Ignored before a setup that passed validation; a non-finite entry
+  /// makes the next solve return invalid_input.
   void warm_start(const Eigen::Ref<const Eigen::VectorXd>& x, const Eigen::Ref<const Eigen::VectorXd>& y) override;
 
  protected:

@@ -92,7 +92,7 @@ class QpSolver {
   virtual const SolverInfo& info() const = 0;
   /// Per-iteration record of the following solves, off by default. Turning it on reserves one
   /// record per iteration the settings allow (allocates, here only); each solve then clears the
-  /// record and appends to it. Off, solves do not touch it.
+  /// record and appends to it. Off (the default), solves record nothing.
   virtual void record_iterations(bool on) = 0;
   /// The records of the last solve (empty while recording is off).
   virtual const IterationLog& iteration_log() const = 0;
