@@ -40,6 +40,10 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
+# Models written by users: equations (GiNaC parses and differentiates them) and MATLAB/Octave
+# .mat files (matio).
+pkg_check_modules(GINAC REQUIRED IMPORTED_TARGET ginac)
+pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
 find_package(OpenGL REQUIRED)
 
 # Warnings for our own targets only.

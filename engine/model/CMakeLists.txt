@@ -1,3 +1,3 @@
 # model: continuous and discrete linear models, ZOH/Euler discretization, the Plant interface
 # (nonlinear dynamics, linearization, inner loops), the model registry, ODE integrators.
-mpc_add_room(model DEPS linalg)
+mpc_add_room(model DEPS linalg PRIVATE_DEPS PkgConfig::GINAC PkgConfig::MATIO)
