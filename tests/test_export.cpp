@@ -66,7 +66,7 @@ mpc::Scenario odd_scenario(const mpc::RobotModel* robot) {
   mpc::Scenario s;
   s.name = "odd \"session\"";
   s.model = "ignored-when-robot-is-set";
-  s.robot = robot;
+  s.robot = std::shared_ptr<const mpc::RobotModel>(std::shared_ptr<const mpc::RobotModel>{}, robot);  // not owned
   s.solver.admm.rho = 0.3;
   s.solver.admm.max_iter = 1234;
   s.solver.admm.warm_start = false;

@@ -249,7 +249,7 @@ TEST_CASE("unknown keys name the path and the keys expected there", "[session]")
               "controller.Qx: unknown key; expected one of dt, horizon, Q, QN, R, bounds, solver");
   check_error(edit("description:", "descripton:"), "descripton", "unknown key; expected one of version, name");
   check_error(edit("  name: tumbller", "  name: tumbller\n  params: {}"), "model.params",
-              "expected one of name, parameters");
+              "expected one of kind, name, parameters");
   check_error(edit("    input_max: [1]", "    input_max: [1]\n    rate_max: [1]"), "controller.bounds.rate_max",
               "expected one of state_min, state_max, input_min, input_max");
   check_error(edit("rho: 0.1", "rhoo: 0.1"), "controller.solver.settings.rhoo", "expected one of rho, sigma");

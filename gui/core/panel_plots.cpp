@@ -335,7 +335,7 @@ void draw_plots_panel(GuiState& state, const StudioRun* run, const PanelRect& re
     ImGui::PopStyleColor();
   }
   ImGui::Spacing();
-  draw_plot_stack(state, tr, run->scenario.problem, run->scenario.robot);
+  draw_plot_stack(state, tr, run->scenario.problem, run->scenario.robot.get());
   ImGui::End();
 }
 

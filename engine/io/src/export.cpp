@@ -28,11 +28,14 @@ struct ExportData {
   std::string model_name;
   std::string model_title;
   std::string session_name;
+  std::string model_kind = "builtin";   ///< builtin | linear | nonlinear (how the model was given)
+  std::string discretization = "zoh";   ///< zoh | euler | tustin | foh, or discrete (given in discrete time)
   int nx = 0, nu = 0, horizon = 0;
   double dt = 0.0;
   std::vector<std::string> state_names, state_units, input_names, input_units;
   Eigen::MatrixXd A, B, Q, QN, R;
   Eigen::VectorXd c, x_min, x_max, u_min, u_max;
+  Eigen::VectorXd u_op;  ///< the operating input: u_ref wherever the reference sets no input
   std::string solver_name;
   std::vector<SettingInfo> settings;  ///< the solver's settings table, in its fixed order
 };
@@ -112,7 +115,13 @@ ExportData resolve(const Scenario& s) {
   d.u_min = resolve_bound(p.u_min, d.nu, -kInf, "u_min");
   d.u_max = resolve_bound(p.u_max, d.nu, kInf, "u_max");
 
-  const RobotModel* r = s.robot;
+  const RobotModel* r = s.robot.get();
+  if (r) {
+    d.model_kind = r->kind;
+    d.discretization = r->discretization;
+  }
+  d.u_op = s.plant ? s.plant->operating_input() : Eigen::VectorXd::Zero(d.nu);
+  if (d.u_op.size() != d.nu) throw InputError("export.u_op", "expected one entry per input");
   d.state_names = resolve_names(r ? &r->state_names : nullptr, m.state_names, d.nx, "x");
   d.input_names = resolve_names(r ? &r->input_names : nullptr, m.input_names, d.nu, "u");
   d.state_units = resolve_units(r ? &r->state_units : nullptr, d.nx);
@@ -167,6 +176,15 @@ std::string one_line(const std::string& s) {
   std::string out;
   for (char ch : s) out += (static_cast<unsigned char>(ch) < 0x20 || ch == 0x7f) ? ' ' : ch;
   return out;
+}
+
+/// "Model given as: nonlinear equations, linearized and discretized by zoh".
+std::string model_origin(const ExportData& d) {
+  std::string given = d.model_kind == "linear"      ? "linear matrices"
+                      : d.model_kind == "nonlinear" ? "nonlinear equations, linearized at the operating point"
+                                                    : "built-in model, linearized at the operating point";
+  if (d.discretization == "discrete") return "Model given as: " + given + " in discrete time (used as given).";
+  return "Model given as: " + given + "; discretized by " + d.discretization + ".";
 }
 
 std::string units_text(const std::string& unit) { return unit.empty() ? "-" : unit; }
@@ -367,7 +385,9 @@ std::string export_ros_yaml(const Scenario& s, const ExportOptions& options) {
   if (!d.model_title.empty()) o << " (" << one_line(d.model_title) << ")";
   o << "\n";
   if (!d.session_name.empty()) o << "# Session: " << one_line(d.session_name) << "\n";
-  o << "# Discrete model x[k+1] = A x[k] + B u[k] + c, sample time dt [s], horizon N steps.\n";
+  o << "# " << model_origin(d) << "\n";
+  o << "# Discrete model x[k+1] = A x[k] + B u[k] + c, sample time dt [s], horizon N steps; u_op is the\n";
+  o << "# operating input (the input reference u_ref where the reference sets none).\n";
   o << "# Matrices are flat row-major lists with <name>_rows and <name>_cols (ROS parameters have no\n";
   o << "# nested lists). Infinite bounds are written as +/-" << real_text(kExportInfinity)
     << " because ROS YAML parsers disagree\n";
@@ -378,6 +398,8 @@ std::string export_ros_yaml(const Scenario& s, const ExportOptions& options) {
   o << ind << "mpc_studio_version: " << yaml_string(kVersion) << "\n";
   o << ind << "model: " << yaml_string(d.model_name) << "\n";
   o << ind << "model_title: " << yaml_string(d.model_title) << "\n";
+  o << ind << "model_kind: " << yaml_string(d.model_kind) << "\n";
+  o << ind << "discretization: " << yaml_string(d.discretization) << "\n";
   o << ind << "session: " << yaml_string(d.session_name) << "\n";
   o << ind << "dt: " << real_text(d.dt) << "\n";
   o << ind << "horizon: " << d.horizon << "\n";
@@ -398,6 +420,7 @@ std::string export_ros_yaml(const Scenario& s, const ExportOptions& options) {
   yaml_vector(o, ind, "x_max", d.x_max, true);
   yaml_vector(o, ind, "u_min", d.u_min, true);
   yaml_vector(o, ind, "u_max", d.u_max, true);
+  yaml_vector(o, ind, "u_op", d.u_op, false);
   o << ind << "solver:\n";
   const std::string ind2 = ind + "  ";
   o << ind2 << "name: " << yaml_string(d.solver_name) << "\n";
@@ -418,7 +441,9 @@ std::string export_c_header(const Scenario& s, const ExportOptions& options) {
   if (!d.model_title.empty()) o << " (" << c_comment(d.model_title) << ")";
   o << "\n";
   if (!d.session_name.empty()) o << " * Session: " << c_comment(d.session_name) << "\n";
-  o << " * Discrete model x[k+1] = A x[k] + B u[k] + c, sample time " << P << "_DT [s], horizon " << P << "_N steps.\n";
+  o << " * " << c_comment(model_origin(d)) << "\n";
+  o << " * Discrete model x[k+1] = A x[k] + B u[k] + c, sample time " << P << "_DT [s], horizon " << P << "_N steps;\n";
+  o << " * " << p << "_u_op is the operating input (u_ref where the reference sets none).\n";
   o << " * Arrays are row-major; infinite bounds are +/-" << INF << ".\n";
   o << " *\n * States:\n";
   for (int i = 0; i < d.nx; ++i)
@@ -433,6 +458,8 @@ std::string export_c_header(const Scenario& s, const ExportOptions& options) {
   o << "#ifndef " << guard << "\n#define " << guard << "\n\n";
   o << "#define " << P << "_VERSION " << c_string(kVersion) << "\n";
   o << "#define " << P << "_MODEL " << c_string(d.model_name) << "\n";
+  o << "#define " << P << "_MODEL_KIND " << c_string(d.model_kind) << "\n";
+  o << "#define " << P << "_DISCRETIZATION " << c_string(d.discretization) << "\n";
   o << "#define " << NX << " " << d.nx << "\n";
   o << "#define " << NU << " " << d.nu << "\n";
   o << "#define " << P << "_N " << d.horizon << "\n";
@@ -473,6 +500,7 @@ std::string export_c_header(const Scenario& s, const ExportOptions& options) {
   c_vector(o, p + "_x_max", NX, d.x_max, INF);
   c_vector(o, p + "_u_min", NU, d.u_min, INF);
   c_vector(o, p + "_u_max", NU, d.u_max, INF);
+  c_vector(o, p + "_u_op", NU, d.u_op, "");
   o << "\n#endif /* " << guard << " */\n";
   return o.str();
 }
@@ -506,6 +534,8 @@ std::string export_json(const Scenario& s, const ExportOptions& options) {
   j["mpc_studio_version"] = kVersion;
   j["model"] = d.model_name;
   j["model_title"] = d.model_title;
+  j["model_kind"] = d.model_kind;
+  j["discretization"] = d.discretization;
   j["session"] = d.session_name;
   j["note"] =
       "Discrete model x[k+1] = A x[k] + B u[k] + c with sample time dt [s] and horizon N steps. "
@@ -529,6 +559,7 @@ std::string export_json(const Scenario& s, const ExportOptions& options) {
   j["x_max"] = vector(d.x_max);
   j["u_min"] = vector(d.u_min);
   j["u_max"] = vector(d.u_max);
+  j["u_op"] = vector(d.u_op);
   Json solver;
   solver["name"] = d.solver_name;
   Json settings = Json::object();

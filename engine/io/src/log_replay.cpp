@@ -109,20 +109,15 @@ std::vector<std::string> measurement_columns(const Scenario& sc, const LoopEstim
   return out;
 }
 
-/// u_ref window with the operating input added (as the Simulator does).
+/// The reference window the Simulator samples (u_ref over the operating input).
 struct ReferenceWindow {
   std::unique_ptr<Reference> ref;
   Eigen::MatrixXd x_ref, u_ref;
-  Eigen::VectorXd u_op;
   explicit ReferenceWindow(const Scenario& sc)
-      : ref(make_reference(sc.reference, sc.robot->state_names, sc.robot->nu(), sc.source_dir)),
+      : ref(make_scenario_reference(sc)),
         x_ref(sc.problem.nx(), sc.problem.horizon + 1),
-        u_ref(sc.problem.nu(), sc.problem.horizon),
-        u_op(sc.plant->operating_input()) {}
-  void sample(double t, double dt) {
-    sample_window(*ref, t, dt, x_ref, u_ref);
-    u_ref.colwise() += u_op;
-  }
+        u_ref(sc.problem.nu(), sc.problem.horizon) {}
+  void sample(double t, double dt) { sample_window(*ref, t, dt, x_ref, u_ref); }
 };
 
 /// The session's MPC with its fallback law (as the Simulator builds it; one MPC even for a

@@ -26,8 +26,7 @@ QpSequence record_qp_sequence(const Session& session, int max_steps, int qp_hori
       qp_horizon > 0 && qp_horizon != scenario.problem.horizon ? QpBuilder(posed) : sim.controller().builder();
   const SparseLayout& L = builder.layout();
   const MpcProblem& p = posed;
-  const auto reference =
-      make_reference(scenario.reference, scenario.robot->state_names, scenario.robot->nu(), scenario.source_dir);
+  const auto reference = make_scenario_reference(scenario);  // u_ref with the operating input, as solved
   Eigen::MatrixXd x_ref(L.nx, L.N + 1), u_ref(L.nu, L.N);
 
   QpSequence seq;

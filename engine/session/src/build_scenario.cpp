@@ -6,7 +6,6 @@
 
 #include "mpc/common/error.hpp"
 #include "mpc/common/log.hpp"
-#include "mpc/models/builtin.hpp"
 
 namespace mpc {
 namespace {
@@ -22,24 +21,38 @@ FallbackLaw fallback_law(const FallbackConfig& f, const MpcProblem& p) {
   return law;
 }
 
+/// The discrete model the MPC plans on: a discrete-time model as given, else the continuous
+/// linearization (kept in `continuous`) discretized by the model's method at dt.
+LinearModel mpc_model(const Plant& plant, const RobotModel& robot, double dt, ContinuousModel& continuous) {
+  LinearModel d;
+  if (const LinearModel* given = plant.discrete_model()) {
+    d = *given;
+  } else {
+    continuous = plant.linearize();
+    d = discretize(continuous, dt, parse_discretization(robot.discretization, "model.discretization"));
+  }
+  d.state_names = robot.state_names;
+  d.input_names = robot.input_names;
+  continuous.state_names = robot.state_names;
+  continuous.input_names = robot.input_names;
+  return d;
+}
+
 }  // namespace
 
 Scenario build_scenario(const Session& session) {
   Scenario s;
   s.name = session.name;
   s.model = session.model;
-  s.robot = &builtin_models().get(session.model, "model.name");
+  s.robot = session_model(session);
   s.parameters = s.robot->default_parameters();
   for (const auto& [name, value] : session.parameters) s.parameters.set(name, value);
   s.plant = s.robot->make_plant(s.parameters);
-  s.continuous = s.plant->linearize();
-  s.continuous.state_names = s.robot->state_names;
-  s.continuous.input_names = s.robot->input_names;
 
   const ControllerConfig& c = session.controller;
   const int nx = s.robot->nx(), nu = s.robot->nu();
   MpcProblem& p = s.problem;
-  p.model = discretize_zoh(s.continuous, c.dt);
+  p.model = mpc_model(*s.plant, *s.robot, c.dt, s.continuous);
   p.horizon = c.horizon;
   p.Q = c.Q;
   p.QN = c.QN;

@@ -16,7 +16,6 @@
 
 #include "mpc/common/error.hpp"
 #include "mpc/model/robot_model.hpp"
-#include "mpc/models/builtin.hpp"
 #include "session_yaml.hpp"
 
 namespace mpc {
@@ -129,10 +128,17 @@ const ReferenceKindInfo* find_reference_kind(const std::string& kind) {
 /// format has no mapping at `path`.
 std::optional<std::vector<std::string>> mapping_keys(const std::string& path, const Session& s) {
   if (path.empty()) return kTopKeys;
-  if (path == "model") return kModelKeys;
+  if (path == "model") {
+    if (s.model_kind == "linear") return kLinearModelKeys;
+    if (s.model_kind == "nonlinear") return kNonlinearModelKeys;
+    return kModelKeys;
+  }
   if (path == "model.parameters") {
-    const RobotModel* robot = builtin_models().find(s.model);
-    return robot != nullptr ? parameter_names(*robot) : std::vector<std::string>{};
+    try {
+      return parameter_names(*session_model(s));
+    } catch (const InputError&) {
+      return std::vector<std::string>{};
+    }
   }
   if (path == "controller") return kControllerKeys;
   if (path == "controller.bounds") return kBoundsKeys;
@@ -342,7 +348,7 @@ Session SessionEditor::session(const std::string& source) const {
   Session s;
   if (tree_->from_session) {
     try {
-      s = read_session_tree(tree_->root);
+      s = read_session_tree(tree_->root, tree_->source_dir);
     } catch (const YAML::Exception& e) {
       throw InputError(name, std::string("cannot read the session: ") + e.what());
     }
@@ -351,7 +357,7 @@ Session SessionEditor::session(const std::string& source) const {
   } else {
     YAML::Emitter out;
     out << tree_->root;
-    s = parse_session(out.c_str(), name);
+    s = parse_session(out.c_str(), name, tree_->source_dir);
   }
   check_reference_parameters(s.reference);
   return s;

@@ -1,7 +1,6 @@
 // Reading session files: the YAML tree read into a Session (types, sizes, unknown keys), and
 // errors located in the text (file, line, column).
 //
-// [SECTION] Reading the YAML tree
 // [SECTION] Sections of the file
 // [SECTION] Locating an error in the file
 // [SECTION] Public functions
@@ -40,178 +39,6 @@ std::string describe(const YAML::Node& node) {
 namespace {
 
 // -----------------------------------------------------------------------------------------
-// [SECTION] Reading the YAML tree
-// -----------------------------------------------------------------------------------------
-
-/// Throws for duplicate keys, keys that are not plain names and (if `allowed` is not empty)
-/// keys not in `allowed`.
-void check_keys(const YAML::Node& map, const std::string& path, const std::vector<std::string>& allowed) {
-  std::set<std::string> seen;
-  for (auto it = map.begin(); it != map.end(); ++it) {
-    if (!it->first.IsScalar()) {
-      throw InputError(path, "keys must be plain names, got " + describe(it->first) + " as a key");
-    }
-    const std::string key = it->first.Scalar();
-    if (!seen.insert(key).second) {
-      throw InputError(child_path(path, key), "duplicate key; keep one of them");
-    }
-    if (!allowed.empty() && std::find(allowed.begin(), allowed.end(), key) == allowed.end()) {
-      throw InputError(child_path(path, key), "unknown key; expected one of " + join(allowed));
-    }
-  }
-}
-
-YAML::Node require_map(const YAML::Node& node, const std::string& path, const std::string& hint) {
-  if (!node.IsMap()) throw InputError(path, "expected a mapping (" + hint + "), got " + describe(node));
-  return node;
-}
-
-YAML::Node required(const YAML::Node& map, const std::string& key, const std::string& path, const std::string& hint) {
-  const YAML::Node node = map[key];
-  if (!present(node)) throw InputError(child_path(path, key), "missing; expected " + hint);
-  return node;
-}
-
-double to_double(const YAML::Node& node, const std::string& path) {
-  double v = 0.0;
-  if (!node.IsScalar() || !parse_double(node.Scalar(), v)) {
-    throw InputError(path, "expected a number, got " + describe(node));
-  }
-  return v;
-}
-
-long long to_integer(const YAML::Node& node, const std::string& path) {
-  long long v = 0;
-  if (!node.IsScalar() || !parse_integer(node.Scalar(), v)) {
-    throw InputError(path, "expected an integer, got " + describe(node));
-  }
-  return v;
-}
-
-int to_int(const YAML::Node& node, const std::string& path) {
-  const long long v = to_integer(node, path);
-  if (v < std::numeric_limits<int>::min() || v > std::numeric_limits<int>::max()) {
-    throw InputError(path, "integer out of range, got " + describe(node));
-  }
-  return static_cast<int>(v);
-}
-
-bool to_bool(const YAML::Node& node, const std::string& path) {
-  bool v = false;
-  if (!node.IsScalar() || !YAML::convert<bool>::decode(node, v)) {
-    throw InputError(path, "expected true or false, got " + describe(node));
-  }
-  return v;
-}
-
-std::string to_string(const YAML::Node& node, const std::string& path) {
-  if (!node.IsScalar()) throw InputError(path, "expected a text value, got " + describe(node));
-  return node.Scalar();
-}
-
-/// A list of n numbers (±.inf allowed; NaN is rejected later by validation).
-std::vector<double> to_vector(const YAML::Node& node, const std::string& path, const std::vector<std::string>& names,
-                              const std::string& what) {
-  const std::size_t n = names.size();
-  if (!node.IsSequence()) {
-    throw InputError(path, "expected a list of " + entries_hint(n, names, what) + ", got " + describe(node));
-  }
-  if (node.size() != n) {
-    throw InputError(path, "expected " + entries_hint(n, names, what) + ", got " + std::to_string(node.size()));
-  }
-  std::vector<double> out(n);
-  for (std::size_t i = 0; i < n; ++i) out[i] = to_double(node[i], index_path(path, i));
-  return out;
-}
-
-/// `map[key]` read as a list of one number per name, when the key is present.
-void read_list(const YAML::Node& map, const char* key, const std::string& path, std::vector<double>& out,
-               const std::vector<std::string>& names, const char* what) {
-  if (present(map[key])) out = to_vector(map[key], child_path(path, key), names, what);
-}
-
-/// A weight: a diagonal list of n numbers or a full matrix written as n rows of n.
-Eigen::MatrixXd to_weight(const YAML::Node& node, const std::string& path, const std::vector<std::string>& names,
-                          const std::string& what) {
-  const std::size_t n = names.size();
-  const std::string hint = weight_hint(n, names, what);
-  if (!node.IsSequence()) throw InputError(path, "expected " + hint + ", got " + describe(node));
-  std::size_t rows = 0;
-  for (std::size_t i = 0; i < node.size(); ++i) rows += node[i].IsSequence() ? 1 : 0;
-  const Eigen::Index dim = static_cast<Eigen::Index>(n);
-  if (rows == 0) {  // diagonal list
-    if (node.size() != n) throw InputError(path, "expected " + hint + ", got " + std::to_string(node.size()));
-    Eigen::MatrixXd m = Eigen::MatrixXd::Zero(dim, dim);
-    for (std::size_t i = 0; i < n; ++i) {
-      const auto k = static_cast<Eigen::Index>(i);
-      m(k, k) = to_double(node[i], index_path(path, i));
-    }
-    return m;
-  }
-  if (rows != node.size()) {
-    throw InputError(path, "mixes numbers and rows; write either a diagonal list of " + entries_hint(n, names, what) +
-                               " or " + std::to_string(n) + " rows of " + std::to_string(n));
-  }
-  if (node.size() != n) {
-    throw InputError(path, "expected " + hint + ", got a matrix with " + std::to_string(node.size()) + " rows");
-  }
-  Eigen::MatrixXd m(dim, dim);
-  for (std::size_t i = 0; i < n; ++i) {
-    const YAML::Node row = node[i];
-    const std::string row_path = index_path(path, i);
-    if (row.size() != n) {
-      throw InputError(row_path, "expected " + std::to_string(n) + " entries in each row of a " + std::to_string(n) +
-                                     "x" + std::to_string(n) + " matrix, got " + std::to_string(row.size()));
-    }
-    for (std::size_t j = 0; j < n; ++j) {
-      m(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = to_double(row[j], index_path(row_path, j));
-    }
-  }
-  return m;
-}
-
-/// A list of text values (names).
-std::vector<std::string> to_names(const YAML::Node& node, const std::string& path, const std::string& hint) {
-  if (!node.IsSequence()) throw InputError(path, "expected a list of " + hint + ", got " + describe(node));
-  std::vector<std::string> out;
-  for (std::size_t i = 0; i < node.size(); ++i) out.push_back(to_string(node[i], index_path(path, i)));
-  return out;
-}
-
-/// A rows x cols matrix written as `rows` lists of `cols` numbers (a gain: one row per input).
-Eigen::MatrixXd to_matrix(const YAML::Node& node, const std::string& path, const std::vector<std::string>& row_names,
-                          const std::string& row_what, const std::vector<std::string>& col_names,
-                          const std::string& col_what) {
-  const std::size_t rows = row_names.size(), cols = col_names.size();
-  const std::string shape =
-      std::to_string(rows) + "x" + std::to_string(cols) + " matrix (one row per " + row_what + ")";
-  if (!node.IsSequence()) throw InputError(path, "expected a " + shape + ", got " + describe(node));
-  bool any_row = false;
-  for (std::size_t i = 0; i < node.size(); ++i) any_row = any_row || node[i].IsSequence();
-  if (!any_row && node.size() > 0) {
-    throw InputError(path, "expected a " + shape + ", got a flat list of " + std::to_string(node.size()) +
-                               " numbers; write each row as a list, e.g. [[" + join(col_names) + "]]");
-  }
-  if (node.size() != rows) {
-    throw InputError(
-        path, "expected a " + shape + ", got " + std::to_string(node.size()) + (node.size() == 1 ? " row" : " rows"));
-  }
-  Eigen::MatrixXd m(static_cast<Eigen::Index>(rows), static_cast<Eigen::Index>(cols));
-  for (std::size_t i = 0; i < rows; ++i) {
-    const std::string row_path = index_path(path, i);
-    if (!node[i].IsSequence()) {
-      throw InputError(row_path, "expected a row of " + entries_hint(cols, col_names, col_what) + " (" + row_what +
-                                     " " + row_names[i] + "), got " + describe(node[i]));
-    }
-    const std::vector<double> row = to_vector(node[i], row_path, col_names, col_what);
-    for (std::size_t j = 0; j < cols; ++j) {
-      m(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = row[j];
-    }
-  }
-  return m;
-}
-
-// -----------------------------------------------------------------------------------------
 // [SECTION] Sections of the file
 // -----------------------------------------------------------------------------------------
 
@@ -226,27 +53,6 @@ void read_version(const YAML::Node& root, Session& s) {
   }
   // Older versions would be upgraded here, one branch per version. Version 1 is the first.
   s.version = static_cast<int>(v);
-}
-
-const RobotModel& read_model(const YAML::Node& root, Session& s) {
-  const YAML::Node model = require_map(
-      required(root, "model", "", "model: {name: <robot>}; known robots: " + join(builtin_models().names())), "model",
-      "name and optional parameters");
-  check_keys(model, "model", kModelKeys);
-  s.model = to_string(required(model, "name", "model", "a robot name, one of " + join(builtin_models().names())),
-                      "model.name");
-  const RobotModel& robot = builtin_models().get(s.model, "model.name");
-  const YAML::Node params = model["parameters"];
-  if (present(params)) {
-    require_map(params, "model.parameters", "parameter: value pairs");
-    const std::vector<std::string> names = parameter_names(robot);
-    check_keys(params, "model.parameters", names);
-    for (auto it = params.begin(); it != params.end(); ++it) {
-      const std::string name = it->first.Scalar();
-      s.parameters[name] = to_double(it->second, "model.parameters." + name);
-    }
-  }
-  return robot;
 }
 
 void read_solver(const YAML::Node& node, SolverConfig& solver) {
@@ -324,32 +130,62 @@ void read_controller(const YAML::Node& root, const RobotModel& robot, Controller
   if (present(node["decoupled"])) c.decoupled = to_bool(node["decoupled"], "controller.decoupled");
 }
 
+/// The keys of a reference mapping at `path`; `names` are what its state/states/base refer to
+/// (the model's states, or its inputs for an input's own reference).
+void read_reference_fields(const YAML::Node& node, const std::string& path, const std::vector<std::string>& names,
+                           const char* what, ReferenceConfig& r) {
+  check_keys(node, path, {});
+  for (auto it = node.begin(); it != node.end(); ++it) {
+    const std::string key = it->first.Scalar();
+    const std::string kpath = path + "." + key;
+    if (!present(it->second)) continue;
+    if (key == "kind") {
+      r.kind = to_string(it->second, kpath);
+    } else if (key == "state") {
+      r.state = to_string(it->second, kpath);
+    } else if (key == "states") {
+      r.states = to_names(it->second, kpath, std::string(what) + " names (" + join(names) + ")");
+    } else if (key == "file") {
+      r.file = to_string(it->second, kpath);
+    } else if (key == "base") {
+      r.base = to_vector(it->second, kpath, names, what);
+    } else if (key == "inputs") {
+      continue;  // read_input_references
+    } else {
+      if (!it->second.IsScalar()) {
+        throw InputError(kpath, "expected a number (reference parameters are numbers), got " + describe(it->second));
+      }
+      r.params[key] = to_double(it->second, kpath);
+    }
+  }
+}
+
+/// reference.inputs: input: value, or input: {kind: ..., parameters} (u_ref of that input).
+void read_input_references(const YAML::Node& node, const RobotModel& robot, ReferenceConfig& r) {
+  const std::string path = "reference.inputs";
+  require_map(node, path, "input: value pairs, or input: {kind: sine, ...}; inputs: " + join(robot.input_names));
+  check_keys(node, path, robot.input_names);
+  for (auto it = node.begin(); it != node.end(); ++it) {
+    InputReference in;
+    in.input = it->first.Scalar();
+    const std::string ipath = path + "." + in.input;
+    if (it->second.IsMap()) {
+      in.constant = false;
+      if (present(it->second["inputs"])) throw InputError(ipath + ".inputs", "an input's reference has no inputs");
+      read_reference_fields(it->second, ipath, robot.input_names, "input", in.signal);
+    } else {
+      in.value = to_double(it->second, ipath);
+    }
+    r.inputs.push_back(in);
+  }
+}
+
 void read_reference(const YAML::Node& root, const RobotModel& robot, ReferenceConfig& r) {
   const YAML::Node node = root["reference"];
   if (!present(node)) return;
-  require_map(node, "reference", "kind, state, base and the kind's parameters");
-  check_keys(node, "reference", {});
-  for (auto it = node.begin(); it != node.end(); ++it) {
-    const std::string key = it->first.Scalar();
-    const std::string path = "reference." + key;
-    if (!present(it->second)) continue;
-    if (key == "kind") {
-      r.kind = to_string(it->second, path);
-    } else if (key == "state") {
-      r.state = to_string(it->second, path);
-    } else if (key == "states") {
-      r.states = to_names(it->second, path, "state names (" + join(robot.state_names) + ")");
-    } else if (key == "file") {
-      r.file = to_string(it->second, path);
-    } else if (key == "base") {
-      r.base = to_vector(it->second, path, robot.state_names, "state");
-    } else {
-      if (!it->second.IsScalar()) {
-        throw InputError(path, "expected a number (reference parameters are numbers), got " + describe(it->second));
-      }
-      r.params[key] = to_double(it->second, path);
-    }
-  }
+  require_map(node, "reference", "kind, state, base, inputs and the kind's parameters");
+  read_reference_fields(node, "reference", robot.state_names, "state", r);
+  if (present(node["inputs"])) read_input_references(node["inputs"], robot, r);
 }
 
 void read_estimator(const YAML::Node& root, const RobotModel& robot, EstimatorConfig& e) {
@@ -421,13 +257,15 @@ void read_simulation(const YAML::Node& root, const RobotModel& robot, Simulation
   }
 }
 
-Session read_tree(const YAML::Node& root) {
+Session read_tree(const YAML::Node& root, const std::string& source_dir) {
   Session s;
+  s.source_dir = source_dir;
   read_version(root, s);  // first: a newer file may use keys this build does not know
   check_keys(root, "", kTopKeys);
   if (present(root["name"])) s.name = to_string(root["name"], "name");
   if (present(root["description"])) s.description = to_string(root["description"], "description");
-  const RobotModel& robot = read_model(root, s);
+  const std::shared_ptr<const RobotModel> model = read_model_section(root, s);
+  const RobotModel& robot = *model;
   read_controller(root, robot, s.controller);
   read_reference(root, robot, s.reference);
   read_estimator(root, robot, s.estimator);
@@ -490,8 +328,8 @@ InputError locate(const InputError& e, const YAML::Node& root, const std::string
 
 }  // namespace
 
-Session session_yaml::read_session_tree(const YAML::Node& root) {
-  Session s = read_tree(root);
+Session session_yaml::read_session_tree(const YAML::Node& root, const std::string& source_dir) {
+  Session s = read_tree(root, source_dir);
   validate_session(s);
   return s;
 }
@@ -518,10 +356,10 @@ YAML::Node session_yaml::load_session_tree(const std::string& yaml_text, const s
   return root;
 }
 
-Session parse_session(const std::string& yaml_text, const std::string& source) {
+Session parse_session(const std::string& yaml_text, const std::string& source, const std::string& source_dir) {
   const YAML::Node root = load_session_tree(yaml_text, source);
   try {
-    return read_session_tree(root);
+    return read_session_tree(root, source_dir);
   } catch (const InputError& e) {
     throw locate(e, root, source);
   } catch (const YAML::Exception& e) {
@@ -546,9 +384,7 @@ SessionLabel read_session_label(const std::string& yaml_text) {
 }
 
 Session load_session(const std::string& path) {
-  Session s = parse_session(read_file(path), path);
-  s.source_dir = std::filesystem::path(path).parent_path().string();
-  return s;
+  return parse_session(read_file(path), path, std::filesystem::path(path).parent_path().string());
 }
 
 }  // namespace mpc

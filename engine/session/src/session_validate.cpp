@@ -7,7 +7,6 @@
 
 #include "mpc/common/error.hpp"
 #include "mpc/model/robot_model.hpp"
-#include "mpc/models/builtin.hpp"
 #include "mpc/session/session.hpp"
 #include "mpc/sim/loop_estimator.hpp"
 #include "session_yaml.hpp"
@@ -180,12 +179,26 @@ void validate_version(const Session& s) {
   }
 }
 
-/// The registered model of the session, after its parameter overrides: names first (with the
-/// list of valid ones), then the model's own range checks.
-const RobotModel& validate_model(const Session& s) {
-  const ModelRegistry& registry = builtin_models();
-  if (s.model.empty()) throw InputError("model.name", "missing; expected one of " + join(registry.names()));
-  const RobotModel& robot = registry.get(s.model, "model.name");
+/// A discrete-time model is sampled at the controller's period and simulated as it is.
+void validate_discrete_model(const Session& s) {
+  const double dt = s.linear_model.dt, dc = s.controller.dt;
+  if (std::abs(dt - dc) > 1e-12 * std::max(dt, dc)) {
+    throw InputError("model.dt", "the model's matrices are sampled at " + format_number(dt) +
+                                     " s but controller.dt is " + format_number(dc) + " s; set controller.dt: " +
+                                     format_number(dt) + ", or give the continuous-time model (time: continuous)");
+  }
+  if (s.simulation.plant == "nonlinear") {
+    throw InputError("simulation.plant",
+                     "a discrete-time model has no continuous dynamics to integrate; use plant: linear (the "
+                     "model is stepped as it is)");
+  }
+}
+
+/// The session's model after its parameter overrides: names first (with the list of valid
+/// ones), then the model's own range checks; a discrete-time model's sample time against dt.
+std::shared_ptr<const RobotModel> validate_model(const Session& s) {
+  const std::shared_ptr<const RobotModel> model = session_model(s);
+  const RobotModel& robot = *model;
   const std::vector<std::string> pnames = parameter_names(robot);
   ModelParameters params = robot.default_parameters();
   for (const auto& [name, value] : s.parameters) {
@@ -198,7 +211,8 @@ const RobotModel& validate_model(const Session& s) {
     params.set(name, value);
   }
   if (!s.parameters.empty()) robot.make_plant(params);  // the model's own range checks
-  return robot;
+  if (s.model_kind == "linear" && s.linear_model.discrete) validate_discrete_model(s);
+  return model;
 }
 
 /// Period, horizon, weights, bounds and solver (the fallback is checked after the reference).
@@ -233,6 +247,13 @@ void validate_reference(const ReferenceConfig& r, const RobotModel& robot) {
       throw InputError("reference." + key, "expected a finite number, got " + format_number(value));
   }
   check_state_names(r.states, "reference.states", robot);
+  for (const InputReference& in : r.inputs) {
+    const std::string path = "reference.inputs." + in.input;
+    if (std::find(robot.input_names.begin(), robot.input_names.end(), in.input) == robot.input_names.end())
+      throw InputError(path, "unknown input '" + in.input + "'; expected one of " + join(robot.input_names));
+    if (in.constant && !std::isfinite(in.value))
+      throw InputError(path, "expected a finite number, got " + format_number(in.value));
+  }
 }
 
 void validate_fallback(const FallbackConfig& fb, const RobotModel& robot) {
@@ -331,7 +352,8 @@ void validate_simulation(const SimulationConfig& sim, const RobotModel& robot) {
 
 void validate_session(const Session& s) {
   validate_version(s);
-  const RobotModel& robot = validate_model(s);
+  const std::shared_ptr<const RobotModel> model = validate_model(s);
+  const RobotModel& robot = *model;
   validate_controller(s.controller, robot);
   validate_reference(s.reference, robot);
   validate_fallback(s.controller.fallback, robot);

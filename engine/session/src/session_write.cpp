@@ -48,15 +48,6 @@ void write_weight(std::ostringstream& out, const char* key, const Eigen::MatrixX
   for (Eigen::Index i = 0; i < w.rows(); ++i) out << "    - " << format_list(matrix_row(w, i)) << "\n";
 }
 
-void write_model(std::ostringstream& out, const Session& s) {
-  out << "model:\n  name: " << format_string(s.model) << "\n";
-  if (s.parameters.empty()) return;
-  out << "  parameters:\n";
-  for (const auto& [name, value] : s.parameters) {
-    out << "    " << format_string(name) << ": " << format_number(value) << "\n";
-  }
-}
-
 void write_solver(std::ostringstream& out, const SolverConfig& solver) {
   out << "  solver:\n";
   out << "    name: " << format_string(solver.name) << "\n";
@@ -108,6 +99,21 @@ void write_reference(std::ostringstream& out, const ReferenceConfig& r) {
   if (!r.file.empty()) out << "  file: " << format_string(r.file) << "\n";
   if (!r.base.empty()) out << "  base: " << format_list(r.base) << "\n";
   for (const auto& [key, value] : r.params) out << "  " << format_string(key) << ": " << format_number(value) << "\n";
+  if (r.inputs.empty()) return;
+  out << "  inputs:\n";
+  for (const InputReference& in : r.inputs) {
+    out << "    " << format_string(in.input) << ": ";
+    if (in.constant) {
+      out << format_number(in.value) << "\n";
+      continue;
+    }
+    const ReferenceConfig& g = in.signal;
+    out << "{kind: " << format_string(g.kind);
+    if (!g.state.empty()) out << ", state: " << format_string(g.state);
+    if (!g.file.empty()) out << ", file: " << format_string(g.file);
+    for (const auto& [key, value] : g.params) out << ", " << format_string(key) << ": " << format_number(value);
+    out << "}\n";
+  }
 }
 
 void write_estimator(std::ostringstream& out, const EstimatorConfig& e, bool every_key) {
@@ -157,7 +163,7 @@ std::string session_yaml::write_session(const Session& s, bool every_key) {
   out << "version: " << s.version << "\n";
   if (!s.name.empty()) out << "name: " << format_string(s.name) << "\n";
   if (!s.description.empty()) out << "description: " << format_string(s.description) << "\n";
-  write_model(out, s);
+  write_model_section(out, s);
   write_controller(out, s.controller, every_key);
   write_reference(out, s.reference);
   write_estimator(out, s.estimator, every_key);

@@ -10,6 +10,7 @@
 
 #include "mpc/common/csv.hpp"
 #include "mpc/common/error.hpp"
+#include "input_reference.hpp"
 
 namespace mpc {
 namespace {
@@ -679,9 +680,22 @@ std::vector<std::string> reference_kinds() {
   return out;
 }
 
+std::unique_ptr<Reference> make_reference(const ReferenceConfig& c, const std::vector<std::string>& state_names,
+                                          const std::vector<std::string>& input_names,
+                                          const Eigen::VectorXd& operating_input, const std::string& source_dir) {
+  return with_input_reference(make_state_reference(c, state_names, source_dir), c, input_names, operating_input,
+                              source_dir);
+}
+
 std::unique_ptr<Reference> make_reference(const ReferenceConfig& c, const std::vector<std::string>& state_names, int nu,
                                           const std::string& source_dir) {
-  (void)nu;
+  std::vector<std::string> inputs;
+  for (int i = 0; i < nu; ++i) inputs.push_back("u" + std::to_string(i));
+  return make_reference(c, state_names, inputs, Eigen::VectorXd::Zero(nu), source_dir);
+}
+
+std::unique_ptr<Reference> make_state_reference(const ReferenceConfig& c, const std::vector<std::string>& state_names,
+                                                const std::string& source_dir) {
   const ReferenceKindInfo* spec = find_kind(c.kind);
   if (!spec) throw InputError("reference.kind", "unknown kind '" + c.kind + "'; known: " + join(reference_kinds()));
   const Eigen::VectorXd base = reference_base(c, state_names);

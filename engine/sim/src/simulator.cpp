@@ -53,8 +53,7 @@ int inner_updates_per_period(const Plant& plant, double dt) {
 Simulator::Simulator(const Scenario& scenario)
     : scenario_(scenario),
       controller_(scenario.problem, make_solver(scenario.solver, &scenario.problem), scenario.fallback),
-      reference_(
-          make_reference(scenario.reference, scenario.robot->state_names, scenario.robot->nu(), scenario.source_dir)) {
+      reference_(make_scenario_reference(scenario)) {
   const SimulationConfig& sc = scenario_.simulation;
   const MpcProblem& p = scenario_.problem;
   const Plant& plant = *scenario_.plant;
@@ -100,7 +99,6 @@ Simulator::Simulator(const Scenario& scenario)
   out_.setZero(static_cast<Eigen::Index>(out_names.size()));
   const int n_int = use_sim_state_ ? plant.sim_nx() : nx;
   rk4_ = Rk4(n_int);
-  u_op_ = plant.operating_input();
 
   const DisturbanceConfig& d = sc.disturbance;
   input_offset_ = vector_or_fill(d.input_offset, nu, 0.0);
@@ -177,7 +175,6 @@ bool Simulator::sense_and_estimate(int k) {
 const StepInfo& Simulator::control(double t) {
   const MpcProblem& p = scenario_.problem;
   sample_window(*reference_, t, p.model.dt, x_ref_win_, u_ref_win_);
-  u_ref_win_.colwise() += u_op_;  // input reference relative to the operating point (hover thrust)
   const StepInfo& info =
       decoupled_ ? decoupled_->step(x_hat_, x_ref_win_, u_ref_win_) : controller_.step(x_hat_, x_ref_win_, u_ref_win_);
   const Eigen::VectorXd& u0 = decoupled_ ? decoupled_->u0() : controller_.u0();

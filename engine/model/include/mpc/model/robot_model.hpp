@@ -53,6 +53,10 @@ class Plant {
   /// False when the operating point is a nominal motion rather than a rest point (a moving
   /// differential drive): f(x_op, u_op) ≠ 0 and linearize() carries it in c.
   virtual bool operating_point_is_equilibrium() const { return true; }
+  /// Models given in discrete time (a user's A, B sampled at some dt): the MPC plans on this
+  /// model as it is and the simulator steps it; such a plant has no continuous dynamics
+  /// (dynamics() writes NaN). nullptr for continuous-time models, the usual case.
+  virtual const LinearModel* discrete_model() const { return nullptr; }
 
   // ---- Simulation structure (the defaults describe a plain plant) -------------------------
   // The nonlinear simulation integrates sim_dynamics() on a simulation state xs of sim_nx()
@@ -136,6 +140,12 @@ class RobotModel {
   std::vector<std::string> state_names, state_units;  ///< nx each
   std::vector<std::string> input_names, input_units;  ///< nu each
   std::string default_session;                        ///< file in sessions/ ("tumbller_sine.yaml")
+  /// How the model was given: "builtin" (compiled in, models/), "linear" (matrices in a session)
+  /// or "nonlinear" (equations in a session).
+  std::string kind = "builtin";
+  /// How the MPC discretizes the continuous linearization: zoh | euler | tustin | foh (unused
+  /// for discrete-time models).
+  std::string discretization = "zoh";
   int nx() const { return static_cast<int>(state_names.size()); }
   int nu() const { return static_cast<int>(input_names.size()); }
   virtual ModelParameters default_parameters() const = 0;

@@ -21,9 +21,11 @@
 // only reference.state (a state name), reference.base (nx) and finiteness are checked.
 #include <Eigen/Dense>
 #include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
+#include "mpc/model/user_model.hpp"
 #include "mpc/sim/config.hpp"
 #include "mpc/sim/reference.hpp"
 #include "mpc/solvers/solver_factory.hpp"
@@ -56,8 +58,16 @@ struct Session {
   int version = kSessionVersion;
   std::string name;
   std::string description;
-  std::string model;                         ///< registry name (model.name)
-  std::map<std::string, double> parameters;  ///< overrides (model.parameters)
+  /// model.kind: "builtin" (a shipped robot, by name), "linear" (matrices) or "nonlinear"
+  /// (equations), the last two written in the file (README "Your own robot").
+  std::string model_kind = "builtin";
+  std::string model;                         ///< model.name: the robot's registry name, or a user model's label
+  std::map<std::string, double> parameters;  ///< overrides (model.parameters) of the model's parameter values
+  LinearModelSpec linear_model;              ///< model.kind linear
+  NonlinearModelSpec nonlinear_model;        ///< model.kind nonlinear (its parameters with their declared values)
+  /// The linear or nonlinear model built from the spec when the file was read (session_model()
+  /// builds it when this is empty). Not written to YAML; after editing a spec, reset it.
+  std::shared_ptr<const RobotModel> user_model;
   ControllerConfig controller;
   ReferenceConfig reference;
   EstimatorConfig estimator;
@@ -67,9 +77,14 @@ struct Session {
   std::string source_dir;
 };
 
-/// Parse YAML text. `source` names the file in messages. Validates everything (including sizes
-/// against the registered model); throws InputError naming the key path.
-Session parse_session(const std::string& yaml_text, const std::string& source = "session");
+/// Parse YAML text. `source` names the file in messages; relative paths in it (model matrix
+/// files, reference.file) resolve against `source_dir`. Validates everything (including sizes
+/// against the model); throws InputError naming the key path.
+Session parse_session(const std::string& yaml_text, const std::string& source = "session",
+                      const std::string& source_dir = "");
+/// The model a session runs: the shipped robot it names, or the linear/nonlinear model it
+/// writes (s.user_model, or built from the spec). Throws InputError naming the model key.
+std::shared_ptr<const RobotModel> session_model(const Session& s);
 Session load_session(const std::string& path);
 /// What a session text says about itself, for pickers that list files a full parse may refuse.
 struct SessionLabel {

@@ -26,6 +26,10 @@ namespace mpc {
 ///           period | omega, center_x, center_y, phase, time}
 ///   base: nx values for the other states (empty = zeros); path centres/starts default to the
 ///         base values of their states
+///   inputs: u_ref per input (absolute values), a constant or a reference of its own whose
+///         `state` is the input; inputs not listed follow the model's operating input (hover
+///         thrust, cruise voltage)
+struct InputReference;
 struct ReferenceConfig {
   std::string kind = "constant";
   std::string state;
@@ -33,6 +37,15 @@ struct ReferenceConfig {
   std::string file;
   std::map<std::string, double> params;
   std::vector<double> base;
+  std::vector<InputReference> inputs;
+};
+
+/// reference.inputs.<input>: a constant, or any kind driving that input (its `state` is the input).
+struct InputReference {
+  std::string input;
+  bool constant = true;
+  double value = 0.0;      ///< constant: u_ref of the input
+  ReferenceConfig signal;  ///< otherwise: the kind and its parameters (base = the operating input)
 };
 
 class Reference {
@@ -70,6 +83,11 @@ std::vector<std::string> reference_kinds();
 const std::vector<ReferenceKindInfo>& reference_kind_info();
 /// Throws InputError("reference.<key>") for an unknown kind, state, parameter or a bad size.
 /// `source_dir` resolves a relative `file` (the session file's directory; "" = working directory).
+/// u_ref is `operating_input` (nu entries) except for the inputs config.inputs sets.
+std::unique_ptr<Reference> make_reference(const ReferenceConfig& config, const std::vector<std::string>& state_names,
+                                          const std::vector<std::string>& input_names,
+                                          const Eigen::VectorXd& operating_input, const std::string& source_dir = "");
+/// The same with nu unnamed inputs (u0, u1, ...) whose operating input is zero.
 std::unique_ptr<Reference> make_reference(const ReferenceConfig& config, const std::vector<std::string>& state_names,
                                           int nu, const std::string& source_dir = "");
 

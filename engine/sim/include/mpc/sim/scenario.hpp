@@ -21,7 +21,7 @@ namespace mpc {
 struct Scenario {
   std::string name;   ///< the session's name (reports, exports)
   std::string model;  ///< the model's registry name (robot->name when robot is set)
-  const RobotModel* robot = nullptr;
+  std::shared_ptr<const RobotModel> robot;  ///< a shipped robot (not owned) or a model the session wrote
   ModelParameters parameters;  ///< defaults with the session's overrides applied
   std::shared_ptr<const Plant> plant;
   ContinuousModel continuous;  ///< linearization the MPC plans on
@@ -41,5 +41,10 @@ struct Scenario {
   double unconstrained_radius = 0.0;
   std::vector<std::string> warnings;  ///< tuning problems worth showing (also sent to the log)
 };
+
+/// The scenario's reference: r(t) for the states, and u_ref(t) the plant's operating input
+/// except where reference.inputs says otherwise. What the simulator, the log replay and the QP
+/// recorder all track.
+std::unique_ptr<Reference> make_scenario_reference(const Scenario& scenario);
 
 }  // namespace mpc

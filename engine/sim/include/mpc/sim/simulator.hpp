@@ -87,7 +87,6 @@ class Simulator {
   Eigen::VectorXd x_, x_next_, u_, u_dist_, x_hat_, y_;
   Eigen::VectorXd xs_, act_, act_min_, act_max_, out_;
   Rk4 rk4_{0};            ///< sized for the integrated state (sim_nx with a simulation state, else nx)
-  Eigen::VectorXd u_op_;  ///< nu, the plant's operating input (added to the input reference)
   Eigen::VectorXd input_offset_, input_std_, state_std_;  ///< nu, nu, nx (zeros = none)
   GaussianRng disturbance_rng_{1}, sensor_rng_{2};
   bool nonlinear_ = false, use_sim_state_ = false, has_input_noise_ = false, has_state_noise_ = false;
