@@ -2,13 +2,13 @@
 // file, line and column.
 #include "mpc/common/csv.hpp"
 
-#include <charconv>
 #include <cmath>
 #include <limits>
 
 #include "mpc/common/error.hpp"
 #include "mpc/common/io.hpp"
 #include "mpc/common/log.hpp"
+#include "mpc/common/text.hpp"
 
 namespace mpc {
 
@@ -40,14 +40,6 @@ std::string column_label(const Log& log, std::size_t field) {
 }
 
 bool is_nan_word(std::string_view s) { return s == "nan" || s == "NaN" || s == "NAN" || s == "-nan"; }
-
-/// Strict number: the whole field, no leading '+' needed; false if not a number.
-bool parse_number(std::string_view s, double& v) {
-  if (s.empty()) return false;
-  if (s.front() == '+') s.remove_prefix(1);
-  const auto r = std::from_chars(s.data(), s.data() + s.size(), v);
-  return r.ec == std::errc() && r.ptr == s.data() + s.size();
-}
 
 }  // namespace
 
@@ -96,7 +88,7 @@ Log parse_log_csv(const std::string& text, const std::string& source) {
   for (std::size_t i = 1; i < header.size(); ++i) log.columns.emplace_back(header[i]);
   {
     double dummy = 0.0;
-    if (parse_number(header[0], dummy))
+    if (parse_double(header[0], dummy))
       throw InputError(where(source, 1), "column 1: the first row must name the columns, got the number '" +
                                              std::string(header[0]) + "'");
   }
@@ -121,7 +113,7 @@ Log parse_log_csv(const std::string& text, const std::string& source) {
                        "expected " + std::to_string(nc) + " fields, got " + std::to_string(fields.size()));
     }
     double t = 0.0;
-    if (!parse_number(fields[0], t) || !std::isfinite(t))
+    if (!parse_double(fields[0], t) || !std::isfinite(t))
       throw InputError(where(source, line_no),
                        column_label(log, 0) + ": time must be a finite number, got '" + std::string(fields[0]) + "'");
     if (!times.empty() && !(t > times.back()))
@@ -134,7 +126,7 @@ Log parse_log_csv(const std::string& text, const std::string& source) {
       if (fields[f].empty() || is_nan_word(fields[f])) {
         v = std::numeric_limits<double>::quiet_NaN();
         ++log.missing_values;
-      } else if (!parse_number(fields[f], v) || std::isinf(v)) {
+      } else if (!parse_double(fields[f], v) || std::isinf(v)) {
         // A truncated last line whose final field was cut mid-number parses as a number; only
         // a missing field count is detectable, so anything else that is not a number is an error.
         throw InputError(where(source, line_no),
@@ -150,5 +142,54 @@ Log parse_log_csv(const std::string& text, const std::string& source) {
 }
 
 Log read_log_csv(const std::string& path) { return parse_log_csv(read_file(path), path); }
+
+Eigen::MatrixXd parse_matrix_csv(const std::string& text, const std::string& source) {
+  std::string_view all(text);
+  if (all.substr(0, 3) == "\xEF\xBB\xBF") all.remove_prefix(3);  // a UTF-8 byte order mark
+  std::vector<double> values;                                    // row by row
+  std::size_t cols = 0;
+  int first_row_line = 0, line_no = 0;
+  std::size_t start = 0;
+  while (start < all.size()) {
+    std::size_t nl = all.find('\n', start);
+    if (nl == std::string_view::npos) nl = all.size();
+    const std::string_view line = trim(all.substr(start, nl - start));
+    start = nl + 1;
+    ++line_no;
+    if (line.empty() || line.front() == '#') continue;
+    const auto fields = split(line);
+    if (first_row_line == 0) {
+      cols = fields.size();
+      first_row_line = line_no;
+    } else if (fields.size() != cols) {
+      throw InputError(where(source, line_no), "expected " + std::to_string(cols) + " numbers (as line " +
+                                                   std::to_string(first_row_line) + "), got " +
+                                                   std::to_string(fields.size()) + ": every row needs the same length");
+    }
+    for (std::size_t f = 0; f < fields.size(); ++f) {
+      const std::string column = "column " + std::to_string(f + 1) + ": ";
+      const std::string_view field = fields[f];
+      double v = 0.0;
+      if (field.empty())
+        throw InputError(where(source, line_no),
+                         column + "empty field (numbers are separated by single commas, none at the end)");
+      if (!parse_double(field, v)) {
+        const bool spaced = field.find_first_of(" \t") != std::string_view::npos;
+        throw InputError(where(source, line_no),
+                         column + "'" + std::string(field) + "' is not a number" +
+                             (spaced                      ? " (separate numbers with commas)"
+                              : line_no == first_row_line ? " (a header row of names is not allowed; start it with '#')"
+                                                          : ""));
+      }
+      if (!std::isfinite(v))
+        throw InputError(where(source, line_no), column + "'" + std::string(field) + "' is not a finite number");
+      values.push_back(v);
+    }
+  }
+  if (cols == 0) throw InputError(source, "no rows of numbers (the file is empty or only comments)");
+  const auto rows = static_cast<Eigen::Index>(values.size() / cols);
+  return Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+      values.data(), rows, static_cast<Eigen::Index>(cols));
+}
 
 }  // namespace mpc

@@ -1,19 +1,19 @@
-// QP sequence folders: Matrix Market reading (with file:line errors) and writing (17 digits).
+// QP sequence folders: Matrix Market reading (through the common parser, with file:line errors)
+// and writing (17 digits).
 #include "mpc/io/qp_io.hpp"
 
 #include <algorithm>
 #include <cctype>
-#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <string_view>
-#include <system_error>
 #include <vector>
 
 #include "mpc/common/error.hpp"
 #include "mpc/common/io.hpp"
+#include "mpc/common/matrix_market.hpp"
+#include "mpc/common/text.hpp"
 
 namespace mpc {
 namespace {
@@ -23,53 +23,10 @@ namespace fs = std::filesystem;
 // ---------------------------------------------------------------------------------------------
 // Reading
 
-struct Entry {
-  int row = 0, col = 0;  // 0-based
-  double value = 0.0;
-  int line = 0;
-};
-
-struct Parsed {
-  bool coordinate = true;
-  bool symmetric = false;
-  long long rows = 0, cols = 0;
-  int size_line = 0;
-  std::vector<Entry> entries;  // coordinate
-  Eigen::MatrixXd dense;       // array
-};
+using Entry = MatrixMarketEntry;
+using Parsed = MatrixMarketFile;
 
 std::string at(const std::string& path, int line) { return path + ":" + std::to_string(line); }
-
-std::string lower(std::string s) {
-  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return s;
-}
-
-std::vector<std::string_view> split(std::string_view line) {
-  std::vector<std::string_view> out;
-  std::size_t i = 0;
-  while (i < line.size()) {
-    while (i < line.size() && std::isspace(static_cast<unsigned char>(line[i]))) ++i;
-    const std::size_t b = i;
-    while (i < line.size() && !std::isspace(static_cast<unsigned char>(line[i]))) ++i;
-    if (i > b) out.push_back(line.substr(b, i - b));
-  }
-  return out;
-}
-
-bool parse_double(std::string_view s, double& v) {
-  if (!s.empty() && s.front() == '+') s.remove_prefix(1);
-  const auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
-  return ec == std::errc() && p == s.data() + s.size();
-}
-
-bool parse_integer(std::string_view s, long long& v) {
-  if (!s.empty() && s.front() == '+') s.remove_prefix(1);
-  const auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
-  return ec == std::errc() && p == s.data() + s.size();
-}
-
-std::string number_word(std::size_t k) { return k == 1 ? "number" : "numbers"; }
 
 std::string fmt(double v) {
   char buf[40];
@@ -83,174 +40,10 @@ std::string short_fmt(double v) {
   return buf;
 }
 
-const char* const kHeaderHelp =
-    "expected the header '%%MatrixMarket matrix coordinate real general' (or 'symmetric', or 'array real "
-    "general')";
-
-/// The lines of a text one at a time (without '\n' or a trailing '\r'), counting them from 1.
-class LineReader {
- public:
-  explicit LineReader(const std::string& text) : text_(text) {}
-  /// The next line, or false at the end of the text.
-  bool next(std::string_view& line) {
-    if (pos_ >= text_.size()) return false;
-    std::size_t end = text_.find('\n', pos_);
-    if (end == std::string::npos) end = text_.size();
-    line = std::string_view(text_).substr(pos_, end - pos_);
-    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
-    pos_ = end + 1;
-    ++line_no_;
-    return true;
-  }
-  int line_number() const { return line_no_; }  ///< of the last line read (0 before any)
-
- private:
-  const std::string& text_;
-  std::size_t pos_ = 0;
-  int line_no_ = 0;
-};
-
-/// Line 1: '%%MatrixMarket matrix coordinate|array real|integer|double general|symmetric'
-/// (symmetric only for coordinate); sets out.coordinate and out.symmetric.
-void read_header(std::string_view line, const std::string& path, Parsed& out) {
-  const auto tok = split(line);
-  if (tok.size() != 5 || lower(std::string(tok[0])) != "%%matrixmarket" || lower(std::string(tok[1])) != "matrix")
-    throw InputError(at(path, 1), std::string(kHeaderHelp) + ", got '" + std::string(line) + "'");
-  const std::string format = lower(std::string(tok[2])), field = lower(std::string(tok[3])),
-                    symmetry = lower(std::string(tok[4]));
-  if (format != "coordinate" && format != "array")
-    throw InputError(at(path, 1), "format '" + std::string(tok[2]) + "' is not supported (coordinate or array)");
-  if (field != "real" && field != "integer" && field != "double")
-    throw InputError(at(path, 1), "field '" + std::string(tok[3]) + "' is not supported (real or integer)");
-  out.coordinate = format == "coordinate";
-  if (symmetry == "symmetric" && out.coordinate) {
-    out.symmetric = true;
-  } else if (symmetry != "general") {
-    throw InputError(at(path, 1), "symmetry '" + std::string(tok[4]) + "' is not supported (" +
-                                      (out.coordinate ? "general or symmetric" : "general") + ")");
-  }
-}
-
-/// The size line (the first line that is neither a comment nor blank): rows, columns and, for
-/// coordinate, entries. Sets out.rows, out.cols, out.size_line and makes room for the values;
-/// returns the number of value lines that must follow.
-long long read_size_line(LineReader& lines, const std::string& path, Parsed& out) {
-  std::string_view line;
-  std::vector<std::string_view> tok;
-  for (;;) {
-    if (!lines.next(line))
-      throw InputError(at(path, lines.line_number() + 1), "unexpected end of file: expected the size line");
-    tok = split(line);
-    if (!tok.empty() && tok[0].front() != '%') break;
-  }
-  const int line_no = lines.line_number();
-  out.size_line = line_no;
-  const std::size_t n_size = out.coordinate ? 3 : 2;
-  if (tok.size() != n_size)
-    throw InputError(at(path, line_no), "size line: expected " + std::to_string(n_size) + " numbers (" +
-                                            (out.coordinate ? "rows columns entries" : "rows columns") + "), got " +
-                                            std::to_string(tok.size()));
-  long long sizes[3] = {0, 0, 0};
-  for (std::size_t k = 0; k < n_size; ++k) {
-    if (!parse_integer(tok[k], sizes[k]) || sizes[k] < 0)
-      throw InputError(at(path, line_no), "size line: '" + std::string(tok[k]) + "' is not a non-negative integer");
-  }
-  out.rows = sizes[0];
-  out.cols = sizes[1];
-  constexpr long long kMaxDim = 2'000'000'000;
-  if (out.rows > kMaxDim || out.cols > kMaxDim) throw InputError(at(path, line_no), "size line: dimension too large");
-  if (out.symmetric && out.rows != out.cols)
-    throw InputError(at(path, line_no), "a symmetric matrix must be square, got " + std::to_string(out.rows) + " x " +
-                                            std::to_string(out.cols));
-  const long long expected = out.coordinate ? sizes[2] : out.rows * out.cols;
-  if (out.coordinate && expected > out.rows * out.cols)
-    throw InputError(at(path, line_no), "size line: " + std::to_string(expected) + " entries do not fit in " +
-                                            std::to_string(out.rows) + " x " + std::to_string(out.cols));
-  if (out.coordinate) {
-    out.entries.reserve(static_cast<std::size_t>(expected));
-  } else {
-    out.dense.resize(out.rows, out.cols);
-  }
-  return expected;
-}
-
-/// Value line number `count` (0-based) on line `line_no`: 'row column value' (coordinate,
-/// 1-based indices in range, finite value) or 'value' (array, column-major; ±inf if
-/// allow_infinite). NaN is always an error.
-void read_value_line(const std::vector<std::string_view>& tok, const std::string& path, int line_no,
-                     bool allow_infinite, long long count, Parsed& out) {
-  const std::size_t n_tok = out.coordinate ? 3 : 1;
-  if (tok.size() != n_tok)
-    throw InputError(at(path, line_no), "expected " + std::to_string(n_tok) + " " + number_word(n_tok) + ", got " +
-                                            std::to_string(tok.size()));
-  double v = 0.0;
-  const std::string_view vs = tok[n_tok - 1];
-  if (!parse_double(vs, v)) throw InputError(at(path, line_no), "'" + std::string(vs) + "' is not a number");
-  if (std::isnan(v)) throw InputError(at(path, line_no), "value is NaN");
-  if (std::isinf(v) && (out.coordinate || !allow_infinite))
-    throw InputError(at(path, line_no), "value '" + std::string(vs) + "' is not finite");
-  if (!out.coordinate) {
-    out.dense(static_cast<Eigen::Index>(count % out.rows), static_cast<Eigen::Index>(count / out.rows)) = v;
-    return;
-  }
-  long long ij[2];
-  const char* what[2] = {"row", "column"};
-  const long long lim[2] = {out.rows, out.cols};
-  for (int k = 0; k < 2; ++k) {
-    if (!parse_integer(tok[static_cast<std::size_t>(k)], ij[k]))
-      throw InputError(at(path, line_no), std::string(what[k]) + " index '" +
-                                              std::string(tok[static_cast<std::size_t>(k)]) + "' is not an integer");
-    if (ij[k] < 1 || ij[k] > lim[k])
-      throw InputError(at(path, line_no), std::string(what[k]) + " index " + std::to_string(ij[k]) +
-                                              " out of range 1.." + std::to_string(lim[k]));
-  }
-  out.entries.push_back({static_cast<int>(ij[0] - 1), static_cast<int>(ij[1] - 1), v, line_no});
-}
-
-/// Parses the whole file: header, size line, then exactly the declared number of value lines
-/// (comments and blank lines skipped anywhere after the header). `allow_infinite`: array values
-/// may be ±inf (bounds); coordinate values must always be finite. NaN is always an error.
-/// Throws InputError("<path>:<line>") naming the first problem.
-Parsed parse(const std::string& text, const std::string& path, bool allow_infinite) {
-  Parsed out;
-  LineReader lines(text);
-  std::string_view line;
-  if (!lines.next(line)) throw InputError(at(path, 1), std::string("empty file; ") + kHeaderHelp);
-  read_header(line, path, out);
-  const long long expected = read_size_line(lines, path, out);
-  long long count = 0;
-  while (lines.next(line)) {
-    const std::vector<std::string_view> tok = split(line);
-    if (tok.empty() || tok[0].front() == '%') continue;
-    if (count == expected)
-      throw InputError(at(path, lines.line_number()), "more entries than the " + std::to_string(expected) +
-                                                          " the size line (line " + std::to_string(out.size_line) +
-                                                          ") declares");
-    read_value_line(tok, path, lines.line_number(), allow_infinite, count, out);
-    ++count;
-  }
-  if (count < expected)
-    throw InputError(at(path, lines.line_number() + 1), "unexpected end of file: expected " + std::to_string(expected) +
-                                                            " entries, got " + std::to_string(count));
-  return out;
-}
-
 /// Compressed CSC from entries (any order). Duplicates are errors naming both lines.
 SparseMatrix to_csc(long long rows, long long cols, std::vector<Entry> entries, const std::string& path,
-                    const char* duplicate_hint = "") {
-  std::stable_sort(entries.begin(), entries.end(),
-                   [](const Entry& a, const Entry& b) { return a.col != b.col ? a.col < b.col : a.row < b.row; });
-  for (std::size_t k = 1; k < entries.size(); ++k) {
-    const Entry& a = entries[k - 1];
-    const Entry& b = entries[k];
-    if (a.row == b.row && a.col == b.col) {
-      const Entry& later = a.line > b.line ? a : b;
-      const Entry& earlier = a.line > b.line ? b : a;
-      throw InputError(at(path, later.line), "duplicate entry (" + std::to_string(later.row + 1) + ", " +
-                                                 std::to_string(later.col + 1) + "), also on line " +
-                                                 std::to_string(earlier.line) + duplicate_hint);
-    }
-  }
+                    bool symmetric = false) {
+  sort_matrix_market_entries(entries, path, symmetric);
   SparseMatrix M(static_cast<Eigen::Index>(rows), static_cast<Eigen::Index>(cols));
   M.resizeNonZeros(static_cast<Eigen::Index>(entries.size()));
   int* outer = M.outerIndexPtr();
@@ -266,7 +59,11 @@ SparseMatrix to_csc(long long rows, long long cols, std::vector<Entry> entries, 
   return M;
 }
 
-Parsed parse_file(const std::string& path, bool allow_infinite) { return parse(read_file(path), path, allow_infinite); }
+Parsed parse_file(const std::string& path, bool allow_infinite) {
+  MatrixMarketOptions options;
+  options.allow_infinite = allow_infinite;
+  return load_matrix_market(path, options);
+}
 
 MatrixMarket to_public(Parsed p, const std::string& path) {
   MatrixMarket m;
@@ -289,8 +86,7 @@ SparseMatrix upper_from_parsed(Parsed p, const std::string& path) {
     // Either triangle: each entry (i, j) goes to (min, max). Both (i, j) and (j, i) is a duplicate.
     for (Entry& e : p.entries)
       if (e.row > e.col) std::swap(e.row, e.col);
-    return to_csc(p.rows, p.cols, std::move(p.entries), path,
-                  " (a 'symmetric' file stores one triangle; write 'general' to store both)");
+    return to_csc(p.rows, p.cols, std::move(p.entries), path, true);
   }
   // General: both triangles must agree; the upper one is kept.
   std::vector<Entry> all = p.entries;
@@ -325,12 +121,9 @@ SparseMatrix upper_from_parsed(Parsed p, const std::string& path) {
 }
 
 Eigen::MatrixXd dense_from_parsed(Parsed p, const std::string& path) {
-  if (!p.coordinate) return std::move(p.dense);
-  if (p.symmetric) throw InputError(at(path, 1), "expected an 'array' (or 'general') matrix, got 'symmetric'");
-  to_csc(p.rows, p.cols, p.entries, path);  // reports duplicates
-  Eigen::MatrixXd D = Eigen::MatrixXd::Zero(p.rows, p.cols);
-  for (const Entry& e : p.entries) D(e.row, e.col) = e.value;
-  return D;
+  if (p.coordinate && p.symmetric)
+    throw InputError(at(path, 1), "expected an 'array' (or 'general') matrix, got 'symmetric'");
+  return matrix_market_dense(std::move(p), path);
 }
 
 double canonical_bound(double v) { return v >= kInfinity ? kInfiniteBound : (v <= -kInfinity ? -kInfiniteBound : v); }
@@ -366,28 +159,12 @@ void append_number(std::string& s, double v) {
 // -------------------------------------------------------------------------------------------------
 
 MatrixMarket parse_matrix_market(const std::string& text, const std::string& path) {
-  return to_public(parse(text, path, true), path);
+  MatrixMarketOptions options;
+  options.allow_infinite = true;
+  return to_public(parse_matrix_market_text(text, path, options), path);
 }
 
 MatrixMarket read_matrix_market(const std::string& path) { return to_public(parse_file(path, true), path); }
-
-std::pair<long long, long long> read_matrix_market_size(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError(path, "cannot open");
-  // Header, then comments and blank lines, then the size line; the entries are not read.
-  std::string line;
-  int line_no = 0;
-  while (std::getline(in, line)) {
-    ++line_no;
-    const auto tok = split(line);
-    if (line_no == 1 || tok.empty() || tok[0].front() == '%') continue;
-    long long r = 0, c = 0;
-    if (tok.size() < 2 || !parse_integer(tok[0], r) || !parse_integer(tok[1], c) || r < 0 || c < 0)
-      throw InputError(at(path, line_no), "size line: expected 'rows columns ...', got '" + line + "'");
-    return {r, c};
-  }
-  throw InputError(at(path, line_no + 1), "unexpected end of file: expected the size line");
-}
 
 SparseMatrix read_symmetric_upper(const std::string& path) { return upper_from_parsed(parse_file(path, false), path); }
 
@@ -580,7 +357,13 @@ std::string describe_mpc_layout(const SparseLayout& L, const std::vector<std::st
     }
     return s;
   };
-  auto range = [](int b, int len) { return "[" + std::to_string(b) + ", " + std::to_string(b + len - 1) + "]"; };
+  auto range = [](int b, int len) {
+    std::string r = "[";  // appended, not "[" + ...: GCC 12's -Wrestrict misfires on that (bug 105329)
+    r += std::to_string(b);
+    r += ", ";
+    r += std::to_string(b + len - 1);
+    return r + "]";
+  };
   const std::string xs = names(state_names, L.nx, "x"), us = names(input_names, L.nu, "u");
   std::string s;
   s += "Sparse MPC QP: minimize 1/2 x'Px + q'x  s.t.  l <= A x <= u  (indices below are 0-based).\n";

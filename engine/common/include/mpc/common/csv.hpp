@@ -1,5 +1,5 @@
 #pragma once
-// CSV tables with a time column: robot logs and CSV references.
+// CSV tables with a time column (robot logs and CSV references), and CSV matrices.
 //
 // Format: a header row of column names, time [s] first; then one sample per line, fields
 // separated by commas (spaces around a field are ignored, CRLF accepted, blank lines at the
@@ -35,5 +35,13 @@ struct Log {
 Log parse_log_csv(const std::string& text, const std::string& source);
 /// Reads and parses a file. Throws InputError(path, ...) if it cannot be read or parsed.
 Log read_log_csv(const std::string& path);
+
+/// A matrix as CSV text (`source` names it in errors): one row per line, numbers separated by
+/// commas (spaces and tabs around them ignored, CRLF accepted), every row the same length; blank
+/// lines and lines starting with '#' are skipped. Every value must be a finite number. Errors
+/// are InputError("<source>:<line>", "column 2: 'nan' is not a finite number") and the like
+/// (empty field, not a number, a row of another length), or InputError(source, ...) when there
+/// is no row.
+Eigen::MatrixXd parse_matrix_csv(const std::string& text, const std::string& source);
 
 }  // namespace mpc

@@ -9,9 +9,9 @@
 // Values with |v| ≥ kInfinity (1e20) in l and u are infinite and read as ±1e30.
 #include <Eigen/Dense>
 #include <string>
-#include <utility>
 #include <vector>
 
+#include "mpc/common/matrix_market.hpp"
 #include "mpc/qp/mpc_problem.hpp"
 #include "mpc/qp/qp.hpp"
 
@@ -20,24 +20,24 @@ namespace mpc {
 /// The magnitude infinite bounds are stored with (QpBuilder and the Maros–Meszaros files use it).
 inline constexpr double kInfiniteBound = 1e30;
 
-/// A Matrix Market file's content. Coordinate files are returned as a compressed CSC matrix
-/// (symmetric files with the stored triangle only, as found); array files as a dense matrix.
+/// A Matrix Market file's content (parsed by mpc/common/matrix_market.hpp). Coordinate files are
+/// returned as a compressed CSC matrix (symmetric files with the stored triangle only, as
+/// found); array files as a dense matrix (symmetric ones with both triangles).
 struct MatrixMarket {
   bool coordinate = true;  ///< false for `array`
-  bool symmetric = false;  ///< `symmetric` symmetry (coordinate only)
+  bool symmetric = false;  ///< `symmetric` symmetry
   SparseMatrix sparse;     ///< coordinate: rows x cols, the entries as stored
   Eigen::MatrixXd dense;   ///< array: rows x cols
 };
 
-/// Reads `coordinate real|integer general|symmetric` and `array real|integer general`.
+/// Reads `coordinate|array real|integer general|symmetric`.
 /// Throws InputError("<path>:<line>", ...) for a wrong header, a malformed or truncated line,
 /// NaN or ±inf in a coordinate entry, NaN in an array entry, an index out of range, a duplicate
 /// entry or too many/few entries.
 MatrixMarket read_matrix_market(const std::string& path);
 /// The same, from text already in memory (`path` only names the source in errors).
 MatrixMarket parse_matrix_market(const std::string& text, const std::string& path);
-/// (rows, cols) from a Matrix Market file's size line, reading only the header.
-std::pair<long long, long long> read_matrix_market_size(const std::string& path);
+// read_matrix_market_size(path): in mpc/common/matrix_market.hpp.
 
 /// P as its upper triangle (CSC, compressed) from a Matrix Market P file. `symmetric`: every
 /// entry (i, j) is placed at (min, max), so either triangle (or a mix, without duplicates) is
