@@ -1,6 +1,11 @@
 #pragma once
 // Shared test utilities.
+#include <unistd.h>
+
 #include <Eigen/Dense>
+#include <atomic>
+#include <filesystem>
+#include <fstream>
 #include <random>
 #include <string>
 
@@ -13,6 +18,30 @@ inline std::string source_path(const std::string& rel) { return std::string(MPC_
 /// The Maros–Meszaros problems the tests solve, copied from the full set with their rows of
 /// optima.csv and osqp_baseline.csv (tests/data/maros_meszaros/README.md).
 inline std::string maros_meszaros_dir() { return source_path("tests/data/maros_meszaros"); }
+
+/// A fresh empty folder under the system temporary directory, removed at scope exit.
+struct TempDir {
+  std::filesystem::path path;
+  explicit TempDir(const std::string& prefix = "mpcstudio_test") {
+    static std::atomic<int> counter{0};
+    path = std::filesystem::temp_directory_path() /
+           (prefix + "_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
+    std::filesystem::remove_all(path);
+    std::filesystem::create_directories(path);
+  }
+  ~TempDir() {
+    std::error_code ec;
+    std::filesystem::remove_all(path, ec);
+  }
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  std::string file(const std::string& name) const { return (path / name).string(); }
+  /// Writes `text` (bytes as given) to the file `name` in the folder; returns its path.
+  std::string write(const std::string& name, const std::string& text) const {
+    std::ofstream(path / name, std::ios::binary) << text;
+    return file(name);
+  }
+};
 
 /// Random convex QP: P = MᵀM + δI (upper triangle, sparse with density), A random sparse,
 /// bounds around A x_feasible so the problem is feasible. Some rows are equalities.
