@@ -1,5 +1,6 @@
-# common: errors (InputError with its key path), the log sink, atomic file io, CSV tables,
-# the seeded Gaussian generator, the version. Knows no other room.
+# common: errors (InputError with its key path), the log sink, atomic file io, CSV tables and
+# matrices, the Matrix Market parser, the seeded Gaussian generator, the version. Knows no other
+# room.
 mpc_add_room(common)
 target_link_libraries(mpc_common PUBLIC Eigen3::Eigen)
 target_compile_definitions(mpc_common PUBLIC EIGEN_RUNTIME_NO_MALLOC)

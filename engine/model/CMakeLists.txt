@@ -1,3 +1,4 @@
-# model: continuous and discrete linear models, ZOH/Euler discretization, the Plant interface
-# (nonlinear dynamics, linearization, inner loops), the model registry, ODE integrators.
+# model: continuous and discrete linear models with outputs, ZOH/Euler/Tustin/FOH discretization,
+# matrices from .mtx, .csv and .mat files (matio), the Plant interface (nonlinear dynamics,
+# linearization, inner loops), the model registry, ODE integrators.
 mpc_add_room(model DEPS linalg PRIVATE_DEPS PkgConfig::GINAC PkgConfig::MATIO)
