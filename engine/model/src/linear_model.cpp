@@ -63,7 +63,7 @@ void check_continuous(const ContinuousModel& m) {
 }
 
 void check_dt(double dt) {
-  if (!(dt > 0) || !std::isfinite(dt)) throw InputError("controller.dt", "must be > 0");
+  if (!(dt > 0) || !std::isfinite(dt)) throw InputError("controller.dt", "must be a finite number > 0");
 }
 
 std::vector<std::string> default_names(const std::vector<std::string>& given, int n, const char* prefix) {
