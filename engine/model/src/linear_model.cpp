@@ -18,26 +18,27 @@ void check_outputs(const Eigen::MatrixXd& C, const Eigen::MatrixXd& D, const std
                    Eigen::Index nx, Eigen::Index nu, bool D_may_be_empty, bool names_may_be_empty) {
   const Eigen::Index ny = C.rows();
   if (C.size() == 0) {
-    if (C.rows() != 0 && nx != 0) throw InputError("model.C", "expected " + std::to_string(nx) + " columns (one per state), got 0");
+    if (C.rows() != 0 && nx != 0)
+      throw InputError("model.C", "expected " + std::to_string(nx) + " columns (one per state), got 0");
     if (D.size() != 0) throw InputError("model.D", "given without C: give C (outputs x states) too, or no D");
     if (!names.empty()) throw InputError("model.output_names", "given without C: the model has no outputs");
     return;
   }
   if (C.cols() != nx)
-    throw InputError("model.C", "expected " + std::to_string(nx) + " columns (one per state), got " +
-                                    std::to_string(C.cols()));
+    throw InputError("model.C",
+                     "expected " + std::to_string(nx) + " columns (one per state), got " + std::to_string(C.cols()));
   if (!C.allFinite()) throw InputError("model.C", "must be finite");
   if (D.size() == 0 && D_may_be_empty) {
     // D = 0
   } else if (D.size() == 0) {
-    throw InputError("model.D", "expected a " + dims(ny, nu) +
-                                    " matrix (outputs x inputs; zeros without feedthrough), got none");
+    throw InputError("model.D",
+                     "expected a " + dims(ny, nu) + " matrix (outputs x inputs; zeros without feedthrough), got none");
   } else if (D.rows() != ny) {
-    throw InputError("model.D", "expected " + std::to_string(ny) + " rows (one per output, as C), got " +
-                                    std::to_string(D.rows()));
+    throw InputError(
+        "model.D", "expected " + std::to_string(ny) + " rows (one per output, as C), got " + std::to_string(D.rows()));
   } else if (D.cols() != nu) {
-    throw InputError("model.D", "expected " + std::to_string(nu) + " columns (one per input), got " +
-                                    std::to_string(D.cols()));
+    throw InputError("model.D",
+                     "expected " + std::to_string(nu) + " columns (one per input), got " + std::to_string(D.cols()));
   } else if (!D.allFinite()) {
     throw InputError("model.D", "must be finite");
   }
@@ -62,7 +63,7 @@ void check_continuous(const ContinuousModel& m) {
 }
 
 void check_dt(double dt) {
-  if (!(dt > 0) || !std::isfinite(dt)) throw InputError("controller.dt", "must be > 0");
+  if (!(dt > 0) || !std::isfinite(dt)) throw InputError("controller.dt", "must be a finite number > 0");
 }
 
 std::vector<std::string> default_names(const std::vector<std::string>& given, int n, const char* prefix) {
@@ -101,8 +102,8 @@ void LinearModel::validate() const {
   if (static_cast<int>(input_names.size()) != nu()) throw InputError("model.input_names", "expected one per input");
   check_outputs(C, D, output_names, A.rows(), B.cols(), false, false);
   if (hold_offset.size() != 0 && (hold_offset.rows() != A.rows() || hold_offset.cols() != B.cols()))
-    throw InputError("model.hold_offset",
-                     "expected " + dims(A.rows(), B.cols()) + " (states x inputs), got " + dims(hold_offset.rows(), hold_offset.cols()));
+    throw InputError("model.hold_offset", "expected " + dims(A.rows(), B.cols()) + " (states x inputs), got " +
+                                              dims(hold_offset.rows(), hold_offset.cols()));
 }
 
 const char* discretization_name(Discretization d) { return kNames[static_cast<int>(d)]; }
