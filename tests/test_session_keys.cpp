@@ -268,7 +268,8 @@ TEST_CASE("bad keys, indices and values are errors that name the key", "[session
 
   const std::vector<Case> get_cases = {
       {"controller.horzon", "", "controller.horzon", "unknown key; expected one of dt, horizon, Q"},
-      {"reference.amplitud", "", "reference.amplitud", "expected one of kind, state, states, file, base, inputs, amplitude"},
+      {"reference.amplitud", "", "reference.amplitud",
+       "expected one of kind, state, states, file, base, inputs, amplitude"},
       {"controller.Q[4]", "", "controller.Q[4]", "index out of range: controller.Q has 4 entries"},
       {"controller.bounds", "", "controller.bounds", "is a mapping; get one of its keys (state_min, state_max"},
       {"controller.horizon.x", "", "controller.horizon", "is a value ('20'), it has no key 'x'"},

@@ -64,6 +64,7 @@ MpcController::MpcController(const MpcProblem& problem, std::unique_ptr<QpSolver
   pred_u_ = Eigen::MatrixXd::Zero(L.nu, L.N);
   e_ = Eigen::VectorXd::Zero(L.nx);
   xn_ = Eigen::VectorXd::Zero(L.nx);
+  xi_ = Eigen::VectorXd::Zero(L.nx);
   setup_status_ = solver_->setup(builder_.qp());
 }
 
@@ -79,7 +80,7 @@ const StepInfo& MpcController::step(const Eigen::Ref<const Eigen::VectorXd>& x_h
                                     const Eigen::Ref<const Eigen::MatrixXd>& u_ref) {
   const SparseLayout& L = builder_.layout();
   const auto t0 = std::chrono::steady_clock::now();
-  builder_.update(x_hat, x_ref, u_ref);
+  builder_.update(planning_state(x_hat, u_ref), x_ref, u_ref);
   solver_->update_q(builder_.q());
   solver_->update_bounds(builder_.l(), builder_.u());
   const QpResult& r = solver_->solve();
@@ -100,6 +101,21 @@ const StepInfo& MpcController::step(const Eigen::Ref<const Eigen::VectorXd>& x_h
     apply_fallback(x_hat, x_ref, u_ref);
   }
   return info_;
+}
+
+const Eigen::VectorXd& MpcController::planning_state(const Eigen::Ref<const Eigen::VectorXd>& x_hat,
+                                                     const Eigen::Ref<const Eigen::MatrixXd>& u_ref) {
+  const Eigen::MatrixXd& hold = builder_.problem().model.hold_offset;
+  xi_ = x_hat;
+  if (hold.size() == 0) return xi_;
+  // First-order hold: the model's state is xi = x - hold_offset u; the command about to change
+  // is estimated by the last one applied (the input reference before the first step).
+  if (have_plan_) {
+    xi_.noalias() -= hold * u0_;
+  } else {
+    xi_.noalias() -= hold * u_ref.col(0);
+  }
+  return xi_;
 }
 
 void MpcController::apply_fallback(const Eigen::Ref<const Eigen::VectorXd>& x_hat,

@@ -28,8 +28,8 @@ struct ExportData {
   std::string model_name;
   std::string model_title;
   std::string session_name;
-  std::string model_kind = "builtin";   ///< builtin | linear | nonlinear (how the model was given)
-  std::string discretization = "zoh";   ///< zoh | euler | tustin | foh, or discrete (given in discrete time)
+  std::string model_kind = "builtin";  ///< builtin | linear | nonlinear (how the model was given)
+  std::string discretization = "zoh";  ///< zoh | euler | tustin | foh, or discrete (given in discrete time)
   int nx = 0, nu = 0, horizon = 0;
   double dt = 0.0;
   std::vector<std::string> state_names, state_units, input_names, input_units;

@@ -83,8 +83,8 @@ class LinearUserPlant final : public Plant {
     u_op_ = user_model_detail::operating_vector(spec.operating_point.input, nu, "model.operating_point.input",
                                                 input_names, "input");
     for (const SignalInfo& o : spec.outputs) output_units_.push_back(o.unit);
-    output_names_ = user_model_detail::names_or_numbered(signal_names(spec.outputs), static_cast<int>(m_.C.rows()),
-                                                         "y", "model.outputs", "output");
+    output_names_ = user_model_detail::names_or_numbered(signal_names(spec.outputs), static_cast<int>(m_.C.rows()), "y",
+                                                         "model.outputs", "output");
     if (output_units_.size() != output_names_.size()) output_units_.assign(output_names_.size(), "");
     if (spec.discrete) {
       discrete_.A = m_.A;

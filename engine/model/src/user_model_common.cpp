@@ -45,9 +45,9 @@ void require_finite(const Eigen::MatrixXd& m, const std::string& where) {
     for (Eigen::Index i = 0; i < m.rows(); ++i) {
       if (std::isfinite(m(i, j))) continue;
       char buf[160];
-      std::snprintf(buf, sizeof buf, "entry (%ld, %ld) (row %ld, column %ld) is %g; every entry must be a finite number",
-                    static_cast<long>(i), static_cast<long>(j), static_cast<long>(i + 1), static_cast<long>(j + 1),
-                    m(i, j));
+      std::snprintf(
+          buf, sizeof buf, "entry (%ld, %ld) (row %ld, column %ld) is %g; every entry must be a finite number",
+          static_cast<long>(i), static_cast<long>(j), static_cast<long>(i + 1), static_cast<long>(j + 1), m(i, j));
       throw InputError(where, buf);
     }
   }

@@ -71,8 +71,9 @@ Eigen::MatrixXd to_rows(const YAML::Node& node, const std::string& path) {
   for (std::size_t i = 0; i < rows; ++i) {
     const std::string row_path = index_path(path, i);
     if (!node[i].IsSequence() || node[i].size() != cols) {
-      throw InputError(row_path, "expected a row of " + std::to_string(cols) + " numbers like the first row, got " +
-                                     (node[i].IsSequence() ? std::to_string(node[i].size()) + " numbers" : describe(node[i])));
+      throw InputError(row_path,
+                       "expected a row of " + std::to_string(cols) + " numbers like the first row, got " +
+                           (node[i].IsSequence() ? std::to_string(node[i].size()) + " numbers" : describe(node[i])));
     }
     for (std::size_t j = 0; j < cols; ++j)
       m(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = to_double(node[i][j], index_path(row_path, j));
@@ -119,11 +120,13 @@ void read_mat_matrices(const YAML::Node& model, const std::string& source_dir, L
                                        " (it has: " + (held.empty() ? "no numeric matrices" : held) +
                                        "); save A and B in it (save -v7 file.mat A B C D) or give model.A and model.B");
   }
+  // A sample time Ts > 0 (as MATLAB's c2d leaves it) makes the model discrete unless the
+  // session says time: continuous; model.dt, when given, wins over Ts.
   const auto ts = vars.find("Ts");
-  if (ts != vars.end() && spec.dt == 0.0 && ts->second.size() == 1 && ts->second(0, 0) > 0) {
-    spec.discrete = true;
-    spec.dt = ts->second(0, 0);
-  }
+  const bool time_given = present(model["time"]);
+  if (ts == vars.end() || ts->second.size() != 1 || !(ts->second(0, 0) > 0)) return;
+  if (!time_given) spec.discrete = true;
+  if (spec.discrete && spec.dt == 0.0) spec.dt = ts->second(0, 0);
 }
 
 OperatingPointSpec read_operating_point(const YAML::Node& model, const std::vector<SignalInfo>& states,
@@ -168,8 +171,11 @@ void read_linear(const YAML::Node& model, Session& s) {
   }
   if (present(model["dt"])) spec.dt = to_double(model["dt"], "model.dt");
   for (const char* key : {"A", "B", "c", "C", "D"}) {
-    MatrixSource* m = key[0] == 'A' ? &spec.A : key[0] == 'B' ? &spec.B : key[0] == 'c' ? &spec.c
-                    : key[0] == 'C' ? &spec.C : &spec.D;
+    MatrixSource* m = key[0] == 'A'   ? &spec.A
+                      : key[0] == 'B' ? &spec.B
+                      : key[0] == 'c' ? &spec.c
+                      : key[0] == 'C' ? &spec.C
+                                      : &spec.D;
     read_matrix(model, key, s.source_dir, *m);
   }
   read_mat_matrices(model, s.source_dir, spec);
@@ -185,7 +191,7 @@ void read_linear(const YAML::Node& model, Session& s) {
   if (present(model["inputs"])) spec.inputs = to_signals(model["inputs"], "model.inputs");
   if (present(model["outputs"])) spec.outputs = to_signals(model["outputs"], "model.outputs");
   s.user_model = make_linear_model(spec, s.model);  // sizes and values checked here
-  if (present(model["operating_point"])) {           // read against the model's names, checked again
+  if (present(model["operating_point"])) {          // read against the model's names, checked again
     spec.operating_point =
         read_operating_point(model, named(s.user_model->state_names), named(s.user_model->input_names), false);
     s.user_model = make_linear_model(spec, s.model);
@@ -224,8 +230,8 @@ void read_equations(const YAML::Node& model, NonlinearModelSpec& spec) {
   for (const std::string& n : names) {
     const YAML::Node e = dyn[n];
     if (!present(e))
-      throw InputError("model.dynamics." + n, "missing; give the time derivative of state " + n + ", e.g. " + n +
-                                                  ": \"...\"");
+      throw InputError("model.dynamics." + n,
+                       "missing; give the time derivative of state " + n + ", e.g. " + n + ": \"...\"");
     spec.dynamics.push_back(to_string(e, "model.dynamics." + n));
   }
   const YAML::Node out = model["outputs"];

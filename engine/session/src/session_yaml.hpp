@@ -34,11 +34,10 @@ inline const std::vector<std::string> kTopKeys = {"version",    "name",      "de
 inline const std::vector<std::string> kModelKeys = {"kind", "name", "parameters"};
 inline const std::vector<std::string> kModelKinds = {"builtin", "linear", "nonlinear"};
 inline const std::vector<std::string> kLinearModelKeys = {
-    "kind", "name", "time", "discretization", "dt", "file", "states", "inputs", "outputs",
-    "A",    "B",    "c",    "C",              "D",  "operating_point"};
-inline const std::vector<std::string> kNonlinearModelKeys = {"kind",     "name",    "states",          "inputs",
-                                                             "parameters", "dynamics", "outputs", "operating_point",
-                                                             "discretization"};
+    "kind", "name", "time", "discretization", "dt", "file", "states", "inputs", "outputs", "A", "B",
+    "c",    "C",    "D",    "operating_point"};
+inline const std::vector<std::string> kNonlinearModelKeys = {
+    "kind", "name", "states", "inputs", "parameters", "dynamics", "outputs", "operating_point", "discretization"};
 inline const std::vector<std::string> kOperatingPointKeys = {"state", "input", "trim"};
 inline const std::vector<std::string> kTrimKeys = {"inputs", "states"};
 inline const std::vector<std::string> kDiscretizations = {"zoh", "euler", "tustin", "foh"};

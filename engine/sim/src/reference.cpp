@@ -8,9 +8,9 @@
 #include <filesystem>
 #include <limits>
 
+#include "input_reference.hpp"
 #include "mpc/common/csv.hpp"
 #include "mpc/common/error.hpp"
-#include "input_reference.hpp"
 
 namespace mpc {
 namespace {

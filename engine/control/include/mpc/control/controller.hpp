@@ -68,6 +68,10 @@ class MpcController {
   FallbackLaw fallback_;
   SolveStatus setup_status_ = SolveStatus::unsolved;
   Eigen::VectorXd u0_;
+  Eigen::VectorXd xi_;  ///< nx, the state the QP starts from (x̂, or x̂ − Γ2 u under a first-order hold)
+  /// x̂ in the model's coordinates: x̂ itself, or x̂ − hold_offset u for a first-order-hold model.
+  const Eigen::VectorXd& planning_state(const Eigen::Ref<const Eigen::VectorXd>& x_hat,
+                                        const Eigen::Ref<const Eigen::MatrixXd>& u_ref);
   Eigen::MatrixXd pred_x_, pred_u_;
   Eigen::VectorXd e_, xn_;  ///< nx scratch (pd roll-out)
   StepInfo info_;

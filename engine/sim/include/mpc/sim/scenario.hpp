@@ -19,10 +19,10 @@
 namespace mpc {
 
 struct Scenario {
-  std::string name;   ///< the session's name (reports, exports)
-  std::string model;  ///< the model's registry name (robot->name when robot is set)
+  std::string name;                         ///< the session's name (reports, exports)
+  std::string model;                        ///< the model's registry name (robot->name when robot is set)
   std::shared_ptr<const RobotModel> robot;  ///< a shipped robot (not owned) or a model the session wrote
-  ModelParameters parameters;  ///< defaults with the session's overrides applied
+  ModelParameters parameters;               ///< defaults with the session's overrides applied
   std::shared_ptr<const Plant> plant;
   ContinuousModel continuous;  ///< linearization the MPC plans on
   MpcProblem problem;          ///< discretized (ZOH) with weights and bounds

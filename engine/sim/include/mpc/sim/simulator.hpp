@@ -86,7 +86,7 @@ class Simulator {
   Eigen::MatrixXd x_ref_win_, u_ref_win_;
   Eigen::VectorXd x_, x_next_, u_, u_dist_, x_hat_, y_;
   Eigen::VectorXd xs_, act_, act_min_, act_max_, out_;
-  Rk4 rk4_{0};            ///< sized for the integrated state (sim_nx with a simulation state, else nx)
+  Rk4 rk4_{0};  ///< sized for the integrated state (sim_nx with a simulation state, else nx)
   Eigen::VectorXd input_offset_, input_std_, state_std_;  ///< nu, nu, nx (zeros = none)
   GaussianRng disturbance_rng_{1}, sensor_rng_{2};
   bool nonlinear_ = false, use_sim_state_ = false, has_input_noise_ = false, has_state_noise_ = false;
