@@ -236,6 +236,30 @@ void input_plot(GuiState& state, const Trace& tr, const MpcProblem& pb, const Ro
   end_plot(plot);
 }
 
+/// A derived signal of the plant (Plant::outputs: the Tumbller's motor voltage, a user model's y).
+void output_plot(GuiState& state, const Trace& tr, int j, const TimeWindow& win, ImVec2 size, bool bottom) {
+  PlotScratch& s = state.scratch;
+  const StridedSpan t = span_of(tr.t);
+  const StridedSpan y = row_of(tr.outputs, j);
+  PlotAxes ax;
+  ax.x_min = win.t0;
+  ax.x_max = win.t1;
+  const std::string name = name_of(tr.output_names, j, "y");
+  ax.title = name + " (output)";
+  ax.y_label = unit_of(tr.output_units, j);
+  ax.x_label = bottom ? "time [s]" : "";
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  grow(lo, hi, win.part(y));
+  pad_range(lo, hi);
+  ax.y_min = lo;
+  ax.y_max = hi;
+  Plot plot;
+  if (!begin_plot(plot, "##plot", size, ax)) return;
+  plot.line(name.c_str(), t, y, colors::series(tr.nx + tr.nu + j), 2.0f, s);
+  cursor_and_hover(state, plot, tr, y, name.c_str(), StridedSpan{}, false);
+  end_plot(plot);
+}
+
 }  // namespace
 
 void draw_plot_stack(GuiState& state, const Trace& tr, const MpcProblem& problem, const RobotModel* robot) {
@@ -243,7 +267,8 @@ void draw_plot_stack(GuiState& state, const Trace& tr, const MpcProblem& problem
     ImGui::TextDisabled("The run has fewer than two steps.");
     return;
   }
-  const int count = tr.nx + tr.nu;
+  const int n_out = tr.outputs.cols() == tr.steps() ? static_cast<int>(tr.outputs.rows()) : 0;
+  const int count = tr.nx + tr.nu + n_out;
   const float spacing = ImGui::GetStyle().ItemSpacing.y;
   const ImVec2 avail = ImGui::GetContentRegionAvail();
   const float h = std::max(130.0f, (avail.y - spacing * static_cast<float>(count - 1)) / static_cast<float>(count));
@@ -260,8 +285,10 @@ void draw_plot_stack(GuiState& state, const Trace& tr, const MpcProblem& problem
     const ImVec2 size = ImGui::GetContentRegionAvail();
     if (i < tr.nx)
       state_plot(state, tr, problem, robot, i, k, win, size, i == count - 1);
-    else
+    else if (i < tr.nx + tr.nu)
       input_plot(state, tr, problem, robot, i - tr.nx, k, win, size, i == count - 1);
+    else
+      output_plot(state, tr, i - tr.nx - tr.nu, win, size, i == count - 1);
     ImGui::EndChild();
     ImGui::PopID();
   }

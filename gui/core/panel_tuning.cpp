@@ -12,6 +12,7 @@
 #include <limits>
 #include <string>
 
+#include "mpc/common/error.hpp"
 #include "mpc/model/robot_model.hpp"
 #include "mpc/models/builtin.hpp"
 #include "panels.hpp"
@@ -206,11 +207,20 @@ void label(const char* text) {
 
 /// Model combo (loads the model's default session) and session combo (every shipped session,
 /// grouped by model).
+/// The session's model (a shipped robot or the one the session writes); null when it does not build.
+std::shared_ptr<const RobotModel> model_of(const Session& s) {
+  try {
+    return session_model(s);
+  } catch (const InputError&) {
+    return nullptr;
+  }
+}
+
 void section_pickers(GuiState& state) {
   refresh_catalog(state);
   const Session& s = state.session;
-  const ModelRegistry& registry = builtin_models();
-  const RobotModel* robot = registry.find(s.model);
+  const std::shared_ptr<const RobotModel> model = model_of(s);
+  const RobotModel* robot = model.get();
   std::string to_load;
 
   label("model");
@@ -280,7 +290,8 @@ void section_pickers(GuiState& state) {
 void section_header(GuiState& state) {
   section_pickers(state);
   const Session& s = state.session;
-  const RobotModel* robot = builtin_models().find(s.model);
+  const std::shared_ptr<const RobotModel> model = model_of(s);
+  const RobotModel* robot = model.get();
   ImGui::TextUnformatted(s.name.empty() ? "(unnamed session)" : s.name.c_str());
   const char* title = robot != nullptr && !robot->title.empty() ? robot->title.c_str() : s.model.c_str();
   ImGui::SameLine();
@@ -795,7 +806,8 @@ void draw_tuning_panel(GuiState& state, const PanelRect& rect) {
     ImGui::End();
     return;
   }
-  const RobotModel* robot = builtin_models().find(state.session.model);
+  const std::shared_ptr<const RobotModel> model = model_of(state.session);
+  const RobotModel* robot = model.get();
   section_header(state);
   ImGui::Spacing();
   section_weights(state, robot);

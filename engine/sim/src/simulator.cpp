@@ -85,6 +85,8 @@ Simulator::Simulator(const Scenario& scenario)
   trace_.state_names = scenario_.robot->state_names;
   trace_.input_names = scenario_.robot->input_names;
   trace_.output_names = out_names;
+  trace_.output_units = plant.output_units();
+  trace_.output_units.resize(out_names.size());
   trace_.dt = dt;
   x_ref_win_.resize(nx, N + 1);
   u_ref_win_.resize(nu, N);

@@ -13,6 +13,7 @@ struct Trace {
   std::vector<std::string> state_names;   ///< nx
   std::vector<std::string> input_names;   ///< nu
   std::vector<std::string> output_names;  ///< n_out, the plant's derived signals (Plant::output_names)
+  std::vector<std::string> output_units;  ///< n_out (Plant::output_units; "" where the plant gives none)
   int nx = 0, nu = 0, horizon = 0, n_out = 0;
   double dt = 0.0;          ///< control period [s]
   Eigen::VectorXd t;        ///< steps, time of each control step [s]
