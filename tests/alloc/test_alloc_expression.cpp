@@ -1,0 +1,74 @@
+// Compiled model equations evaluate without allocating: a small tape on stack registers, and a
+// large one (over 512 registers) on its per-thread buffer after that buffer's first use.
+#include <catch2/catch.hpp>
+#include <string>
+
+#include "alloc_counter.hpp"
+#include "mpc/model/expression.hpp"
+
+namespace {
+
+/// Counts the allocations of every evaluation after one warm-up call of each.
+void check_no_allocation(const mpc::CompiledModelEquations& eq, const Eigen::VectorXd& x, const Eigen::VectorXd& u,
+                         const Eigen::VectorXd& p) {
+  Eigen::VectorXd xdot(eq.nx()), y(eq.ny());
+  Eigen::MatrixXd A(eq.nx(), eq.nx()), B(eq.nx(), eq.nu()), C(eq.ny(), eq.nx()), D(eq.ny(), eq.nu());
+  eq.dynamics(x, u, p, xdot);
+  eq.jacobians(x, u, p, A, B);
+  eq.dynamics_and_jacobians(x, u, p, xdot, A, B);
+  eq.outputs(x, u, p, y);
+  eq.output_jacobians(x, u, p, C, D);
+  std::size_t allocations = 0;
+  {
+    mpc::test::AllocationCounter c;
+    for (int k = 0; k < 10; ++k) {
+      eq.dynamics(x, u, p, xdot);
+      eq.jacobians(x, u, p, A, B);
+      eq.dynamics_and_jacobians(x, u, p, xdot, A, B);
+      eq.outputs(x, u, p, y);
+      eq.output_jacobians(x, u, p, C, D);
+    }
+    allocations = c.count();
+  }
+  CHECK(allocations == 0);
+  CHECK(xdot.allFinite());
+  CHECK(A.allFinite());
+}
+
+}  // namespace
+
+TEST_CASE("A cart-pole's equations evaluate without allocating", "[alloc][expression]") {
+  const std::string den = "((M+m)*J - (m*l*cos(theta))^2)";
+  const std::string push = "(F - b*x_dot + m*l*sin(theta)*theta_dot^2)";
+  const mpc::CompiledModelEquations eq(
+      {{"x", "x_dot", "theta", "theta_dot"}, {"F"}, {"M", "m", "l", "g", "b", "J"}},
+      {{"x", "x_dot"},
+       {"x_dot", "(J*" + push + " - m*l*cos(theta)*m*g*l*sin(theta)) / " + den},
+       {"theta", "theta_dot"},
+       {"theta_dot", "((M+m)*m*g*l*sin(theta) - m*l*cos(theta)*" + push + ") / " + den}},
+      {{"y0", "x + l*sin(theta)"}, {"y1", "F*theta"}});
+  Eigen::VectorXd p(6);
+  p << 0.493, 0.312, 0.4, 9.81, 0.1, 0.0515;
+  check_no_allocation(eq, Eigen::Vector4d(0.1, -0.2, 0.3, 0.4), Eigen::VectorXd::Constant(1, 0.5), p);
+}
+
+TEST_CASE("A tape larger than the stack registers evaluates without allocating", "[alloc][expression]") {
+  // 12 states, each equation 12 sines of other states: over a thousand registers with the Jacobians.
+  const int n = 12;
+  mpc::ExpressionScope scope;
+  for (int i = 0; i < n; ++i) scope.states.push_back("x" + std::to_string(i));
+  scope.inputs = {"u"};
+  scope.parameters = {"k"};
+  std::vector<mpc::EquationText> f;
+  for (int i = 0; i < n; ++i) {
+    std::string text = "u*k";
+    for (int j = 0; j < n; ++j) {
+      text += " + sin(" + std::to_string(j + 1) + "*x" + std::to_string(i) + " - x" + std::to_string(j) + ")^2";
+    }
+    f.push_back({"x" + std::to_string(i), text});
+  }
+  const mpc::CompiledModelEquations eq(scope, f);
+  REQUIRE(eq.tape_length() > 600);
+  check_no_allocation(eq, Eigen::VectorXd::LinSpaced(n, -1.0, 1.0), Eigen::VectorXd::Constant(1, 0.5),
+                      Eigen::VectorXd::Constant(1, 2.0));
+}
