@@ -236,9 +236,10 @@ TEST_CASE("Powers: integer ones by multiplication, half-integer ones by sqrt, th
   CHECK(value_of("2^-x", 1.0) == 0.5);
   CHECK(value_of("1e-3*x + .5 + 2.5E+1", 1.0) == Approx(25.501).epsilon(1e-15));
   CHECK(value_of("pi", 0.0) == Approx(3.14159265358979323846).epsilon(1e-16));
-  // x^3 = (x*x)*x: two instructions; x^2 and x^4 share their squares with x^8.
-  CHECK(CompiledModelEquations({{"x"}, {}, {}}, {{"f", "x^3"}}).dynamics_tape_length() == 2);
-  CHECK(CompiledModelEquations({{"x"}, {}, {}}, {{"f", "x^8 + x^4 + x^2"}}).dynamics_tape_length() == 5);
+  // x^3 = (x*x)*x: one fused instruction; x^8 = (x^4)^2 and x^4 = (x^2)^2 share the squares,
+  // x^4*x^4 + x^4 is fused, then + x^2.
+  CHECK(CompiledModelEquations({{"x"}, {}, {}}, {{"f", "x^3"}}).dynamics_tape_length() == 1);
+  CHECK(CompiledModelEquations({{"x"}, {}, {}}, {{"f", "x^8 + x^4 + x^2"}}).dynamics_tape_length() == 4);
   // Derivatives of powers.
   const CompiledModelEquations eq({{"x"}, {}, {}}, {{"f", "x^3 + pow(x, 0.5) + x^-2"}});
   Eigen::MatrixXd A(1, 1), B(1, 0);
@@ -249,8 +250,8 @@ TEST_CASE("Powers: integer ones by multiplication, half-integer ones by sqrt, th
 TEST_CASE("Common subexpressions are computed once and constants folded", "[expression]") {
   // sin(theta) and cos(theta) once (one fused sincos), sqrt(2)*pi folded to one constant.
   const CompiledModelEquations eq({{"theta"}, {}, {}}, {{"f", "sin(theta)*cos(theta) + sqrt(2)*pi*sin(theta)"}});
-  // sincos, sin*cos, c*sin, add
-  CHECK(eq.dynamics_tape_length() == 4);
+  // sincos, c*sin, sin*cos + (c*sin) fused
+  CHECK(eq.dynamics_tape_length() == 3);
   Eigen::VectorXd xdot(1);
   eq.dynamics(Eigen::VectorXd::Constant(1, 0.3), Eigen::VectorXd(0), Eigen::VectorXd(0), xdot);
   CHECK(xdot(0) == Approx(std::sin(0.3) * std::cos(0.3) + std::sqrt(2.0) * M_PI * std::sin(0.3)).epsilon(1e-15));
@@ -309,6 +310,25 @@ std::vector<Eigen::MatrixXd> cart_pole_values(const CompiledModelEquations& eq) 
 }
 
 }  // namespace
+
+TEST_CASE("Changed parameters and several models taking turns evaluate right", "[expression]") {
+  // What depends on p alone is kept per thread for the p last seen: changing p in place, and
+  // more models taking turns than a thread keeps registers for, must not show stale values.
+  std::vector<CompiledModelEquations> models;
+  for (int k = 0; k < 6; ++k) models.emplace_back(kCartPole, cart_pole_equations());
+  const Eigen::Vector4d s(0.3, -0.2, 0.7, 1.1);
+  const Eigen::VectorXd u = Eigen::VectorXd::Constant(1, 0.8);
+  Eigen::VectorXd p = cart_pole_parameters();
+  for (int round = 0; round < 3; ++round) {
+    for (std::size_t k = 0; k < models.size(); ++k) {
+      p(1) = 0.312 + 0.01 * static_cast<double>(k) + 0.1 * round;  // the pole's mass, changed in place
+      Eigen::VectorXd xdot(4);
+      models[k].dynamics(s, u, p, xdot);
+      const Eigen::Vector4d expected = cart_pole_by_hand(s, 0.8, p);
+      for (int i = 0; i < 4; ++i) CHECK(close(xdot(i), expected(i), 1e-12));
+    }
+  }
+}
 
 TEST_CASE("Every compilation of a model computes the same bits", "[expression]") {
   // GiNaC orders terms by its symbols' creation serials, which the models compiled in between

@@ -1,5 +1,6 @@
-// Compiled model equations evaluate without allocating: a small tape on stack registers, and a
-// large one (over 512 registers) on its per-thread buffer after that buffer's first use.
+// Compiled model equations evaluate without allocating after a thread's first call on a tape: a
+// small tape, a large one (over a thousand registers), parameters that change, and two models
+// taking turns.
 #include <catch2/catch.hpp>
 #include <string>
 
@@ -52,23 +53,50 @@ TEST_CASE("A cart-pole's equations evaluate without allocating", "[alloc][expres
   check_no_allocation(eq, Eigen::Vector4d(0.1, -0.2, 0.3, 0.4), Eigen::VectorXd::Constant(1, 0.5), p);
 }
 
-TEST_CASE("A tape larger than the stack registers evaluates without allocating", "[alloc][expression]") {
+TEST_CASE("A large tape evaluates without allocating", "[alloc][expression]") {
   // 12 states, each equation 12 sines of other states: over a thousand registers with the Jacobians.
   const int n = 12;
+  auto state = [](int i) { return std::string("x").append(std::to_string(i)); };
   mpc::ExpressionScope scope;
-  for (int i = 0; i < n; ++i) scope.states.push_back("x" + std::to_string(i));
+  for (int i = 0; i < n; ++i) scope.states.push_back(state(i));
   scope.inputs = {"u"};
   scope.parameters = {"k"};
   std::vector<mpc::EquationText> f;
   for (int i = 0; i < n; ++i) {
     std::string text = "u*k";
     for (int j = 0; j < n; ++j) {
-      text += " + sin(" + std::to_string(j + 1) + "*x" + std::to_string(i) + " - x" + std::to_string(j) + ")^2";
+      text.append(" + sin(").append(std::to_string(j + 1)).append("*").append(state(i));
+      text.append(" - ").append(state(j)).append(")^2");
     }
-    f.push_back({"x" + std::to_string(i), text});
+    f.push_back({state(i), text});
   }
   const mpc::CompiledModelEquations eq(scope, f);
   REQUIRE(eq.tape_length() > 600);
   check_no_allocation(eq, Eigen::VectorXd::LinSpaced(n, -1.0, 1.0), Eigen::VectorXd::Constant(1, 0.5),
                       Eigen::VectorXd::Constant(1, 2.0));
+}
+
+TEST_CASE("Changing parameters and two models taking turns allocate nothing", "[alloc][expression]") {
+  const mpc::ExpressionScope scope{{"theta", "omega"}, {"tau"}, {"g", "l"}};
+  const mpc::CompiledModelEquations a(scope, {{"theta", "omega"}, {"omega", "-g/l*sin(theta) + tau"}});
+  const mpc::CompiledModelEquations b(scope, {{"theta", "omega"}, {"omega", "-g/l*theta + tau - 0.1*omega"}});
+  const Eigen::Vector2d x(0.1, 0.2);
+  const Eigen::VectorXd u = Eigen::VectorXd::Constant(1, 0.3);
+  Eigen::Vector2d p(9.81, 0.5);
+  Eigen::VectorXd xdot(2);
+  Eigen::MatrixXd A(2, 2), B(2, 1);
+  a.dynamics_and_jacobians(x, u, p, xdot, A, B);
+  b.dynamics_and_jacobians(x, u, p, xdot, A, B);
+  std::size_t allocations = 0;
+  {
+    mpc::test::AllocationCounter c;
+    for (int k = 0; k < 10; ++k) {
+      p(1) = 0.5 + 0.01 * k;
+      a.dynamics_and_jacobians(x, u, p, xdot, A, B);
+      b.dynamics_and_jacobians(x, u, p, xdot, A, B);
+    }
+    allocations = c.count();
+  }
+  CHECK(allocations == 0);
+  CHECK(A(1, 0) == Approx(-9.81 / 0.59));
 }

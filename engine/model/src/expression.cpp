@@ -1,9 +1,10 @@
 // CompiledModelEquations: parse and differentiate under GiNaC's lock, compile the tape, and
-// evaluate its programs on registers that live on the stack (or, for a large tape, in a
-// per-thread buffer sized on its first use).
+// evaluate its programs on per-thread registers that keep the parameter stage's results.
 #include "mpc/model/expression.hpp"
 
 #include <array>
+#include <atomic>
+#include <bit>
 
 #include "expression_symbolic.hpp"
 #include "mpc/common/error.hpp"
@@ -43,14 +44,16 @@ void compile_with_jacobians(expression_detail::TapeCompiler& compiler, const exp
                             std::vector<std::string>* texts) {
   for (std::size_t i = 0; i < rhs.size(); ++i) {
     const auto row = static_cast<std::int32_t>(i);
-    values.push_back({compiler.compile(rhs[i], equations[i].key), 0, row, 0});
+    const expression_detail::Value v = compiler.compile(rhs[i], equations[i].key);
+    values.push_back({v.reg, 0, row, 0, v.negated ? -1.0 : 1.0});
     for (int j = 0; j < nx + nu; ++j) {
       const auto& name = symbols.names[static_cast<std::size_t>(j)];
       const GiNaC::ex d = derivative(rhs[i], symbols.all[static_cast<std::size_t>(j)], name, equations[i].key);
       if (texts) texts->push_back(expression_detail::to_text(d));
       if (d.is_zero()) continue;
       const bool wrt_state = j < nx;
-      jacobians.push_back({compiler.compile(d, equations[i].key), wrt_state ? 0 : 1, row, wrt_state ? j : j - nx});
+      const expression_detail::Value dv = compiler.compile(d, equations[i].key);
+      jacobians.push_back({dv.reg, wrt_state ? 0 : 1, row, wrt_state ? j : j - nx, dv.negated ? -1.0 : 1.0});
     }
   }
 }
@@ -86,6 +89,9 @@ std::shared_ptr<const Tape> build_tape(const ExpressionScope& scope, const std::
                          &tape->derivative_texts);
   compile_with_jacobians(compiler, symbols, g, outputs, tape->nx, tape->nu, g_values, g_jacobians, nullptr);
 
+  static std::atomic<std::uint64_t> next_id{1};
+  tape->id = next_id++;
+  tape->parameters = compiler.parameter_stage();
   tape->f = compiler.program(f_values);
   tape->jac = compiler.program(f_jacobians);
   std::vector<Output> both = f_values;
@@ -100,25 +106,78 @@ std::shared_ptr<const Tape> build_tape(const ExpressionScope& scope, const std::
 
 // ---- Evaluation ------------------------------------------------------------------------------
 
-constexpr int kStackRegisters = 512;
+// ---- Registers ---------------------------------------------------------------------------
+// Each thread keeps registers for the last four tapes it evaluated (a plant's and a
+// controller's model taking turns keep theirs), the most recent first. A slot's registers hold
+// its tape's parameter stage for the p in registers [nx + nu, nx + nu + np), so the stage reruns
+// only when p changes (compared bit for bit). The slots are plain data, read without a guard on
+// every call; the buffers behind them belong to a per-thread owner touched only when one grows.
 
-/// Registers for a tape larger than the stack buffer: one buffer per thread, grown, never shrunk.
-double* thread_registers(int n) {
-  thread_local std::vector<double> buffer;
-  if (buffer.size() < static_cast<std::size_t>(n)) buffer.resize(static_cast<std::size_t>(n));
-  return buffer.data();
+struct RegisterSlot {
+  std::uint64_t tape;  ///< Tape::id; 0 for none
+  double* values;
+  std::size_t size;
+  std::size_t buffer;  ///< which of the owner's buffers `values` is
+};
+
+constexpr std::size_t kSlots = 4;
+thread_local RegisterSlot t_slots[kSlots] = {
+    {0, nullptr, 0, 0}, {0, nullptr, 0, 1}, {0, nullptr, 0, 2}, {0, nullptr, 0, 3}};
+
+double* grow(std::size_t buffer, std::size_t n) {
+  thread_local std::array<std::vector<double>, kSlots> buffers;
+  buffers[buffer].resize(n);
+  return buffers[buffer].data();
 }
 
-void check_size(const char* name, Eigen::Index size, int expected) {
-  if (size != expected) {
-    throw InputError(name, "expected " + std::to_string(expected) + " entries, got " + std::to_string(size));
+bool same_bits(const double* a, const double* b, int n) {
+  for (int i = 0; i < n; ++i) {
+    if (std::bit_cast<std::uint64_t>(a[i]) != std::bit_cast<std::uint64_t>(b[i])) return false;
+  }
+  return true;
+}
+
+double* registers_for(const Tape& tape, const double* p) {
+  RegisterSlot& first = t_slots[0];
+  if (first.tape == tape.id && same_bits(first.values + tape.nx + tape.nu, p, tape.np)) return first.values;
+  // Bring the tape's slot (or the least recent one) to the front.
+  std::size_t k = 0;
+  while (k + 1 < kSlots && t_slots[k].tape != tape.id) ++k;
+  const RegisterSlot slot = t_slots[k];
+  for (; k > 0; --k) t_slots[k] = t_slots[k - 1];
+  first = slot;
+  if (first.tape != tape.id) {
+    const auto n = static_cast<std::size_t>(tape.registers);
+    if (first.size < n) {
+      first.values = grow(first.buffer, n);
+      first.size = n;
+    }
+  }
+  if (first.tape != tape.id || !same_bits(first.values + tape.nx + tape.nu, p, tape.np)) {
+    expression_detail::run_parameters(tape, p, first.values);
+    first.tape = tape.id;
+  }
+  return first.values;
+}
+
+[[noreturn]] void size_error(const char* name, Eigen::Index rows, Eigen::Index cols, int expected_rows,
+                             int expected_cols, bool matrix) {
+  if (!matrix) {
+    throw InputError(name, "expected " + std::to_string(expected_rows) + " entries, got " + std::to_string(rows));
+  }
+  throw InputError(name, "expected " + std::to_string(expected_rows) + " x " + std::to_string(expected_cols) +
+                             ", got " + std::to_string(rows) + " x " + std::to_string(cols));
+}
+
+inline void check_size(const char* name, Eigen::Index size, int expected) {
+  if (size != expected) [[unlikely]] {
+    size_error(name, size, 1, expected, 1, false);
   }
 }
 
-void check_size(const char* name, Eigen::Index rows, Eigen::Index cols, int expected_rows, int expected_cols) {
-  if (rows != expected_rows || cols != expected_cols) {
-    throw InputError(name, "expected " + std::to_string(expected_rows) + " x " + std::to_string(expected_cols) +
-                               ", got " + std::to_string(rows) + " x " + std::to_string(cols));
+inline void check_size(const char* name, Eigen::Index rows, Eigen::Index cols, int expected_rows, int expected_cols) {
+  if (rows != expected_rows || cols != expected_cols) [[unlikely]] {
+    size_error(name, rows, cols, expected_rows, expected_cols, true);
   }
 }
 
@@ -142,20 +201,11 @@ void evaluate(const Tape& tape, const Program& program, const Eigen::Ref<const E
   check_size("x", x.size(), tape.nx);
   check_size("u", u.size(), tape.nu);
   check_size("p", p.size(), tape.np);
-  auto scatter = [&](const double* r) {
-    for (const Output& o : program.outputs) {
-      const Target& t = targets[static_cast<std::size_t>(o.target)];
-      t.data[o.row + o.col * t.outer_stride] = r[o.reg];
-    }
-  };
-  if (tape.registers <= kStackRegisters) {
-    double r[kStackRegisters];
-    expression_detail::run(tape, program, x.data(), u.data(), p.data(), r);
-    scatter(r);
-  } else {
-    double* r = thread_registers(tape.registers);
-    expression_detail::run(tape, program, x.data(), u.data(), p.data(), r);
-    scatter(r);
+  double* r = registers_for(tape, p.data());
+  expression_detail::run(program, tape.nx, x.data(), u.data(), r);
+  for (const Output& o : program.outputs) {
+    const Target& t = targets[static_cast<std::size_t>(o.target)];
+    t.data[o.row + o.col * t.outer_stride] = o.sign * r[o.reg];
   }
 }
 

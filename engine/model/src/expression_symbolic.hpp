@@ -73,18 +73,28 @@ std::string to_text(const GiNaC::ex& e);
 
 // ---- Tape (expression_compile.cpp) -------------------------------------------------------
 
+/// A value on the tape: register reg holds it, or its negation when `negated`. Signs travel
+/// with values (a - b and -(b - a) are one register), so no instruction merely negates.
+struct Value {
+  std::int32_t reg = -1;
+  bool negated = false;
+};
+
 /// Compiles expressions into one tape: every distinct subexpression (by GiNaC's structural
 /// comparison) and every distinct instruction (by op and operands) once, constants folded.
 class TapeCompiler {
  public:
   /// `symbols.all` become the input registers 0 .. all.size() - 1.
   explicit TapeCompiler(const Symbols& symbols);
-  /// The register holding the value of `e`. Throws InputError(key, ...) for what the tape cannot
-  /// evaluate (a complex or infinite constant).
-  std::int32_t compile(const GiNaC::ex& e, const std::string& key);
-  /// The program computing `outputs` (registers from compile()): only the constants and
-  /// instructions they need, a sin and a cos of one register fused into a sincos.
+  /// Where the value of `e` is. Throws InputError(key, ...) for what the tape cannot evaluate
+  /// (a complex or infinite constant).
+  Value compile(const GiNaC::ex& e, const std::string& key);
+  /// The program computing `outputs` (registers from compile()): the instructions they need
+  /// that depend on x or u (the parameter stage computes the rest), a sin and a cos of one
+  /// register fused into a sincos.
   Program program(std::vector<Output> outputs) const;
+  /// The constants and every instruction that depends on p alone.
+  ParameterStage parameter_stage() const;
   int registers() const { return static_cast<int>(nodes_.size()); }
   /// Instructions so far (inputs and constants not counted).
   int length() const;
@@ -92,33 +102,40 @@ class TapeCompiler {
  private:
   struct Node {
     enum class Kind { input, constant, instruction } kind;
+    bool parametric = false;  ///< a constant, a parameter or computed from them alone
     Op op = Op::add;
     std::int32_t a = -1, b = -1;
     double value = 0.0;
   };
 
-  std::int32_t node(const GiNaC::ex& e);
-  bool is_constant(std::int32_t reg) const {
-    return nodes_[static_cast<std::size_t>(reg)].kind == Node::Kind::constant;
-  }
+  /// How a value depends on the inputs: 0 constant, 1 on parameters alone, 2 on x or u.
+  int dependence(std::int32_t reg) const;
+  Value node(const GiNaC::ex& e);
+  std::int32_t materialize(Value v);  ///< a register holding v itself
   std::int32_t constant(double value);
   std::int32_t emit(Op op, std::int32_t a, std::int32_t b = -1);
   std::int32_t power(std::int32_t base, long n);  // base^n, n >= 1, by multiplication
-  std::int32_t compile_add(const GiNaC::ex& e);
-  std::int32_t compile_mul(const GiNaC::ex& e);
-  std::int32_t compile_power(const GiNaC::ex& e);
-  std::int32_t compile_function(const GiNaC::ex& e);
-  /// The operands of a sum or product in an order that does not depend on GiNaC's (which
-  /// follows the symbols' creation serials), by a hash blind to signs, so a model's tape
-  /// computes the same bits in every process and every compilation.
+  Value compile_add(const GiNaC::ex& e);
+  Value compile_mul(const GiNaC::ex& e);
+  Value compile_power(const GiNaC::ex& e);
+  Value compile_function(const GiNaC::ex& e);
+  /// The operands of a sum or product, constants first, then those on parameters alone (so
+  /// their partial sums and products fall to the parameter stage), then the rest; within each,
+  /// in an order that does not depend on GiNaC's (which follows the symbols' creation serials),
+  /// by a hash blind to signs, so a model's tape computes the same bits in every process and
+  /// every compilation.
   std::vector<GiNaC::ex> ordered_operands(const GiNaC::ex& e);
-  std::uint64_t structural_hash(const GiNaC::ex& e);
+  struct OrderKey {
+    int dependence;
+    std::uint64_t hash;
+  };
+  OrderKey order_key(const GiNaC::ex& e);
 
   std::vector<Node> nodes_;
-  std::map<GiNaC::ex, std::int32_t, GiNaC::ex_is_less> by_expression_;
+  std::map<GiNaC::ex, Value, GiNaC::ex_is_less> by_expression_;
   std::map<std::tuple<Op, std::int32_t, std::int32_t>, std::int32_t> by_instruction_;
   std::map<std::uint64_t, std::int32_t> by_constant_;  ///< by the double's bits
-  std::map<GiNaC::ex, std::uint64_t, GiNaC::ex_is_less> hashes_;
+  std::map<GiNaC::ex, OrderKey, GiNaC::ex_is_less> order_keys_;
   const std::string* key_ = nullptr;  ///< the equation being compiled (for errors)
 };
 

@@ -25,7 +25,7 @@ struct ExpressionScope {
   std::vector<std::string> inputs;
   std::vector<std::string> parameters;
   /// Session key the lists sit under; errors about them name "<key>.states", "<key>.inputs",
-  /// "<key>.parameters", and a wrong equation count "<key>.dynamics" / "<key>.outputs".
+  /// "<key>.parameters", and a wrong number of dynamics equations "<key>.dynamics".
   std::string key = "model";
 };
 
@@ -39,9 +39,15 @@ namespace expression_detail {
 struct Tape;
 }
 
-/// Immutable after construction; copies share one tape. Every evaluation allocates nothing
-/// (after the first call in a thread for a tape with more than 512 registers) and is safe to
-/// call concurrently on one object.
+/// Immutable after construction; copies share one tape. Evaluations are safe to call
+/// concurrently on one object and allocate nothing after a thread's first call on the tape:
+/// each thread keeps registers for the last four tapes it evaluated, with what depends on p
+/// alone (m*l, (M+m)*J, ...) computed once for the p it last saw.
+///
+/// Cost of an evaluation: a loop over its instructions (dynamics_tape_length() for f; an
+/// instruction is one or two arithmetic operations, or a libm call) plus a fixed few
+/// nanoseconds. A cart-pole's f is 13 instructions and one sincos; measured, about 2.5 to 3 times
+/// its hand-written C++ (the benchmark driver, not the tests, is the place to time it).
 class CompiledModelEquations {
  public:
   /// dynamics[i] is the right-hand side of d states[i] / dt; outputs are y = g(x, u, p).
