@@ -91,7 +91,7 @@ class TapeCompiler {
   Value compile(const GiNaC::ex& e, const std::string& key);
   /// The program computing `outputs` (registers from compile()): the instructions they need
   /// that depend on x or u (the parameter stage computes the rest), a sin and a cos of one
-  /// register fused into a sincos.
+  /// register fused into a sincos, an add, sub, mul or div read by one other fused into it.
   Program program(std::vector<Output> outputs) const;
   /// The constants and every instruction that depends on p alone.
   ParameterStage parameter_stage() const;
@@ -121,9 +121,9 @@ class TapeCompiler {
   Value compile_function(const GiNaC::ex& e);
   /// The operands of a sum or product, constants first, then those on parameters alone (so
   /// their partial sums and products fall to the parameter stage), then the rest; within each,
-  /// in an order that does not depend on GiNaC's (which follows the symbols' creation serials),
-  /// by a hash blind to signs, so a model's tape computes the same bits in every process and
-  /// every compilation.
+  /// by a hash of the structure blind to signs, not in GiNaC's order (which follows its
+  /// symbols' creation serials and type hashes, so it changes between compilations and
+  /// processes): a model's tape computes the same bits in every process and compilation.
   std::vector<GiNaC::ex> ordered_operands(const GiNaC::ex& e);
   struct OrderKey {
     int dependence;
