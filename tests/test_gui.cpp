@@ -339,7 +339,7 @@ TEST_CASE("shipped sessions are grouped by the model they run, with each model's
                          [](const auto& a, const auto& b) { return a.file < b.file; }));
     for (const auto& e : g.sessions) {
       if (!g.model.empty()) CHECK(e.model == g.model);
-      if (e.error.empty()) CHECK(mpc::load_session(e.path).model == g.model);
+      if (e.error.empty() && !g.model.empty()) CHECK(mpc::load_session(e.path).model == g.model);
     }
     if (g.default_index >= 0) CHECK(g.sessions[static_cast<std::size_t>(g.default_index)].file == g.default_file);
   }

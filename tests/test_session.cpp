@@ -752,7 +752,7 @@ TEST_CASE("session_to_yaml round-trips every closed-loop field", "[session][clos
       INFO(entry.path().string());
       const Session shipped = load_session(entry.path().string());
       const std::string text = session_to_yaml(shipped);
-      check_closed_loop_equal(parse_session(text), shipped);
+      check_closed_loop_equal(parse_session(text, "session", shipped.source_dir), shipped);
       CHECK_THAT(text, !Contains("fallback") && !Contains("disturbance"));
     }
   }

@@ -54,7 +54,7 @@ std::vector<ModelGroup> group_sessions(const std::vector<SessionEntry>& entries,
     groups.push_back(std::move(g));
   }
   ModelGroup other;
-  other.title = "Other sessions";
+  other.title = "Other sessions (models written in the session)";
   for (const SessionEntry& e : entries) {
     const auto it = std::find_if(groups.begin(), groups.end(), [&](const ModelGroup& g) { return g.model == e.model; });
     (it != groups.end() ? it->sessions : other.sessions).push_back(e);

@@ -70,13 +70,13 @@ Eigen::VectorXd trimmed_input(const Equations& e, const OperatingPointSpec& op, 
   }
   std::vector<int> iu, ix;
   for (std::size_t k = 0; k < op.trim_inputs.size(); ++k)
-    iu.push_back(index_of(e.inputs, op.trim_inputs[k],
-                          "model.operating_point.trim.inputs[" + std::to_string(k) + "]", "an input"));
+    iu.push_back(index_of(e.inputs, op.trim_inputs[k], "model.operating_point.trim.inputs[" + std::to_string(k) + "]",
+                          "an input"));
   if (op.trim_states.empty())
     for (std::size_t i = 0; i < e.states.size(); ++i) ix.push_back(static_cast<int>(i));
   for (std::size_t k = 0; k < op.trim_states.size(); ++k)
-    ix.push_back(index_of(e.states, op.trim_states[k],
-                          "model.operating_point.trim.states[" + std::to_string(k) + "]", "a state"));
+    ix.push_back(index_of(e.states, op.trim_states[k], "model.operating_point.trim.states[" + std::to_string(k) + "]",
+                          "a state"));
   const int nx = static_cast<int>(x.size()), nu = static_cast<int>(u.size());
   Eigen::VectorXd f(nx);
   Eigen::MatrixXd A(nx, nx), B(nx, nu);
@@ -112,11 +112,12 @@ class EquationPlant final : public Plant {
   EquationPlant(const Equations& e, const NonlinearModelSpec& spec, const ModelParameters& params) : e_(e) {
     const int nx = e_.compiled->nx(), nu = e_.compiled->nu();
     p_.resize(static_cast<Eigen::Index>(e_.parameters.size()));
-    for (std::size_t i = 0; i < e_.parameters.size(); ++i) p_(static_cast<Eigen::Index>(i)) = params.get(e_.parameters[i]);
+    for (std::size_t i = 0; i < e_.parameters.size(); ++i)
+      p_(static_cast<Eigen::Index>(i)) = params.get(e_.parameters[i]);
     x_op_ = user_model_detail::operating_vector(spec.operating_point.state, nx, "model.operating_point.state",
                                                 e_.states, "state");
-    const Eigen::VectorXd u0 = user_model_detail::operating_vector(
-        spec.operating_point.input, nu, "model.operating_point.input", e_.inputs, "input");
+    const Eigen::VectorXd u0 = user_model_detail::operating_vector(spec.operating_point.input, nu,
+                                                                   "model.operating_point.input", e_.inputs, "input");
     u_op_ = trimmed_input(e_, spec.operating_point, x_op_, u0, p_);
     for (const OutputEquation& o : spec.outputs) {
       output_names_.push_back(o.signal.name);
@@ -151,8 +152,8 @@ class EquationPlant final : public Plant {
     m.B.resize(nx, nu);
     e_.compiled->dynamics(x_op_, u_op_, p_, f);
     e_.compiled->jacobians(x_op_, u_op_, p_, m.A, m.B);
-    const std::string at = " at the operating point (" + point_text(e_.states, x_op_) + "; " +
-                           point_text(e_.inputs, u_op_) + ")";
+    const std::string at =
+        " at the operating point (" + point_text(e_.states, x_op_) + "; " + point_text(e_.inputs, u_op_) + ")";
     for (int i = 0; i < nx; ++i) {
       const std::string& key = e_.dynamics_keys[static_cast<std::size_t>(i)];
       if (!std::isfinite(f(i)))
@@ -161,10 +162,11 @@ class EquationPlant final : public Plant {
       for (int j = 0; j < nx + nu; ++j) {
         const double v = j < nx ? m.A(i, j) : m.B(i, j - nx);
         if (std::isfinite(v)) continue;
-        const std::string& wrt = j < nx ? e_.states[static_cast<std::size_t>(j)]
-                                        : e_.inputs[static_cast<std::size_t>(j - nx)];
-        throw InputError(key, "its derivative with respect to " + wrt + " is " + std::to_string(v) + at +
-                                  "; the model cannot be linearized there: fix the equation or move the operating point");
+        const std::string& wrt =
+            j < nx ? e_.states[static_cast<std::size_t>(j)] : e_.inputs[static_cast<std::size_t>(j - nx)];
+        throw InputError(key,
+                         "its derivative with respect to " + wrt + " is " + std::to_string(v) + at +
+                             "; the model cannot be linearized there: fix the equation or move the operating point");
       }
     }
     if (m.B.cwiseAbs().maxCoeff() == 0.0)
