@@ -14,6 +14,7 @@
 #include "commands.hpp"
 #include "mpc/bench/estimation_bench.hpp"
 #include "mpc/bench/iteration_trace.hpp"
+#include "mpc/bench/plant_bench.hpp"
 #include "mpc/bench/qp_bench.hpp"
 #include "mpc/bench/random_mpc.hpp"
 #include "mpc/common/error.hpp"
@@ -388,6 +389,50 @@ int cmd_bench_suite(const BenchArgs& a, const BenchSuiteArgs& s) {
   if (count.met + count.not_met > 0)
     std::printf("\ngoals: %d met, %d not met (of %d rows with a goal)\n", count.met, count.not_met,
                 count.met + count.not_met);
+  return 0;
+}
+
+int cmd_bench_plants(const BenchArgs& a) {
+  if (a.repeats < 1) throw InputError("bench.repeats", "must be >= 1, got " + std::to_string(a.repeats));
+  warn_once();
+  struct Twin {
+    const char* compiled;
+    const char* equations;
+  };
+  const Twin twins[] = {{"sessions/tumbller_sine.yaml", "sessions/tumbller_equations.yaml"}};
+  std::printf(
+      "bench plants: a compiled robot against the same robot written as equations, %d timed repeats each "
+      "(plus one warm-up), interleaved. 'plant': RK4 integration alone (1000 periods of 10 steps, the same "
+      "held inputs); 'closed loop': the whole session re-simulated on the nonlinear plant.\n",
+      a.repeats);
+  std::printf("%-22s %-12s %14s %14s %8s %12s\n", "robot", "what", "compiled [ms]", "equations [ms]", "ratio",
+              "max |dx|");
+  for (const Twin& t : twins) {
+    Session compiled = load_session(shipped(t.compiled));
+    const Session equations = load_session(shipped(t.equations));
+    compiled.simulation.plant = equations.simulation.plant;
+    const Scenario a_sc = build_scenario(compiled), b_sc = build_scenario(equations);
+    PlantSpeedSettings ps;
+    ps.repeats = a.repeats;
+    Eigen::VectorXd x0 = Eigen::VectorXd::Zero(a_sc.problem.nx());
+    x0(x0.size() > 2 ? 2 : 0) = 0.1;
+    const PlantSpeed p = compare_plant_speed(*a_sc.plant, *b_sc.plant, x0, 0.5, ps);
+    const std::string robot = std::filesystem::path(t.compiled).stem().string();
+    std::printf("%-22s %-12s %14.3f %14.3f %8.2f %12.2e\n", robot.c_str(), "plant", p.a_median_ms, p.b_median_ms,
+                p.ratio(), p.final_difference);
+    std::vector<double> ta, tb;
+    for (int r = 0; r <= a.repeats; ++r) {
+      const Row ra = measure(compiled, 1), rb = measure(equations, 1);
+      if (r == 0) continue;
+      ta.push_back(ra.run_med);
+      tb.push_back(rb.run_med);
+    }
+    std::sort(ta.begin(), ta.end());
+    std::sort(tb.begin(), tb.end());
+    const double ma = ta[ta.size() / 2], mb = tb[tb.size() / 2];
+    std::printf("%-22s %-12s %14.3f %14.3f %8.2f %12s\n", robot.c_str(), "closed loop", ma, mb, mb / ma, "-");
+  }
+  std::printf("\n'ratio' = equations / compiled (median times).\n");
   return 0;
 }
 

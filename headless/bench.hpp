@@ -30,6 +30,11 @@ struct BenchTraceArgs {
 /// [step, step + steps) of the session's closed loop, one table per step.
 int cmd_bench_trace(const BenchArgs& a, const BenchTraceArgs& t);
 
+/// `bench plants`: each compiled robot against its equation-written twin (tumbller_sine vs
+/// tumbller_equations): the plant's RK4 integration alone and the whole closed loop, interleaved,
+/// medians and the ratio.
+int cmd_bench_plants(const BenchArgs& a);
+
 /// Runs the suite sections with `a`'s sessions (sessions section; default every sessions/*.yaml),
 /// solvers (default all), horizons (Table II) and repeats (timed passes, plus one warm-up).
 int cmd_bench_suite(const BenchArgs& a, const BenchSuiteArgs& s);

@@ -70,6 +70,7 @@ struct BenchCommandArgs {
 int run_bench(BenchCommandArgs& a) {
   if (a.trace.on) return cmd_bench_trace(a.bench, a.trace);
   if (a.suite == "estimation") return cmd_bench_estimation();
+  if (a.suite == "plants") return cmd_bench_plants(a.bench);
   if (a.qp.dir.empty()) {
     if (a.suite == "closed-loop") return cmd_bench(a.bench);
     a.suite_args.section = a.suite;
@@ -86,8 +87,9 @@ void add_bench(CLI::App& app, std::vector<Command>& commands) {
   c->add_option("suite", a->suite,
                 "all (table2 + random + sessions) | table2 (drone, Tumbller QP sequences vs reference solvers) | "
                 "random (random MPC class) | sessions (each shipped session's closed loop) | closed-loop "
-                "(sessions x solvers x horizons) | estimation (paper Table III, Fig. 3)")
-      ->check(CLI::IsMember({"all", "table2", "random", "sessions", "closed-loop", "estimation"}))
+                "(sessions x solvers x horizons) | estimation (paper Table III, Fig. 3) | plants (compiled robots vs "
+                "the same written as equations)")
+      ->check(CLI::IsMember({"all", "table2", "random", "sessions", "closed-loop", "estimation", "plants"}))
       ->capture_default_str();
   c->add_option("--session", a->bench.sessions,
                 "Sessions to benchmark (sessions: default every sessions/*.yaml; closed-loop: Tumbller sine and "

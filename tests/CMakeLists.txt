@@ -187,3 +187,34 @@ if(NOT MPCSTUDIO_NATIVE AND CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64
   add_test(NAME build.avx_code_only_in_wide_kernels
     COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/check_wide_code.sh $<TARGET_FILE:mpcstudio-headless>)
 endif()
+
+# Models written in sessions: bad input names the key and the fix (exit 2); exports name the
+# model's kind and discretization; the equation-written Tumbller integrates the same states as
+# the compiled one (bench plants: the content, not the times).
+mpc_cli_test(cli.user_model_nonsquare_A
+  EXIT 2
+  MATCH "model.A: expected a square matrix \\(one row and one column per state\\), got 2x3 \\(tests/data/user_models/nonsquare_A.yaml, line 4"
+  RUN ${CLI} run tests/data/user_models/nonsquare_A.yaml)
+mpc_cli_test(cli.user_model_unknown_symbol
+  EXIT 2
+  MATCH "model.dynamics.omega: [^\n]*thta"
+  MATCH "theta"
+  RUN ${CLI} run tests/data/user_models/unknown_symbol.yaml)
+mpc_cli_test(cli.user_model_nan_in_file
+  EXIT 2
+  MATCH "model.A: [^\n]*nan_A.csv[^\n]*nan"
+  RUN ${CLI} run tests/data/user_models/nan_matrix.yaml)
+mpc_cli_test(cli.export_user_model
+  FILE_MATCH ${OUT}/arm2.json "\"model_kind\": \"nonlinear\""
+  FILE_MATCH ${OUT}/arm2.json "\"discretization\": \"zoh\""
+  FILE_MATCH ${OUT}/arm2.json "\"u_op\": "
+  RUN ${CLI} export sessions/arm2_equations.yaml --format json -o ${OUT}/arm2.json)
+mpc_cli_test(cli.export_user_model_c_header
+  FILE_MATCH ${OUT}/drone6.h "#define MPC_MODEL_KIND \"linear\""
+  FILE_MATCH ${OUT}/drone6.h "#define MPC_DISCRETIZATION \"euler\""
+  FILE_MATCH ${OUT}/drone6.h "mpc_u_op\\[MPC_NU\\] = {-0.5, 0.0, 9.81, 9.81, 0.5}"
+  RUN ${CLI} export sessions/drone6_euler.yaml --format c-header -o ${OUT}/drone6.h)
+mpc_cli_test(cli.bench_plants
+  MATCH "tumbller_sine +plant +${NUM} +${NUM} +${NUM} +[0-9.]+e-(1[0-9]|0[7-9])"
+  MATCH "tumbller_sine +closed loop +${NUM} +${NUM} +${NUM}"
+  RUN ${CLI} bench plants --repeats 1)

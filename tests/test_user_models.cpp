@@ -47,9 +47,7 @@ reference: {kind: constant}
 simulation: {duration: 1, plant: linear}
 )";
 
-std::string linear_session(const std::string& model_keys) {
-  return "model:\n  kind: linear\n" + model_keys + kRest;
-}
+std::string linear_session(const std::string& model_keys) { return "model:\n  kind: linear\n" + model_keys + kRest; }
 
 std::string pendulum_session(const std::string& omega_equation, const std::string& extra = "") {
   return "model:\n  kind: nonlinear\n  states: [theta, omega]\n  inputs: [tau]\n"
@@ -124,8 +122,7 @@ TEST_CASE("the drone with gravity as an input hovers on the thrust m g", "[user-
   const Scenario sc = build_scenario(s);
   const double dt = 0.1;
   // Forward Euler: Ad = I + A dt, Bd = B dt exactly.
-  CHECK((sc.problem.model.A - (Eigen::MatrixXd::Identity(6, 6) + sc.continuous.A * dt)).cwiseAbs().maxCoeff() ==
-        0.0);
+  CHECK((sc.problem.model.A - (Eigen::MatrixXd::Identity(6, 6) + sc.continuous.A * dt)).cwiseAbs().maxCoeff() == 0.0);
   CHECK((sc.problem.model.B - sc.continuous.B * dt).cwiseAbs().maxCoeff() == 0.0);
   Simulator sim(sc);
   const Trace& tr = sim.run();
@@ -222,8 +219,8 @@ TEST_CASE("reference.inputs sets u_ref, the operating input fills the rest", "[u
 }
 
 TEST_CASE("user models round-trip through session_to_yaml", "[user-model][session]") {
-  for (const char* file :
-       {"dc_motor_servo.yaml", "dc_motor_mat.yaml", "drone6_euler.yaml", "arm2_equations.yaml", "tumbller_equations.yaml"}) {
+  for (const char* file : {"dc_motor_servo.yaml", "dc_motor_mat.yaml", "drone6_euler.yaml", "arm2_equations.yaml",
+                           "tumbller_equations.yaml"}) {
     INFO(file);
     const Session s = shipped(file);
     const std::string text = session_to_yaml(s);
