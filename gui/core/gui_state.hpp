@@ -85,6 +85,7 @@ struct GuiState {
   std::shared_ptr<const StudioRun> run;  ///< last good run (null until one succeeds)
   std::string simulated_yaml;            ///< session_to_yaml of the last attempted session
   std::string run_error;                 ///< message of the last failed attempt, "" when good
+  std::string model_error;               ///< why the last edit of a session-written model was refused
   int revision = 0;                      ///< +1 per successful re-simulation
   int attempts = 0;                      ///< +1 per attempt (good or not)
   int epoch = 0;                         ///< +1 per loaded session (init_gui_state)

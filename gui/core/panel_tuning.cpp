@@ -810,6 +810,7 @@ void draw_tuning_panel(GuiState& state, const PanelRect& rect) {
   const RobotModel* robot = model.get();
   section_header(state);
   ImGui::Spacing();
+  section_user_model(state, robot);
   section_weights(state, robot);
   section_timing(state);
   section_bounds(state, robot);

@@ -24,6 +24,9 @@ void place_panel(const PanelRect& r);
 float draw_main_menu(GuiState& state);
 /// Session header, weights, horizon and timing, bounds, solver, reference, simulation.
 void draw_tuning_panel(GuiState& state, const PanelRect& rect);
+/// The tuning panel's section for a model the session writes (matrices or equations, editable,
+/// with the model's diagnostics); nothing for a shipped robot. `robot` gives names (may be null).
+void section_user_model(GuiState& state, const RobotModel* robot);
 /// Store, save-as and export buttons with their paths.
 void draw_files_panel(GuiState& state, const PanelRect& rect);
 /// Cursor controls and the stacked state/input plots of the run.

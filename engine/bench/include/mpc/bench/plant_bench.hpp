@@ -7,10 +7,10 @@
 namespace mpc {
 
 struct PlantSpeedSettings {
-  double dt = 0.01;  ///< [s] period the input is held
-  int steps = 1000;  ///< periods per run
-  int substeps = 10; ///< RK4 steps per period
-  int repeats = 7;   ///< timed runs of each plant (after one warm-up each)
+  double dt = 0.01;   ///< [s] period the input is held
+  int steps = 1000;   ///< periods per run
+  int substeps = 10;  ///< RK4 steps per period
+  int repeats = 7;    ///< timed runs of each plant (after one warm-up each)
 };
 
 struct PlantSpeed {
