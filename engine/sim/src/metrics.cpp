@@ -61,7 +61,9 @@ Metrics compute_metrics(const Trace& tr, const MpcProblem& p) {
   return m;
 }
 
-std::string metrics_to_json(const Metrics& m) {
+namespace {
+
+nlohmann::ordered_json metrics_json(const Metrics& m) {
   nlohmann::ordered_json j;
   j["steps"] = m.steps;
   for (std::size_t i = 0; i < m.state_names.size(); ++i) {
@@ -80,6 +82,30 @@ std::string metrics_to_json(const Metrics& m) {
   j["failed_solves"] = m.failed_solves;
   j["solve_time_us"] = {{"median", m.solve_us_median}, {"p99", m.solve_us_p99}, {"max", m.solve_us_max}};
   j["iterations"] = {{"median", m.iterations_median}, {"max", m.iterations_max}};
+  return j;
+}
+
+}  // namespace
+
+std::string metrics_to_json(const Metrics& m) { return metrics_json(m).dump(2); }
+
+std::string metrics_to_json(const Metrics& m, const Trace& trace, int plan_step) {
+  nlohmann::ordered_json j = metrics_json(m);
+  if (plan_step < 0 || plan_step >= trace.steps()) return j.dump(2);
+  const auto q = trace.predicted_states(plan_step);
+  const auto u = trace.predicted_inputs(plan_step);
+  nlohmann::ordered_json states = nlohmann::ordered_json::array(), inputs = nlohmann::ordered_json::array();
+  for (int k = 0; k <= trace.horizon; ++k) {
+    states.push_back(std::vector<double>(q.col(k).data(), q.col(k).data() + trace.nx));
+    if (k < trace.horizon) inputs.push_back(std::vector<double>(u.col(k).data(), u.col(k).data() + trace.nu));
+  }
+  j["plan"] = {{"step", plan_step},
+               {"t", trace.t(plan_step)},
+               {"dt", trace.dt},
+               {"states", states},
+               {"inputs", inputs},
+               {"state_names", trace.state_names},
+               {"input_names", trace.input_names}};
   return j.dump(2);
 }
 

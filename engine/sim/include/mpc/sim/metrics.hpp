@@ -31,6 +31,11 @@ struct Metrics {
 Metrics compute_metrics(const Trace& trace, const MpcProblem& problem);
 /// JSON object with per-state values keyed by state name (see README).
 std::string metrics_to_json(const Metrics& m);
+/// The same object with `plan`: the predicted trajectories of control step `plan_step` of the run,
+///   "plan": {"step", "t", "dt", "states": [[nx] per stage 0..N], "inputs": [[nu] per stage
+///   0..N−1], "state_names", "input_names"}
+/// (no `plan` when the run has no such step).
+std::string metrics_to_json(const Metrics& m, const Trace& trace, int plan_step = 0);
 /// Human-readable table.
 std::string metrics_table(const Metrics& m);
 /// p in [0, 1]; linear interpolation between order statistics. Copies (not for hot paths).

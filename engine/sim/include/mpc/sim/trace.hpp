@@ -38,6 +38,18 @@ struct Trace {
   /// CSV: t, x.<name>..., x_hat.<name>..., ref.<name>..., u.<name>..., out.<name>..., status, iterations,
   /// solve_us, fallback, dropped
   void write_csv(std::ostream& out) const;
+  /// CSV of the plans (the predicted trajectories) of the control steps `which` (empty = every
+  /// step; each in 0..steps() − 1, in the order given): one row per step and stage,
+  ///   step, t, stage, t_stage, <state names...>, <input names...>
+  /// with t = t_k, t_stage = t_k + stage·dt, the predicted state q_stage and input u_stage; the
+  /// inputs are empty on the last stage N. Numbers in their shortest exact form (they read back
+  /// to the same doubles). Throws InputError("--plan-steps") for a step out of range.
+  void write_plans_csv(std::ostream& out, const std::vector<int>& which = {}) const;
 };
+
+/// Control steps written as a comma-separated list ("0,50,100"), each an integer in
+/// 0..steps − 1. Throws InputError(where, "...") naming the entry and the valid range for an
+/// empty list, an entry that is not an integer or one out of range.
+std::vector<int> parse_step_list(const std::string& text, int steps, const std::string& where);
 
 }  // namespace mpc
