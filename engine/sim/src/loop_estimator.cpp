@@ -51,27 +51,6 @@ Eigen::VectorXd std_list(const std::vector<double>& v, int n, double fill, const
   return out;
 }
 
-/// y = x[measured]: the indices of estimator.measured in `names` (empty = every state),
-/// each known and listed once.
-std::vector<int> measured_states(const EstimatorConfig& e, const std::vector<std::string>& names, int nx) {
-  std::vector<int> measured;
-  if (e.measured.empty()) {
-    for (int i = 0; i < nx; ++i) measured.push_back(i);
-    return measured;
-  }
-  for (std::size_t i = 0; i < e.measured.size(); ++i) {
-    int idx = -1;
-    for (std::size_t j = 0; j < names.size(); ++j)
-      if (names[j] == e.measured[i]) idx = static_cast<int>(j);
-    const std::string where = "estimator.measured[" + std::to_string(i) + "]";
-    if (idx < 0) throw InputError(where, "unknown state '" + e.measured[i] + "'; expected one of " + join(names));
-    for (int prev : measured)
-      if (prev == idx) throw InputError(where, "state '" + e.measured[i] + "' is listed twice");
-    measured.push_back(idx);
-  }
-  return measured;
-}
-
 /// x0 + estimator.initial_error (nx finite entries, or none).
 Eigen::VectorXd initial_estimate(const EstimatorConfig& e, const Eigen::VectorXd& x0, int nx,
                                  const std::string& per_state) {
@@ -156,6 +135,25 @@ std::unique_ptr<Estimator> make_mhe(const Scenario& scenario, const LoopEstimato
 }
 
 }  // namespace
+
+std::vector<int> measured_states(const EstimatorConfig& e, const std::vector<std::string>& names, int nx) {
+  std::vector<int> measured;
+  if (e.measured.empty()) {
+    for (int i = 0; i < nx; ++i) measured.push_back(i);
+    return measured;
+  }
+  for (std::size_t i = 0; i < e.measured.size(); ++i) {
+    int idx = -1;
+    for (std::size_t j = 0; j < names.size(); ++j)
+      if (names[j] == e.measured[i]) idx = static_cast<int>(j);
+    const std::string where = "estimator.measured[" + std::to_string(i) + "]";
+    if (idx < 0) throw InputError(where, "unknown state '" + e.measured[i] + "'; expected one of " + join(names));
+    for (int prev : measured)
+      if (prev == idx) throw InputError(where, "state '" + e.measured[i] + "' is listed twice");
+    measured.push_back(idx);
+  }
+  return measured;
+}
 
 std::vector<std::string> estimator_kinds() { return {"none", "kf", "ekf", "mhe"}; }
 

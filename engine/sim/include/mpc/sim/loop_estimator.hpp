@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "mpc/estimation/estimator.hpp"
+#include "mpc/sim/config.hpp"
 #include "mpc/solvers/solver_factory.hpp"
 
 namespace mpc {
@@ -48,6 +49,10 @@ struct LoopEstimator {
 /// Throws InputError naming the field ("estimator.measured[2]: unknown state 'z'; expected one of
 /// x, theta, ...", "estimator.measurement_noise: expected 2 entries (one per measured state), got 3").
 LoopEstimator make_loop_estimator(const Scenario& scenario);
+
+/// y = x[measured]: the indices of estimator.measured in `names` (empty = every state). Throws
+/// InputError("estimator.measured[i]") for an unknown state or one listed twice.
+std::vector<int> measured_states(const EstimatorConfig& e, const std::vector<std::string>& names, int nx);
 
 /// The QP solver the mhe uses: the session's controller solver, or "ipm" (default settings) when
 /// that one needs the MPC structure (riccati, active-set) and cannot take the MHE's QP.
