@@ -1,5 +1,6 @@
 #include "commands.hpp"
 
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <sstream>
@@ -9,7 +10,9 @@
 #include "mpc/io/export.hpp"
 #include "mpc/session/build_scenario.hpp"
 #include "mpc/session/session.hpp"
+#include "mpc/session/session_template.hpp"
 #include "mpc/session/store.hpp"
+#include "mpc/sim/model_check.hpp"
 #include "offscreen.hpp"
 
 namespace mpc::cli {
@@ -18,6 +21,9 @@ int cmd_run(const RunArgs& a) {
   const Session session = load_session(a.session);
   const Scenario scenario = build_scenario(session);
   Simulator sim(scenario);
+  if (!a.plan_steps.empty() && a.plans.empty()) throw InputError("--plan-steps", "needs --plans FILE to write them to");
+  const std::vector<int> plan_steps =
+      a.plan_steps.empty() ? std::vector<int>{} : parse_step_list(a.plan_steps, sim.trace().steps(), "--plan-steps");
   const Trace& trace = sim.run();
   const Metrics metrics = compute_metrics(trace, scenario.problem);
   if (!a.quiet) {
@@ -35,9 +41,16 @@ int cmd_run(const RunArgs& a) {
     write_file_atomic(a.csv, trace_csv);
     std::cout << "trace: " << a.csv << "\n";
   }
+  if (!a.plans.empty()) {
+    std::ostringstream o;
+    trace.write_plans_csv(o, plan_steps);
+    write_file_atomic(a.plans, o.str());
+    std::cout << "plans: " << a.plans << " ("
+              << (plan_steps.empty() ? "every step" : std::to_string(plan_steps.size()) + " steps") << ")\n";
+  }
   const std::string json = metrics_to_json(metrics);
   if (!a.json.empty()) {
-    write_file_atomic(a.json, json + "\n");
+    write_file_atomic(a.json, metrics_to_json(metrics, trace, 0) + "\n");
     std::cout << "metrics: " << a.json << "\n";
   }
   if (!a.plot.empty()) {
@@ -51,6 +64,33 @@ int cmd_run(const RunArgs& a) {
     std::cout << "store: " << a.store << " (session '" << session.name << "', revision " << rev << ", run " << run
               << ")\n";
   }
+  return 0;
+}
+
+int cmd_check(const CheckArgs& a) {
+  const ModelReport report = check_model(build_scenario(load_session(a.session)));
+  std::cout << model_report_text(report);
+  if (!a.json.empty()) {
+    write_file_atomic(a.json, model_report_json(report) + "\n");
+    std::cout << "report: " << a.json << "\n";
+  }
+  return 0;
+}
+
+int cmd_new(const NewArgs& a) {
+  if (a.linear == a.nonlinear)
+    throw InputError("--linear/--nonlinear", "give one of them: the kind of model to start from");
+  const std::string text =
+      session_template(a.linear ? TemplateKind::linear : TemplateKind::nonlinear, a.states, a.inputs);
+  if (a.output == "-") {
+    std::cout << text;
+    return 0;
+  }
+  if (!a.force && std::filesystem::exists(a.output))
+    throw InputError("-o", a.output + " exists; choose another file or pass --force to overwrite it");
+  write_file_atomic(a.output, text);
+  std::cout << "wrote " << a.output << " (" << (a.linear ? "linear" : "nonlinear") << ", " << a.states << " states, "
+            << a.inputs << " inputs); try: mpcstudio-headless check " << a.output << "\n";
   return 0;
 }
 

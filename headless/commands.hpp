@@ -8,9 +8,26 @@ namespace mpc::cli {
 struct RunArgs {
   std::string session;
   std::string csv, plot, json, store;
+  std::string plans;       ///< CSV of the predicted trajectories ("" = none)
+  std::string plan_steps;  ///< "0,50,100": the steps --plans writes ("" = every step)
   bool quiet = false;
 };
 int cmd_run(const RunArgs& a);
+
+struct CheckArgs {
+  std::string session, json;
+};
+/// The model report (mpc/sim/model_check.hpp): modes, ranks, sampling, closed loop, steady states.
+int cmd_check(const CheckArgs& a);
+
+struct NewArgs {
+  bool linear = false, nonlinear = false;
+  int states = 2, inputs = 1;
+  std::string output;
+  bool force = false;
+};
+/// A commented template session for a robot of one's own (mpc/session/session_template.hpp).
+int cmd_new(const NewArgs& a);
 
 struct ExportArgs {
   std::string session, format = "json", output = "-";

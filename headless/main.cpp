@@ -12,6 +12,7 @@
 #include "mpc/common/log.hpp"
 #include "mpc/common/version.hpp"
 #include "mpc/linalg/kernels.hpp"
+#include "mpc/session/session_template.hpp"
 #include "qp_commands.hpp"
 #include "replay_commands.hpp"
 #include "sweep.hpp"
@@ -32,10 +33,40 @@ void add_run(CLI::App& app, std::vector<Command>& commands) {
   c->add_option("session", a->session, "Session YAML file")->required();
   c->add_option("--csv", a->csv, "Write the trace as CSV");
   c->add_option("--plot", a->plot, "Render the plots to PNG (offscreen)");
-  c->add_option("--json", a->json, "Write the metrics as JSON");
+  c->add_option("--json", a->json, "Write the metrics (and step 0's plan) as JSON");
+  c->add_option("--plans", a->plans,
+                "Write the predicted state and input trajectories as CSV: one row per control step and stage");
+  c->add_option("--plan-steps", a->plan_steps, "With --plans: only these control steps, e.g. 0,50,100");
   c->add_option("--store", a->store, "Record the session revision and run in this SQLite store");
   c->add_flag("--quiet", a->quiet, "Do not print the metrics table");
   commands.push_back({c, [a] { return cmd_run(*a); }});
+}
+
+void add_check(CLI::App& app, std::vector<Command>& commands) {
+  auto a = std::make_shared<CheckArgs>();
+  auto* c =
+      app.add_subcommand("check",
+                         "Check a session's model and tuning: modes, controllability, observability, sample time, "
+                         "unconstrained closed loop, reachable references");
+  c->add_option("session", a->session, "Session YAML file")->required();
+  c->add_option("--json", a->json, "Write the report as JSON");
+  commands.push_back({c, [a] { return cmd_check(*a); }});
+}
+
+void add_new(CLI::App& app, std::vector<Command>& commands) {
+  auto a = std::make_shared<NewArgs>();
+  auto* c = app.add_subcommand("new", "Write a commented, runnable template session for a robot of your own");
+  c->add_flag("--linear", a->linear, "A linear model: chains of integrators (matrices A, B)");
+  c->add_flag("--nonlinear", a->nonlinear, "A nonlinear model: damped pendulums (equations with parameters)");
+  c->add_option("--states", a->states, "Number of states")
+      ->check(CLI::Range(1, mpc::kTemplateMaxSize))
+      ->capture_default_str();
+  c->add_option("--inputs", a->inputs, "Number of inputs")
+      ->check(CLI::Range(1, mpc::kTemplateMaxSize))
+      ->capture_default_str();
+  c->add_option("-o,--output", a->output, "Session file to write ('-' for stdout)")->required();
+  c->add_flag("--force", a->force, "Overwrite the file if it exists");
+  commands.push_back({c, [a] { return cmd_new(*a); }});
 }
 
 void add_export(CLI::App& app, std::vector<Command>& commands) {
@@ -213,6 +244,8 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   std::vector<Command> commands;
   add_run(app, commands);
+  add_check(app, commands);
+  add_new(app, commands);
   add_export(app, commands);
   add_render(app, commands);
   add_bench(app, commands);

@@ -39,6 +39,77 @@ mpc_cli_test(cli.run_default_session
   FILE_MATCH ${OUT}/cli_metrics.json "\"failed_solves\": 0"
   FILE_MATCH ${OUT}/cli_trace.csv "^t,"
   RUN ${CLI} run sessions/tumbller_sine.yaml --json ${OUT}/cli_metrics.json --csv ${OUT}/cli_trace.csv)
+# run --plans: one row per (step, stage) of the listed steps, the inputs empty on the last stage;
+# --json carries step 0's plan; a bad --plan-steps names the option and the valid range.
+mpc_cli_test(cli.run_plans
+  MATCH "plans: [^\n]*cli_plans.csv \\(2 steps\\)"
+  FILE_MATCH ${OUT}/cli_plans.csv "^step,t,stage,t_stage,p,v,u\n0,0,0,0,${NUM},${NUM},${NUM}\n0,0,1,0.05,"
+  FILE_MATCH ${OUT}/cli_plans.csv "\n0,0,20,1,${NUM},${NUM},\n10,0.5,0,0.5,${NUM},${NUM},${NUM}\n"
+  FILE_MATCH ${OUT}/cli_plans.csv "\n10,0.5,20,1.5,${NUM},${NUM},\n$"
+  FILE_MATCH ${OUT}/cli_plan_metrics.json "\"plan\": {\n +\"step\": 0,\n +\"t\": 0.0,\n +\"dt\": 0.05,\n +\"states\": "
+  FILE_MATCH ${OUT}/cli_plan_metrics.json "\"state_names\": \\[\n +\"p\",\n +\"v\"\n +\\],\n +\"input_names\": \\[\n +\"u\"\n +\\]"
+  RUN ${CLI} run tests/data/linear_double_integrator.yaml --quiet --plans ${OUT}/cli_plans.csv --plan-steps 0,10
+          --json ${OUT}/cli_plan_metrics.json)
+mpc_cli_test(cli.run_plans_every_step
+  MATCH "plans: [^\n]*cli_plans_all.csv \\(every step\\)"
+  FILE_MATCH ${OUT}/cli_plans_all.csv "^step,t,stage,t_stage,x,x_dot,theta,theta_dot,F\n"
+  FILE_MATCH ${OUT}/cli_plans_all.csv "\n999,9.99,20,10.19[0-9]*,${NUM},${NUM},${NUM},${NUM},\n$"
+  RUN ${CLI} run sessions/tumbller_sine.yaml --quiet --plans ${OUT}/cli_plans_all.csv)
+mpc_cli_test(cli.run_plan_steps_not_a_number
+  EXIT 2
+  MATCH "error: --plan-steps: expected comma-separated control steps in 0..199 \\(the run has 200 control steps\\), got 'x'"
+  RUN ${CLI} run tests/data/linear_double_integrator.yaml --quiet --plans ${OUT}/cli_plans_bad.csv --plan-steps 0,x)
+mpc_cli_test(cli.run_plan_steps_out_of_range
+  EXIT 2
+  MATCH "error: --plan-steps: step 1000 is out of range. expected 0..999"
+  RUN ${CLI} run sessions/tumbller_sine.yaml --quiet --plans ${OUT}/cli_plans_bad.csv --plan-steps 0,1000)
+# check: the report of a model and its tuning. The Tumbller: four modes (one unstable), rank 4 of
+# 4, no warning; a linear session written as matrices with three findings: a mode no input
+# reaches, a mode fast for dt, a step past a state bound.
+mpc_cli_test(cli.check_tumbller
+  MATCH "\nmodes\n +continuous λ \\[1/s\\] +sampled λ_d +\\|λ_d\\| +on\n"
+  MATCH "\n  14.98 +1.162 +1.162 +unstable +theta_dot, theta\n  0 +1 +1 +marginal +x\n  -0.01242 +0.9999 +0.9999 +x\n  -14.98 +0.8609 +0.8609 +theta_dot, theta\ncontrollability"
+  MATCH "controllability rank of \\(A_d, B_d\\): 4 of 4\n"
+  MATCH "observability rank of \\(A_d, C\\), measured x, x_dot, theta, theta_dot: 4 of 4\n"
+  MATCH "unconstrained closed-loop spectral radius at N = 20: 0.97"
+  MATCH "steady states: 1000 reference samples[^\n]*. inputs F in \\[0, 0\\] N\n"
+  MATCH "findings \\(0 warnings\\):"
+  FORBID "\n  warning "
+  FILE_MATCH ${OUT}/cli_check_tumbller.json "\"controllability_rank\": 4,"
+  FILE_MATCH ${OUT}/cli_check_tumbller.json "\"warnings\": 0,"
+  RUN ${CLI} check sessions/tumbller_sine.yaml --json ${OUT}/cli_check_tumbller.json)
+mpc_cli_test(cli.check_linear_findings
+  MATCH "Check findings: model cart_with_heater \\(linear, zoh at dt = 0.02 s\\), N = 30, 3 states, 1 input"
+  MATCH "controllability rank of \\(A_d, B_d\\): 2 of 3\n"
+  MATCH "findings \\(3 warnings\\):"
+  MATCH "warning \\[controllability\\] \\(A_d, B_d\\) has rank 2 of 3: no input moves λ_d = 0.3679 on T"
+  MATCH "warning \\[sampling\\] fastest mode \\|λ\\| = 50 1/s \\(T\\), dt = 0.02 s: dt·\\|λ\\| = 1 > 0.5: ZOH is exact"
+  MATCH "warning \\[steady_state\\] at t = 1 s the reference's rest point needs state p = 2 m, above its bound 1.5 m"
+  RUN ${CLI} check tests/data/linear_check_problems.yaml)
+mpc_cli_test(cli.check_bad_session_is_refused
+  EXIT 2
+  MATCH "error: controller.horizon: expected an integer >= 1, got 0"
+  RUN ${CLI} check tests/data/bad_horizon.yaml)
+# new: a template session that runs as written; an existing file is kept unless --force.
+mpc_cli_test(cli.new_linear
+  MATCH "wrote [^\n]*cli_new_linear.yaml \\(linear, 3 states, 2 inputs\\)"
+  FILE_MATCH ${OUT}/cli_new_linear.yaml "\n  kind: linear +# "
+  FILE_MATCH ${OUT}/cli_new_linear.yaml "\n  A: +# [^\n]*\n    - \\[0, 1, 0\\] +# p1' = v1\n    - \\[0, 0, 0\\] +# v1' = u1\n"
+  RUN ${CLI} new --linear --states 3 --inputs 2 -o ${OUT}/cli_new_linear.yaml --force)
+mpc_cli_test(cli.new_linear_runs
+  MATCH "My robot \\([^\n]*cli_new_linear.yaml\\): 200 steps of 0.05 s, N = 25, solver ipm"
+  MATCH "fallbacks 0 \\| failed solves 0"
+  RUN ${CLI} run ${OUT}/cli_new_linear.yaml)
+set_tests_properties(cli.new_linear PROPERTIES FIXTURES_SETUP new_linear)
+mpc_cli_test(cli.new_nonlinear_to_stdout
+  MATCH "\n  kind: nonlinear +# "
+  MATCH "\n    omega1: \"-g/l\\*sin\\(theta1\\) \\+ \\(-b\\*omega1 \\+ u1\\)/\\(m\\*l\\^2\\)\" +# "
+  RUN ${CLI} new --nonlinear --states 2 --inputs 1 -o -)
+mpc_cli_test(cli.new_keeps_an_existing_file
+  EXIT 2
+  MATCH "error: -o: [^\n]*cli_new_linear.yaml exists. choose another file or pass --force to overwrite it"
+  RUN ${CLI} new --nonlinear --states 2 --inputs 1 -o ${OUT}/cli_new_linear.yaml)
+set_tests_properties(cli.new_linear_runs cli.new_keeps_an_existing_file PROPERTIES FIXTURES_REQUIRED new_linear)
 mpc_cli_test(cli.bad_session_is_refused
   EXIT 2
   MATCH "error: controller.horizon: expected an integer >= 1, got 0 \\(tests/data/bad_horizon.yaml, line 11"
