@@ -7,6 +7,7 @@
 #include "mpc/common/error.hpp"
 #include "mpc/session/build_scenario.hpp"
 #include "mpc/session/session_template.hpp"
+#include "mpc/sim/model_check.hpp"
 
 using namespace mpc;
 
@@ -15,8 +16,8 @@ namespace {
 const std::vector<std::pair<int, int>> kSizes = {{1, 1}, {2, 1}, {2, 2}, {3, 1}, {4, 2},
                                                  {5, 2}, {6, 1}, {6, 3}, {7, 3}};
 
-/// Parses the template, runs it, and checks the run: no failed solve or fallback, the first state
-/// settled on its step, the bounds kept.
+/// Parses the template, checks it (no warning), runs it, and checks the run: no failed solve or
+/// fallback, the first state settled on its step, the input bounds kept.
 void parse_and_run(TemplateKind kind, int nx, int nu, double settled_within) {
   const std::string text = session_template(kind, nx, nu);
   const Session s = parse_session(text, "template");
@@ -26,6 +27,9 @@ void parse_and_run(TemplateKind kind, int nx, int nu, double settled_within) {
   REQUIRE(sc.problem.nu() == nu);
   CHECK(sc.unconstrained_radius < 1.0);
   CHECK(sc.warnings.empty());
+  const ModelReport report = check_model(sc);  // a start without a finding to fix first
+  for (const auto& f : report.findings)
+    if (f.severity == Severity::warning) FAIL_CHECK(f.message);
   const RunResult r = run_session(s);
   CHECK(r.metrics.failed_solves == 0);
   CHECK(r.metrics.fallbacks == 0);
@@ -43,8 +47,6 @@ TEST_CASE("linear templates parse and run for several sizes", "[session-template
   }
 }
 
-// Needs the compiler of model equations (make_nonlinear_model); it fails until that is in the
-// build, and passes with it.
 TEST_CASE("nonlinear templates parse and run for several sizes", "[session-template][nonlinear]") {
   for (const auto& [nx, nu] : kSizes) {
     INFO(nx << " states, " << nu << " inputs");

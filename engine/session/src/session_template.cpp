@@ -152,11 +152,13 @@ Timing timing(int longest_chain) {
 void controller(Text& t, const std::vector<std::string>& q, int nx, int nu, const Timing& tm,
                 const std::string& u_bound, const std::string& input_unit) {
   std::vector<std::string> qn;
-  for (const auto& v : q) qn.push_back(v == "10" ? "100" : "10");
+  for (const auto& v : q) qn.push_back(v == "0" ? "0" : v == "1" ? "10" : "100");  // 10 Q
   t.line("controller:", "the MPC: min Σ ‖q − r‖²_Q + ‖u − u_ref‖²_R + ‖q_N − r_N‖²_QN over N stages");
   t.line("  dt: " + tm.dt, "control period [s]: one MPC solve per period");
   t.line("  horizon: " + tm.horizon, "N: stages predicted (N dt = " + tm.look_ahead + " s ahead)");
-  t.line("  Q: " + list(q), "stage state weights, one per state (or a full matrix as a list of rows)");
+  const bool untracked = std::find(q.begin(), q.end(), "0") != q.end();
+  t.line("  Q: " + list(q), "stage state weights, one per state (or a full matrix as a list of rows)" +
+                                std::string(untracked ? "; 0 = not tracked" : ""));
   t.line("  QN: " + list(qn), "terminal weight on the last predicted state (>= Q keeps short horizons stable)");
   t.line("  R: " + list(repeat(tm.r, nu)),
          "input weights on u − u_ref, one per input: larger is gentler, and holds a rest that needs u ≠ u_ref "
@@ -260,7 +262,9 @@ std::string nonlinear_template(int nx, int nu) {
   for (int i = 0; i < pendulums; ++i) {
     names.push_back("theta" + std::to_string(i + 1));
     units.push_back("rad");
-    q.push_back("10");
+    // A pendulum without a torque of its own hangs where its springs hold it: its angle is not
+    // weighted, so the reference on theta1 stays a rest point the MPC can reach.
+    q.push_back(ch.inputs_of(i).empty() ? "0" : "10");
     names.push_back("omega" + std::to_string(i + 1));
     units.push_back("rad/s");
     q.push_back("1");

@@ -7,11 +7,14 @@ namespace mpc {
 
 enum class TemplateKind {
   /// model.kind linear: chains of integrators (position, velocity, ...), one chain per input
-  /// (extra inputs act on the chains' last states too), continuous time, ZOH.
+  /// (extra inputs act on the chains' last states too), continuous time, ZOH. dt and N grow with
+  /// the longest chain; the unconstrained loop is stable for chains of up to 16 states.
   linear,
   /// model.kind nonlinear: damped pendulums (angle, rate) driven by torques, and a damped mass
   /// (velocity) when the number of states is odd, as equations with parameters; the plant
   /// integrates the equations, the MPC plans on their linearization at rest (hanging down).
+  /// With fewer inputs than pendulums the first ones get the torques and the springs carry the
+  /// rest (their angles are not weighted).
   nonlinear
 };
 

@@ -102,8 +102,9 @@ struct ModelReport {
 /// states: for each control step's reference r(t), u_ref(t), the (x_s, u_s) with
 /// x_s = A_d x_s + B_d u_s + c that matches the tracked states best (least squares weighted by
 /// √Q_ii), and among those the one closest to r on the other states and to u_ref; a state or
-/// input it needs outside the bounds is a warning naming the first time. Throws InputError for
-/// a reference or estimator.measured the scenario cannot build.
+/// input it needs outside the bounds is a warning naming the first time. Everything is in the
+/// coordinates the MPC plans in (ξ under a first-order hold). Throws InputError for a reference
+/// or estimator.measured the scenario cannot build.
 ModelReport check_model(const Scenario& scenario);
 
 /// Readable text: the modes table, ranks, sampling, closed loop, steady states and findings.

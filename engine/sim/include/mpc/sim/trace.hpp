@@ -41,8 +41,9 @@ struct Trace {
   /// CSV of the plans (the predicted trajectories) of the control steps `which` (empty = every
   /// step; each in 0..steps() − 1, in the order given): one row per step and stage,
   ///   step, t, stage, t_stage, <state names...>, <input names...>
-  /// with t = t_k, t_stage = t_k + stage·dt, the predicted state q_stage and input u_stage; the
-  /// inputs are empty on the last stage N. Numbers in their shortest exact form (they read back
+  /// with t = t_k, t_stage = t_k + stage·dt, the predicted state q_stage (in the MPC model's
+  /// coordinates: ξ = x − Γ2 u under a first-order hold) and input u_stage; the inputs are empty
+  /// on the last stage N. Numbers in their shortest exact form (they read back
   /// to the same doubles). Throws InputError("--plan-steps") for a step out of range.
   void write_plans_csv(std::ostream& out, const std::vector<int>& which = {}) const;
 };
