@@ -4,6 +4,7 @@
 #include <fstream>
 #include <iostream>
 #include <sstream>
+#include <utility>
 
 #include "mpc/common/error.hpp"
 #include "mpc/common/io.hpp"
@@ -44,7 +45,7 @@ int cmd_run(const RunArgs& a) {
   if (!a.plans.empty()) {
     std::ostringstream o;
     trace.write_plans_csv(o, plan_steps);
-    write_file_atomic(a.plans, o.str());
+    write_file_atomic(a.plans, std::move(o).str());  // no second copy of a large file
     std::cout << "plans: " << a.plans << " ("
               << (plan_steps.empty() ? "every step" : std::to_string(plan_steps.size()) + " steps") << ")\n";
   }
