@@ -9,6 +9,12 @@
 
 using namespace mpc;
 
+// GCC 12 reports a false -Wrestrict inside std::string's copy of a short literal once the
+// configurations below are inlined (GCC bug 105329); the assignments are plain.
+#if defined(__GNUC__) && !defined(__clang__) && __GNUC__ == 12
+#pragma GCC diagnostic ignored "-Wrestrict"
+#endif
+
 TEST_CASE("Reference::state and sample_window allocate nothing, every kind", "[alloc][reference]") {
   const std::vector<std::string> names = {"x", "y", "z", "vx", "vy", "vz", "phi", "theta"};
   const std::string dir = std::filesystem::temp_directory_path().string();

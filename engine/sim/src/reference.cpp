@@ -690,7 +690,11 @@ std::unique_ptr<Reference> make_reference(const ReferenceConfig& c, const std::v
 std::unique_ptr<Reference> make_reference(const ReferenceConfig& c, const std::vector<std::string>& state_names, int nu,
                                           const std::string& source_dir) {
   std::vector<std::string> inputs;
-  for (int i = 0; i < nu; ++i) inputs.push_back("u" + std::to_string(i));
+  for (int i = 0; i < nu; ++i) {
+    std::string name = "u";  // (not "u" + ...: GCC 12 reports a false -Wrestrict there)
+    name += std::to_string(i);
+    inputs.push_back(name);
+  }
   return make_reference(c, state_names, inputs, Eigen::VectorXd::Zero(nu), source_dir);
 }
 
