@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <string>
 
+#include "mpc/session/session_template.hpp"
 #include "panels.hpp"
 
 namespace mpc::gui {
@@ -92,6 +93,38 @@ void advance_cursor(GuiState& state) {
 // [SECTION] Main menu
 //-----------------------------------------------------------------------------
 
+namespace {
+
+/// File > New model: a template session (as `mpcstudio-headless new`) opened unsaved.
+void new_model_menu(GuiState& state) {
+  if (!ImGui::BeginMenu("New model")) return;
+  ImGui::SetNextItemWidth(90.0f);
+  ImGui::InputInt("states", &state.new_model_states);
+  ImGui::SetNextItemWidth(90.0f);
+  ImGui::InputInt("inputs", &state.new_model_inputs);
+  state.new_model_states = std::clamp(state.new_model_states, 1, kTemplateMaxSize);
+  state.new_model_inputs = std::clamp(state.new_model_inputs, 1, kTemplateMaxSize);
+  const auto open = [&](TemplateKind kind, const char* what) {
+    try {
+      const Session s =
+          parse_session(session_template(kind, state.new_model_states, state.new_model_inputs), "new_robot.yaml");
+      init_gui_state(state, s, "");
+      state.status = std::string("New ") + what + " model: edit it, then File > Save session as";
+      state.status_error = false;
+      add_log(state, LogLevel::info, state.status);
+    } catch (const std::exception& e) {
+      state.status = std::string("New model failed: ") + e.what();
+      state.status_error = true;
+      add_log(state, LogLevel::error, state.status);
+    }
+  };
+  if (ImGui::MenuItem("Linear (matrices)")) open(TemplateKind::linear, "linear");
+  if (ImGui::MenuItem("Nonlinear (equations)")) open(TemplateKind::nonlinear, "nonlinear");
+  ImGui::EndMenu();
+}
+
+}  // namespace
+
 float draw_main_menu(GuiState& state) {
   float height = 0.0f;
   if (!ImGui::BeginMainMenuBar()) return height;
@@ -118,6 +151,7 @@ float draw_main_menu(GuiState& state) {
       ImGui::EndMenu();
       if (!to_load.empty()) load_session_file(state, to_load);
     }
+    new_model_menu(state);
     ImGui::Separator();
     if (ImGui::MenuItem("Save to store")) action_save_to_store(state);
     if (ImGui::MenuItem("Save session as")) action_save_session(state);

@@ -83,6 +83,13 @@ std::shared_ptr<StudioRun> simulate(const Session& session) {
   } catch (const std::exception&) {
     run->spectral_radius = -1.0;
   }
+  if (session.model_kind != "builtin") {
+    try {
+      run->model_report = check_model(run->scenario);
+    } catch (const std::exception&) {
+      run->model_report.reset();  // the run itself succeeded; the panel then shows no report
+    }
+  }
   run->simulate_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   return run;
 }

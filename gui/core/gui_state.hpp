@@ -18,6 +18,7 @@
 #include "mpc/session/build_scenario.hpp"
 #include "mpc/session/session.hpp"
 #include "mpc/sim/metrics.hpp"
+#include "mpc/sim/model_check.hpp"
 #include "mpc/sim/trace.hpp"
 #include "plot.hpp"
 #include "session_catalog.hpp"
@@ -38,6 +39,9 @@ struct StudioRun {
   Metrics metrics;                ///< compute_metrics(trace, scenario.problem)
   double spectral_radius = -1.0;  ///< unconstrained closed loop; ≥ 1 diverges, < 0 unknown
   double simulate_ms = 0.0;       ///< wall time of build_scenario + run + metrics [ms]
+  /// check_model of the scenario, for models the session writes (the model section shows it);
+  /// empty for the shipped robots, which keeps their re-simulation as fast as before.
+  std::optional<ModelReport> model_report;
 };
 
 /// A re-simulation running on a worker thread (GuiState::async_runs).
@@ -82,13 +86,14 @@ struct GuiState {
   std::string session_path;
 
   // Closed-loop run, refreshed whenever `session` differs from the one last simulated.
-  std::shared_ptr<const StudioRun> run;  ///< last good run (null until one succeeds)
-  std::string simulated_yaml;            ///< session_to_yaml of the last attempted session
-  std::string run_error;                 ///< message of the last failed attempt, "" when good
-  std::string model_error;               ///< why the last edit of a session-written model was refused
-  int revision = 0;                      ///< +1 per successful re-simulation
-  int attempts = 0;                      ///< +1 per attempt (good or not)
-  int epoch = 0;                         ///< +1 per loaded session (init_gui_state)
+  std::shared_ptr<const StudioRun> run;            ///< last good run (null until one succeeds)
+  std::string simulated_yaml;                      ///< session_to_yaml of the last attempted session
+  std::string run_error;                           ///< message of the last failed attempt, "" when good
+  int new_model_states = 2, new_model_inputs = 1;  ///< File > New model sizes
+  std::string model_error;                         ///< why the last edit of a session-written model was refused
+  int revision = 0;                                ///< +1 per successful re-simulation
+  int attempts = 0;                                ///< +1 per attempt (good or not)
+  int epoch = 0;                                   ///< +1 per loaded session (init_gui_state)
   /// Re-simulate on a worker thread and keep showing the last good run meanwhile (the window);
   /// false runs synchronously before the frame is drawn (tests, offscreen renders, screenshots).
   bool async_runs = false;

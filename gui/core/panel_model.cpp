@@ -3,7 +3,7 @@
 // model's diagnostics. An edit rebuilds the model at once; the run follows as for any edit.
 #include <imgui.h>
 
-#include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -61,7 +61,9 @@ bool matrix_grid(const char* name, MatrixSource& m, const std::vector<std::strin
     ImGui::TextDisabled("(from %s)", m.file.c_str());
   }
   bool changed = false;
-  const float w = 64.0f;
+  const float spacing = ImGui::GetStyle().ItemSpacing.x;
+  const float ncols = static_cast<float>(m.value.cols());
+  const float w = std::clamp((ImGui::GetContentRegionAvail().x - spacing * (ncols - 1.0f)) / ncols, 28.0f, 72.0f);
   ImGui::PushID(name);
   for (Eigen::Index i = 0; i < m.value.rows(); ++i) {
     for (Eigen::Index j = 0; j < m.value.cols(); ++j) {
@@ -132,22 +134,36 @@ void nonlinear_model_editor(GuiState& state) {
   if (changed) rebuild_model(state);
 }
 
-void diagnostics(const GuiState& state) {
-  if (!state.run) return;
-  const Scenario& sc = state.run->scenario;
-  ImGui::Spacing();
-  ImGui::TextDisabled("Diagnostics of the shown run's model");
-  const Eigen::VectorXcd eig = sc.problem.model.A.eigenvalues();
+std::string eigenvalue_text(const Eigen::VectorXcd& eig) {
   std::string text;
   for (Eigen::Index i = 0; i < eig.size(); ++i) {
     char buf[64];
-    std::snprintf(buf, sizeof buf, "%s%.4g%+.4gi", i ? ", " : "", eig(i).real(), eig(i).imag());
+    if (eig(i).imag() == 0.0)
+      std::snprintf(buf, sizeof buf, "%s%.4g", i ? ", " : "", eig(i).real());
+    else
+      std::snprintf(buf, sizeof buf, "%s%.4g%+.4gi", i ? ", " : "", eig(i).real(), eig(i).imag());
     text += buf;
   }
-  ImGui::TextWrapped("discrete eigenvalues: %s", text.c_str());
-  ImGui::TextWrapped("unconstrained closed loop at N = %d: spectral radius %.4f", sc.problem.horizon,
-                     sc.unconstrained_radius);
-  for (const std::string& w : sc.warnings) ImGui::TextColored(ImVec4(0.95f, 0.75f, 0.3f, 1.0f), "%s", w.c_str());
+  return text;
+}
+
+/// check_model's report of the shown run (re-run with every run, so it follows each edit).
+void diagnostics(const GuiState& state) {
+  if (!state.run || !state.run->model_report) return;
+  const ModelReport& r = *state.run->model_report;
+  ImGui::Spacing();
+  ImGui::TextDisabled("Diagnostics (as mpcstudio-headless check)");
+  if (r.has_continuous) ImGui::TextWrapped("eigenvalues [1/s]: %s", eigenvalue_text(r.continuous_eigenvalues).c_str());
+  ImGui::TextWrapped("sampled: %s", eigenvalue_text(r.discrete_eigenvalues).c_str());
+  ImGui::Text("controllable %d of %d, observable %d of %d", r.controllability_rank, r.nx, r.observability_rank, r.nx);
+  if (r.has_continuous) ImGui::Text("dt |lambda|max = %.3g", r.dt_fastest);
+  ImGui::Text("unconstrained loop at N = %d: radius %.4f", r.horizon, r.unconstrained_radius);
+  for (const ModelFinding& f : r.findings) {
+    if (f.severity != Severity::warning) continue;
+    ImGui::PushStyleColor(ImGuiCol_Text, ImVec4(0.95f, 0.75f, 0.3f, 1.0f));
+    ImGui::TextWrapped("%s", f.message.c_str());
+    ImGui::PopStyleColor();
+  }
 }
 
 }  // namespace
