@@ -289,3 +289,17 @@ mpc_cli_test(cli.bench_plants
   MATCH "tumbller_sine +plant +${NUM} +${NUM} +${NUM} +[0-9.]+e-(1[0-9]|0[7-9])"
   MATCH "tumbller_sine +closed loop +${NUM} +${NUM} +${NUM}"
   RUN ${CLI} bench plants --repeats 1)
+# Every solver runs the shipped user-model examples' closed loops without a failed solve
+# (the last column of each row is the number of failed steps).
+set(USER_MODEL_EXAMPLES dc_motor_servo dc_motor_mat drone6_euler arm2_equations tumbller_equations)
+set(USER_MODEL_BENCH_CHECKS "")
+set(USER_MODEL_BENCH_SESSIONS "")
+foreach(example ${USER_MODEL_EXAMPLES})
+  list(APPEND USER_MODEL_BENCH_SESSIONS sessions/${example}.yaml)
+  foreach(solver admm ipm riccati active-set)
+    list(APPEND USER_MODEL_BENCH_CHECKS MATCH "\n${example} +${solver} +[0-9]+ +[1-9][0-9]* [^\n]* 0\n")
+  endforeach()
+endforeach()
+mpc_cli_test(cli.bench_user_model_examples_every_solver
+  ${USER_MODEL_BENCH_CHECKS}
+  RUN ${CLI} bench sessions --repeats 1 --solver admm ipm riccati active-set --session ${USER_MODEL_BENCH_SESSIONS})
