@@ -171,18 +171,18 @@ TEST_CASE("the two-link arm holds its pose with the torques gravity needs", "[us
   CHECK(std::abs(tr.x(0, last) - 0.8) < 0.005);  // the shoulder moved by 0.3 rad
 }
 
-TEST_CASE("a recorded QP re-solved gives the command the controller applied", "[user-model][qp-record]") {
-  // drone_step's thrust reference is the hover thrust (the operating input): the recorded QPs
-  // must carry it, or a re-solve commands another thrust.
-  const Session s = shipped("drone_step.yaml");
+namespace {
+
+/// Re-solves recorded steps exactly (ipm) and compares their first input with the applied one.
+void check_recorded_steps(const Session& s, std::initializer_list<int> steps, double tol) {
   const Scenario sc = build_scenario(s);
   Simulator sim(sc);
   const Trace& tr = sim.run();
-  QpSequence seq = record_qp_sequence(s, 30);
+  QpSequence seq = record_qp_sequence(s, 100);
   SolverConfig exact;
   exact.name = "ipm";
   const SparseLayout layout(sc.problem.nx(), sc.problem.nu(), sc.problem.horizon);
-  for (int k : {0, 5, 29}) {
+  for (int k : steps) {
     INFO("step " << k);
     seq.select_step(k);
     auto solver = make_solver(exact);
@@ -190,8 +190,22 @@ TEST_CASE("a recorded QP re-solved gives the command the controller applied", "[
     const QpResult& r = solver->solve();
     REQUIRE(is_success(r.status));
     const Eigen::VectorXd u0 = r.x.segment(layout.input(0), sc.problem.nu());
-    CHECK((u0 - tr.u.col(k)).cwiseAbs().maxCoeff() < 2e-3);
+    CHECK((u0 - tr.u.col(k)).cwiseAbs().maxCoeff() < tol);
   }
+}
+
+}  // namespace
+
+TEST_CASE("a recorded QP re-solved gives the command the controller applied", "[user-model][qp-record]") {
+  // drone_step's thrust reference is the hover thrust (the operating input): the recorded QPs
+  // must carry it, or a re-solve commands another thrust.
+  check_recorded_steps(shipped("drone_step.yaml"), {0, 5, 29}, 2e-3);
+  // Under a first-order hold the QP starts from x̂ − Γ2 u (the last command), as the controller's.
+  Session foh = shipped("dc_motor_servo.yaml");
+  foh.linear_model.discretization = "foh";
+  foh.user_model.reset();
+  REQUIRE(build_scenario(foh).problem.model.hold_offset.size() > 0);
+  check_recorded_steps(foh, {0, 56, 60, 64, 70}, 1e-3);  // the voltage is off its bounds there
 }
 
 TEST_CASE("reference.inputs sets u_ref, the operating input fills the rest", "[user-model][reference]") {

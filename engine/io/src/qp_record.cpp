@@ -34,9 +34,13 @@ QpSequence record_qp_sequence(const Session& session, int max_steps, int qp_hori
   seq.q.resize(L.n(), steps);
   seq.l.resize(L.m(), steps);
   seq.u.resize(L.m(), steps);
+  const Eigen::MatrixXd& hold = p.model.hold_offset;  // first-order hold: the QP starts from x̂ − Γ2 u
+  Eigen::VectorXd start(L.nx);
   for (int k = 0; k < steps; ++k) {
     sample_window(*reference, trace.t(k), p.model.dt, x_ref, u_ref);
-    builder.update(trace.x_hat.col(k), x_ref, u_ref);
+    start = trace.x_hat.col(k);
+    if (hold.size() > 0) start -= hold * (k > 0 ? Eigen::VectorXd(trace.u.col(k - 1)) : Eigen::VectorXd(u_ref.col(0)));
+    builder.update(start, x_ref, u_ref);
     seq.q.col(k) = builder.q();
     seq.l.col(k) = builder.l();
     seq.u.col(k) = builder.u();

@@ -170,14 +170,9 @@ void read_linear(const YAML::Node& model, Session& s) {
     spec.discrete = t == "discrete";
   }
   if (present(model["dt"])) spec.dt = to_double(model["dt"], "model.dt");
-  for (const char* key : {"A", "B", "c", "C", "D"}) {
-    MatrixSource* m = key[0] == 'A'   ? &spec.A
-                      : key[0] == 'B' ? &spec.B
-                      : key[0] == 'c' ? &spec.c
-                      : key[0] == 'C' ? &spec.C
-                                      : &spec.D;
-    read_matrix(model, key, s.source_dir, *m);
-  }
+  const std::pair<const char*, MatrixSource*> matrices[] = {
+      {"A", &spec.A}, {"B", &spec.B}, {"c", &spec.c}, {"C", &spec.C}, {"D", &spec.D}};
+  for (const auto& [key, m] : matrices) read_matrix(model, key, s.source_dir, *m);
   read_mat_matrices(model, s.source_dir, spec);
   if (present(model["discretization"])) {
     if (spec.discrete)
