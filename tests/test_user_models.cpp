@@ -3,6 +3,7 @@
 // what the controller solved, and the errors of every new key.
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <filesystem>
 
 #include "mpc/common/error.hpp"
 #include "mpc/io/qp_record.hpp"
@@ -284,4 +285,15 @@ TEST_CASE("bad user models name the key and the fix", "[user-model][errors]") {
       pendulum_session("-g/l*sin(theta) + tau", "  operating_point: {state: [0.5, 0], trim: {inputs: [tau]}}\n"),
       "held.yaml");
   CHECK(build_scenario(held).plant->operating_input()(0) == Approx(9.81 / 0.5 * std::sin(0.5)).epsilon(1e-12));
+}
+
+TEST_CASE("a saved session names its model files from its new folder", "[user-model][session]") {
+  const test::TempDir dir;
+  const Session s = shipped("dc_motor_mat.yaml");
+  std::filesystem::create_directories(dir.path / "elsewhere");
+  const std::string path = dir.file("elsewhere/tuned.yaml");
+  save_session(s, path);
+  const Session back = load_session(path);
+  CHECK(back.linear_model.file != s.linear_model.file);
+  CHECK(build_scenario(back).problem.model.A == build_scenario(s).problem.model.A);
 }

@@ -1,5 +1,6 @@
 // Writing session files: a Session as canonical YAML text that parse_session reads back to an
 // equal Session.
+#include <filesystem>
 #include <sstream>
 
 #include "mpc/common/io.hpp"
@@ -173,6 +174,38 @@ std::string session_yaml::write_session(const Session& s, bool every_key) {
 
 std::string session_to_yaml(const Session& s) { return write_session(s, false); }
 
-void save_session(const Session& s, const std::string& path) { write_file_atomic(path, session_to_yaml(s)); }
+namespace {
+
+/// `file` (relative to `from`) as a path relative to `to`; absolute paths and "" stay as they are.
+std::string rebased(const std::string& file, const std::string& from, const std::string& to) {
+  namespace fs = std::filesystem;
+  if (file.empty() || fs::path(file).is_absolute()) return file;
+  std::error_code ec;
+  const fs::path target = fs::absolute(fs::path(from.empty() ? "." : from) / file, ec);
+  const fs::path dir = fs::absolute(to.empty() ? "." : to, ec);
+  const fs::path rel = target.lexically_normal().lexically_relative(dir.lexically_normal());
+  return ec || rel.empty() ? target.lexically_normal().string() : rel.string();
+}
+
+/// The session with every relative file it names (model matrices, the reference's CSV files)
+/// pointing at the same files from the folder `to`.
+Session with_paths_from(Session s, const std::string& to) {
+  const std::string& from = s.source_dir;
+  LinearModelSpec& m = s.linear_model;
+  m.file = rebased(m.file, from, to);
+  for (MatrixSource* x : {&m.A, &m.B, &m.c, &m.C, &m.D})
+    if (x->origin != MatrixSource::Origin::absent) x->file = rebased(x->file, from, to);
+  s.reference.file = rebased(s.reference.file, from, to);
+  for (InputReference& in : s.reference.inputs) in.signal.file = rebased(in.signal.file, from, to);
+  s.source_dir = to;
+  return s;
+}
+
+}  // namespace
+
+void save_session(const Session& s, const std::string& path) {
+  const std::string dir = std::filesystem::path(path).parent_path().string();
+  write_file_atomic(path, session_to_yaml(with_paths_from(s, dir)));
+}
 
 }  // namespace mpc

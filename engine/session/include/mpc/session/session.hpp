@@ -102,7 +102,8 @@ void validate_session(const Session& s);
 /// solver setting written, diagonal weights as lists, full matrices as rows, ±.inf in bounds,
 /// numbers in their shortest exact form.
 std::string session_to_yaml(const Session& s);
-/// Writes atomically (temporary file + rename).
+/// Writes atomically (temporary file + rename). Relative paths the session names (model matrix
+/// files, reference CSV files) are rewritten to name the same files from the new file's folder.
 void save_session(const Session& s, const std::string& path);
 
 }  // namespace mpc
