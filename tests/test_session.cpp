@@ -309,7 +309,9 @@ TEST_CASE("negative or NaN weights are refused", "[session]") {
               "controller.R[0]: weights must be finite and >= 0, got -0.1");
   check_error(edit("Q: [1000, 0.1, 3, 0.1]", "Q: [1000, .nan, 3, 0.1]"), "controller.Q[1]", "got .nan (state x_dot)");
   check_error(edit("QN: [10000, 1, 30, 1]", "QN: [10000, 1, -30, 1]"), "controller.QN[2]", "got -30");
-  CHECK_NOTHROW(parse_session(edit("R: [0.1]", "R: [0]")));  // zero is allowed
+  // A zero R passes this check (weights >= 0) but leaves the QP not strictly convex in the
+  // inputs, which is refused too (tests/test_limits.cpp).
+  check_error(edit("R: [0.1]", "R: [0]"), "controller.R", "controller.R: is zero");
 }
 
 TEST_CASE("full weight matrices must be symmetric and positive semidefinite", "[session]") {

@@ -42,8 +42,7 @@ ExtendedKalmanFilter::ExtendedKalmanFilter(std::shared_ptr<DiscreteModel> f, std
   PHt_ = K_;
   KR_ = K_;
   S_ = Eigen::MatrixXd::Identity(ny_, ny_);
-  llt_ = Eigen::LLT<Eigen::MatrixXd>(ny_);
-  llt_.compute(S_);
+  llt_.compute(S_);  // sizes the factor's storage (LLT(size) leaves its info unset: UB when copied)
 }
 
 void ExtendedKalmanFilter::reset(const Eigen::VectorXd& x0, const Eigen::MatrixXd& P0) {

@@ -47,8 +47,7 @@ KalmanFilter::KalmanFilter(KalmanModel model, const GateSettings& gate) : m_(std
   PHt_ = K_;
   KR_ = K_;
   S_ = Eigen::MatrixXd::Identity(p, p);
-  llt_ = Eigen::LLT<Eigen::MatrixXd>(p);
-  llt_.compute(S_);
+  llt_.compute(S_);  // sizes the factor's storage (LLT(size) leaves its info unset: UB when copied)
 }
 
 void KalmanFilter::reset(const Eigen::VectorXd& x0, const Eigen::MatrixXd& P0) {

@@ -38,6 +38,21 @@ LinearModel mpc_model(const Plant& plant, const RobotModel& robot, double dt, Co
   return d;
 }
 
+/// Hard state bounds hold from q_1 on: a start outside them may make the first QPs infeasible.
+void warn_initial_state_outside_bounds(Scenario& s) {
+  const MpcProblem& p = s.problem;
+  for (int i = 0; i < p.nx(); ++i) {
+    const double x = s.x0(i);
+    if (x >= p.x_min(i) && x <= p.x_max(i)) continue;
+    char buf[360];
+    std::snprintf(buf, sizeof buf,
+                  "simulation.initial_state: %s = %g starts outside its bounds [%g, %g]; the MPC must bring it "
+                  "inside in one step or its first QPs are infeasible (the fallback then acts)",
+                  s.robot->state_names[static_cast<std::size_t>(i)].c_str(), x, p.x_min(i), p.x_max(i));
+    s.warnings.emplace_back(buf);
+  }
+}
+
 }  // namespace
 
 Scenario build_scenario(const Session& session) {
@@ -83,6 +98,7 @@ Scenario build_scenario(const Session& session) {
   s.estimator = session.estimator;
   s.simulation = session.simulation;
 
+  warn_initial_state_outside_bounds(s);
   s.unconstrained_radius = unconstrained_spectral_radius(p);
   if (s.unconstrained_radius >= 1.0) {
     char buf[320];

@@ -7,6 +7,7 @@
 
 #include "mpc/common/error.hpp"
 #include "mpc/model/robot_model.hpp"
+#include "mpc/session/limits.hpp"
 #include "mpc/session/session.hpp"
 #include "mpc/sim/loop_estimator.hpp"
 #include "session_yaml.hpp"
@@ -328,6 +329,65 @@ void validate_estimator(const EstimatorConfig& e, const RobotModel& robot) {
   }
 }
 
+/// R must make the QP strictly convex in the inputs: every eigenvalue clearly positive.
+void check_inputs_weighted(const Eigen::MatrixXd& R, const RobotModel& robot) {
+  if (R.rows() != R.cols() || R.size() == 0 || !R.allFinite()) return;  // check_weight reports those
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(0.5 * (R + R.transpose()));
+  const double largest = eig.eigenvalues().cwiseAbs().maxCoeff();
+  const double smallest = eig.eigenvalues().minCoeff();
+  if (smallest > 1e-12 * largest && smallest > 1e-200) return;
+  // Name the input the weakest direction lives on.
+  Eigen::Index i = 0;
+  eig.eigenvectors().col(0).cwiseAbs().maxCoeff(&i);
+  const std::string name = robot.input_names[static_cast<std::size_t>(i)];
+  if (!(largest > 1e-200))
+    throw InputError("controller.R",
+                     "is zero: the QP must be strictly convex in the inputs, so give every input a "
+                     "weight > 0 (input " +
+                         name + " has none)");
+  throw InputError("controller.R", "input " + name + " is (nearly) unweighted: the smallest eigenvalue of R is " +
+                                       format_number(smallest) + " against " + format_number(largest) +
+                                       "; the QP must be strictly convex in the inputs, so give every input a "
+                                       "weight > 0 (e.g. 1e-6 of the largest)");
+}
+
+/// The run's size against run_limits(), before anything is allocated.
+void check_run_size(const Session& s, const RobotModel& robot) {
+  const RunLimits& lim = run_limits();
+  const double nx = robot.nx(), nu = robot.nu(), N = s.controller.horizon;
+  const double variables = nx * (N + 1) + nu * N;
+  if (variables > static_cast<double>(lim.max_qp_variables)) {
+    throw InputError("controller.horizon", "N = " + std::to_string(s.controller.horizon) + " gives a QP of " +
+                                               format_number(variables) + " variables per step; the limit is " +
+                                               std::to_string(lim.max_qp_variables) + " (shorten the horizon)");
+  }
+  const double steps = s.simulation.duration / s.controller.dt;
+  if (steps < 0.5) {
+    throw InputError("simulation.duration", format_number(s.simulation.duration) +
+                                                " s is shorter than one control period (controller.dt = " +
+                                                format_number(s.controller.dt) + " s); make the run longer");
+  }
+  if (steps > static_cast<double>(lim.max_steps)) {
+    throw InputError("simulation.duration", format_number(s.simulation.duration) + " s at dt " +
+                                                format_number(s.controller.dt) + " s is " + format_number(steps) +
+                                                " control steps; the limit is " + std::to_string(lim.max_steps) +
+                                                " (shorten the run or lengthen controller.dt)");
+  }
+  const double per_step = 8.0 * (nx * (N + 1) + nu * N + 4 * nx + nu + 8);
+  if (steps * per_step > lim.max_trace_bytes) {
+    throw InputError("simulation.duration",
+                     "the run's trace (" + format_number(steps) + " steps with their predicted horizons) would take " +
+                         format_number(std::round(steps * per_step / 1048576.0)) + " MiB; the limit is " +
+                         format_number(lim.max_trace_bytes / 1048576.0) +
+                         " MiB (shorten the run, lengthen controller.dt or shorten the horizon)");
+  }
+  if (s.simulation.substeps > lim.max_substeps) {
+    throw InputError("simulation.substeps", "expected at most " + std::to_string(lim.max_substeps) +
+                                                " RK4 steps per control period, got " +
+                                                std::to_string(s.simulation.substeps));
+  }
+}
+
 void validate_simulation(const SimulationConfig& sim, const RobotModel& robot) {
   if (!std::isfinite(sim.duration) || sim.duration <= 0.0) {
     throw InputError("simulation.duration", "expected a duration > 0 s, got " + format_number(sim.duration));
@@ -359,6 +419,13 @@ void validate_session(const Session& s) {
   validate_fallback(s.controller.fallback, robot);
   validate_estimator(s.estimator, robot);
   validate_simulation(s.simulation, robot);
+  check_inputs_weighted(s.controller.R, robot);
+  check_run_size(s, robot);
+}
+
+const RunLimits& run_limits() {
+  static const RunLimits limits;
+  return limits;
 }
 
 }  // namespace mpc
