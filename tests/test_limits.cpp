@@ -38,9 +38,9 @@ std::string refusal(const std::string& text) {
 
 TEST_CASE("a run's size is checked against the limits before any work", "[limits]") {
   const RunLimits& lim = run_limits();
-  CHECK_THAT(refusal(tumbller_with("horizon: 20", "horizon: 100000")),
-             Contains("controller.horizon") && Contains("500004 variables") &&
-                 Contains(std::to_string(lim.max_qp_variables)));
+  CHECK_THAT(
+      refusal(tumbller_with("horizon: 20", "horizon: 100000")),
+      Contains("controller.horizon") && Contains("500004 variables") && Contains(std::to_string(lim.max_qp_variables)));
   CHECK_THAT(refusal(tumbller_with("horizon: 20", "horizon: 2147483647")), Contains("controller.horizon"));
   CHECK_THAT(refusal(tumbller_with("dt: 0.01", "dt: 1.0e-12")),
              Contains("simulation.duration") && Contains("control steps") && Contains("controller.dt"));
@@ -63,8 +63,8 @@ TEST_CASE("R must weight every input", "[limits]") {
 }
 
 TEST_CASE("a start outside the state bounds is warned about", "[limits]") {
-  const Session s = parse_session(
-      tumbller_with("initial_state: [0, 0, 0, 0]", "initial_state: [0, 2, 0, 0]"), "outside.yaml");
+  const Session s =
+      parse_session(tumbller_with("initial_state: [0, 0, 0, 0]", "initial_state: [0, 2, 0, 0]"), "outside.yaml");
   const Scenario sc = build_scenario(s);
   bool warned = false;
   for (const std::string& w : sc.warnings) warned = warned || (w.find("x_dot = 2") != std::string::npos);

@@ -357,6 +357,27 @@ TEST_CASE("write_file_atomic writes, replaces and leaves no temporary files", "[
   CHECK((st.st_mode & 0777) == 0640);
 }
 
+TEST_CASE("write_file_atomic follows symbolic links and refuses what is not a regular file", "[io]") {
+  TempDir dir;
+  const std::string real = dir.file("real.json"), link = dir.file("link.json");
+  write_file_atomic(real, "old");
+  fs::create_symlink("real.json", link);  // relative, resolved against the link's folder
+  write_file_atomic(link, "new");
+  CHECK(fs::is_symlink(link));  // the link is kept, the file it names replaced
+  CHECK(read_file(real) == "new");
+  fs::create_symlink("dangling_target.json", dir.file("dangling.json"));
+  write_file_atomic(dir.file("dangling.json"), "made");
+  CHECK(read_file(dir.file("dangling_target.json")) == "made");
+
+  const std::string fifo = dir.file("pipe");
+  REQUIRE(::mkfifo(fifo.c_str(), 0600) == 0);
+  CHECK_THROWS_WITH(write_file_atomic(fifo, "x"), Contains("FIFO") && Contains("regular file"));
+  struct stat st {};
+  REQUIRE(::lstat(fifo.c_str(), &st) == 0);
+  CHECK(S_ISFIFO(st.st_mode));  // still the FIFO, not replaced by a file
+  CHECK_THROWS_WITH(write_file_atomic("/dev/null", "x"), Contains("a device"));
+}
+
 TEST_CASE("write_file_atomic into a missing folder throws and creates nothing", "[io]") {
   TempDir dir;
   const std::string path = dir.file("no/such/folder/a.txt");

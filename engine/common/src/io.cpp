@@ -70,16 +70,48 @@ std::string temp_name(const std::string& path) {
 
 }  // namespace
 
-void write_file_atomic(const std::string& path, const std::string& content) {
-  if (path.empty()) throw InputError(path, "cannot write: empty file name");
+namespace {
+
+/// The file a path names for writing: itself, or the file a chain of symbolic links ends at
+/// (so replacing it keeps the links), resolved against each link's folder.
+std::string write_target(const std::string& path) {
+  std::string target = path;
+  for (int depth = 0; depth < 40; ++depth) {
+    std::error_code ec;
+    if (!std::filesystem::is_symlink(target, ec)) return target;
+    const std::filesystem::path link = std::filesystem::read_symlink(target, ec);
+    if (ec) return target;
+    target = link.is_absolute() ? link.string() : (std::filesystem::path(target).parent_path() / link).string();
+  }
+  throw InputError(path, "cannot write: too many levels of symbolic links");
+}
+
+/// What a non-regular file is, for the refusal.
+const char* special_kind(mode_t mode) {
+  if (S_ISDIR(mode)) return "a directory";
+  if (S_ISCHR(mode) || S_ISBLK(mode)) return "a device";
+  if (S_ISFIFO(mode)) return "a FIFO (named pipe)";
+  if (S_ISSOCK(mode)) return "a socket";
+  return nullptr;
+}
+
+}  // namespace
+
+void write_file_atomic(const std::string& requested, const std::string& content) {
+  if (requested.empty()) throw InputError(requested, "cannot write: empty file name");
+  const std::string path = write_target(requested);
   const auto fail = [&](const std::string& what, int err) {
-    throw InputError(path, "cannot write (" + what + "): " + errno_text(err));
+    throw InputError(requested, "cannot write (" + what + "): " + errno_text(err));
   };
 
-  // Keep the permissions of a file being replaced; a new file gets 0666 minus the umask.
+  // Keep the permissions of a file being replaced; a new file gets 0666 minus the umask. Only
+  // regular files are replaced: a device, a FIFO or a directory is refused, never renamed over.
   struct stat old_stat {};
   const bool replacing = ::stat(path.c_str(), &old_stat) == 0;
-  if (replacing && S_ISDIR(old_stat.st_mode)) throw InputError(path, "cannot write: it is a directory");
+  if (replacing) {
+    if (const char* kind = special_kind(old_stat.st_mode))
+      throw InputError(requested, std::string("cannot write: it is ") + kind + "; name a regular file");
+  }
 
   std::string tmp;
   int fd = -1;

@@ -8,7 +8,9 @@ namespace mpc {
 /// ("<path>.tmp.<pid>.<unique>"), written, fsync'ed, then renamed over the target (the folder
 /// is fsync'ed after). A replaced file keeps its permissions; a new one gets 0666 & ~umask.
 /// Throws InputError(path, "cannot write (<step>): <strerror>") on failure; the temporary is
-/// removed and the old file survives unchanged.
+/// removed and the old file survives unchanged. A symbolic link is followed: the file it names is
+/// replaced and the link kept. A directory, device, FIFO or socket at `path` is refused
+/// ("cannot write: it is a device; name a regular file") and left untouched.
 void write_file_atomic(const std::string& path, const std::string& content);
 /// The whole file, bytes as they are. Throws InputError(path, "cannot open: <strerror>") (or
 /// "cannot read: ...") if the file cannot be read.
