@@ -376,6 +376,10 @@ TEST_CASE("write_file_atomic follows symbolic links and refuses what is not a re
   REQUIRE(::lstat(fifo.c_str(), &st) == 0);
   CHECK(S_ISFIFO(st.st_mode));  // still the FIFO, not replaced by a file
   CHECK_THROWS_WITH(write_file_atomic("/dev/null", "x"), Contains("a device"));
+  // Reading: a FIFO with no writer and /dev/zero are refused at once instead of waiting or
+  // reading until memory runs out.
+  CHECK_THROWS_WITH(read_file(fifo), Contains("FIFO") && Contains("regular file"));
+  CHECK_THROWS_WITH(read_file("/dev/zero"), Contains("a device"));
 }
 
 TEST_CASE("write_file_atomic into a missing folder throws and creates nothing", "[io]") {

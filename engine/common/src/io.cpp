@@ -152,12 +152,22 @@ void write_file_atomic(const std::string& requested, const std::string& content)
 }
 
 std::string read_file(const std::string& path) {
-  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  // O_NONBLOCK: opening a FIFO with no writer must not wait; only regular files are read.
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NONBLOCK);
   if (fd < 0) throw InputError(path, "cannot open: " + errno_text(errno));
   Fd file(fd);
   struct stat st {};
   if (::fstat(fd, &st) != 0) throw InputError(path, "cannot open: " + errno_text(errno));
   if (S_ISDIR(st.st_mode)) throw InputError(path, "cannot open: it is a directory");
+  if (!S_ISREG(st.st_mode)) {
+    const char* kind = S_ISFIFO(st.st_mode) ? "a FIFO (named pipe)" : S_ISSOCK(st.st_mode) ? "a socket" : "a device";
+    throw InputError(path, std::string("cannot read: it is ") + kind + "; name a regular file");
+  }
+  if (static_cast<unsigned long long>(st.st_size) > kMaxReadFileBytes) {
+    throw InputError(path, "cannot read: the file has " + std::to_string(st.st_size) + " bytes; the limit is " +
+                               std::to_string(kMaxReadFileBytes) + " (1 GiB)");
+  }
+  ::fcntl(fd, F_SETFL, ::fcntl(fd, F_GETFL) & ~O_NONBLOCK);
 
   std::string content;
   if (S_ISREG(st.st_mode) && st.st_size > 0) content.reserve(static_cast<std::size_t>(st.st_size));

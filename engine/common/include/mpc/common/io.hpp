@@ -12,8 +12,11 @@ namespace mpc {
 /// replaced and the link kept. A directory, device, FIFO or socket at `path` is refused
 /// ("cannot write: it is a device; name a regular file") and left untouched.
 void write_file_atomic(const std::string& path, const std::string& content);
+/// Files read_file reads at most (sessions, logs, matrices): 1 GiB.
+inline constexpr unsigned long long kMaxReadFileBytes = 1ull << 30;
 /// The whole file, bytes as they are. Throws InputError(path, "cannot open: <strerror>") (or
-/// "cannot read: ...") if the file cannot be read.
+/// "cannot read: ...") if the file cannot be read. Only regular files up to kMaxReadFileBytes
+/// are read: a FIFO, device or socket (/dev/zero, a pipe with no writer) is refused at once.
 std::string read_file(const std::string& path);
 
 }  // namespace mpc
