@@ -150,7 +150,7 @@ void print_diff(const std::string& a, const std::string& b) {
 }  // namespace
 
 int cmd_sessions(const SessionsArgs& a) {
-  SessionStore store(a.store);
+  SessionStore store(a.store, StoreAccess::read_only);  // list, show and diff never create a file
   if (a.action == "list") {
     for (const auto& name : store.sessions()) {
       const auto revs = store.revisions(name);

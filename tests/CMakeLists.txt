@@ -303,3 +303,8 @@ endforeach()
 mpc_cli_test(cli.bench_user_model_examples_every_solver
   ${USER_MODEL_BENCH_CHECKS}
   RUN ${CLI} bench sessions --repeats 1 --solver admm ipm riccati active-set --session ${USER_MODEL_BENCH_SESSIONS})
+# Inspecting a store never creates one: a mistyped name is an error, and no file appears.
+mpc_cli_test(cli.sessions_list_missing_store
+  EXIT 2
+  MATCH "store [^\n]*missing_store.db: no such store"
+  RUN ${CLI} sessions list --store ${OUT}/missing_store.db)

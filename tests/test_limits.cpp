@@ -70,3 +70,22 @@ TEST_CASE("a start outside the state bounds is warned about", "[limits]") {
   for (const std::string& w : sc.warnings) warned = warned || (w.find("x_dot = 2") != std::string::npos);
   CHECK(warned);
 }
+
+TEST_CASE("session files must be UTF-8", "[limits][encoding]") {
+  const std::string text = tumbller_with("name: Tumbller sine tracking", "name: Tumbller \xC3\xA9t\xC3\xA9");
+  CHECK(parse_session(text, "utf8.yaml").name == "Tumbller \xC3\xA9t\xC3\xA9");
+  CHECK_NOTHROW(parse_session("\xEF\xBB\xBF" + text, "bom.yaml"));  // a UTF-8 byte-order mark is fine
+  const std::string latin1 = tumbller_with("name: Tumbller sine tracking", "name: Tumbller \xE9t\xE9");
+  CHECK_THAT(refusal(latin1), Contains("not UTF-8") && Contains("0xE9") && Contains("line 5, column 16") &&
+                                  Contains("save it as UTF-8"));
+  CHECK_THAT(refusal(std::string("\xFF\xFEv\0e\0r\0", 8)), Contains("UTF-16 (little-endian"));
+  CHECK_THAT(refusal(std::string("version: 1\n\0\0", 13)), Contains("NUL byte at line 2"));
+  CHECK_THAT(refusal("name: \xC0\xAF\n"), Contains("not UTF-8"));  // an overlong sequence
+}
+
+TEST_CASE("a period too long to discretize names controller.dt", "[limits]") {
+  std::string text = tumbller_with("dt: 0.01", "dt: 1000000");
+  text.replace(text.find("duration: 10"), 12, "duration: 10000000");  // ten periods
+  const Session s = parse_session(text, "long_dt.yaml");
+  CHECK_THROWS_WITH(build_scenario(s), Contains("controller.dt") && Contains("overflow") && Contains("shorten"));
+}

@@ -463,3 +463,22 @@ TEST_CASE("read_file names the path and the reason", "[io]") {
   }
   CHECK_THROWS_WITH(read_file(dir.path.string()), Contains("cannot open: it is a directory"));
 }
+
+TEST_CASE("opening a store read-only never creates or changes a file", "[store]") {
+  TempDir dir;
+  const std::string path = dir.file("typo.db");
+  CHECK_THROWS_WITH(SessionStore(path, StoreAccess::read_only), Contains("no such store"));
+  CHECK_FALSE(fs::exists(path));
+  {
+    SessionStore writer(path);
+    writer.save_revision("s", "version: 1\n", "first");
+  }
+  const auto before = fs::last_write_time(path);
+  const auto size = fs::file_size(path);
+  {
+    SessionStore reader(path, StoreAccess::read_only);
+    CHECK(reader.sessions() == std::vector<std::string>{"s"});
+  }
+  CHECK(fs::file_size(path) == size);
+  CHECK(fs::last_write_time(path) == before);
+}

@@ -1,5 +1,6 @@
 #include "mpc/model/linear_model.hpp"
 
+#include <Eigen/Eigenvalues>
 #include <cmath>
 #include <complex>
 #include <cstdio>
@@ -114,7 +115,9 @@ Discretization parse_discretization(const std::string& text, const std::string& 
   throw InputError(where, "expected one of zoh, euler, tustin, foh, got '" + text + "'");
 }
 
-LinearModel discretize(const ContinuousModel& m, double dt, Discretization method) {
+namespace {
+
+LinearModel discretize_by(const ContinuousModel& m, double dt, Discretization method) {
   switch (method) {
     case Discretization::zoh:
       return discretize_zoh(m, dt);
@@ -126,6 +129,20 @@ LinearModel discretize(const ContinuousModel& m, double dt, Discretization metho
       return discretize_foh(m, dt);
   }
   throw InputError("model.discretization", "unknown discretization");
+}
+
+}  // namespace
+
+LinearModel discretize(const ContinuousModel& m, double dt, Discretization method) {
+  LinearModel d = discretize_by(m, dt, method);
+  if (d.A.allFinite() && d.B.allFinite() && d.c.allFinite()) return d;
+  const double fastest = m.A.size() ? m.A.eigenvalues().cwiseAbs().maxCoeff() : 0.0;
+  char buf[320];
+  std::snprintf(buf, sizeof buf,
+                "%g s is too long to discretize this model (%s): the sampled matrices overflow (the fastest "
+                "mode, |lambda| = %g 1/s, grows by e^(%g) in one period); shorten controller.dt",
+                dt, discretization_name(method), fastest, fastest * dt);
+  throw InputError("controller.dt", buf);
 }
 
 Eigen::MatrixXd expm(const Eigen::MatrixXd& M) { return M.exp(); }

@@ -13,6 +13,7 @@
 
 #include "mpc/common/error.hpp"
 #include "mpc/common/io.hpp"
+#include "mpc/common/text.hpp"
 #include "mpc/model/robot_model.hpp"
 #include "mpc/models/builtin.hpp"
 #include "mpc/session/session.hpp"
@@ -339,6 +340,9 @@ Session session_yaml::read_session_tree(const YAML::Node& root, const std::strin
 // -----------------------------------------------------------------------------------------
 
 YAML::Node session_yaml::load_session_tree(const std::string& yaml_text, const std::string& source) {
+  const std::string encoding = non_utf8_description(yaml_text);
+  if (!encoding.empty())
+    throw InputError(source, "the file is " + encoding + "; session files are UTF-8: save it as UTF-8");
   YAML::Node root;
   try {
     root = YAML::Load(yaml_text);

@@ -14,6 +14,7 @@
 
 #include <sqlite3.h>
 
+#include <filesystem>
 #include <utility>
 
 #include "mpc/common/error.hpp"
@@ -249,10 +250,15 @@ constexpr const char* kRevisionColumns =
 
 }  // namespace
 
-SessionStore::SessionStore(const std::string& path) : path_(path) {
+SessionStore::SessionStore(const std::string& path, StoreAccess access) : path_(path) {
   const std::string where = "store " + path;
   if (path.empty()) throw InputError(where, "empty file name; pass a file name with --store");
-  const int rc = sqlite3_open_v2(path.c_str(), &db_, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, nullptr);
+  const bool read_only = access == StoreAccess::read_only;
+  std::error_code ec;
+  if (read_only && !std::filesystem::exists(path, ec))
+    throw InputError(where, "no such store (reading never creates one); check the name, or save a run first");
+  const int flags = read_only ? SQLITE_OPEN_READONLY : SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE;
+  const int rc = sqlite3_open_v2(path.c_str(), &db_, flags, nullptr);
   if (rc != SQLITE_OK) {
     const std::string msg = db_ ? sqlite3_errmsg(db_) : sqlite3_errstr(rc);
     sqlite3_close(db_);
@@ -276,7 +282,11 @@ SessionStore::SessionStore(const std::string& path) : path_(path) {
       throw InputError(where, "cannot read: " + reason);
     }
     check_openable(s, where);
-    if (s.empty || s.version < kSchemaVersion) migrate(db_, where);
+    if (read_only && (s.empty || s.version < kSchemaVersion))
+      throw InputError(where, s.empty ? std::string("is an empty file, not an MPC Studio store")
+                                      : "has an older schema; open it with a command that writes (run --store) "
+                                        "to upgrade it");
+    if (!read_only && (s.empty || s.version < kSchemaVersion)) migrate(db_, where);
   } catch (...) {
     sqlite3_close(db_);
     db_ = nullptr;

@@ -39,12 +39,17 @@ struct RunInfo {
   std::string trace_csv;
 };
 
+/// Whether opening a store may create or upgrade it (read_only: the file must exist and is
+/// never written; inspecting commands use it).
+enum class StoreAccess { read_write, read_only };
+
 class SessionStore {
  public:
   static constexpr int kSchemaVersion = 1;
-  /// Opens or creates. Throws InputError("store <path>", ...) for a corrupt file, a file that
-  /// is not a MPC Studio store, or a newer schema; the file is not modified in those cases.
-  explicit SessionStore(const std::string& path);
+  /// Opens or creates (read_only: opens an existing store without writing). Throws
+  /// InputError("store <path>", ...) for a corrupt file, a file that is not a MPC Studio store, or
+  /// a newer schema; the file is not modified in those cases.
+  explicit SessionStore(const std::string& path, StoreAccess access = StoreAccess::read_write);
   ~SessionStore();
   SessionStore(const SessionStore&) = delete;
   SessionStore& operator=(const SessionStore&) = delete;
