@@ -209,7 +209,6 @@ class EquationModel final : public RobotModel {
   std::unique_ptr<Plant> make_plant(const ModelParameters& p) const override {
     return std::make_unique<EquationPlant>(e_, spec_, p);
   }
-  const CompiledModelEquations& equations() const { return *e_.compiled; }
 
  private:
   NonlinearModelSpec spec_;
