@@ -287,6 +287,12 @@ TEST_CASE("malformed Matrix Market files are InputErrors naming file and line", 
              Catch::Contains("P.mtx:4: not symmetric: P(2, 1) = 1 but P(1, 2) is not stored"));
   d.write("P.mtx", "%%MatrixMarket matrix coordinate real symmetric\n2 2 3\n1 1 4\n2 1 1\n1 2 1\n");
   CHECK_THAT(error_of([&] { load_qp_sequence(d.path.string()); }), Catch::Contains("P.mtx:5: duplicate entry (1, 2)"));
+  // A 47-byte P.mtx declaring a 500000000 x 500000000 matrix is refused before its column
+  // offsets are allocated.
+  write_small_qp(d);
+  d.write("P.mtx", co + "500000000 500000000 1\n1 1 1\n");
+  CHECK_THAT(error_of([&] { load_qp_sequence(d.path.string()); }),
+             Catch::Contains("P.mtx") && Catch::Contains("500000000 x 500000000") && Catch::Contains("at most"));
   write_small_qp(d);
   d.write("l.mtx", ar + "1 1\n2\n");
   CHECK_THAT(error_of([&] { load_qp_sequence(d.path.string()); }),

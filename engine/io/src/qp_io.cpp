@@ -40,9 +40,18 @@ std::string short_fmt(double v) {
   return buf;
 }
 
+/// Rows and columns a QP folder's matrix may declare: its column offsets are allocated from the
+/// size line, so a tiny file must not be able to ask for gigabytes.
+constexpr long long kMaxQpDimension = 100000000;
+
 /// Compressed CSC from entries (any order). Duplicates are errors naming both lines.
 SparseMatrix to_csc(long long rows, long long cols, std::vector<Entry> entries, const std::string& path,
                     bool symmetric = false) {
+  if (rows > kMaxQpDimension || cols > kMaxQpDimension) {
+    throw InputError(path, "the size line declares a " + std::to_string(rows) + " x " + std::to_string(cols) +
+                               " matrix; a QP folder's matrices may have at most " + std::to_string(kMaxQpDimension) +
+                               " rows and columns (check the size line)");
+  }
   sort_matrix_market_entries(entries, path, symmetric);
   SparseMatrix M(static_cast<Eigen::Index>(rows), static_cast<Eigen::Index>(cols));
   M.resizeNonZeros(static_cast<Eigen::Index>(entries.size()));
