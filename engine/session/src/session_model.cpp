@@ -312,26 +312,14 @@ void write_matrix(std::ostringstream& out, const char* key, const MatrixSource& 
   for (Eigen::Index i = 0; i < m.value.rows(); ++i) out << "    - " << format_row(m.value, i) << "\n";
 }
 
-std::string format_values(const std::vector<double>& v) {
-  std::string out = "[";
-  for (std::size_t i = 0; i < v.size(); ++i) out += (i ? ", " : "") + format_number(v[i]);
-  return out + "]";
-}
-
-std::string format_names_list(const std::vector<std::string>& v) {
-  std::string out = "[";
-  for (std::size_t i = 0; i < v.size(); ++i) out += (i ? ", " : "") + format_string(v[i]);
-  return out + "]";
-}
-
 void write_operating_point(std::ostringstream& out, const OperatingPointSpec& op) {
   if (op.state.empty() && op.input.empty() && op.trim_inputs.empty()) return;
   out << "  operating_point:\n";
-  if (!op.state.empty()) out << "    state: " << format_values(op.state) << "\n";
-  if (!op.input.empty()) out << "    input: " << format_values(op.input) << "\n";
+  if (!op.state.empty()) out << "    state: " << format_list(op.state) << "\n";
+  if (!op.input.empty()) out << "    input: " << format_list(op.input) << "\n";
   if (op.trim_inputs.empty()) return;
-  out << "    trim:\n      inputs: " << format_names_list(op.trim_inputs) << "\n";
-  if (!op.trim_states.empty()) out << "      states: " << format_names_list(op.trim_states) << "\n";
+  out << "    trim:\n      inputs: " << format_names(op.trim_inputs) << "\n";
+  if (!op.trim_states.empty()) out << "      states: " << format_names(op.trim_states) << "\n";
 }
 
 void write_linear(std::ostringstream& out, const Session& s) {

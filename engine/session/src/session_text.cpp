@@ -156,4 +156,16 @@ std::string format_setting(const SettingInfo& info) {
   return format_number(info.value);
 }
 
+std::string format_list(const std::vector<double>& v) {
+  std::string out = "[";
+  for (std::size_t i = 0; i < v.size(); ++i) out += (i ? ", " : "") + format_number(v[i]);
+  return out + "]";
+}
+
+std::string format_names(const std::vector<std::string>& v) {
+  std::string out = "[";
+  for (std::size_t i = 0; i < v.size(); ++i) out += (i ? ", " : "") + format_string(v[i]);
+  return out + "]";
+}
+
 }  // namespace mpc::session_yaml

@@ -13,18 +13,6 @@ using namespace session_yaml;
 
 namespace {
 
-std::string format_list(const std::vector<double>& v) {
-  std::string out = "[";
-  for (std::size_t i = 0; i < v.size(); ++i) out += (i ? ", " : "") + format_number(v[i]);
-  return out + "]";
-}
-
-std::string format_names(const std::vector<std::string>& v) {
-  std::string out = "[";
-  for (std::size_t i = 0; i < v.size(); ++i) out += (i ? ", " : "") + format_string(v[i]);
-  return out + "]";
-}
-
 /// Row i of a matrix.
 std::vector<double> matrix_row(const Eigen::MatrixXd& m, Eigen::Index i) {
   std::vector<double> row(static_cast<std::size_t>(m.cols()));

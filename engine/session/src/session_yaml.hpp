@@ -70,6 +70,10 @@ std::string index_path(const std::string& parent, std::size_t i);
 std::string format_number(double v);
 /// A text value as a plain scalar when that reads back unchanged, else double-quoted.
 std::string format_string(const std::string& s);
+/// "[1, 0.5, .inf]": numbers as format_number writes them, in a flow list.
+std::string format_list(const std::vector<double>& v);
+/// "[x, \"a b\"]": text values as format_string writes them, in a flow list.
+std::string format_names(const std::vector<std::string>& v);
 /// Strict YAML number: decimal or scientific notation, .inf/-.inf/.nan (any YAML case).
 bool parse_double(const std::string& text, double& out);
 /// Strict decimal integer (an optional sign and digits).
