@@ -8,6 +8,7 @@
 
 #include "bench.hpp"
 #include "commands.hpp"
+#include "exit_codes.hpp"
 #include "mpc/common/error.hpp"
 #include "mpc/common/log.hpp"
 #include "mpc/common/version.hpp"
@@ -212,7 +213,7 @@ void add_sweep(CLI::App& app, std::vector<Command>& commands) {
   commands.push_back({c, [a] { return cmd_sweep(*a); }});
 }
 
-/// Runs the subcommand given on the command line; bad input exits 2, other failures 1.
+/// Runs the subcommand given on the command line and maps what it throws to an exit code.
 int run_selected(const std::vector<Command>& commands, const ReplayCommands& replay) {
   mpc::set_log_sink([](mpc::LogLevel level, const std::string& msg) {
     std::cerr << (level == mpc::LogLevel::warning ? "warning: "
@@ -226,12 +227,15 @@ int run_selected(const std::vector<Command>& commands, const ReplayCommands& rep
       if (*c.app) return c.run();
   } catch (const mpc::InputError& e) {
     std::cerr << "error: " << e.what() << "\n";
-    return 2;
+    return kExitBadInput;
+  } catch (const mpc::BusyError& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return kExitBusy;
   } catch (const std::exception& e) {
     std::cerr << "error: " << e.what() << "\n";
-    return 1;
+    return kExitInternal;
   }
-  return 0;
+  return kExitOk;
 }
 
 }  // namespace
@@ -255,6 +259,11 @@ int main(int argc, char** argv) {
   add_sweep(app, commands);
   const auto replay = add_replay_commands(app);  // replay-log, make-log
 
-  CLI11_PARSE(app, argc, argv);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);  // prints the help, the version or the error
+    return code == 0 ? mpc::cli::kExitOk : mpc::cli::kExitBadInput;
+  }
   return run_selected(commands, *replay);
 }

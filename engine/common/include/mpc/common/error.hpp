@@ -1,7 +1,10 @@
 #pragma once
-// One exception type for bad input at the edges (YAML, CSV, SQLite, CLI, API misuse).
-// The message names the key path or column and, where it can, the fix:
-//   throw InputError("controller.Q", "expected 4 entries, got 3");
+// The exception types the edges throw; the command line maps each to its exit code (README
+// "Limits and exit codes").
+//   InputError: bad input (YAML, CSV, SQLite, CLI, API misuse). The message names the key path
+//     or column and, where it can, the fix:  throw InputError("controller.Q", "expected 4 entries, got 3");
+//   BusyError: the input was fine but a resource is held elsewhere (a store another process has
+//     locked past the wait); trying again later can succeed.
 #include <stdexcept>
 #include <string>
 
@@ -16,6 +19,11 @@ class InputError : public std::runtime_error {
 
  private:
   std::string where_;
+};
+
+class BusyError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
 };
 
 }  // namespace mpc
