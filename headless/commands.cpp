@@ -6,6 +6,7 @@
 #include <sstream>
 #include <utility>
 
+#include "exit_codes.hpp"
 #include "mpc/common/error.hpp"
 #include "mpc/common/io.hpp"
 #include "mpc/io/export.hpp"
@@ -15,23 +16,24 @@
 #include "mpc/session/store.hpp"
 #include "mpc/sim/model_check.hpp"
 #include "offscreen.hpp"
+#include "run_control.hpp"
 
 namespace mpc::cli {
 
-int cmd_run(const RunArgs& a) {
-  const Session session = load_session(a.session);
-  const Scenario scenario = build_scenario(session);
-  Simulator sim(scenario);
-  if (!a.plan_steps.empty() && a.plans.empty()) throw InputError("--plan-steps", "needs --plans FILE to write them to");
-  const std::vector<int> plan_steps =
-      a.plan_steps.empty() ? std::vector<int>{} : parse_step_list(a.plan_steps, sim.trace().steps(), "--plan-steps");
-  const Trace& trace = sim.run();
-  const Metrics metrics = compute_metrics(trace, scenario.problem);
-  if (!a.quiet) {
-    std::cout << session.name << " (" << a.session << "): " << trace.steps() << " steps of " << trace.dt
-              << " s, N = " << trace.horizon << ", solver " << session.controller.solver.name << "\n"
-              << metrics_table(metrics);
-  }
+namespace {
+
+/// At most one of a run's outputs may be "-" (stdout); the messages then go to stderr.
+std::ostream& run_messages(const RunArgs& a) {
+  int to_stdout = 0;
+  for (const std::string* path : {&a.csv, &a.json, &a.plans}) to_stdout += *path == "-";
+  if (to_stdout > 1) throw InputError("--csv/--json/--plans", "only one of them can be '-' (stdout)");
+  if (a.plot == "-") throw InputError("--plot", "a PNG is written to a file; give a path");
+  return to_stdout ? std::cerr : std::cout;
+}
+
+/// Writes what the run was asked for (--csv, --plans, --json, --plot, --store) from its trace.
+void write_run_outputs(const RunArgs& a, const Session& session, const Scenario& scenario, const Trace& trace,
+                       const Metrics& metrics, const std::vector<int>& plan_steps, std::ostream& msg) {
   std::string trace_csv;
   if (!a.csv.empty() || !a.store.empty()) {
     std::ostringstream o;
@@ -39,33 +41,69 @@ int cmd_run(const RunArgs& a) {
     trace_csv = o.str();
   }
   if (!a.csv.empty()) {
-    write_file_atomic(a.csv, trace_csv);
-    std::cout << "trace: " << a.csv << "\n";
+    write_output(a.csv, trace_csv);
+    if (a.csv != "-") msg << "trace: " << a.csv << "\n";
   }
   if (!a.plans.empty()) {
     std::ostringstream o;
     trace.write_plans_csv(o, plan_steps);
-    write_file_atomic(a.plans, std::move(o).str());  // no second copy of a large file
-    std::cout << "plans: " << a.plans << " ("
-              << (plan_steps.empty() ? "every step" : std::to_string(plan_steps.size()) + " steps") << ")\n";
+    write_output(a.plans, std::move(o).str());  // no second copy of a large file
+    if (a.plans != "-")
+      msg << "plans: " << a.plans << " ("
+          << (plan_steps.empty() ? "every step" : std::to_string(plan_steps.size()) + " steps") << ")\n";
   }
   const std::string json = metrics_to_json(metrics);
   if (!a.json.empty()) {
-    write_file_atomic(a.json, metrics_to_json(metrics, trace, 0) + "\n");
-    std::cout << "metrics: " << a.json << "\n";
+    write_output(a.json, metrics_to_json(metrics, trace, 0) + "\n");
+    if (a.json != "-") msg << "metrics: " << a.json << "\n";
   }
   if (!a.plot.empty()) {
     gui::render_plots_png(trace, scenario.problem, a.plot);
-    std::cout << "plot: " << a.plot << "\n";
+    msg << "plot: " << a.plot << "\n";
   }
   if (!a.store.empty()) {
     SessionStore store(a.store);
     const auto rev = store.save_revision(session.name, session_to_yaml(session), "headless run " + a.session);
     const auto run = store.record_run(rev, json, trace_csv);
-    std::cout << "store: " << a.store << " (session '" << session.name << "', revision " << rev << ", run " << run
-              << ")\n";
+    msg << "store: " << a.store << " (session '" << session.name << "', revision " << rev << ", run " << run << ")\n";
   }
-  return 0;
+}
+
+}  // namespace
+
+int cmd_run(const RunArgs& a) {
+  std::ostream& msg = run_messages(a);
+  const Session session = load_session(a.session);
+  const Scenario scenario = build_scenario(session);
+  Simulator sim(scenario);
+  if (!a.plan_steps.empty() && a.plans.empty()) throw InputError("--plan-steps", "needs --plans FILE to write them to");
+  const std::vector<int> plan_steps =
+      a.plan_steps.empty() ? std::vector<int>{} : parse_step_list(a.plan_steps, sim.trace().steps(), "--plan-steps");
+  const InterruptGuard interrupt;
+  const Trace& trace = sim.run(interrupt.control(session.name, a.progress));
+  const bool interrupted = trace.steps() < sim.planned_steps();
+  const Metrics metrics = compute_metrics(trace, scenario.problem);
+  if (!a.quiet) {
+    msg << session.name << " (" << a.session << "): " << trace.steps() << " steps of " << trace.dt
+        << " s, N = " << trace.horizon << ", solver " << session.controller.solver.name << "\n"
+        << metrics_table(metrics);
+  }
+  std::vector<int> kept_plan_steps;  // an interrupted run writes the requested plans it reached
+  for (const int k : plan_steps)
+    if (k < trace.steps()) kept_plan_steps.push_back(k);
+  RunArgs outputs = a;
+  if (interrupted) outputs.store.clear();  // the store holds whole runs only
+  write_run_outputs(outputs, session, scenario, trace, metrics, kept_plan_steps, msg);
+  if (interrupted) {
+    std::cerr << "interrupted after " << trace.steps() << " of " << sim.planned_steps()
+              << " steps; the outputs hold the steps done" << (a.store.empty() ? "" : " (not stored)") << "\n";
+    return kExitInterrupted;
+  }
+  if (metrics.failed()) {
+    for (const std::string& f : metrics.failures) std::cerr << "error: the run failed: " << f << "\n";
+    return kExitRunFailed;
+  }
+  return kExitOk;
 }
 
 int cmd_check(const CheckArgs& a) {
@@ -99,12 +137,8 @@ int cmd_export(const ExportArgs& a) {
   const ExportFormat format = parse_export_format(a.format);
   const Scenario scenario = build_scenario(load_session(a.session));
   const std::string text = export_controller(scenario, format);
-  if (a.output == "-") {
-    std::cout << text;
-  } else {
-    write_file_atomic(a.output, text);
-    std::cerr << "wrote " << a.output << " (" << a.format << ")\n";
-  }
+  write_output(a.output, text);
+  if (a.output != "-") std::cerr << "wrote " << a.output << " (" << a.format << ")\n";
   return 0;
 }
 

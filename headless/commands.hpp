@@ -11,6 +11,7 @@ struct RunArgs {
   std::string plans;       ///< CSV of the predicted trajectories ("" = none)
   std::string plan_steps;  ///< "0,50,100": the steps --plans writes ("" = every step)
   bool quiet = false;
+  bool progress = false;  ///< progress lines on stderr even when it is not a terminal
 };
 int cmd_run(const RunArgs& a);
 

@@ -11,6 +11,7 @@
 #include "exit_codes.hpp"
 #include "mpc/common/error.hpp"
 #include "mpc/common/log.hpp"
+#include "mpc/common/text.hpp"
 #include "mpc/common/version.hpp"
 #include "mpc/linalg/kernels.hpp"
 #include "mpc/session/session_template.hpp"
@@ -32,14 +33,18 @@ void add_run(CLI::App& app, std::vector<Command>& commands) {
   auto a = std::make_shared<RunArgs>();
   auto* c = app.add_subcommand("run", "Simulate a session in closed loop and print its metrics");
   c->add_option("session", a->session, "Session YAML file")->required();
-  c->add_option("--csv", a->csv, "Write the trace as CSV");
+  c->add_option("--csv", a->csv, "Write the trace as CSV ('-' for stdout)");
   c->add_option("--plot", a->plot, "Render the plots to PNG (offscreen)");
-  c->add_option("--json", a->json, "Write the metrics (and step 0's plan) as JSON");
+  c->add_option("--json", a->json, "Write the metrics (and step 0's plan) as JSON ('-' for stdout)");
   c->add_option("--plans", a->plans,
-                "Write the predicted state and input trajectories as CSV: one row per control step and stage");
+                "Write the predicted state and input trajectories as CSV: one row per control step and stage ('-' for "
+                "stdout)");
   c->add_option("--plan-steps", a->plan_steps, "With --plans: only these control steps, e.g. 0,50,100");
   c->add_option("--store", a->store, "Record the session revision and run in this SQLite store");
   c->add_flag("--quiet", a->quiet, "Do not print the metrics table");
+  c->add_flag("--progress", a->progress,
+              "Print progress lines on stderr even when it is not a terminal (on a terminal a progress line is "
+              "redrawn once a run takes over a second); Ctrl+C stops a run and writes the steps done");
   commands.push_back({c, [a] { return cmd_run(*a); }});
 }
 
@@ -219,20 +224,20 @@ int run_selected(const std::vector<Command>& commands, const ReplayCommands& rep
     std::cerr << (level == mpc::LogLevel::warning ? "warning: "
                   : level == mpc::LogLevel::error ? "error: "
                                                   : "")
-              << msg << "\n";
+              << mpc::terminal_safe(msg) << "\n";
   });
   try {
     if (replay.selected()) return replay.run();
     for (const Command& c : commands)
       if (*c.app) return c.run();
   } catch (const mpc::InputError& e) {
-    std::cerr << "error: " << e.what() << "\n";
+    std::cerr << "error: " << mpc::terminal_safe(e.what()) << "\n";
     return kExitBadInput;
   } catch (const mpc::BusyError& e) {
-    std::cerr << "error: " << e.what() << "\n";
+    std::cerr << "error: " << mpc::terminal_safe(e.what()) << "\n";
     return kExitBusy;
   } catch (const std::exception& e) {
-    std::cerr << "error: " << e.what() << "\n";
+    std::cerr << "error: " << mpc::terminal_safe(e.what()) << "\n";
     return kExitInternal;
   }
   return kExitOk;

@@ -308,3 +308,31 @@ mpc_cli_test(cli.sessions_list_missing_store
   EXIT 2
   MATCH "store [^\n]*missing_store.db: no such store"
   RUN ${CLI} sessions list --store ${OUT}/missing_store.db)
+
+# Exit codes a script can trust (README "Limits and exit codes"): a run whose controller failed
+# exits 3 and says why; one output may go to stdout; a command-line mistake exits 2.
+mpc_cli_test(cli.run_failed_exits_3
+  EXIT 3
+  MATCH "error: the run failed: [0-9]+ of 1000 solves failed \\([0-9]+ steps used the fallback input\\)\n"
+  MATCH "error: the run failed: the state diverged: [|][a-z_]+[|] reached ${NUM} at t = ${NUM} s, over 1e[+]06 times its scale"
+  MATCH "FAILED: [0-9]+ of 1000 solves failed"
+  FILE_MATCH ${OUT}/cli_failed.json "\"failures\": \\[\n +\"[0-9]+ of 1000 solves failed [^\n]*\",\n +\"the state diverged: [^\n]*\"\n +\\]"
+  RUN ${CLI} run tests/data/diverging_qn_q.yaml --json ${OUT}/cli_failed.json)
+mpc_cli_test(cli.run_json_to_stdout
+  MATCH "\\{\n  \"steps\": 1000,\n  \"rmse\": \\{\n    \"x\": "
+  MATCH "\"failures\": \\[\\]"
+  FORBID "metrics: -"
+  RUN ${CLI} run sessions/tumbller_sine.yaml --quiet --json -)
+mpc_cli_test(cli.run_two_outputs_to_stdout
+  EXIT 2
+  MATCH "error: --csv/--json/--plans: only one of them can be '-' \\(stdout\\)"
+  RUN ${CLI} run sessions/tumbller_sine.yaml --json - --csv -)
+mpc_cli_test(cli.parse_error_exits_2
+  EXIT 2
+  MATCH "session is required"
+  RUN ${CLI} run)
+# Ctrl+C (SIGINT) during a long run: the run stops, the trace of the steps done is written and
+# the exit code is 130.
+add_test(NAME cli.run_interrupted_keeps_steps_done
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_interrupt.sh ${CLI} tests/data/long_run.yaml ${OUT}/cli_interrupted
+  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})

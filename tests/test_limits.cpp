@@ -9,32 +9,13 @@
 #include "mpc/session/build_scenario.hpp"
 #include "mpc/session/limits.hpp"
 #include "mpc/session/session.hpp"
+#include "session_text_edits.hpp"
 #include "test_helpers.hpp"
 
 using namespace mpc;
 using Catch::Matchers::Contains;
-
-namespace {
-
-/// The Tumbller sine session with one piece of text replaced.
-std::string tumbller_with(const std::string& from, const std::string& to) {
-  std::string text = read_file(test::source_path("sessions/tumbller_sine.yaml"));
-  const auto at = text.find(from);
-  REQUIRE(at != std::string::npos);
-  return text.replace(at, from.size(), to);
-}
-
-std::string refusal(const std::string& text) {
-  try {
-    parse_session(text, "limits.yaml");
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  FAIL("accepted");
-  return "";
-}
-
-}  // namespace
+using test::refusal;
+using test::tumbller_with;
 
 TEST_CASE("a run's size is checked against the limits before any work", "[limits]") {
   const RunLimits& lim = run_limits();

@@ -561,7 +561,7 @@ TEST_CASE("session_to_yaml round-trips field by field", "[session]") {
     s.controller.input_max.clear();
     s.controller.solver.admm.rho = 0.123456789012345;
     s.controller.solver.admm.warm_start = false;
-    s.controller.solver.admm.time_limit = 0.5;
+    s.controller.solver.admm.time_limit = 1.7976931348623157e308;  // double's largest (no limit in practice)
     s.controller.solver.admm.max_iter = 123;
     s.controller.solver.admm.adaptive_rho = false;
     s.controller.solver.admm.scaling_iterations = 3;
@@ -569,12 +569,13 @@ TEST_CASE("session_to_yaml round-trips field by field", "[session]") {
     s.controller.solver.admm.adaptive_rho_tolerance = 2.5;
     s.reference.base = {0.1, 0, -0.2, 0};
     s.reference.params["phase"] = -M_PI;
-    // Numbers at the edges of the plain/scientific switch and of double's range.
+    // Numbers at the edges of the plain/scientific switch and of double's range (reference
+    // values are held to |value| <= 1e15, so the upper switch at 1e16 is a weight's).
     s.reference.params["tiny"] = 5e-324;
-    s.reference.params["huge"] = 1.7976931348623157e308;
     s.reference.params["edge_low"] = 1e-5;
     s.reference.params["below_edge"] = 9.999999999999999e-6;
-    s.reference.params["edge_high"] = 1e16;
+    s.reference.params["largest_value"] = 1e15;
+    s.controller.QN(0, 0) = 1e16;
     s.reference.params["fraction"] = 123456.789;
     s.simulation.plant = "nonlinear";
     s.simulation.seed = 4000000000u;

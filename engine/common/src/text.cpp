@@ -78,4 +78,45 @@ std::string non_utf8_description(std::string_view text) {
   return "";
 }
 
+namespace {
+
+/// Appends `s` with control bytes as \xNN (newline and tab kept when keep_layout).
+void append_escaped(std::string& out, std::string_view s, bool keep_layout) {
+  static const char* hex = "0123456789ABCDEF";
+  for (const char ch : s) {
+    const auto c = static_cast<unsigned char>(ch);
+    if ((c < 0x20 && !(keep_layout && (c == '\n' || c == '\t'))) || c == 0x7F) {
+      out += "\\x";
+      out += hex[c >> 4];
+      out += hex[c & 0xF];
+    } else {
+      out += ch;
+    }
+  }
+}
+
+/// The first at most `max_bytes` of s, not cutting a UTF-8 sequence in two.
+std::string_view utf8_prefix(std::string_view s, std::size_t max_bytes) {
+  if (s.size() <= max_bytes) return s;
+  std::size_t n = max_bytes;
+  while (n > 0 && (static_cast<unsigned char>(s[n]) & 0xC0) == 0x80) --n;
+  return s.substr(0, n);
+}
+
+}  // namespace
+
+std::string printable_excerpt(std::string_view s, std::size_t max_bytes) {
+  std::string out;
+  append_escaped(out, utf8_prefix(s, max_bytes), false);
+  if (s.size() > max_bytes) out += "... (" + std::to_string(s.size()) + " bytes)";
+  return out;
+}
+
+std::string terminal_safe(std::string_view message, std::size_t max_bytes) {
+  std::string out;
+  append_escaped(out, utf8_prefix(message, max_bytes), true);
+  if (message.size() > max_bytes) out += " ... (message cut: " + std::to_string(message.size()) + " bytes)";
+  return out;
+}
+
 }  // namespace mpc

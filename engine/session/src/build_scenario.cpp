@@ -1,11 +1,11 @@
 // A session resolved against the shipped models (see build_scenario.hpp).
 #include "mpc/session/build_scenario.hpp"
 
-#include <cstdio>
 #include <limits>
 
 #include "mpc/common/error.hpp"
 #include "mpc/common/log.hpp"
+#include "scenario_warnings.hpp"
 
 namespace mpc {
 namespace {
@@ -36,21 +36,6 @@ LinearModel mpc_model(const Plant& plant, const RobotModel& robot, double dt, Co
   continuous.state_names = robot.state_names;
   continuous.input_names = robot.input_names;
   return d;
-}
-
-/// Hard state bounds hold from q_1 on: a start outside them may make the first QPs infeasible.
-void warn_initial_state_outside_bounds(Scenario& s) {
-  const MpcProblem& p = s.problem;
-  for (int i = 0; i < p.nx(); ++i) {
-    const double x = s.x0(i);
-    if (x >= p.x_min(i) && x <= p.x_max(i)) continue;
-    char buf[360];
-    std::snprintf(buf, sizeof buf,
-                  "simulation.initial_state: %s = %g starts outside its bounds [%g, %g]; the MPC must bring it "
-                  "inside in one step or its first QPs are infeasible (the fallback then acts)",
-                  s.robot->state_names[static_cast<std::size_t>(i)].c_str(), x, p.x_min(i), p.x_max(i));
-    s.warnings.emplace_back(buf);
-  }
 }
 
 }  // namespace
@@ -98,21 +83,8 @@ Scenario build_scenario(const Session& session) {
   s.estimator = session.estimator;
   s.simulation = session.simulation;
 
-  warn_initial_state_outside_bounds(s);
   s.unconstrained_radius = unconstrained_spectral_radius(p);
-  if (s.unconstrained_radius >= 1.0) {
-    char buf[320];
-    std::snprintf(buf, sizeof buf,
-                  "the unconstrained MPC loop has spectral radius %.4f >= 1: it diverges even with no "
-                  "constraint active. Raise the terminal weight QN (a QN smaller than Q is a known cause) "
-                  "or lengthen the horizon.",
-                  s.unconstrained_radius);
-    s.warnings.emplace_back(buf);
-  }
-  if ((p.QN - p.Q).diagonal().minCoeff() < 0)
-    s.warnings.emplace_back(
-        "QN has a diagonal entry below Q's: a terminal weight smaller than the stage weight "
-        "often destabilises short horizons.");
+  add_tuning_warnings(s);
   for (const auto& w : s.warnings) log_warning(w);
   return s;
 }

@@ -32,7 +32,7 @@ std::string describe(const YAML::Node& node) {
   if (!node.IsDefined() || node.IsNull()) return "nothing";
   if (node.IsSequence()) return "a list";
   if (node.IsMap()) return "a mapping";
-  return "'" + node.Scalar() + "'";
+  return "'" + printable_excerpt(node.Scalar()) + "'";
 }
 
 }  // namespace session_yaml
@@ -338,27 +338,6 @@ Session session_yaml::read_session_tree(const YAML::Node& root, const std::strin
 // -----------------------------------------------------------------------------------------
 // [SECTION] Public functions
 // -----------------------------------------------------------------------------------------
-
-YAML::Node session_yaml::load_session_tree(const std::string& yaml_text, const std::string& source) {
-  const std::string encoding = non_utf8_description(yaml_text);
-  if (!encoding.empty())
-    throw InputError(source, "the file is " + encoding + "; session files are UTF-8: save it as UTF-8");
-  YAML::Node root;
-  try {
-    root = YAML::Load(yaml_text);
-  } catch (const YAML::Exception& e) {
-    throw InputError(source, "YAML syntax error at line " + std::to_string(e.mark.line + 1) + ", column " +
-                                 std::to_string(e.mark.column + 1) + ": " + e.msg + "; fix the file's syntax");
-  }
-  if (!present(root)) {
-    throw InputError(source, "the session is empty; expected at least model: and controller: sections");
-  }
-  if (!root.IsMap()) {
-    throw InputError(source,
-                     "expected key: value pairs at the top level (" + join(kTopKeys) + "), got " + describe(root));
-  }
-  return root;
-}
 
 Session parse_session(const std::string& yaml_text, const std::string& source, const std::string& source_dir) {
   const YAML::Node root = load_session_tree(yaml_text, source);

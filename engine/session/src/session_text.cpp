@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <set>
 
+#include "mpc/common/text.hpp"
 #include "mpc/model/robot_model.hpp"
 #include "session_yaml.hpp"
 
@@ -31,7 +32,8 @@ std::string join(const std::vector<std::string>& items, const char* sep) {
 }
 
 std::string child_path(const std::string& parent, const std::string& key) {
-  return parent.empty() ? key : parent + "." + key;
+  const std::string shown = printable_excerpt(key);  // a key is quoted in messages as it is written
+  return parent.empty() ? shown : parent + "." + shown;
 }
 
 std::string index_path(const std::string& parent, std::size_t i) { return parent + "[" + std::to_string(i) + "]"; }

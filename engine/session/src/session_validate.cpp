@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "mpc/common/error.hpp"
+#include "mpc/common/text.hpp"
 #include "mpc/model/robot_model.hpp"
 #include "mpc/session/limits.hpp"
 #include "mpc/session/session.hpp"
@@ -40,6 +41,31 @@ void session_yaml::check_measured(const std::vector<std::string>& measured, cons
 
 namespace {
 
+void check_weight_size(double v, const std::string& at) {
+  const double max = run_limits().max_weight;
+  if (std::abs(v) > max) {
+    throw InputError(at, format_number(v) + " is above the largest weight a double-precision QP can hold (" +
+                             format_text("%g", max) + "); scale all the weights down by the same factor");
+  }
+}
+
+/// A finite value above RunLimits::max_value (e.g. an initial state of 1e300) is refused; `what`
+/// says whose value it is ("state x").
+void check_value_size(double v, const std::string& at, const std::string& what) {
+  const double max = run_limits().max_value;
+  if (std::isfinite(v) && std::abs(v) > max) {
+    throw InputError(at, format_number(v) + " (" + what +
+                             ") is beyond what a closed loop can reach or its cost can hold (|value| <= " +
+                             format_text("%g", max) + "); check the units");
+  }
+}
+
+void check_magnitude(const std::vector<double>& v, const std::string& path, const std::vector<std::string>& names,
+                     const std::string& what) {
+  for (std::size_t i = 0; i < v.size() && i < names.size(); ++i)
+    check_value_size(v[i], index_path(path, i), what + " " + names[i]);
+}
+
 void check_weight(const Eigen::MatrixXd& w, const std::string& path, const std::vector<std::string>& names,
                   const std::string& what) {
   const auto n = static_cast<Eigen::Index>(names.size());
@@ -59,6 +85,7 @@ void check_weight(const Eigen::MatrixXd& w, const std::string& path, const std::
                                                                             format_number(v) + " (" + what + " " +
                                                                             names[static_cast<std::size_t>(i)] + ")");
       }
+      check_weight_size(v, index_path(path, static_cast<std::size_t>(i)));
     }
     return;
   }
@@ -68,6 +95,7 @@ void check_weight(const Eigen::MatrixXd& w, const std::string& path, const std::
       const double v = w(i, j);
       const std::string at = index_path(index_path(path, static_cast<std::size_t>(i)), static_cast<std::size_t>(j));
       if (!std::isfinite(v)) throw InputError(at, "weights must be finite, got " + format_number(v));
+      check_weight_size(v, at);
       scale = std::max(scale, std::abs(v));
     }
   }
@@ -239,6 +267,7 @@ void validate_reference(const ReferenceConfig& r, const RobotModel& robot) {
     throw InputError("reference.state", "unknown state '" + r.state + "'; expected one of " + join(robot.state_names));
   }
   check_vector(r.base, "reference.base", robot.state_names, "state", false);
+  check_magnitude(r.base, "reference.base", robot.state_names, "state");
   for (const auto& [key, value] : r.params) {
     if (std::find(kReferenceFixedKeys.begin(), kReferenceFixedKeys.end(), key) != kReferenceFixedKeys.end()) {
       throw InputError("reference." + key, "is a reserved key, not a parameter; rename the parameter");
@@ -246,6 +275,7 @@ void validate_reference(const ReferenceConfig& r, const RobotModel& robot) {
     if (key.empty()) throw InputError("reference", "a parameter has an empty name");
     if (!std::isfinite(value))
       throw InputError("reference." + key, "expected a finite number, got " + format_number(value));
+    check_value_size(value, "reference." + key, "reference parameter " + key);
   }
   check_state_names(r.states, "reference.states", robot);
   for (const InputReference& in : r.inputs) {
@@ -342,8 +372,9 @@ void check_inputs_weighted(const Eigen::MatrixXd& R, const RobotModel& robot) {
   const std::string name = robot.input_names[static_cast<std::size_t>(i)];
   if (!(largest > 1e-200))
     throw InputError("controller.R",
-                     "is zero: the QP must be strictly convex in the inputs, so give every input a "
-                     "weight > 0 (input " +
+                     std::string(largest > 0 ? "is effectively zero (" + format_number(largest) + ")" : "is zero") +
+                         ": the QP must be strictly convex in the inputs, so give every input a "
+                         "weight > 0 (input " +
                          name + " has none)");
   throw InputError("controller.R", "input " + name + " is (nearly) unweighted: the smallest eigenvalue of R is " +
                                        format_number(smallest) + " against " + format_number(largest) +
@@ -396,12 +427,14 @@ void validate_simulation(const SimulationConfig& sim, const RobotModel& robot) {
     throw InputError("simulation.plant", "unknown plant '" + sim.plant + "'; expected one of " + join(kPlants));
   }
   check_vector(sim.initial_state, "simulation.initial_state", robot.state_names, "state", false);
+  check_magnitude(sim.initial_state, "simulation.initial_state", robot.state_names, "state");
   if (sim.substeps < 1) {
     throw InputError("simulation.substeps",
                      "expected an integer >= 1 (RK4 steps per control period), got " + std::to_string(sim.substeps));
   }
   const DisturbanceConfig& d = sim.disturbance;
   check_vector(d.input_offset, "simulation.disturbance.input_offset", robot.input_names, "input", false);
+  check_magnitude(d.input_offset, "simulation.disturbance.input_offset", robot.input_names, "input");
   check_vector(d.input_std, "simulation.disturbance.input_std", robot.input_names, "input", false);
   check_vector(d.state_std, "simulation.disturbance.state_std", robot.state_names, "state", false);
   check_std(d.input_std, "simulation.disturbance.input_std", robot.input_names, "input", true);

@@ -95,8 +95,10 @@ std::string format_setting(const SettingInfo& info);
 bool present(const YAML::Node& node);
 /// How a node looks, for "got ..." in messages.
 std::string describe(const YAML::Node& node);
-/// The YAML tree of a session text; throws InputError(source) for a syntax error (with line
-/// and column), an empty text or a text that is not a mapping.
+/// The YAML tree of a session text (session_syntax.cpp); throws InputError(source) for a text
+/// past RunLimits::max_session_bytes or not UTF-8, a syntax error (with line and column: a
+/// quote never closed at the line it opens on, nesting past the parser's depth), an empty text
+/// or a text that is not a mapping.
 YAML::Node load_session_tree(const std::string& yaml_text, const std::string& source);
 /// The session a YAML mapping describes, read and validated; throws InputError naming the
 /// key path, without a position in the text.

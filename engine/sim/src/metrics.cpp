@@ -6,6 +6,9 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "mpc/common/text.hpp"
+#include "mpc/qp/qp.hpp"
+
 namespace mpc {
 
 double percentile(std::vector<double> v, double p) {
@@ -16,6 +19,41 @@ double percentile(std::vector<double> v, double p) {
   const std::size_t hi = std::min(lo + 1, v.size() - 1);
   return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
 }
+
+namespace {
+
+/// State i's scale: the largest of 1, |x0|, |reference| over the run and its finite bounds.
+double state_scale(const Trace& tr, const MpcProblem& p, int i) {
+  double s = 1.0;
+  if (tr.steps() > 0 && std::isfinite(tr.x(i, 0))) s = std::max(s, std::abs(tr.x(i, 0)));
+  for (int k = 0; k < tr.steps(); ++k)
+    if (std::isfinite(tr.x_ref(i, k))) s = std::max(s, std::abs(tr.x_ref(i, k)));
+  for (const double b : {p.x_min(i), p.x_max(i)})
+    if (std::abs(b) < kInfinity) s = std::max(s, std::abs(b));
+  return s;
+}
+
+/// The first state to diverge (non-finite or past kDivergenceFactor times its scale), if any.
+void add_divergence(const Trace& tr, const MpcProblem& p, std::vector<std::string>& failures) {
+  std::vector<double> scales(static_cast<std::size_t>(tr.nx));
+  for (int i = 0; i < tr.nx; ++i) scales[static_cast<std::size_t>(i)] = state_scale(tr, p, i);
+  for (int k = 0; k < tr.steps(); ++k) {
+    for (int i = 0; i < tr.nx; ++i) {
+      const double v = tr.x(i, k), scale = scales[static_cast<std::size_t>(i)];
+      if (std::isfinite(v) && std::abs(v) <= kDivergenceFactor * scale) continue;
+      const std::string& name = tr.state_names[static_cast<std::size_t>(i)];
+      failures.push_back(std::isfinite(v)
+                             ? format_text("the state diverged: |%s| reached %.3g at t = %.4g s, over %.0e "
+                                           "times its scale %.3g",
+                                           name.c_str(), std::abs(v), tr.t(k), kDivergenceFactor, scale)
+                             : format_text("the state diverged: %s became %s at t = %.4g s", name.c_str(),
+                                           std::isnan(v) ? "NaN" : "infinite", tr.t(k)));
+      return;
+    }
+  }
+}
+
+}  // namespace
 
 Metrics compute_metrics(const Trace& tr, const MpcProblem& p) {
   constexpr double kTol = 1e-6;
@@ -58,6 +96,10 @@ Metrics compute_metrics(const Trace& tr, const MpcProblem& p) {
   m.solve_us_max = us.empty() ? 0.0 : *std::max_element(us.begin(), us.end());
   m.iterations_median = percentile(its, 0.5);
   m.iterations_max = S ? tr.iterations.maxCoeff() : 0;
+  if (m.failed_solves > 0)
+    m.failures.push_back(
+        format_text("%d of %d solves failed (%d steps used the fallback input)", m.failed_solves, S, m.fallbacks));
+  add_divergence(tr, p, m.failures);
   return m;
 }
 
@@ -82,6 +124,7 @@ nlohmann::ordered_json metrics_json(const Metrics& m) {
   j["failed_solves"] = m.failed_solves;
   j["solve_time_us"] = {{"median", m.solve_us_median}, {"p99", m.solve_us_p99}, {"max", m.solve_us_max}};
   j["iterations"] = {{"median", m.iterations_median}, {"max", m.iterations_max}};
+  j["failures"] = m.failures;
   return j;
 }
 
@@ -135,6 +178,7 @@ std::string metrics_table(const Metrics& m) {
   std::snprintf(buf, sizeof buf, "solve time [us] median %.1f  p99 %.1f  max %.1f | iterations median %.0f  max %d\n",
                 m.solve_us_median, m.solve_us_p99, m.solve_us_max, m.iterations_median, m.iterations_max);
   o << buf;
+  for (const std::string& f : m.failures) o << "FAILED: " << f << "\n";
   return o.str();
 }
 

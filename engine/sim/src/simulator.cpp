@@ -79,9 +79,13 @@ Simulator::Simulator(const Scenario& scenario)
                                        " inputs but no inner loop maps the MPC's " + std::to_string(nu) + " onto them");
   }
 
-  const int steps = static_cast<int>(std::llround(sc.duration / dt));
+  const double steps = sc.duration / dt;  // sessions are held to RunLimits::max_steps when read
+  if (!(steps >= 0.5 && steps < 2.0e9))
+    throw InputError("simulation.duration",
+                     "expected between 1 and 2e9 control steps of controller.dt, got " + std::to_string(steps));
+  planned_steps_ = static_cast<int>(std::llround(steps));
   const std::vector<std::string> out_names = plant.output_names();
-  trace_.resize(steps, nx, nu, N, static_cast<int>(out_names.size()));
+  trace_.resize(planned_steps_, nx, nu, N, static_cast<int>(out_names.size()));
   trace_.state_names = scenario_.robot->state_names;
   trace_.input_names = scenario_.robot->input_names;
   trace_.output_names = out_names;
@@ -133,7 +137,11 @@ void Simulator::integrate_sim_state(double t, double h, int steps) {
                        t, h, steps, xs_);
 }
 
-const Trace& Simulator::run() {
+const Trace& Simulator::run() { return run(RunControl{}); }
+
+const Trace& Simulator::run(const RunControl& rc) {
+  if (trace_.steps() != planned_steps_)  // an earlier run was stopped early
+    trace_.resize(planned_steps_, trace_.nx, trace_.nu, trace_.horizon, trace_.n_out);
   start_run();
   const double dt = scenario_.problem.model.dt;
   for (int k = 0; k < trace_.steps(); ++k) {
@@ -145,6 +153,11 @@ const Trace& Simulator::run() {
     advance_plant(t);
     if (trace_.n_out > 0) trace_.outputs.col(k) = out_;
     add_process_noise();
+    if (rc.progress_every > 0 && (k + 1) % rc.progress_every == 0 && rc.progress) rc.progress(k + 1, planned_steps_);
+    if (rc.stop && rc.stop->load(std::memory_order_relaxed)) {
+      trace_.keep_first(k + 1);
+      break;
+    }
   }
   return trace_;
 }

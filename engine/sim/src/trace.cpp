@@ -29,6 +29,17 @@ void Trace::resize(int steps, int nx_, int nu_, int N, int n_out_) {
   dropped.resize(steps);
 }
 
+void Trace::keep_first(int n) {
+  n = std::clamp(n, 0, steps());
+  t.conservativeResize(n);
+  for (Eigen::MatrixXd* m : {&x, &x_hat, &u, &outputs, &x_ref, &pred_x, &pred_u}) m->conservativeResize(m->rows(), n);
+  status.resize(static_cast<std::size_t>(n));
+  iterations.conservativeResize(n);
+  solve_us.conservativeResize(n);
+  fallback.resize(static_cast<std::size_t>(n));
+  dropped.resize(static_cast<std::size_t>(n));
+}
+
 void Trace::write_csv(std::ostream& out) const {
   out << "t";
   for (const auto& n : state_names) out << ",x." << n;

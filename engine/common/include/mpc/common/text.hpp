@@ -1,6 +1,8 @@
 #pragma once
-// Strict number parsing for the text readers (CSV, Matrix Market, meta files), and the
-// encoding check every text file passes.
+// Strict number parsing for the text readers (CSV, Matrix Market, meta files), the encoding
+// check every text file passes, and user text made safe to quote in a message.
+#include <cstddef>
+#include <cstdio>
 #include <string>
 #include <string_view>
 
@@ -16,5 +18,21 @@ bool parse_integer(std::string_view s, long long& v);
 /// and where: "UTF-16 (little-endian byte-order mark)", or "not UTF-8: byte 0xE9 at line 3,
 /// column 7 (Latin-1 or Windows-1252?)".
 std::string non_utf8_description(std::string_view text);
+
+/// `s` as it may be quoted in an error message: control bytes (ESC, CR, NUL, ...) written as
+/// \xNN so they cannot act on a terminal, and text past `max_bytes` cut, saying how long it was
+/// ("aaaa... (104857600 bytes)").
+std::string printable_excerpt(std::string_view s, std::size_t max_bytes = 80);
+/// A whole message made terminal-safe: control bytes other than newline and tab as \xNN, and
+/// at most `max_bytes` (a cut message says so).
+std::string terminal_safe(std::string_view message, std::size_t max_bytes = 8192);
+
+/// printf-style formatting of one message sentence (cut at 511 bytes).
+template <class... Args>
+std::string format_text(const char* format, Args... args) {
+  char buf[512];
+  std::snprintf(buf, sizeof buf, format, args...);
+  return buf;
+}
 
 }  // namespace mpc

@@ -26,7 +26,15 @@ struct Metrics {
   double solve_us_median = 0, solve_us_p99 = 0, solve_us_max = 0;
   double iterations_median = 0;
   int iterations_max = 0;
+  /// Why the run counts as failed, one sentence each (empty: it did not). A run fails when a
+  /// solve failed or a state diverged: became non-finite or left 1e6 times its scale (the
+  /// largest of 1, |x0|, |reference| and its finite bounds), a size no working loop reaches.
+  std::vector<std::string> failures;
+  bool failed() const { return !failures.empty(); }
 };
+
+/// A state's divergence threshold as a multiple of its scale (Metrics::failures).
+inline constexpr double kDivergenceFactor = 1e6;
 
 Metrics compute_metrics(const Trace& trace, const MpcProblem& problem);
 /// JSON object with per-state values keyed by state name (see README).

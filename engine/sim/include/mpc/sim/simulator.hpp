@@ -2,6 +2,8 @@
 // The closed-loop simulator: the MPC (or one per subsystem), the estimator in the loop, the
 // linear or nonlinear plant with its inner loop at its own rate, disturbances and sensor noise.
 #include <Eigen/Dense>
+#include <atomic>
+#include <functional>
 #include <memory>
 #include <vector>
 
@@ -25,6 +27,14 @@ Eigen::VectorXd vector_or_fill(const std::vector<double>& v, int n, double fill)
 /// 0 when the plant has no inner loop). Throws InputError("controller.dt", "0.013 s is not a
 /// multiple of the model's inner-loop period 0.002 s") unless dt is an integer multiple.
 int inner_updates_per_period(const Plant& plant, double dt);
+
+/// How a long run reports progress and is stopped early (the command line's progress line and
+/// Ctrl+C). A stopped run keeps the steps done: run() returns the trace cut to them.
+struct RunControl {
+  const std::atomic<bool>* stop = nullptr;            ///< read after every step; set = end the run there
+  std::function<void(int done, int total)> progress;  ///< called every progress_every steps (0 = never)
+  int progress_every = 0;
+};
 
 /// Closed-loop simulation. Construction sizes everything; run() re-simulates the whole
 /// horizon into a reused Trace without allocating.
@@ -55,6 +65,11 @@ class Simulator {
   /// divide it, controller.decoupled, estimator.*).
   explicit Simulator(const Scenario& scenario);
   const Trace& run();
+  /// The same run, stopped after the step at which control.stop becomes true (the trace then
+  /// holds the steps done; the next run() simulates the whole duration again).
+  const Trace& run(const RunControl& control);
+  /// Control steps of a whole run (simulation.duration / controller.dt).
+  int planned_steps() const { return planned_steps_; }
   const Trace& trace() const { return trace_; }
   const Scenario& scenario() const { return scenario_; }
   /// The MPC on the full problem (its builder is the QP a step solves; with controller.decoupled
@@ -91,7 +106,8 @@ class Simulator {
   GaussianRng disturbance_rng_{1}, sensor_rng_{2};
   bool nonlinear_ = false, use_sim_state_ = false, has_input_noise_ = false, has_state_noise_ = false;
   int inner_updates_ = 0;  ///< inner-loop updates per control period (0 = none)
-  int rk_steps_ = 10;      ///< RK4 steps per control period, or per inner period with an inner loop
+  int planned_steps_ = 0;
+  int rk_steps_ = 10;  ///< RK4 steps per control period, or per inner period with an inner loop
 };
 
 }  // namespace mpc

@@ -32,6 +32,8 @@ struct Trace {
   int steps() const { return static_cast<int>(t.size()); }
   /// Sizes every buffer (allocates; keeps capacity when sizes are unchanged).
   void resize(int steps, int nx_, int nu_, int N, int n_out_ = 0);
+  /// Keeps the first `steps` control steps (a run stopped early); allocates.
+  void keep_first(int steps);
   /// Predicted states of step k as an nx x (N+1) map.
   Eigen::Map<const Eigen::MatrixXd> predicted_states(int k) const { return {pred_x.col(k).data(), nx, horizon + 1}; }
   Eigen::Map<const Eigen::MatrixXd> predicted_inputs(int k) const { return {pred_u.col(k).data(), nu, horizon}; }
