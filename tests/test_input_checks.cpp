@@ -41,8 +41,9 @@ TEST_CASE("a session file too large or with too many values is refused before it
   for (long long i = 0; i < lim.max_session_values; ++i) many += "1,";
   const std::string text = tumbller_with("Q: [1000, 0.1, 3, 0.1]", many + "1]");
   CHECK(refusal(text).starts_with("s.yaml: the file holds about 10001"));
-  CHECK(refusal(text).ends_with(" list entries; the limit is 100000 (put large matrices in .mtx, .csv or .mat files "
-                                "beside it)"));
+  CHECK(
+      refusal(text).ends_with(" list entries; the limit is 100000 (put large matrices in .mtx, .csv or .mat files "
+                              "beside it)"));
   // Commas in comments do not count: a long commented list reads.
   std::string commented = "# ";
   for (long long i = 0; i < lim.max_session_values; ++i) commented += "1,";
@@ -99,8 +100,9 @@ TEST_CASE("weights or bounds too far apart for double precision are warned about
         "rescale the units of the states and inputs)");
   const auto b = warnings_with(tumbller_with("state_max: [.inf, 1,", "state_max: [.inf, 1.0e-12,"), "the bounds");
   REQUIRE(b.size() == 1);
-  CHECK(b[0].starts_with("the bounds controller.bounds.state_max[1] (x_dot) = 1e-12 and "
-                         "controller.bounds.state_min[2] (theta) = -1.5708 are 1.6e+12 apart"));
+  CHECK(
+      b[0].starts_with("the bounds controller.bounds.state_max[1] (x_dot) = 1e-12 and "
+                       "controller.bounds.state_min[2] (theta) = -1.5708 are 1.6e+12 apart"));
   // The shipped tuning is inside both ratios; bounds of 1e20 and more are infinite, not a ratio.
   CHECK(warnings_with(read_file(test::source_path("sessions/tumbller_sine.yaml")), "apart").empty());
   CHECK(warnings_with(tumbller_with("state_max: [.inf,", "state_max: [1.0e+20,"), "apart").empty());

@@ -1,8 +1,8 @@
 // A run that failed says so: the failed solves and the first state to diverge are listed in
 // the metrics (and the command line exits 3 on them). A run stopped early keeps the steps done,
 // equal to the same steps of a whole run.
-#include <catch2/catch.hpp>
 #include <atomic>
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <string>
 

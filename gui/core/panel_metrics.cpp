@@ -95,6 +95,11 @@ void violations_table(const Metrics& m) {
   count_row("fallback steps", m.fallbacks, "");
   count_row("failed solves", m.failed_solves, "");
   ImGui::EndTable();
+  for (const std::string& f : m.failures) {  // why the run counts as failed (the CLI exits 3 on it)
+    ImGui::PushStyleColor(ImGuiCol_Text, kBad);
+    ImGui::TextWrapped("Run failed: %s", f.c_str());
+    ImGui::PopStyleColor();
+  }
 }
 
 /// Solve time median / p99 / max and iterations.

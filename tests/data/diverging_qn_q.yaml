@@ -2,7 +2,7 @@
 # 1.05, the state diverges and most solves fail. `run` on it must exit 3 (the run failed).
 version: 1
 name: Tumbller diverging (QN = Q, N = 10)
-description: Cart position follows x = 0.3 sin(0.8 t) while balancing; 100 Hz, N = 20.
+description: The Tumbller sine session at N = 10 with QN = Q; the loop diverges (a failed run, exit 3).
 model:
   name: tumbller
 controller:

@@ -2,7 +2,7 @@
 # enough to be stopped with Ctrl+C (SIGINT) by the interrupt test.
 version: 1
 name: Tumbller long run
-description: Cart position follows x = 0.3 sin(0.8 t) while balancing; 100 Hz, N = 20.
+description: The Tumbller sine session at N = 10 for 2000 s, long enough to stop with Ctrl+C.
 model:
   name: tumbller
 controller:

@@ -17,11 +17,11 @@ void warn_initial_state_outside_bounds(Scenario& s) {
   for (int i = 0; i < p.nx(); ++i) {
     const double x = s.x0(i);
     if (x >= p.x_min(i) && x <= p.x_max(i)) continue;
-    s.warnings.push_back(format_text("simulation.initial_state: %s = %g starts outside its bounds [%g, %g]; the MPC must "
-                                  "bring it inside in one step or its first QPs are infeasible (the fallback then "
-                                  "acts)",
-                                  s.robot->state_names[static_cast<std::size_t>(i)].c_str(), x, p.x_min(i),
-                                  p.x_max(i)));
+    s.warnings.push_back(
+        format_text("simulation.initial_state: %s = %g starts outside its bounds [%g, %g]; the MPC must "
+                    "bring it inside in one step or its first QPs are infeasible (the fallback then "
+                    "acts)",
+                    s.robot->state_names[static_cast<std::size_t>(i)].c_str(), x, p.x_min(i), p.x_max(i)));
   }
 }
 
@@ -43,10 +43,10 @@ void warn_ratio(const std::vector<Named>& values, const char* what, const char* 
   if (!lo || !hi) return;
   const double ratio = std::abs(hi->value) / std::abs(lo->value);
   if (!(ratio > run_limits().max_ratio)) return;
-  s.warnings.push_back(format_text("%s %s = %g and %s = %g are %.1e apart, beyond the %.0e double precision resolves "
-                                "in a solve: expect inaccurate or failed solves; %s",
-                                what, lo->key.c_str(), lo->value, hi->key.c_str(), hi->value, ratio,
-                                run_limits().max_ratio, fix));
+  s.warnings.push_back(
+      format_text("%s %s = %g and %s = %g are %.1e apart, beyond the %.0e double precision resolves "
+                  "in a solve: expect inaccurate or failed solves; %s",
+                  what, lo->key.c_str(), lo->value, hi->key.c_str(), hi->value, ratio, run_limits().max_ratio, fix));
 }
 
 /// The positive diagonal entries of a weight, each named by key and state or input.
@@ -54,8 +54,8 @@ void add_weights(const Eigen::MatrixXd& w, const char* key, const std::vector<st
                  std::vector<Named>& out) {
   for (Eigen::Index i = 0; i < w.rows() && i < static_cast<Eigen::Index>(names.size()); ++i)
     if (w(i, i) > 0)
-      out.push_back({std::string(key) + "[" + std::to_string(i) + "] (" + names[static_cast<std::size_t>(i)] + ")",
-                     w(i, i)});
+      out.push_back(
+          {std::string(key) + "[" + std::to_string(i) + "] (" + names[static_cast<std::size_t>(i)] + ")", w(i, i)});
 }
 
 /// The finite non-zero bounds (|b| < kInfinity), each named by key and state or input.
@@ -63,8 +63,8 @@ void add_bounds(const Eigen::VectorXd& b, const char* key, const std::vector<std
                 std::vector<Named>& out) {
   for (Eigen::Index i = 0; i < b.size() && i < static_cast<Eigen::Index>(names.size()); ++i)
     if (b(i) != 0 && std::abs(b(i)) < kInfinity)
-      out.push_back({std::string(key) + "[" + std::to_string(i) + "] (" + names[static_cast<std::size_t>(i)] + ")",
-                     b(i)});
+      out.push_back(
+          {std::string(key) + "[" + std::to_string(i) + "] (" + names[static_cast<std::size_t>(i)] + ")", b(i)});
 }
 
 void warn_weight_and_bound_ratios(Scenario& s) {
@@ -88,19 +88,21 @@ void warn_fixed_inputs(Scenario& s) {
   const MpcProblem& p = s.problem;
   for (int i = 0; i < p.nu(); ++i) {
     if (p.u_min(i) != p.u_max(i)) continue;
-    s.warnings.push_back(format_text("controller.bounds: input %s is fixed at %g (input_min[%d] = input_max[%d]): the "
-                                  "controller cannot act through it; widen its bounds or remove it from the model",
-                                  s.robot->input_names[static_cast<std::size_t>(i)].c_str(), p.u_min(i), i, i));
+    s.warnings.push_back(
+        format_text("controller.bounds: input %s is fixed at %g (input_min[%d] = input_max[%d]): the "
+                    "controller cannot act through it; widen its bounds or remove it from the model",
+                    s.robot->input_names[static_cast<std::size_t>(i)].c_str(), p.u_min(i), i, i));
   }
 }
 
 void warn_unstable_tuning(Scenario& s) {
   const MpcProblem& p = s.problem;
   if (s.unconstrained_radius >= 1.0) {
-    s.warnings.push_back(format_text("the unconstrained MPC loop has spectral radius %.4f >= 1: it diverges even with no "
-                                  "constraint active. Raise the terminal weight QN (a QN smaller than Q is a known "
-                                  "cause) or lengthen the horizon.",
-                                  s.unconstrained_radius));
+    s.warnings.push_back(
+        format_text("the unconstrained MPC loop has spectral radius %.4f >= 1: it diverges even with no "
+                    "constraint active. Raise the terminal weight QN (a QN smaller than Q is a known "
+                    "cause) or lengthen the horizon.",
+                    s.unconstrained_radius));
   }
   if ((p.QN - p.Q).diagonal().minCoeff() < 0)
     s.warnings.emplace_back(

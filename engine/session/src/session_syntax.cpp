@@ -29,7 +29,8 @@ void check_size_and_encoding(const std::string& text, const std::string& source)
                                  " MiB (put large matrices in .mtx, .csv or .mat files beside it)");
   }
   const std::string encoding = non_utf8_description(text);
-  if (!encoding.empty()) throw InputError(source, "the file is " + encoding + "; session files are UTF-8: save it as UTF-8");
+  if (!encoding.empty())
+    throw InputError(source, "the file is " + encoding + "; session files are UTF-8: save it as UTF-8");
 }
 
 /// An upper estimate of the list entries in a YAML text, without parsing it: commas and "- "
@@ -92,8 +93,7 @@ void check_quotes_closed(const YAML::Node& node, const std::string& text, const 
   if (depth > 64) return;  // sessions nest a few levels; deeper trees are not sessions anyway
   if (node.IsScalar()) {
     const auto pos = static_cast<std::size_t>(node.Mark().pos);
-    if (node.Tag() == "!" && pos < text.size() && (text[pos] == '"' || text[pos] == '\'') &&
-        !quote_closed(text, pos)) {
+    if (node.Tag() == "!" && pos < text.size() && (text[pos] == '"' || text[pos] == '\'') && !quote_closed(text, pos)) {
       throw InputError(source, "YAML syntax error at " + position(node.Mark()) + ": the " +
                                    (text[pos] == '"' ? "double" : "single") +
                                    " quote opened here is never closed; add the closing quote");
