@@ -323,19 +323,43 @@ void section_header(GuiState& state) {
     ImGui::TextDisabled("run #%d, simulated in %.1f ms", state.revision, state.run->simulate_ms);
 }
 
+/// QN: its sliders, or (QN: dare) what it is; buttons for the usual choices.
+void terminal_weight_block(GuiState& state, const std::vector<std::string>& xs) {
+  ControllerConfig& c = state.session.controller;
+  if (c.QN_dare) {
+    ImGui::TextDisabled("QN (terminal weight)");
+    ImGui::TextWrapped("DARE of the model with Q and R: the unconstrained infinite-horizon cost to go");
+    if (ImGui::SmallButton("Edit QN as weights")) {
+      const bool have = state.run && state.run->scenario.problem.QN.rows() == c.Q.rows();
+      c.QN = have ? state.run->scenario.problem.QN : Eigen::MatrixXd(10.0 * c.Q);
+      c.QN_dare = false;
+    }
+    tooltip_if_hovered("Start from the DARE solution of the last run");
+    return;
+  }
+  weight_block(state, "QN (terminal weight)", "QN", c.QN, xs, "x");
+  if (c.Q.rows() != c.QN.rows() || c.Q.cols() != c.QN.cols()) return;
+  if (ImGui::SmallButton("QN = 10 Q")) c.QN = 10.0 * c.Q;
+  tooltip_if_hovered("Terminal weight ten times the stage weight (the paper's choice)");
+  ImGui::SameLine();
+  if (ImGui::SmallButton("QN = Q")) c.QN = c.Q;
+  ImGui::SameLine();
+  if (ImGui::SmallButton("QN = DARE")) {
+    c.QN_dare = true;
+    c.QN.resize(0, 0);
+  }
+  tooltip_if_hovered(
+      "The Riccati solution of the model with Q and R (QN: dare): stable at any horizon without "
+      "active constraints");
+}
+
 void section_weights(GuiState& state, const RobotModel* robot) {
   if (!ImGui::CollapsingHeader("Weights", ImGuiTreeNodeFlags_DefaultOpen)) return;
   ControllerConfig& c = state.session.controller;
   const std::vector<std::string>& xs = robot != nullptr ? robot->state_names : kNoNames;
   const std::vector<std::string>& us = robot != nullptr ? robot->input_names : kNoNames;
   weight_block(state, "Q (stage state weight)", "Q", c.Q, xs, "x");
-  weight_block(state, "QN (terminal weight)", "QN", c.QN, xs, "x");
-  if (c.Q.rows() == c.QN.rows() && c.Q.cols() == c.QN.cols()) {
-    if (ImGui::SmallButton("QN = 10 Q")) c.QN = 10.0 * c.Q;
-    tooltip_if_hovered("Terminal weight ten times the stage weight (the paper's choice)");
-    ImGui::SameLine();
-    if (ImGui::SmallButton("QN = Q")) c.QN = c.Q;
-  }
+  terminal_weight_block(state, xs);
   weight_block(state, "R (input weight)", "R", c.R, us, "u");
 }
 

@@ -5,6 +5,7 @@
 
 #include "mpc/common/error.hpp"
 #include "mpc/common/log.hpp"
+#include "mpc/linalg/riccati_equations.hpp"
 #include "scenario_warnings.hpp"
 
 namespace mpc {
@@ -19,6 +20,18 @@ FallbackLaw fallback_law(const FallbackConfig& f, const MpcProblem& p) {
   law.kind = FallbackLaw::Kind::pd;
   law.K = f.gain.size() > 0 ? f.gain : lqr_gain(p.model.A, p.model.B, p.Q, p.R);
   return law;
+}
+
+/// QN: dare — the stabilizing solution of the DARE of the MPC's model with Q and R.
+Eigen::MatrixXd dare_terminal_weight(const MpcProblem& p) {
+  const DareSolution dare = solve_dare(p.model.A, p.model.B, p.Q, p.R);
+  if (!dare.converged || !dare.X.allFinite()) {
+    throw InputError("controller.QN",
+                     "dare: the Riccati equation of the model with Q and R has no stabilizing solution after " +
+                         std::to_string(dare.iterations) +
+                         " iterations (an unstable mode no input reaches, or one Q does not see); give QN as weights");
+  }
+  return 0.5 * (dare.X + dare.X.transpose());
 }
 
 /// The discrete model the MPC plans on: a discrete-time model as given, else the continuous
@@ -55,8 +68,8 @@ Scenario build_scenario(const Session& session) {
   p.model = mpc_model(*s.plant, *s.robot, c.dt, s.continuous);
   p.horizon = c.horizon;
   p.Q = c.Q;
-  p.QN = c.QN;
   p.R = c.R;
+  p.QN = c.QN_dare ? dare_terminal_weight(p) : c.QN;
   p.x_min = vector_or_fill(c.state_min, nx, -kInf);
   p.x_max = vector_or_fill(c.state_max, nx, kInf);
   p.u_min = vector_or_fill(c.input_min, nu, -kInf);

@@ -102,8 +102,9 @@ void read_controller(const YAML::Node& root, const RobotModel& robot, Controller
   const std::string r_hint = weight_hint(robot.input_names.size(), robot.input_names, "input");
   c.Q = to_weight(required(node, "Q", "controller", "the state weight: " + q_hint), "controller.Q", robot.state_names,
                   "state");
-  c.QN = to_weight(required(node, "QN", "controller", "the terminal state weight: " + q_hint), "controller.QN",
-                   robot.state_names, "state");
+  const YAML::Node qn = required(node, "QN", "controller", "the terminal state weight: " + q_hint + ", or dare");
+  c.QN_dare = qn.IsScalar() && qn.Scalar() == "dare";
+  if (!c.QN_dare) c.QN = to_weight(qn, "controller.QN", robot.state_names, "state");
   c.R = to_weight(required(node, "R", "controller", "the input weight: " + r_hint), "controller.R", robot.input_names,
                   "input");
   const YAML::Node bounds = node["bounds"];

@@ -159,7 +159,9 @@ void controller(Text& t, const std::vector<std::string>& q, int nx, int nu, cons
   const bool untracked = std::find(q.begin(), q.end(), "0") != q.end();
   t.line("  Q: " + list(q), "stage state weights, one per state (or a full matrix as a list of rows)" +
                                 std::string(untracked ? "; 0 = not tracked" : ""));
-  t.line("  QN: " + list(qn), "terminal weight on the last predicted state (>= Q keeps short horizons stable)");
+  t.line("  QN: " + list(qn),
+         "terminal weight on the last predicted state (>= Q keeps short horizons stable; "
+         "dare: the Riccati solution)");
   t.line("  R: " + list(repeat(tm.r, nu)),
          "input weights on u − u_ref, one per input: larger is gentler, and holds a rest that needs u ≠ u_ref "
          "further off");

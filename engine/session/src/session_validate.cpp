@@ -253,7 +253,7 @@ void validate_controller(const ControllerConfig& c, const RobotModel& robot) {
     throw InputError("controller.horizon", "expected an integer >= 1, got " + std::to_string(c.horizon));
   }
   check_weight(c.Q, "controller.Q", robot.state_names, "state");
-  check_weight(c.QN, "controller.QN", robot.state_names, "state");
+  if (!c.QN_dare) check_weight(c.QN, "controller.QN", robot.state_names, "state");
   check_weight(c.R, "controller.R", robot.input_names, "input");
   check_bounds(c.state_min, c.state_max, "state_min", "state_max", robot.state_names, "state");
   check_bounds(c.input_min, c.input_max, "input_min", "input_max", robot.input_names, "input");

@@ -54,7 +54,10 @@ void write_controller(std::ostringstream& out, const ControllerConfig& c, bool e
   out << "  dt: " << format_number(c.dt) << "\n";
   out << "  horizon: " << c.horizon << "\n";
   write_weight(out, "Q", c.Q);
-  write_weight(out, "QN", c.QN);
+  if (c.QN_dare)
+    out << "  QN: dare\n";
+  else
+    write_weight(out, "QN", c.QN);
   write_weight(out, "R", c.R);
   if (!c.state_min.empty() || !c.state_max.empty() || !c.input_min.empty() || !c.input_max.empty()) {
     out << "  bounds:\n";

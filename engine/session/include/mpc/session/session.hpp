@@ -42,9 +42,13 @@ struct FallbackConfig {
 };
 
 struct ControllerConfig {
-  double dt = 0.01;                          ///< control period [s] > 0
-  int horizon = 20;                          ///< N ≥ 1
-  Eigen::MatrixXd Q, QN, R;                  ///< written as diagonal lists or full matrices (list of rows)
+  double dt = 0.01;          ///< control period [s] > 0
+  int horizon = 20;          ///< N ≥ 1
+  Eigen::MatrixXd Q, QN, R;  ///< written as diagonal lists or full matrices (list of rows)
+  /// `QN: dare`: the terminal weight is the stabilizing DARE solution X of the MPC's discrete
+  /// model with Q and R (the unconstrained infinite-horizon cost to go), computed when the
+  /// scenario is built; QN is then empty.
+  bool QN_dare = false;
   std::vector<double> state_min, state_max;  ///< nx or empty (= unbounded); ±.inf allowed
   std::vector<double> input_min, input_max;  ///< nu or empty
   SolverConfig solver;
