@@ -13,11 +13,13 @@
 #include <iostream>
 #include <sstream>
 
+#include "exit_codes.hpp"
 #include "mpc/common/error.hpp"
 #include "mpc/common/io.hpp"
 #include "mpc/session/build_scenario.hpp"
 #include "mpc/session/session.hpp"
 #include "mpc/session/session_keys.hpp"
+#include "run_control.hpp"
 
 namespace mpc::cli {
 namespace {
@@ -209,15 +211,18 @@ void print_row(const Row& r, int width) {
             << std::flush;
 }
 
-/// Runs every session and prints its row (the legend before the first).
-std::vector<Row> run_sweep(const SweepArgs& a, const std::vector<Session>& sessions,
-                           const std::vector<double>& values) {
+/// Runs every session and prints its row (the legend before the first). Ctrl+C ends the sweep
+/// with the rows of the values done (the value it stopped in is dropped).
+std::vector<Row> run_sweep(const SweepArgs& a, const std::vector<Session>& sessions, const std::vector<double>& values,
+                           const InterruptGuard& interrupt) {
   const int width = std::max(14, static_cast<int>(a.param.size()));
   std::vector<Row> rows;
   int judged = -1;
+  const RunControl control = interrupt.control("sweep");
   for (std::size_t i = 0; i < values.size(); ++i) {
     const auto t0 = std::chrono::steady_clock::now();
-    const RunResult run = run_session(sessions[i]);
+    const RunResult run = run_session(sessions[i], control);
+    if (run.stopped) break;
     const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (judged < 0) {
       std::string why;
@@ -270,10 +275,15 @@ int cmd_sweep(const SweepArgs& a) {
   const std::vector<double> values = sweep_values(a);
   const std::vector<Session> sessions = sessions_for(a, base, values);
   print_header(a, sessions.front(), values.size());
-  const std::vector<Row> rows = run_sweep(a, sessions, values);
+  const InterruptGuard interrupt;
+  const std::vector<Row> rows = run_sweep(a, sessions, values, interrupt);
   print_largest_tracked(rows);
   if (!a.csv.empty()) write_csv(a.csv, rows);
-  return 0;
+  if (interrupt.interrupted()) {
+    std::cerr << "interrupted after " << rows.size() << " of " << values.size() << " values; the table holds those\n";
+    return kExitInterrupted;
+  }
+  return kExitOk;
 }
 
 }  // namespace mpc::cli

@@ -102,11 +102,12 @@ Scenario build_scenario(const Session& session) {
   return s;
 }
 
-RunResult run_session(const Session& session) {
+RunResult run_session(const Session& session, const RunControl& control) {
   const Scenario scenario = build_scenario(session);
   Simulator sim(scenario);
   RunResult r;
-  r.trace = sim.run();
+  r.trace = sim.run(control);
+  r.stopped = r.trace.steps() < sim.planned_steps();
   r.metrics = compute_metrics(r.trace, scenario.problem);
   return r;
 }

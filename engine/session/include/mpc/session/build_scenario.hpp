@@ -16,7 +16,8 @@ Scenario build_scenario(const Session& session);
 struct RunResult {
   Trace trace;
   Metrics metrics;
+  bool stopped = false;  ///< control.stop ended the run early (the trace holds the steps done)
 };
-RunResult run_session(const Session& session);
+RunResult run_session(const Session& session, const RunControl& control = {});
 
 }  // namespace mpc
