@@ -1,5 +1,7 @@
 #pragma once
 // Shared test utilities.
+#include <signal.h>
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <Eigen/Dense>
@@ -41,6 +43,28 @@ struct TempDir {
     std::ofstream(path / name, std::ios::binary) << text;
     return file(name);
   }
+};
+
+/// While it lives, files this process writes may grow to `bytes` at most: a write past that fails
+/// with EFBIG (SIGXFSZ is ignored), as on a failing or full disk. Restores both when it ends.
+class FileSizeLimit {
+ public:
+  explicit FileSizeLimit(rlim_t bytes) : old_handler_(::signal(SIGXFSZ, SIG_IGN)) {
+    ::getrlimit(RLIMIT_FSIZE, &old_);
+    rlimit small = old_;
+    small.rlim_cur = bytes;
+    ::setrlimit(RLIMIT_FSIZE, &small);
+  }
+  ~FileSizeLimit() {
+    ::setrlimit(RLIMIT_FSIZE, &old_);
+    ::signal(SIGXFSZ, old_handler_);
+  }
+  FileSizeLimit(const FileSizeLimit&) = delete;
+  FileSizeLimit& operator=(const FileSizeLimit&) = delete;
+
+ private:
+  rlimit old_{};
+  void (*old_handler_)(int);
 };
 
 /// Random convex QP: P = MᵀM + δI (upper triangle, sparse with density), A random sparse,

@@ -1,7 +1,5 @@
 // The SQLite session store ([store]) and the atomic file helpers ([io]).
-#include <signal.h>
 #include <sqlite3.h>
-#include <sys/resource.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -16,9 +14,13 @@
 #include "mpc/common/error.hpp"
 #include "mpc/common/io.hpp"
 #include "mpc/session/store.hpp"
+#include "store_fixtures.hpp"
+#include "test_helpers.hpp"
 
 using namespace mpc;
 using Catch::Matchers::Contains;
+using mpc::test::RawDb;
+using mpc::test::refusal;
 
 namespace {
 
@@ -45,47 +47,6 @@ struct TempDir {
     return names;
   }
 };
-
-/// Direct SQLite access, to set up files the store must refuse and to look inside.
-struct RawDb {
-  sqlite3* db = nullptr;
-  explicit RawDb(const std::string& path) { REQUIRE(sqlite3_open(path.c_str(), &db) == SQLITE_OK); }
-  ~RawDb() { sqlite3_close(db); }
-  void exec(const std::string& sql) {
-    char* err = nullptr;
-    const int rc = sqlite3_exec(db, sql.c_str(), nullptr, nullptr, &err);
-    INFO(sql << ": " << (err ? err : ""));
-    sqlite3_free(err);
-    REQUIRE(rc == SQLITE_OK);
-  }
-  std::string text(const std::string& sql) {
-    sqlite3_stmt* st = nullptr;
-    REQUIRE(sqlite3_prepare_v2(db, sql.c_str(), -1, &st, nullptr) == SQLITE_OK);
-    std::string out;
-    if (sqlite3_step(st) == SQLITE_ROW && sqlite3_column_text(st, 0)) {
-      out = reinterpret_cast<const char*>(sqlite3_column_text(st, 0));
-    }
-    sqlite3_finalize(st);
-    return out;
-  }
-};
-
-/// Opening `path` as a store throws an InputError naming it whose message contains `fragment`,
-/// and the file's bytes are exactly what they were.
-void check_refused(const std::string& path, const std::string& fragment) {
-  const std::string before = read_file(path);
-  try {
-    SessionStore store(path);
-    FAIL("expected an InputError");
-  } catch (const InputError& e) {
-    INFO(e.what());
-    CHECK(e.where() == "store " + path);
-    CHECK_THAT(e.what(), Contains(fragment));
-  }
-  CHECK(read_file(path) == before);
-  CHECK_FALSE(fs::exists(path + "-journal"));
-  CHECK_FALSE(fs::exists(path + "-wal"));
-}
 
 const std::string kYaml1 = "version: 1\nname: a\n";
 const std::string kYaml2 = "version: 1\nname: b\n";
@@ -182,6 +143,58 @@ TEST_CASE("runs are recorded against a revision", "[store]") {
   CHECK_THROWS_WITH(store.record_run(12345, "{}", ""), Contains("revision 12345 does not exist"));
 }
 
+TEST_CASE("save_run stores a revision and its run together, or neither", "[store]") {
+  TempDir dir;
+  const std::string path = dir.file("studio.db");
+  SessionStore store(path);
+  const SavedRun a = store.save_run("s", kYaml1, "first", R"({"rmse": {"x": 0.1}})", "t,x\n0,0\n");
+  const SavedRun b = store.save_run("s", kYaml2, "", "{}", "t,x\n0,1\n");
+  const auto revs = store.revisions("s");
+  REQUIRE(revs.size() == 2);
+  CHECK(revs[0].id == a.revision);
+  CHECK(revs[0].note == "first");
+  CHECK(revs[1].id == b.revision);
+  CHECK(revs[1].parent == a.revision);
+  REQUIRE(store.runs(a.revision).size() == 1);
+  CHECK(store.runs(a.revision)[0].id == a.run);
+  CHECK(store.runs(a.revision)[0].metrics_json == R"({"rmse": {"x": 0.1}})");
+  CHECK(store.runs(b.revision)[0].trace_csv == "t,x\n0,1\n");
+
+  // The run's insert fails: the revision (and a session new with it) goes too.
+  {
+    RawDb raw(path);
+    raw.exec(
+        "CREATE TRIGGER refuse_run BEFORE INSERT ON runs WHEN NEW.metrics_json = 'fail' "
+        "BEGIN SELECT RAISE(ABORT, 'refused by test'); END");
+  }
+  CHECK_THROWS_WITH(store.save_run("s", kYaml3, "", "fail", ""), "store " + path + ": SQLite: refused by test");
+  CHECK_THROWS_AS(store.save_run("new", kYaml3, "", "fail", ""), InputError);
+  CHECK(store.revisions("s").size() == 2);
+  CHECK(store.sessions() == std::vector<std::string>{"s"});
+
+  // The runs table dropped by another program while the store is open: no revision is left
+  // without its run.
+  {
+    RawDb raw(path);
+    raw.exec("DROP TABLE runs");
+  }
+  CHECK_THROWS_WITH(store.save_run("s", kYaml3, "", "{}", ""), Contains("no such table: runs"));
+  CHECK(RawDb(path).text("SELECT count(*) FROM revisions") == "2");
+  CHECK_THROWS_AS(store.save_run("", kYaml1, "", "{}", ""), InputError);
+}
+
+TEST_CASE("the store is one file: a rollback journal, no WAL files beside it", "[store]") {
+  TempDir dir;
+  const std::string path = dir.file("studio.db");
+  {
+    SessionStore store(path);
+    for (int i = 0; i < 5; ++i) store.save_run("s", kYaml1, "", "{}", std::string(10000, 'x'));
+    CHECK(dir.listing() == std::vector<std::string>{"studio.db"});
+  }
+  CHECK(RawDb(path).text("PRAGMA journal_mode") == "delete");
+  CHECK(dir.listing() == std::vector<std::string>{"studio.db"});
+}
+
 TEST_CASE("a store reopened from its file reads back everything", "[store]") {
   TempDir dir;
   const std::string path = dir.file("studio.db");
@@ -211,16 +224,28 @@ TEST_CASE("a store reopened from its file reads back everything", "[store]") {
   CHECK(store.save_revision(tricky, kYaml3) > r2);
 }
 
-TEST_CASE("a file that is not a database is refused and left untouched", "[store]") {
+TEST_CASE("a file that is not a database is refused, named, and left untouched", "[store]") {
   TempDir dir;
-  const std::string path = dir.file("notes.db");
+  const std::string notes = dir.file("notes.db");
   std::string text;
   for (int i = 0; i < 200; ++i) text += "this is a text file, not a database; line " + std::to_string(i) + "\n";
-  write_file_atomic(path, text);
-  check_refused(path, "is not an MPC Studio store (file is not a database)");
-  check_refused(path, "pass a new file name with --store");
+  write_file_atomic(notes, text);
+  CHECK(refusal(notes) == "store " + notes +
+                              ": is not an MPC Studio store: it is a text file, not a SQLite database; it was left "
+                              "untouched; pass a new file name with --store");
 
-  // A store whose pages were overwritten is refused too, never repaired in place.
+  const std::string png = dir.file("plot.png");
+  write_file_atomic(png, std::string("\x89PNG\r\n\x1a\n\0\0\0\rIHDR", 16) + std::string(2000, '\x11'));
+  CHECK(refusal(png) == "store " + png +
+                            ": is not an MPC Studio store: it is a PNG image, not a SQLite database; it was left "
+                            "untouched; pass a new file name with --store");
+  const std::string binary = dir.file("blob.db");
+  write_file_atomic(binary, std::string(3000, '\x01'));
+  CHECK_THAT(refusal(binary), Contains("it is binary data of an unknown kind, not a SQLite database"));
+}
+
+TEST_CASE("a store whose pages were overwritten is called damaged, never repaired in place", "[store]") {
+  TempDir dir;
   const std::string damaged = dir.file("damaged.db");
   {
     SessionStore store(damaged);
@@ -230,7 +255,9 @@ TEST_CASE("a file that is not a database is refused and left untouched", "[store
   REQUIRE(bytes.size() > 4096);
   for (std::size_t i = 16; i < bytes.size(); ++i) bytes[i] = static_cast<char>(0xA5 ^ (i * 131));
   write_file_atomic(damaged, bytes);
-  check_refused(damaged, "is not an MPC Studio store");
+  CHECK(refusal(damaged) == "store " + damaged +
+                                ": the store is damaged (SQLite: file is not a database); it was left untouched; "
+                                "restore it from a backup, or pass a new file name with --store");
 }
 
 TEST_CASE("a SQLite database of another application is refused and left untouched", "[store]") {
@@ -240,8 +267,10 @@ TEST_CASE("a SQLite database of another application is refused and left untouche
     RawDb raw(path);
     raw.exec("CREATE TABLE customers(id INTEGER PRIMARY KEY, name TEXT); INSERT INTO customers(name) VALUES('a')");
   }
-  check_refused(path, "is not an MPC Studio store (a SQLite database without the MPC Studio marker)");
-  check_refused(path, "pass a new file name with --store");
+  CHECK(refusal(path) == "store " + path +
+                             ": is not an MPC Studio store: it is a SQLite database of another application (no "
+                             "MPC Studio marker; tables: customers); it was left untouched; pass a new file name "
+                             "with --store");
 
   // A database with our table names but without the marker is not ours either.
   const std::string lookalike = dir.file("lookalike.db");
@@ -249,7 +278,7 @@ TEST_CASE("a SQLite database of another application is refused and left untouche
     RawDb raw(lookalike);
     raw.exec("CREATE TABLE meta(key TEXT PRIMARY KEY, value TEXT); INSERT INTO meta VALUES('application', 'other')");
   }
-  check_refused(lookalike, "is not an MPC Studio store");
+  CHECK_THAT(refusal(lookalike), Contains("another application (no MPC Studio marker; tables: meta)"));
 
   // An empty database of another application (its id set, no tables) is not taken over.
   const std::string stamped = dir.file("stamped.db");
@@ -257,7 +286,20 @@ TEST_CASE("a SQLite database of another application is refused and left untouche
     RawDb raw(stamped);
     raw.exec("PRAGMA application_id = 1234");
   }
-  check_refused(stamped, "is not an MPC Studio store");
+  CHECK_THAT(refusal(stamped), Contains("another application (no MPC Studio marker; no tables)"));
+}
+
+TEST_CASE("a store with our marker but a missing table or meta row is damaged", "[store]") {
+  TempDir dir;
+  const std::string path = dir.file("studio.db");
+  { SessionStore store(path); }
+  RawDb(path).exec("DROP TABLE runs");
+  CHECK(refusal(path) == "store " + path +
+                             ": the store is damaged (its table 'runs' is missing); it was left untouched; restore it "
+                             "from a backup, or pass a new file name with --store");
+  RawDb(path).exec("DELETE FROM meta WHERE key = 'application'");
+  CHECK_THAT(refusal(path),
+             Contains("damaged (it carries the MPC Studio id but its meta table does not name the application)"));
 }
 
 TEST_CASE("a store with a newer schema is refused and left untouched", "[store]") {
@@ -267,21 +309,18 @@ TEST_CASE("a store with a newer schema is refused and left untouched", "[store]"
     SessionStore store(path);
     store.save_revision("s", kYaml1);
   }
-  {
-    RawDb raw(path);
-    raw.exec("UPDATE meta SET value = '2' WHERE key = 'schema_version'; PRAGMA user_version = 2;");
-  }
-  check_refused(path, "schema version 2, newer than this build reads (1)");
-  check_refused(path, "upgrade MPC Studio");
+  RawDb(path).exec("UPDATE meta SET value = '2' WHERE key = 'schema_version'; PRAGMA user_version = 2;");
+  CHECK(refusal(path) == "store " + path +
+                             ": the store has schema version 2, newer than this build reads (1); it was left "
+                             "untouched; upgrade MPC Studio or pass another file with --store");
 
   // Header and meta table disagreeing is damage, not a version to guess at.
   const std::string odd = dir.file("odd.db");
   { SessionStore store(odd); }
-  {
-    RawDb raw(odd);
-    raw.exec("UPDATE meta SET value = '7' WHERE key = 'schema_version'");
-  }
-  check_refused(odd, "damaged");
+  RawDb(odd).exec("UPDATE meta SET value = '7' WHERE key = 'schema_version'");
+  CHECK(refusal(odd) == "store " + odd +
+                            ": the store is damaged (schema version 1 in the header but '7' in the meta table); it "
+                            "was left untouched; restore it from a backup, or pass a new file name with --store");
 }
 
 TEST_CASE("a failing write rolls back and leaves the store consistent", "[store]") {
@@ -331,7 +370,8 @@ TEST_CASE("a store in a folder that does not exist is refused", "[store]") {
     FAIL("expected an InputError");
   } catch (const InputError& e) {
     CHECK(e.where() == "store " + path);
-    CHECK_THAT(e.what(), Contains("cannot open"));
+    CHECK(e.what() == "store " + path + ": cannot open: the folder " + dir.file("missing") +
+                          " does not exist; create it, or pass a store in another folder with --store");
   }
   CHECK_FALSE(fs::exists(dir.path / "missing"));
 }
@@ -407,20 +447,13 @@ TEST_CASE("a write that fails half-way keeps the old file and removes the tempor
   write_file_atomic(path, "old content");
 
   // Limit the file size so write() fails with EFBIG part-way through the new content.
-  rlimit old_limit{};
-  REQUIRE(::getrlimit(RLIMIT_FSIZE, &old_limit) == 0);
-  const auto old_handler = ::signal(SIGXFSZ, SIG_IGN);
-  rlimit small = old_limit;
-  small.rlim_cur = 4096;
-  REQUIRE(::setrlimit(RLIMIT_FSIZE, &small) == 0);
   std::string error;
   try {
+    const mpc::test::FileSizeLimit limit(4096);
     write_file_atomic(path, std::string(100000, 'n'));
   } catch (const InputError& e) {
     error = e.what();
   }
-  ::setrlimit(RLIMIT_FSIZE, &old_limit);
-  ::signal(SIGXFSZ, old_handler);
 
   CHECK_THAT(error, Contains(path));
   CHECK_THAT(error, Contains("File too large"));

@@ -97,6 +97,11 @@ const char* special_kind(mode_t mode) {
 
 }  // namespace
 
+const char* special_file_kind(const std::string& path) {
+  struct stat st {};
+  return ::stat(path.c_str(), &st) == 0 ? special_kind(st.st_mode) : nullptr;
+}
+
 void write_file_atomic(const std::string& requested, const std::string& content) {
   if (requested.empty()) throw InputError(requested, "cannot write: empty file name");
   const std::string path = write_target(requested);
@@ -159,10 +164,8 @@ std::string read_file(const std::string& path) {
   struct stat st {};
   if (::fstat(fd, &st) != 0) throw InputError(path, "cannot open: " + errno_text(errno));
   if (S_ISDIR(st.st_mode)) throw InputError(path, "cannot open: it is a directory");
-  if (!S_ISREG(st.st_mode)) {
-    const char* kind = S_ISFIFO(st.st_mode) ? "a FIFO (named pipe)" : S_ISSOCK(st.st_mode) ? "a socket" : "a device";
+  if (const char* kind = special_kind(st.st_mode))
     throw InputError(path, std::string("cannot read: it is ") + kind + "; name a regular file");
-  }
   if (static_cast<unsigned long long>(st.st_size) > kMaxReadFileBytes) {
     throw InputError(path, "cannot read: the file has " + std::to_string(st.st_size) + " bytes; the limit is " +
                                std::to_string(kMaxReadFileBytes) + " (1 GiB)");

@@ -12,6 +12,10 @@ namespace mpc {
 /// replaced and the link kept. A directory, device, FIFO or socket at `path` is refused
 /// ("cannot write: it is a device; name a regular file") and left untouched.
 void write_file_atomic(const std::string& path, const std::string& content);
+/// What is at `path` when it is not a regular file: "a directory", "a device", "a FIFO (named
+/// pipe)" or "a socket"; nullptr for a regular file or when nothing is there. Symbolic links are
+/// followed.
+const char* special_file_kind(const std::string& path);
 /// Files read_file reads at most (sessions, logs, matrices): 1 GiB.
 inline constexpr unsigned long long kMaxReadFileBytes = 1ull << 30;
 /// The whole file, bytes as they are. Throws InputError(path, "cannot open: <strerror>") (or
