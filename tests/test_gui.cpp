@@ -9,6 +9,7 @@
 #include <cmath>
 #include <filesystem>
 #include <map>
+#include <random>
 #include <set>
 
 #include "app.hpp"
@@ -178,6 +179,37 @@ TEST_CASE("offscreen renders report bad input", "[gui]") {
   } catch (const mpc::InputError& e) {
     CHECK(std::string(e.what()).find("/nonexistent-dir/x.png") != std::string::npos);
   }
+}
+
+TEST_CASE("a PNG that cannot be written leaves no partial file and an old one as it was", "[gui]") {
+  mpc::test::TempDir dir("mpcstudio_png");
+  mpc::gui::Image image;
+  image.width = image.height = 96;
+  std::mt19937 rng(7);
+  for (int i = 0; i < image.width * image.height * 4; ++i) image.rgba.push_back(static_cast<unsigned char>(rng()));
+  const std::string path = dir.file("plot.png");
+  mpc::write_file_atomic(path, "old");
+
+  std::string error;
+  try {
+    const mpc::test::FileSizeLimit limit(4096);  // fails part-way through the PNG (random pixels: ~37 KB)
+    mpc::gui::write_png(image, path);
+  } catch (const mpc::InputError& e) {
+    error = e.what();
+  }
+  CHECK(error == path + ": cannot write (writing): File too large");
+  CHECK(mpc::read_file(path) == "old");
+  CHECK(std::distance(std::filesystem::directory_iterator(dir.path), {}) == 1);  // no temporary left
+
+  CHECK_THROWS_WITH(mpc::gui::write_png(image, dir.file("missing/plot.png")),
+                    dir.file("missing/plot.png") +
+                        ": cannot write (creating a temporary file in the same folder): No such file or directory");
+  CHECK_FALSE(std::filesystem::exists(dir.path / "missing"));
+
+  mpc::gui::write_png(image, path);
+  const Png png = load_png(path);
+  CHECK(png.width == 96);
+  CHECK(png.height == 96);
 }
 
 TEST_CASE("draw_studio re-simulates when a weight changes and keeps the last good run on bad input", "[gui]") {

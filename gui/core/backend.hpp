@@ -48,7 +48,8 @@ std::unique_ptr<Backend> make_osmesa_backend();
 void create_imgui_context(int width, int height);
 /// Reads the bound framebuffer (glReadPixels, bottom row first) into a top-row-first image.
 Image read_gl_framebuffer(int width, int height);
-/// Writes `image` as PNG. Throws mpc::InputError(path, reason) on failure.
+/// Writes `image` as PNG, atomically (mpc::write_file_atomic). Throws mpc::InputError(path,
+/// reason) on failure; no partial file is left.
 void write_png(const Image& image, const std::string& path);
 
 }  // namespace mpc::gui

@@ -9,6 +9,7 @@
 
 #include "backend.hpp"
 #include "mpc/common/error.hpp"
+#include "mpc/common/io.hpp"
 
 namespace mpc::gui {
 
@@ -117,8 +118,15 @@ void write_png(const Image& image, const std::string& path) {
   if (image.width <= 0 || image.height <= 0 ||
       image.rgba.size() != static_cast<std::size_t>(image.width) * static_cast<std::size_t>(image.height) * 4)
     throw InputError(path, "no image to write");
-  if (stbi_write_png(path.c_str(), image.width, image.height, 4, image.rgba.data(), image.width * 4) == 0)
-    throw InputError(path, "cannot write PNG (does the folder exist and is it writable?)");
+  // Encoded in memory, then written with write_file_atomic: a failed write leaves no partial
+  // PNG (and an old file at the path as it was).
+  std::string png;
+  const auto append = [](void* out, void* data, int size) {
+    static_cast<std::string*>(out)->append(static_cast<const char*>(data), static_cast<std::size_t>(size));
+  };
+  if (stbi_write_png_to_func(append, &png, image.width, image.height, 4, image.rgba.data(), image.width * 4) == 0)
+    throw InputError(path, "cannot encode the image as PNG");
+  write_file_atomic(path, png);
 }
 
 }  // namespace mpc::gui
