@@ -1,8 +1,14 @@
 #include "commands.hpp"
 
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <optional>
 #include <sstream>
 #include <utility>
 
@@ -31,11 +37,59 @@ std::ostream& run_messages(const RunArgs& a) {
   return to_stdout ? std::cerr : std::cout;
 }
 
-/// Writes what the run was asked for (--csv, --plans, --json, --plot, --store) from its trace.
+/// "20240131T120000Z": now, UTC, for the names of kept runs.
+std::string utc_stamp() {
+  const std::time_t now = std::time(nullptr);
+  std::tm tm{};
+  ::gmtime_r(&now, &tm);
+  char buffer[32];
+  std::strftime(buffer, sizeof buffer, "%Y%m%dT%H%M%SZ", &tm);
+  return buffer;
+}
+
+/// Writes beside the store what --json and --csv did not already write; says where each is.
+std::string keep_run(const RunArgs& a, const std::string& json, const std::string& trace_csv) {
+  const std::string stem = a.store + ".unsaved-" + utc_stamp() + "-" + std::to_string(::getpid());
+  std::string metrics = a.json, trace = a.csv;
+  if (metrics.empty()) {
+    metrics = stem + ".json";
+    write_file_atomic(metrics, json + "\n");
+  }
+  if (trace.empty()) {
+    trace = stem + ".csv";
+    write_file_atomic(trace, trace_csv);
+  }
+  const auto where = [](const std::string& path) { return path == "-" ? std::string("on stdout") : "in " + path; };
+  return "metrics " + where(metrics) + ", trace " + where(trace);
+}
+
+/// The revision and its run, in one transaction. A store that stays busy loses nothing: the run
+/// is kept in files and the BusyError says where.
+void store_run(const RunArgs& a, SessionStore& store, const Session& session, const std::string& json,
+               const std::string& trace_csv, std::ostream& msg) {
+  try {
+    const SavedRun saved =
+        store.save_run(session.name, session_to_yaml(session), "headless run " + a.session, json, trace_csv);
+    msg << "store: " << a.store << " (session '" << session.name << "', revision " << saved.revision << ", run "
+        << saved.run << ")\n";
+  } catch (const BusyError& busy) {
+    std::string kept;
+    try {
+      kept = "the run was not stored but kept: " + keep_run(a, json, trace_csv);
+    } catch (const InputError& e) {
+      kept = std::string("the run was not stored, and keeping it in a file failed too: ") + e.what();
+    }
+    throw BusyError(std::string(busy.what()) + "; " + kept);
+  }
+}
+
+/// Writes what the run was asked for (--csv, --plans, --json, --plot, and the store when given)
+/// from its trace.
 void write_run_outputs(const RunArgs& a, const Session& session, const Scenario& scenario, const Trace& trace,
-                       const Metrics& metrics, const std::vector<int>& plan_steps, std::ostream& msg) {
+                       const Metrics& metrics, const std::vector<int>& plan_steps, SessionStore* store,
+                       std::ostream& msg) {
   std::string trace_csv;
-  if (!a.csv.empty() || !a.store.empty()) {
+  if (!a.csv.empty() || store) {
     std::ostringstream o;
     trace.write_csv(o);
     trace_csv = o.str();
@@ -61,12 +115,7 @@ void write_run_outputs(const RunArgs& a, const Session& session, const Scenario&
     gui::render_plots_png(trace, scenario.problem, a.plot);
     msg << "plot: " << a.plot << "\n";
   }
-  if (!a.store.empty()) {
-    SessionStore store(a.store);
-    const auto rev = store.save_revision(session.name, session_to_yaml(session), "headless run " + a.session);
-    const auto run = store.record_run(rev, json, trace_csv);
-    msg << "store: " << a.store << " (session '" << session.name << "', revision " << rev << ", run " << run << ")\n";
-  }
+  if (store) store_run(a, *store, session, json, trace_csv, msg);
 }
 
 }  // namespace
@@ -79,6 +128,10 @@ int cmd_run(const RunArgs& a) {
   if (!a.plan_steps.empty() && a.plans.empty()) throw InputError("--plan-steps", "needs --plans FILE to write them to");
   const std::vector<int> plan_steps =
       a.plan_steps.empty() ? std::vector<int>{} : parse_step_list(a.plan_steps, sim.trace().steps(), "--plan-steps");
+  // Opened before the simulation, so a store that cannot be used fails in a moment, not after it.
+  std::optional<SessionStore> store;
+  if (!a.store.empty())
+    store.emplace(a.store, StoreAccess::read_write, std::chrono::milliseconds(std::llround(a.store_wait * 1000.0)));
   const InterruptGuard interrupt;
   const Trace& trace = sim.run(interrupt.control(session.name, a.progress));
   const bool interrupted = trace.steps() < sim.planned_steps();
@@ -91,9 +144,8 @@ int cmd_run(const RunArgs& a) {
   std::vector<int> kept_plan_steps;  // an interrupted run writes the requested plans it reached
   for (const int k : plan_steps)
     if (k < trace.steps()) kept_plan_steps.push_back(k);
-  RunArgs outputs = a;
-  if (interrupted) outputs.store.clear();  // the store holds whole runs only
-  write_run_outputs(outputs, session, scenario, trace, metrics, kept_plan_steps, msg);
+  SessionStore* to_store = interrupted ? nullptr : store ? &*store : nullptr;  // the store holds whole runs only
+  write_run_outputs(a, session, scenario, trace, metrics, kept_plan_steps, to_store, msg);
   if (interrupted) {
     std::cerr << "interrupted after " << trace.steps() << " of " << sim.planned_steps()
               << " steps; the outputs hold the steps done" << (a.store.empty() ? "" : " (not stored)") << "\n";

@@ -10,9 +10,12 @@ struct RunArgs {
   std::string csv, plot, json, store;
   std::string plans;       ///< CSV of the predicted trajectories ("" = none)
   std::string plan_steps;  ///< "0,50,100": the steps --plans writes ("" = every step)
+  double store_wait = 30;  ///< seconds a store another process holds is waited for (kStoreBusyWait)
   bool quiet = false;
   bool progress = false;  ///< progress lines on stderr even when it is not a terminal
 };
+/// Simulates, writes what was asked and stores the revision and its run together. A store that
+/// stays busy past --store-wait is a BusyError (exit 4) after the run was kept beside the store.
 int cmd_run(const RunArgs& a);
 
 struct CheckArgs {

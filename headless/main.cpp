@@ -1,5 +1,6 @@
 // mpcstudio-headless: replay sessions, benchmark, export and render without a display.
 #include <CLI/CLI.hpp>
+#include <chrono>
 #include <exception>
 #include <functional>
 #include <iostream>
@@ -15,6 +16,7 @@
 #include "mpc/common/version.hpp"
 #include "mpc/linalg/kernels.hpp"
 #include "mpc/session/session_template.hpp"
+#include "mpc/session/store.hpp"
 #include "qp_commands.hpp"
 #include "replay_commands.hpp"
 #include "sweep.hpp"
@@ -41,6 +43,12 @@ void add_run(CLI::App& app, std::vector<Command>& commands) {
                 "stdout)");
   c->add_option("--plan-steps", a->plan_steps, "With --plans: only these control steps, e.g. 0,50,100");
   c->add_option("--store", a->store, "Record the session revision and run in this SQLite store");
+  a->store_wait = std::chrono::duration<double>(mpc::kStoreBusyWait).count();
+  c->add_option("--store-wait", a->store_wait,
+                "Seconds to wait for a store another process holds; past it the run is kept beside the store "
+                "and the exit code is 4")
+      ->check(CLI::Range(0.0, 86400.0))
+      ->capture_default_str();
   c->add_flag("--quiet", a->quiet, "Do not print the metrics table");
   c->add_flag("--progress", a->progress,
               "Print progress lines on stderr even when it is not a terminal (on a terminal a progress line is "

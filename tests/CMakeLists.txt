@@ -336,3 +336,44 @@ mpc_cli_test(cli.parse_error_exits_2
 add_test(NAME cli.run_interrupted_keeps_steps_done
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_interrupt.sh ${CLI} tests/data/long_run.yaml ${OUT}/cli_interrupted
   WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+# The store under faults from the command line. A store held by another process past
+# --store-wait: exit 4, the run kept beside the store (the metrics; the trace is in --csv) and not
+# stored. Four runs writing one new store at once: all four revisions land, each with its run. A
+# directory or another kind of file at --store is refused (exit 2) before the simulation. (A ';'
+# would split a CMake argument: '.' stands for it in these regexes.)
+add_executable(mpcstudio_hold_store_lock tools/hold_store_lock.cpp)
+target_link_libraries(mpcstudio_hold_store_lock PRIVATE SQLite::SQLite3)
+mpcstudio_warnings(mpcstudio_hold_store_lock)
+mpc_cli_test(cli.store_busy_keeps_the_run
+  MATCH "error: store [^\n]*cli_store_busy.db: busy: another process holds a lock on the store \\(waited 0.5 s\\). try again when it is done. the run was not stored but kept: metrics in [^\n]*cli_store_busy.db.unsaved-[0-9]+T[0-9]+Z-[0-9]+.json, trace in [^\n]*cli_store_busy_trace.csv\n"
+  MATCH "exit code 4\n"
+  MATCH "\n[^\n]*cli_store_busy.db.unsaved-[0-9]+T[0-9]+Z-[0-9]+.json\n"
+  MATCH "revision 1  parent -  [^\n]*  runs 1\n"
+  FORBID "revision 2"
+  FORBID "unsaved-[^\n ]*[.]csv"
+  RUN sh tests/cli_store.sh busy ${CLI} $<TARGET_FILE:mpcstudio_hold_store_lock> ${OUT})
+mpc_cli_test(cli.store_concurrent_runs
+  MATCH "revision 1  parent -  [^\n]*  runs 1\n"
+  MATCH "revision 4  parent 3  [^\n]*  runs 1\n"
+  FORBID "revision 5"
+  FORBID "error"
+  FORBID "exit code [^0]"
+  RUN sh tests/cli_store.sh concurrent ${CLI} ${OUT})
+mpc_cli_test(cli.store_directory_is_refused
+  EXIT 2
+  MATCH "^error: store sessions: is a directory, not a store file. pass a file name with --store \\(for example sessions/studio.db\\)\n$"
+  RUN ${CLI} run tests/data/linear_double_integrator.yaml --store sessions)
+mpc_cli_test(cli.store_foreign_file_is_refused
+  EXIT 2
+  MATCH "^error: store docs/screenshot.png: is not an MPC Studio store: it is a PNG image, not a SQLite database. it was left untouched. pass a new file name with --store\n$"
+  RUN ${CLI} run tests/data/linear_double_integrator.yaml --store docs/screenshot.png)
+# A file that cannot be written leaves nothing behind (every output goes through a temporary
+# file renamed over the target): the message names the file and the reason.
+mpc_cli_test(cli.run_plot_into_missing_folder
+  EXIT 2
+  MATCH "error: [^\n]*no_such_folder/run.png: cannot write \\(creating a temporary file in the same folder\\): No such file or directory\n"
+  RUN ${CLI} run tests/data/linear_double_integrator.yaml --quiet --plot ${OUT}/no_such_folder/run.png)
+mpc_cli_test(cli.render_into_missing_folder
+  EXIT 2
+  MATCH "error: [^\n]*no_such_folder/studio.png: cannot write \\(creating a temporary file in the same folder\\): No such file or directory\n"
+  RUN ${CLI} render tests/data/linear_double_integrator.yaml --width 320 --height 240 -o ${OUT}/no_such_folder/studio.png)

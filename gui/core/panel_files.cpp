@@ -4,6 +4,7 @@
 #include <imgui_stdlib.h>
 
 #include <algorithm>
+#include <chrono>
 #include <filesystem>
 #include <sstream>
 
@@ -16,6 +17,8 @@
 namespace mpc::gui {
 
 namespace {
+
+constexpr std::chrono::milliseconds kGuiStoreBusyWait{5000};
 
 void report(GuiState& state, bool ok, const std::string& text) {
   state.status = text;
@@ -54,15 +57,17 @@ void action_save_to_store(GuiState& state) {
   const StudioRun* run = current_run(state, "Save to store");
   if (run == nullptr) return;
   try {
-    SessionStore store(state.store_path);
+    // The window does not respond while a busy store is waited for: wait less than the command
+    // line does; saving again retries.
+    SessionStore store(state.store_path, StoreAccess::read_write, kGuiStoreBusyWait);
     const std::string name = state.session.name.empty() ? std::string("session") : state.session.name;
-    const std::int64_t rev = store.save_revision(name, session_to_yaml(state.session), state.store_note);
     std::ostringstream csv;
     run->trace.write_csv(csv);
-    const std::int64_t id = store.record_run(rev, metrics_to_json(run->metrics), csv.str());
+    const SavedRun saved = store.save_run(name, session_to_yaml(state.session), state.store_note,
+                                          metrics_to_json(run->metrics), csv.str());
     report(state, true,
-           "Saved revision " + std::to_string(rev) + " and run " + std::to_string(id) + " of '" + name + "' to " +
-               state.store_path);
+           "Saved revision " + std::to_string(saved.revision) + " and run " + std::to_string(saved.run) + " of '" +
+               name + "' to " + state.store_path);
   } catch (const std::exception& e) {
     report(state, false, std::string("Save to store failed: ") + e.what());
   }
