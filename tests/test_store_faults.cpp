@@ -136,10 +136,16 @@ TEST_CASE("kill -9 in the middle of writes leaves a sound store, every revision 
   const std::string journal = path + "-journal";
   { SessionStore store(path); }
   std::mt19937 rng(20240607);
-  int mid_write = 0;
+  // SQLite's journal header: written (over zeros) once the old pages are in the journal and
+  // synced, before the first page of the store is overwritten. A journal with it is "hot".
+  const std::string kJournalMagic("\xd9\xd5\x05\xf9\x20\xa1\x63\xd7", 8);
+  const std::string recover = "store " + path + ": an interrupted write left " + journal +
+                              ", which must be rolled back before the store can be read; commands that only read do "
+                              "not write it: run a session once with --store " +
+                              path + " to recover it";
+  int hot = 0;
   long long stored = 0;
-  std::vector<std::string> read_only_messages;
-  for (int attempt = 0; attempt < 60 && mid_write < 8; ++attempt) {
+  for (int attempt = 0; attempt < 80 && hot < 4; ++attempt) {
     int ready[2];
     REQUIRE(::pipe(ready) == 0);
     const pid_t pid = spawn([&] {
@@ -156,13 +162,14 @@ TEST_CASE("kill -9 in the middle of writes leaves a sound store, every revision 
     ::kill(pid, SIGKILL);
     CHECK(wait_for(pid) == 128 + SIGKILL);
 
-    if (fs::exists(journal) && fs::file_size(journal) > 0) {
-      ++mid_write;
-      // A hot journal: reading alone cannot roll it back, and says how to recover.
+    if (fs::exists(journal) && read_file(journal).substr(0, 8) == kJournalMagic) {
+      ++hot;  // killed while overwriting the store's pages
+      // Reading alone cannot roll the half-done write back, and says how to recover.
       try {
         SessionStore reader(path, StoreAccess::read_only);
+        FAIL("a read-only open of a store with a hot journal succeeded");
       } catch (const InputError& e) {
-        read_only_messages.push_back(e.what());
+        CHECK(e.what() == recover);
       }
     }
     {
@@ -176,14 +183,7 @@ TEST_CASE("kill -9 in the middle of writes leaves a sound store, every revision 
     CHECK(now >= stored);  // no committed revision was lost
     stored = now;
   }
-  INFO("kills that left a half-done write: " << mid_write);
-  CHECK(mid_write >= 1);
-  CHECK(stored > 0);
-  REQUIRE_FALSE(read_only_messages.empty());
-  CHECK(read_only_messages[0] == "store " + path + ": an interrupted write left " + journal +
-                                     ", which must be rolled back before the store can be read; a command that only "
-                                     "reads does not write it: run once with --store " +
-                                     path + " to recover it");
+  CHECK(hot >= 1);  // at least one kill landed while the store's pages were being overwritten
 }
 
 TEST_CASE("a store another connection holds past the wait is a BusyError that says so", "[store]") {
@@ -191,8 +191,8 @@ TEST_CASE("a store another connection holds past the wait is a BusyError that sa
   const std::string path = dir.file("busy.db");
   fill(path, 1);
   SessionStore store(path, StoreAccess::read_write, std::chrono::milliseconds(200));
-  const std::string busy = "store " + path +
-                           ": busy: another process holds a lock on the store (waited 0.2 s); try again when it is done";
+  const std::string busy =
+      "store " + path + ": busy: another process holds a lock on the store (waited 0.2 s); try again when it is done";
   const auto check_busy = [&](const std::function<void()>& call) {
     const auto start = std::chrono::steady_clock::now();
     try {
@@ -263,9 +263,9 @@ TEST_CASE("a directory at the store path is refused", "[store]") {
   TempDir dir("mpcstudio_store");
   const std::string path = dir.file("studio.db");
   fs::create_directory(path);
-  const std::string expected =
-      "store " + path + ": is a directory, not a store file; pass a file name with --store (for example " + path +
-      "/studio.db)";
+  const std::string expected = "store " + path +
+                               ": is a directory, not a store file; pass a file name with --store (for example " +
+                               path + "/studio.db)";
   CHECK(refusal(path) == expected);
   CHECK(refusal(path, StoreAccess::read_only) == expected);
   CHECK(fs::is_directory(path));
@@ -289,8 +289,9 @@ TEST_CASE("a read-only store file or folder is refused before any write, with th
     SessionStore reader(file, StoreAccess::read_only);  // reading a read-only store is fine
     return text + " | sessions: " + std::to_string(reader.sessions().size());
   });
-  CHECK(got == "store " + file + ": cannot write: the file is read-only (no permission to write it); make it "
-                                 "writable (chmod u+w " +
+  CHECK(got == "store " + file +
+                   ": cannot write: the file is read-only (no permission to write it); make it "
+                   "writable (chmod u+w " +
                    file + ") or pass another file with --store | sessions: 1");
   CHECK(read_file(file) == before);
 

@@ -76,18 +76,20 @@ std::string folder_of(const std::string& path) {
 void throw_read_only(const Db& db, int extended) {
   if (extended == SQLITE_READONLY_ROLLBACK) {
     throw InputError(db.where(), "an interrupted write left " + db.path +
-                                     "-journal, which must be rolled back before the store can be read; a "
-                                     "command that only reads does not write it: run once with --store " +
+                                     "-journal, which must be rolled back before the store can be read; "
+                                     "commands that only read do not write it: run a session once with --store " +
                                      db.path + " to recover it");
   }
   if (extended == SQLITE_READONLY_DIRECTORY) {
-    throw InputError(db.where(), "cannot write: the folder " + folder_of(db.path) + " is not writable (each write creates " +
-                                     db.path + "-journal there); make it writable, or pass a store in another folder "
+    throw InputError(db.where(), "cannot write: the folder " + folder_of(db.path) +
+                                     " is not writable (each write creates " + db.path +
+                                     "-journal there); make it writable, or pass a store in another folder "
                                      "with --store");
   }
-  throw InputError(db.where(), "cannot write: the file is read-only (no permission to write it); make it writable "
-                               "(chmod u+w " +
-                                   db.path + ") or pass another file with --store");
+  throw InputError(db.where(),
+                   "cannot write: the file is read-only (no permission to write it); make it writable "
+                   "(chmod u+w " +
+                       db.path + ") or pass another file with --store");
 }
 
 void throw_damaged(const Db& db, const std::string& why) {
@@ -137,7 +139,8 @@ void throw_failure(const Db& db) {
     case SQLITE_CANTOPEN:
       throw InputError(db.where(), "cannot write: SQLite cannot create " + db.path + "-journal beside the store (" +
                                        system_reason(h) + "SQLite: " + sqlite_says + "); make the folder " +
-                                       folder_of(db.path) + " writable, or pass a store in another folder with --store");
+                                       folder_of(db.path) +
+                                       " writable, or pass a store in another folder with --store");
     case SQLITE_FULL:
       throw InputError(db.where(), "cannot write: the disk is full (SQLite: " + sqlite_says +
                                        "); the store was not changed; free some space and try again");

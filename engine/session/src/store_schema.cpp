@@ -9,6 +9,7 @@
 #include "store_schema.hpp"
 
 #include <algorithm>
+#include <optional>
 
 #include "mpc/common/error.hpp"
 #include "mpc/session/store.hpp"
@@ -92,6 +93,9 @@ void check_marked(const Db& db, const FileState& s) {
 }  // namespace
 
 FileState inspect(const Db& db) {
+  // One state of the file for all the reads below, even while another process creates the store.
+  std::optional<Transaction> snapshot;
+  if (sqlite3_get_autocommit(db.handle)) snapshot.emplace(db, Transaction::reading);
   FileState s;
   {
     Statement st(db, "SELECT name FROM sqlite_master WHERE type = 'table' ORDER BY name");

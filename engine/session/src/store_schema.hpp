@@ -11,11 +11,11 @@ namespace mpc::store_detail {
 
 /// What is in a file, read without writing to it.
 struct FileState {
-  bool empty = false;        ///< no schema objects, no application id, no user version
-  bool marked = false;       ///< PRAGMA application_id is MPC Studio's
-  bool ours = false;         ///< marked, and the meta table names the application
-  std::int64_t version = 0;  ///< PRAGMA user_version
-  std::string meta_version;  ///< meta 'schema_version' ("" if missing)
+  bool empty = false;               ///< no schema objects, no application id, no user version
+  bool marked = false;              ///< PRAGMA application_id is MPC Studio's
+  bool ours = false;                ///< marked, and the meta table names the application
+  std::int64_t version = 0;         ///< PRAGMA user_version
+  std::string meta_version;         ///< meta 'schema_version' ("" if missing)
   std::vector<std::string> tables;  ///< the tables in the file, sorted
 };
 

@@ -58,7 +58,9 @@ std::int64_t query_int(const Db& db, const char* sql) {
   return st.step() ? st.integer(0) : 0;
 }
 
-Transaction::Transaction(const Db& db) : db_(db) { exec(db_, "BEGIN IMMEDIATE"); }
+Transaction::Transaction(const Db& db, Kind kind) : db_(db) {
+  exec(db_, kind == writing ? "BEGIN IMMEDIATE" : "BEGIN");
+}
 
 Transaction::~Transaction() {
   if (!done_) sqlite3_exec(db_.handle, "ROLLBACK", nullptr, nullptr, nullptr);

@@ -67,10 +67,12 @@ void exec(const Db& db, const char* sql);
 std::int64_t query_int(const Db& db, const char* sql);
 
 /// BEGIN IMMEDIATE on construction (the write lock is taken first, so writers queue in the busy
-/// wait instead of meeting in a deadlock); ROLLBACK on destruction unless committed.
+/// wait instead of meeting in a deadlock), or for `reading` a deferred BEGIN (several reads see
+/// one state of the file); ROLLBACK on destruction unless committed.
 class Transaction {
  public:
-  explicit Transaction(const Db& db);
+  enum Kind { writing, reading };
+  explicit Transaction(const Db& db, Kind kind = writing);
   ~Transaction();
   Transaction(const Transaction&) = delete;
   Transaction& operator=(const Transaction&) = delete;
