@@ -298,9 +298,6 @@ TEST_CASE("malformed Matrix Market files are InputErrors naming file and line", 
   CHECK_THAT(error_of([&] { load_qp_sequence(d.path.string()); }),
              Catch::Contains("l.mtx: column 1, row 1: l = 2 exceeds u = 1"));
   write_small_qp(d);
-  d.write("q.mtx", ar + "3 1\n1\n1\n1\n");
-  CHECK_THAT(error_of([&] { load_qp_sequence(d.path.string()); }), Catch::Contains("q.mtx: expected 2 rows, got 3"));
-  write_small_qp(d);
   d.write("q.mtx", ar + "2 1\n1\ninf\n");
   CHECK_THAT(error_of([&] { load_qp_sequence(d.path.string()); }),
              Catch::Contains("q.mtx:4: value 'inf' is not finite"));
@@ -314,6 +311,67 @@ TEST_CASE("malformed Matrix Market files are InputErrors naming file and line", 
   d.write("meta.txt", "r = 1.5\n");
   CHECK_THAT(error_of([&] { load_qp_sequence(d.path.string()); }),
              Catch::Contains("u.mtx") && Catch::Contains("cannot open"));
+}
+
+TEST_CASE("a QP folder's mismatched sizes, duplicates and infinite values are refused naming file and place",
+          "[qp-io]") {
+  // Each case: the file written over the small QP (P 2 x 2, A 1 x 2, one step) and the exact
+  // message after the folder's path. Duplicate coordinate entries are refused (not summed).
+  const std::string co = "%%MatrixMarket matrix coordinate real general\n";
+  const std::string sy = "%%MatrixMarket matrix coordinate real symmetric\n";
+  const std::string ar = "%%MatrixMarket matrix array real general\n";
+  struct Case {
+    const char* file;
+    std::string text;
+    const char* message;
+  };
+  const Case cases[] = {
+      {"q.mtx", ar + "3 1\n1\n1\n1\n", "q.mtx:2: expected 2 rows (P.mtx is 2 x 2), got 3"},
+      {"l.mtx", ar + "2 1\n0\n0\n", "l.mtx:2: expected 1 rows (A.mtx is 1 x 2), got 2"},
+      {"u.mtx", ar + "0 1\n", "u.mtx:2: expected 1 rows (A.mtx is 1 x 2), got 0"},
+      {"A.mtx", co + "1 3 1\n1 1 1\n", "A.mtx:2: expected 2 columns (P.mtx is 2 x 2), got 3"},
+      {"P.mtx", sy + "2 2 3\n1 1 4\n2 1 1\n1 1 2\n",
+       "P.mtx:5: duplicate entry (1, 1), also on line 3 (a 'symmetric' file stores one triangle; write 'general' to "
+       "store both)"},
+      {"A.mtx", co + "1 2 2\n1 1 1\n1 1 5\n", "A.mtx:4: duplicate entry (1, 1), also on line 3"},
+      {"q.mtx", co + "2 1 2\n1 1 1\n1 1 1\n", "q.mtx:4: duplicate entry (1, 1), also on line 3"},
+      {"P.mtx", sy + "2 2 2\n1 1 1.7e308\n2 2 1\n",
+       "P.mtx:3: value 1.7e+308: a coefficient must be below 1e+20 in magnitude (1e+20 and beyond is infinite)"},
+      {"A.mtx", co + "1 2 2\n1 1 1\n1 2 -1e20\n",
+       "A.mtx:4: value -1e+20: a coefficient must be below 1e+20 in magnitude (1e+20 and beyond is infinite)"},
+      {"q.mtx", ar + "2 1\n1\n2.5e21\n",
+       "q.mtx: column 1, row 2: 2.5e+21: a coefficient must be below 1e+20 in magnitude (1e+20 and beyond is "
+       "infinite)"},
+      // A bound of 1e20 is named as given (it was once printed as the 1e30 it is stored as).
+      {"l.mtx", ar + "1 1\n1e20\n",
+       "l.mtx: column 1, row 1: lower bound 1e+20 is +infinite (1e+20 and beyond is infinite)"},
+      {"u.mtx", ar + "1 1\n-inf\n",
+       "u.mtx: column 1, row 1: upper bound -inf is -infinite (1e+20 and beyond is infinite)"},
+      {"l.mtx", ar + "1 1\n2\n", "l.mtx: column 1, row 1: l = 2 exceeds u = 1"},
+      // A coordinate q declaring 2 x 10^9 values is refused before they are made dense.
+      {"q.mtx", co + "2 1000000000 1\n1 1 1\n",
+       "q.mtx:2: size line: 2 x 1000000000 is too large (at most 100000000 entries)"},
+  };
+  TempDir d;
+  for (const Case& c : cases) {
+    INFO(c.file << ": " << c.message);
+    write_small_qp(d);
+    d.write(c.file, c.text);
+    CHECK(error_of([&] { load_qp_sequence(d.path.string()); }) == (d.path / c.message).string());
+  }
+  // Steps: q, l, u have one column per step or a single one.
+  write_small_qp(d);
+  d.write("q.mtx", ar + "2 3\n1\n1\n1\n1\n1\n1\n");
+  d.write("u.mtx", ar + "1 2\n1\n1\n");
+  CHECK(error_of([&] { load_qp_sequence(d.path.string()); }) ==
+        (d.path / "u.mtx: expected 3 columns (one per step, as q.mtx has) or 1, got 2").string());
+  // The same values one step later (a second column) are refused the same way.
+  write_small_qp(d);
+  d.write("q.mtx", ar + "2 2\n1\n1\n1\n1e20\n");
+  CHECK(error_of([&] { load_qp_sequence(d.path.string()); }) ==
+        (d.path / "q.mtx: column 2, row 2: 1e+20: a coefficient must be below 1e+20 in magnitude (1e+20 and beyond is "
+                  "infinite)")
+            .string());
 }
 
 TEST_CASE("recorded Tumbller QPs replay through ADMM: every step solved, the controller's plans reproduced",

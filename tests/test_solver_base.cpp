@@ -5,29 +5,16 @@
 #include <string>
 
 #include "mpc/bench/iteration_trace.hpp"
-#include "mpc/bench/random_mpc.hpp"
 #include "mpc/common/error.hpp"
-#include "mpc/solvers/solver_factory.hpp"
+#include "solver_fixtures.hpp"
 
 namespace {
 
 using mpc::SolveStatus;
+using mpc::test::make_sequence_solver;
 
-/// A binding random MPC sequence (nx 6, nu 3, N 10) and its problem.
-struct Sequence {
-  mpc::MpcProblem problem = mpc::random_mpc_problem(6, 3, 10, 7);
-  mpc::QpSequence seq = mpc::random_mpc_sequence(problem, 8, 7);
-};
-const Sequence& sequence() {
-  static const Sequence s;
-  return s;
-}
-
-std::unique_ptr<mpc::QpSolver> make(const std::string& name) {
-  mpc::SolverConfig c;
-  c.name = name;
-  return mpc::make_solver(c, &sequence().problem);
-}
+const mpc::test::SolverSequence& sequence() { return mpc::test::solver_sequence(); }
+std::unique_ptr<mpc::QpSolver> make(const std::string& name) { return make_sequence_solver(name); }
 
 /// Replays the sequence, recording when `record`; the x of every step.
 std::vector<Eigen::VectorXd> replay(mpc::QpSolver& solver, bool record, std::vector<int>* records = nullptr,

@@ -68,6 +68,18 @@ SparseMatrix to_csc(long long rows, long long cols, std::vector<Entry> entries, 
   return M;
 }
 
+/// "(1e+20 and beyond is infinite)": how a QP reads large magnitudes.
+std::string infinite_note() { return "(" + short_fmt(kInfinity) + " and beyond is infinite)"; }
+
+/// Throws InputError("<path>:<line>") for an entry of P or A that is not qp_finite.
+void check_coefficients(const std::vector<Entry>& entries, const std::string& path) {
+  for (const Entry& e : entries) {
+    if (qp_finite(e.value)) continue;
+    throw InputError(at(path, e.line), "value " + short_fmt(e.value) + ": a coefficient must be below " +
+                                           short_fmt(kInfinity) + " in magnitude " + infinite_note());
+  }
+}
+
 Parsed parse_file(const std::string& path, bool allow_infinite) {
   MatrixMarketOptions options;
   options.allow_infinite = allow_infinite;
@@ -91,6 +103,7 @@ SparseMatrix upper_from_parsed(Parsed p, const std::string& path) {
   if (p.rows != p.cols)
     throw InputError(at(path, p.size_line),
                      "P must be square, got " + std::to_string(p.rows) + " x " + std::to_string(p.cols));
+  check_coefficients(p.entries, path);
   if (p.symmetric) {
     // Either triangle: each entry (i, j) goes to (min, max). Both (i, j) and (j, i) is a duplicate.
     for (Entry& e : p.entries)
@@ -143,6 +156,119 @@ std::string trim(std::string_view s) {
   while (!s.empty() && std::isspace(static_cast<unsigned char>(s.front()))) s.remove_prefix(1);
   while (!s.empty() && std::isspace(static_cast<unsigned char>(s.back()))) s.remove_suffix(1);
   return std::string(s);
+}
+
+/// The files of a QP folder.
+struct QpFiles {
+  std::string P, A, q, l, u;
+  explicit QpFiles(const std::string& dir)
+      : P(join(dir, "P.mtx")),
+        A(join(dir, "A.mtx")),
+        q(join(dir, "q.mtx")),
+        l(join(dir, "l.mtx")),
+        u(join(dir, "u.mtx")) {}
+};
+
+std::string size_text(long long rows, long long cols) { return std::to_string(rows) + " x " + std::to_string(cols); }
+
+/// A.mtx: coordinate general, one column per variable of P.
+SparseMatrix read_constraint_matrix(const std::string& path, const SparseMatrix& P) {
+  Parsed a = parse_file(path, false);
+  if (!a.coordinate) throw InputError(at(path, 1), "A must be a 'coordinate' matrix");
+  if (a.symmetric) throw InputError(at(path, 1), "A must be 'general', got 'symmetric'");
+  if (a.cols != P.cols())
+    throw InputError(at(path, a.size_line), "expected " + std::to_string(P.cols()) + " columns (P.mtx is " +
+                                                size_text(P.rows(), P.cols()) + "), got " + std::to_string(a.cols));
+  check_coefficients(a.entries, path);
+  return to_csc(a.rows, a.cols, std::move(a.entries), path);
+}
+
+/// q.mtx, l.mtx or u.mtx: `rows` rows (what `against` says fixes them), one column per step. The
+/// size line is checked before any value is made dense.
+Eigen::MatrixXd read_step_columns(const std::string& path, bool bounds, Eigen::Index rows, const std::string& against) {
+  MatrixMarketOptions options;
+  options.allow_infinite = bounds;
+  options.max_dense_entries = kMaxQpDimension;
+  Parsed p = load_matrix_market(path, options);
+  if (p.rows != rows)
+    throw InputError(at(path, p.size_line),
+                     "expected " + std::to_string(rows) + " rows (" + against + "), got " + std::to_string(p.rows));
+  return dense_from_parsed(std::move(p), path);
+}
+
+/// q, l and u with as many columns as the widest of them (the steps), a single column repeated.
+void repeat_single_columns(QpSequence& seq, const QpFiles& f) {
+  const std::pair<Eigen::MatrixXd*, const std::string*> all[] = {{&seq.q, &f.q}, {&seq.l, &f.l}, {&seq.u, &f.u}};
+  const auto widest = std::max_element(std::begin(all), std::end(all),
+                                       [](const auto& a, const auto& b) { return a.first->cols() < b.first->cols(); });
+  const Eigen::Index K = widest->first->cols();
+  if (K == 0) throw InputError(f.q, "no steps (0 columns)");
+  const std::string widest_name = fs::path(*widest->second).filename().string();
+  for (auto [M, path] : all) {
+    if (M->cols() == K) continue;
+    if (M->cols() != 1)
+      throw InputError(*path, "expected " + std::to_string(K) + " columns (one per step, as " + widest_name +
+                                  " has) or 1, got " + std::to_string(M->cols()));
+    const Eigen::VectorXd c = M->col(0);
+    *M = c.replicate(1, K);
+  }
+}
+
+/// Every step's q qp_finite and bounds qp_bounds_ok, each message with the value as the file
+/// gives it (before infinite bounds become ±1e30).
+void check_steps(const QpSequence& seq, const QpFiles& f) {
+  auto where = [](Eigen::Index k, Eigen::Index i) {
+    return "column " + std::to_string(k + 1) + ", row " + std::to_string(i + 1);
+  };
+  for (Eigen::Index k = 0; k < seq.q.cols(); ++k) {
+    for (Eigen::Index i = 0; i < seq.q.rows(); ++i) {
+      const double v = seq.q(i, k);
+      if (!qp_finite(v))
+        throw InputError(f.q, where(k, i) + ": " + short_fmt(v) + ": a coefficient must be below " +
+                                  short_fmt(kInfinity) + " in magnitude " + infinite_note());
+    }
+    for (Eigen::Index i = 0; i < seq.l.rows(); ++i) {
+      const double lo = seq.l(i, k), hi = seq.u(i, k);
+      if (lo >= kInfinity)
+        throw InputError(f.l, where(k, i) + ": lower bound " + short_fmt(lo) + " is +infinite " + infinite_note());
+      if (hi <= -kInfinity)
+        throw InputError(f.u, where(k, i) + ": upper bound " + short_fmt(hi) + " is -infinite " + infinite_note());
+      if (lo > hi) throw InputError(f.l, where(k, i) + ": l = " + fmt(lo) + " exceeds u = " + fmt(hi));
+    }
+  }
+}
+
+/// meta.txt: `key = value` lines; r (the objective constant) and name are taken, n and m must
+/// match the matrices.
+void read_meta(const std::string& pm, long long n, long long m, QpSequence& seq) {
+  const std::string text = read_file(pm);
+  std::size_t b = 0;
+  int line_no = 0;
+  while (b < text.size()) {
+    std::size_t e = text.find('\n', b);
+    if (e == std::string::npos) e = text.size();
+    const std::string line = trim(std::string_view(text).substr(b, e - b));
+    b = e + 1;
+    ++line_no;
+    if (line.empty() || line[0] == '#' || line[0] == '%') continue;
+    const auto eq = line.find('=');
+    if (eq == std::string::npos) throw InputError(at(pm, line_no), "expected 'key = value', got '" + line + "'");
+    const std::string key = trim(std::string_view(line).substr(0, eq));
+    const std::string value = trim(std::string_view(line).substr(eq + 1));
+    if (key == "r") {
+      if (!parse_double(value, seq.objective_constant) || !std::isfinite(seq.objective_constant))
+        throw InputError(at(pm, line_no), "r: expected a finite number, got '" + value + "'");
+    } else if (key == "name") {
+      if (!value.empty()) seq.name = value;
+    } else if (key == "n" || key == "m") {
+      long long v = 0;
+      if (!parse_integer(value, v))
+        throw InputError(at(pm, line_no), key + ": expected an integer, got '" + value + "'");
+      const long long actual = key == "n" ? n : m;
+      if (v != actual)
+        throw InputError(at(pm, line_no), key + " = " + value + " but the matrices give " + std::to_string(actual));
+    }
+  }
 }
 
 std::string comment_lines(const std::string& comment) {
@@ -231,86 +357,26 @@ void QpSequence::select_step(int k) {
 
 QpSequence load_qp_sequence(const std::string& dir) {
   if (!fs::is_directory(dir)) throw InputError(dir, "not a folder (expected P.mtx, A.mtx, q.mtx, l.mtx, u.mtx)");
+  const QpFiles f(dir);
   QpSequence seq;
-  const std::string pP = join(dir, "P.mtx"), pA = join(dir, "A.mtx"), pq = join(dir, "q.mtx"), pl = join(dir, "l.mtx"),
-                    pu = join(dir, "u.mtx");
-  seq.first.P = read_symmetric_upper(pP);
-  {
-    Parsed a = parse_file(pA, false);
-    if (!a.coordinate) throw InputError(at(pA, 1), "A must be a 'coordinate' matrix");
-    if (a.symmetric) throw InputError(at(pA, 1), "A must be 'general', got 'symmetric'");
-    seq.first.A = to_csc(a.rows, a.cols, std::move(a.entries), pA);
-  }
-  seq.q = dense_from_parsed(parse_file(pq, false), pq);
-  seq.l = dense_from_parsed(parse_file(pl, true), pl);
-  seq.u = dense_from_parsed(parse_file(pu, true), pu);
-
+  seq.first.P = read_symmetric_upper(f.P);
+  seq.first.A = read_constraint_matrix(f.A, seq.first.P);
   const Eigen::Index n = seq.first.P.rows(), m = seq.first.A.rows();
-  auto size_error = [](const std::string& path, const std::string& what) { throw InputError(path, what); };
-  if (seq.first.A.cols() != n)
-    size_error(pA, "expected " + std::to_string(n) + " columns (P is " + std::to_string(n) + " x " + std::to_string(n) +
-                       "), got " + std::to_string(seq.first.A.cols()));
-  if (seq.q.rows() != n) size_error(pq, "expected " + std::to_string(n) + " rows, got " + std::to_string(seq.q.rows()));
-  if (seq.l.rows() != m)
-    size_error(pl, "expected " + std::to_string(m) + " rows (A's), got " + std::to_string(seq.l.rows()));
-  if (seq.u.rows() != m)
-    size_error(pu, "expected " + std::to_string(m) + " rows (A's), got " + std::to_string(seq.u.rows()));
-  const Eigen::Index K = std::max({seq.q.cols(), seq.l.cols(), seq.u.cols()});
-  if (K == 0) size_error(pq, "no steps (0 columns)");
-  for (auto [M, path] : {std::pair{&seq.q, &pq}, std::pair{&seq.l, &pl}, std::pair{&seq.u, &pu}}) {
-    if (M->cols() == K) continue;
-    if (M->cols() != 1)
-      size_error(*path,
-                 "expected " + std::to_string(K) + " columns (one per step) or 1, got " + std::to_string(M->cols()));
-    const Eigen::VectorXd c = M->col(0);
-    *M = c.replicate(1, K);
-  }
+  const std::string p_size = "P.mtx is " + size_text(n, n), a_size = "A.mtx is " + size_text(m, n);
+  seq.q = read_step_columns(f.q, false, n, p_size);
+  seq.l = read_step_columns(f.l, true, m, a_size);
+  seq.u = read_step_columns(f.u, true, m, a_size);
+  repeat_single_columns(seq, f);
+  check_steps(seq, f);
   seq.l = seq.l.unaryExpr(&canonical_bound);
   seq.u = seq.u.unaryExpr(&canonical_bound);
-  for (Eigen::Index k = 0; k < K; ++k)
-    for (Eigen::Index i = 0; i < m; ++i) {
-      const double lo = seq.l(i, k), hi = seq.u(i, k);
-      const std::string where = "column " + std::to_string(k + 1) + ", row " + std::to_string(i + 1);
-      if (lo >= kInfinity) size_error(pl, where + ": lower bound is +infinite (" + short_fmt(lo) + ")");
-      if (hi <= -kInfinity) size_error(pu, where + ": upper bound is -infinite (" + short_fmt(hi) + ")");
-      if (lo > hi) size_error(pl, where + ": l = " + fmt(lo) + " exceeds u = " + fmt(hi));
-    }
 
   // Optional files.
   const std::string pr = join(dir, "README.txt"), pm = join(dir, "meta.txt");
   if (fs::exists(pr)) seq.readme = read_file(pr);
   seq.name = fs::path(dir).lexically_normal().filename().string();
   if (seq.name.empty()) seq.name = fs::path(dir).lexically_normal().parent_path().filename().string();
-  if (fs::exists(pm)) {
-    const std::string text = read_file(pm);
-    std::size_t b = 0;
-    int line_no = 0;
-    while (b < text.size()) {
-      std::size_t e = text.find('\n', b);
-      if (e == std::string::npos) e = text.size();
-      const std::string line = trim(std::string_view(text).substr(b, e - b));
-      b = e + 1;
-      ++line_no;
-      if (line.empty() || line[0] == '#' || line[0] == '%') continue;
-      const auto eq = line.find('=');
-      if (eq == std::string::npos) throw InputError(at(pm, line_no), "expected 'key = value', got '" + line + "'");
-      const std::string key = trim(std::string_view(line).substr(0, eq));
-      const std::string value = trim(std::string_view(line).substr(eq + 1));
-      if (key == "r") {
-        if (!parse_double(value, seq.objective_constant) || !std::isfinite(seq.objective_constant))
-          throw InputError(at(pm, line_no), "r: expected a finite number, got '" + value + "'");
-      } else if (key == "name") {
-        if (!value.empty()) seq.name = value;
-      } else if (key == "n" || key == "m") {
-        long long v = 0;
-        if (!parse_integer(value, v))
-          throw InputError(at(pm, line_no), key + ": expected an integer, got '" + value + "'");
-        const long long actual = key == "n" ? n : m;
-        if (v != actual)
-          throw InputError(at(pm, line_no), key + " = " + value + " but the matrices give " + std::to_string(actual));
-      }
-    }
-  }
+  if (fs::exists(pm)) read_meta(pm, n, m, seq);
   seq.first.q = seq.q.col(0);
   seq.first.l = seq.l.col(0);
   seq.first.u = seq.u.col(0);

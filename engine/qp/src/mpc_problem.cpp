@@ -17,9 +17,8 @@ void check_weight(const Eigen::MatrixXd& W, int n, const std::string& where) {
   if (!W.allFinite()) throw InputError(where, "weights must be finite");
   if ((W - W.transpose()).cwiseAbs().maxCoeff() > 1e-9 * (1.0 + W.cwiseAbs().maxCoeff()))
     throw InputError(where, "must be symmetric");
-  const double min_eig =
-      Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(W, Eigen::EigenvaluesOnly).eigenvalues().minCoeff();
-  if (min_eig < -1e-9 * (1.0 + W.cwiseAbs().maxCoeff()))
+  double min_eig = 0.0;
+  if (!weight_positive_semidefinite(W, &min_eig))
     throw InputError(where, "must be positive semidefinite (smallest eigenvalue " + std::to_string(min_eig) +
                                 "); weights must be >= 0");
 }
@@ -49,6 +48,14 @@ void MpcProblem::validate() const {
   check_weight(R, nu(), "controller.R");
   check_bounds(x_min, x_max, nx(), "controller.bounds.state_min", "controller.bounds.state_max");
   check_bounds(u_min, u_max, nu(), "controller.bounds.input_min", "controller.bounds.input_max");
+}
+
+bool weight_positive_semidefinite(const Eigen::MatrixXd& W, double* min_eig) {
+  if (W.size() == 0) return true;
+  const double lmin =
+      Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(W, Eigen::EigenvaluesOnly).eigenvalues().minCoeff();
+  if (min_eig) *min_eig = lmin;
+  return lmin >= -1e-9 * (1.0 + W.cwiseAbs().maxCoeff());
 }
 
 double unconstrained_spectral_radius(const MpcProblem& p) {

@@ -19,9 +19,23 @@ std::string num(double v) {
   return s.str();
 }
 
-std::string entry(int i, int j) { return "(" + std::to_string(i) + ", " + std::to_string(j) + ")"; }
+std::string entry(int i, int j) {
+  std::string s = "(";  // appended, not "(" + ...: GCC 12's -Wrestrict misfires on that (bug 105329)
+  s += std::to_string(i);
+  s += ", ";
+  s += std::to_string(j);
+  return s + ")";
+}
 
-/// Compressed, sorted unique row indices, finite values; upper triangular if `upper`.
+/// Throws InputError(field) unless v is qp_finite, naming the entry `which`.
+void check_coefficient(double v, const char* field, const std::string& which) {
+  if (qp_finite(v)) return;
+  if (!std::isfinite(v)) throw InputError(field, "entry " + which + " is not finite (" + num(v) + ")");
+  throw InputError(field, "entry " + which + " is " + num(v) + ": coefficients must be below " + num(kInfinity) +
+                              " in magnitude (" + num(kInfinity) + " and beyond is infinite)");
+}
+
+/// Compressed, sorted unique row indices, qp_finite values; upper triangular if `upper`.
 void check_csc(const SparseMatrix& M, const char* field, bool upper) {
   if (!M.isCompressed()) throw InputError(field, "must be compressed (call makeCompressed())");
   const int* outer = M.outerIndexPtr();
@@ -35,10 +49,20 @@ void check_csc(const SparseMatrix& M, const char* field, bool upper) {
       if (p > outer[j] && i <= inner[p - 1]) {
         throw InputError(field, "row indices of column " + std::to_string(j) + " must be sorted and unique");
       }
-      if (!std::isfinite(values[p]))
-        throw InputError(field, "entry " + entry(i, j) + " is not finite (" + num(values[p]) + ")");
+      check_coefficient(values[p], field, entry(i, j));
     }
   }
+}
+
+/// Throws InputError("qp.l" or "qp.u") unless (lo, hi) of row i is qp_bounds_ok.
+void check_bounds(double lo, double hi, int i) {
+  if (qp_bounds_ok(lo, hi)) return;
+  const std::string row = std::to_string(i);
+  if (std::isnan(lo)) throw InputError("qp.l", "entry " + row + " is NaN");
+  if (std::isnan(hi)) throw InputError("qp.u", "entry " + row + " is NaN");
+  if (lo >= kInfinity) throw InputError("qp.l", "entry " + row + " is +infinite (" + num(lo) + ")");
+  if (hi <= -kInfinity) throw InputError("qp.u", "entry " + row + " is -infinite (" + num(hi) + ")");
+  throw InputError("qp.l", "l(" + row + ") = " + num(lo) + " exceeds u(" + row + ") = " + num(hi));
 }
 
 }  // namespace
@@ -52,10 +76,7 @@ void Qp::validate() const {
   check_csc(P, "qp.P", true);
   if (q.size() != nn)
     throw InputError("qp.q", "expected " + std::to_string(nn) + " entries, got " + std::to_string(q.size()));
-  for (int i = 0; i < nn; ++i) {
-    if (!std::isfinite(q[i]))
-      throw InputError("qp.q", "entry " + std::to_string(i) + " is not finite (" + num(q[i]) + ")");
-  }
+  for (int i = 0; i < nn; ++i) check_coefficient(q[i], "qp.q", std::to_string(i));
   if (A.cols() != nn)
     throw InputError("qp.A", "expected " + std::to_string(nn) + " columns, got " + std::to_string(A.cols()));
   check_csc(A, "qp.A", false);
@@ -63,18 +84,7 @@ void Qp::validate() const {
     throw InputError("qp.l", "expected " + std::to_string(mm) + " entries, got " + std::to_string(l.size()));
   if (u.size() != mm)
     throw InputError("qp.u", "expected " + std::to_string(mm) + " entries, got " + std::to_string(u.size()));
-  for (int i = 0; i < mm; ++i) {
-    if (std::isnan(l[i])) throw InputError("qp.l", "entry " + std::to_string(i) + " is NaN");
-    if (std::isnan(u[i])) throw InputError("qp.u", "entry " + std::to_string(i) + " is NaN");
-    if (l[i] >= kInfinity) throw InputError("qp.l", "entry " + std::to_string(i) + " is +infinite (" + num(l[i]) + ")");
-    if (u[i] <= -kInfinity)
-      throw InputError("qp.u", "entry " + std::to_string(i) + " is -infinite (" + num(u[i]) + ")");
-    if (l[i] > u[i]) {
-      std::ostringstream s;
-      s << "l(" << i << ") = " << l[i] << " exceeds u(" << i << ") = " << u[i];
-      throw InputError("qp.l", s.str());
-    }
-  }
+  for (int i = 0; i < mm; ++i) check_bounds(l[i], u[i], i);
 }
 
 double Qp::objective(const Eigen::Ref<const Eigen::VectorXd>& x) const {

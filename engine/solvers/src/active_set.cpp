@@ -23,6 +23,27 @@ bool same_matrix(const SparseMatrix& X, const SparseMatrix& Y) {
   return true;
 }
 
+/// Every stage block of P (given as its upper triangle) positive semidefinite: Q_k on q_0..q_N
+/// (QN the last) and R_k on u_0..u_{N-1}, by the weights' own test.
+bool stage_blocks_convex(const SparseMatrix& P_upper, const SparseLayout& L) {
+  Eigen::MatrixXd W;
+  auto convex = [&](int start, int size) {
+    W.setZero(size, size);
+    for (int j = 0; j < size; ++j) {
+      for (SparseMatrix::InnerIterator it(P_upper, start + j); it; ++it) {
+        const auto i = static_cast<int>(it.row()) - start;
+        if (i >= 0 && i < size) W(i, j) = W(j, i) = it.value();
+      }
+    }
+    return weight_positive_semidefinite(W);
+  };
+  for (int k = 0; k <= L.N; ++k)
+    if (!convex(L.state(k), L.nx)) return false;
+  for (int k = 0; k < L.N; ++k)
+    if (!convex(L.input(k), L.nu)) return false;
+  return true;
+}
+
 }  // namespace
 
 void ActiveSetSolver::allocate() {
@@ -113,10 +134,10 @@ SolveStatus ActiveSetSolver::setup(const Qp& qp) {
   warm_set_pending_ = false;
   const SparseLayout& L = cqp_.layout();
   if (!begin_setup(qp, L.n(), L.m())) return setup_status_;
-  if (qp.n() != L.n() || qp.m() != L.m() || !settings_.validate().empty() || !same_matrix(qp.P, expected_P_) ||
-      !same_matrix(qp.A, expected_A_)) {
-    return end_setup(SolveStatus::invalid_input);
-  }
+  if (qp.n() != L.n() || qp.m() != L.m() || !settings_.validate().empty()) return end_setup(SolveStatus::invalid_input);
+  // A P that is not convex is refused as such before it is compared with this problem's.
+  if (!stage_blocks_convex(qp.P, L)) return end_setup(SolveStatus::non_convex);
+  if (!same_matrix(qp.P, expected_P_) || !same_matrix(qp.A, expected_A_)) return end_setup(SolveStatus::invalid_input);
   if (!factor()) return end_setup(SolveStatus::non_convex);
   update_q(qp.q);
   update_bounds(qp.l, qp.u);
@@ -130,6 +151,12 @@ bool ActiveSetSolver::update_matrices(const SparseMatrix& P_upper, const SparseM
   // if the QP they make is exactly the one given (same layout, stage-invariant blocks).
   const SparseLayout& L = cqp_.layout();
   if (P_upper.rows() != L.n() || P_upper.cols() != L.n() || A.rows() != L.m() || A.cols() != L.n()) return false;
+  // Values the next solve refuses (the problem is kept until good ones come).
+  if (!check_matrix_values(P_upper, A)) return true;
+  if (!stage_blocks_convex(P_upper, L)) {
+    setup_status_ = SolveStatus::non_convex;
+    return true;
+  }
   const Eigen::MatrixXd Pu = Eigen::MatrixXd(P_upper);
   const Eigen::MatrixXd P = Pu.selfadjointView<Eigen::Upper>();
   const Eigen::MatrixXd Ad = Eigen::MatrixXd(A);

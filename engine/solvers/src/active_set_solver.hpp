@@ -32,11 +32,11 @@ class ActiveSetSolver final : public SolverBase {
   const char* name() const override { return "active-set"; }
   SolveStatus setup(const Qp& qp) override;
   void update_q(const Eigen::Ref<const Eigen::VectorXd>& q) override {
-    q_valid_ = cqp_.update_linear(q);
+    q_valid_ = all_qp_finite(q) && cqp_.update_linear(q);
     if (q_valid_) qs_ = q;
   }
   void update_bounds(const Eigen::Ref<const Eigen::VectorXd>& l, const Eigen::Ref<const Eigen::VectorXd>& u) override {
-    bounds_valid_ = cqp_.update_bounds_from_sparse(l, u);
+    bounds_valid_ = all_bounds_ok(l, u) && cqp_.update_bounds_from_sparse(l, u);
     if (bounds_valid_) {
       ls_ = l;
       us_ = u;

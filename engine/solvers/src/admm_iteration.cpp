@@ -258,7 +258,7 @@ const QpResult& AdmmSolver::solve() {
   data_updated_ = false;
   const SolveStatus refused = begin_solve();
   if (refused != SolveStatus::unsolved) return end_early(refused);
-  if (!factor_ok_) return end_early(SolveStatus::non_convex);
+  if (!factor_ok_) return end_early(factor_status());
 
   Loop loop;
   loop.warm = choose_start(updated);

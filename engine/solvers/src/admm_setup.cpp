@@ -29,7 +29,7 @@ SolveStatus AdmmSolver::setup(const Qp& qp) {
   shift_x_ = Eigen::VectorXd::Zero(n_);
   shift_y_ = Eigen::VectorXd::Zero(m_);
   build_structure();
-  return end_setup(factor_ok_ ? SolveStatus::unsolved : SolveStatus::non_convex);
+  return end_setup(factor_status());
 }
 
 void AdmmSolver::build_structure() {
@@ -259,11 +259,12 @@ void AdmmSolver::fill_kkt_values() {
 void AdmmSolver::factor() {
   // P + σI must be positive (semi)definite up to rounding; the KKT matrix must then have
   // exactly n positive and mk negative pivots (quasi-definite).
-  factor_ok_ = false;
+  factor_ok_ = convex_ = false;
   if (!p_check_.factor(K_.values())) return;  // leading block: same value prefix as K
   for (double d : p_check_.d()) {
     if (d < convexity_floor_) return;
   }
+  convex_ = true;
   if (use_stage_) {
     // H = P̄ + σI + Āᵀ R Ā is positive definite exactly when K is quasi-definite.
     factor_ok_ = stage_kkt_.factor(P_scaled_, settings_.sigma, class_weights(rho_, kRhoEqualityFactor * rho_, kRhoMin));
@@ -277,7 +278,7 @@ void AdmmSolver::update_q(const Eigen::Ref<const Eigen::VectorXd>& q) {
   if (!accepts_data()) return;
   check_q_size(q);
   qp_.q = q;
-  q_valid_ = all_finite(qp_.q);
+  q_valid_ = all_qp_finite(qp_.q);
   scale_q();
   data_updated_ = true;
 }
@@ -288,22 +289,16 @@ void AdmmSolver::update_bounds(const Eigen::Ref<const Eigen::VectorXd>& l, const
   qp_.l = l;
   qp_.u = u;
   data_updated_ = true;
-  bounds_valid_ = true;
+  bounds_valid_ = all_bounds_ok(qp_.l, qp_.u);
+  if (!bounds_valid_) return;
   bool dropped_row_bounded = false;
   for (int i = 0; i < m_; ++i) {
-    const double li = qp_.l[i];
-    const double ui = qp_.u[i];
-    if (std::isnan(li) || std::isnan(ui) || li > ui || li >= kInfinity || ui <= -kInfinity) {
-      bounds_valid_ = false;
-      continue;
-    }
-    if (row_slot_[i] < 0 && classify(li, ui) != RowType::free_row) dropped_row_bounded = true;
+    if (row_slot_[i] < 0 && classify(qp_.l[i], qp_.u[i]) != RowType::free_row) dropped_row_bounded = true;
   }
-  if (!bounds_valid_) return;
   if (dropped_row_bounded) {
     // A row dropped at setup is now constrained: new structure (allocates), cold start.
     build_structure();
-    setup_status_ = factor_ok_ ? SolveStatus::unsolved : SolveStatus::non_convex;
+    setup_status_ = factor_status();
     return;
   }
   scale_bounds();
@@ -341,7 +336,7 @@ bool AdmmSolver::update_matrices(const SparseMatrix& P_upper, const SparseMatrix
   x_ = xu_.cwiseProduct(D_inv_);
   y_ = c_ * yu_.cwiseProduct(E_inv_);
   factor();
-  setup_status_ = factor_ok_ ? SolveStatus::unsolved : SolveStatus::non_convex;
+  setup_status_ = factor_status();
   return true;
 }
 

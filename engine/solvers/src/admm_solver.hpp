@@ -102,9 +102,17 @@ class AdmmSolver final : public SolverBase {
   void scale_bounds();
   /// P block (P̄ + σI) and A blocks of K from P̄ and Ā. No allocation.
   void fill_kkt_values();
-  /// Convexity check of P + σI and LDLᵀ of K (or the stage factorization); sets factor_ok_.
-  /// No allocation.
+  /// Convexity check of P + σI and LDLᵀ of K (or the stage factorization); sets convex_ and
+  /// factor_ok_. No allocation.
   void factor();
+  /// The status the last factor() leaves a setup or solve with: unsolved when K is factored,
+  /// non_convex when P + σI is not positive semidefinite, invalid_input when P passed but K
+  /// could not be factored (for a convex P it is quasi-definite, so only data beyond what double
+  /// precision can factor get there).
+  SolveStatus factor_status() const {
+    if (factor_ok_) return SolveStatus::unsolved;
+    return convex_ ? SolveStatus::invalid_input : SolveStatus::non_convex;
+  }
   /// rhs_ ← K⁻¹ rhs_: the sparse LDLᵀ, or with the stage solver the reduced system
   /// (P̄ + σI + Āᵀ R Ā) x̃ = r_x + Āᵀ R r_z, ν = R (Ā x̃ − r_z). No allocation.
   void kkt_solve();
@@ -239,6 +247,7 @@ class AdmmSolver final : public SolverBase {
   bool use_stage_ = false;
   std::vector<int> row_class_;  ///< mk: the stage solver's ρ class of each row
   bool factor_ok_ = false;
+  bool convex_ = false;           ///< the last factor()'s P + σI passed the convexity check
   double convexity_floor_ = 0.0;  ///< −kConvexityTolerance · max(1, max |P_jj|)
 
   // Step sizes.

@@ -103,14 +103,12 @@ SolveStatus IpmSolver::setup(const Qp& qp) {
   return end_setup(convex_ ? SolveStatus::unsolved : SolveStatus::non_convex);
 }
 
-bool IpmSolver::classify_rows() {
-  bool valid = true;
+void IpmSolver::classify_rows() {
   n_sides_ = 0;
   for (int i = 0; i < m_; ++i) {
     const double li = qp_.l[i];
     const double ui = qp_.u[i];
-    if (std::isnan(li) || std::isnan(ui) || li > ui || li >= kInfinity || ui <= -kInfinity) {
-      valid = false;
+    if (!qp_bounds_ok(li, ui)) {  // refused by the next solve (bounds_valid_)
       row_type_[i] = RowType::free_row;
       has_l_[i] = has_u_[i] = 0;
       continue;
@@ -129,7 +127,6 @@ bool IpmSolver::classify_rows() {
       n_sides_ += has_l_[i] + has_u_[i];
     }
   }
-  return valid;
 }
 
 void IpmSolver::compute_scaling() {
@@ -179,7 +176,7 @@ void IpmSolver::update_q(const Eigen::Ref<const Eigen::VectorXd>& q) {
   if (!accepts_data()) return;
   check_q_size(q);
   qp_.q = q;
-  q_valid_ = all_finite(qp_.q);
+  q_valid_ = all_qp_finite(qp_.q);
   scale_q();
 }
 
@@ -188,7 +185,8 @@ void IpmSolver::update_bounds(const Eigen::Ref<const Eigen::VectorXd>& l, const 
   check_bounds_size(l, u);
   qp_.l = l;
   qp_.u = u;
-  bounds_valid_ = classify_rows();
+  bounds_valid_ = all_bounds_ok(qp_.l, qp_.u);
+  classify_rows();
   scale_bounds();
 }
 

@@ -50,8 +50,9 @@ class IpmSolver final : public SolverBase {
   const QpResult& solve() override;
 
  private:
-  /// Row types and finite sides from qp_.l, qp_.u; false if a bound is invalid.
-  bool classify_rows();
+  /// Row types and finite sides from qp_.l, qp_.u (a row whose bounds are not usable counts as
+  /// free: the next solve refuses them).
+  void classify_rows();
   void compute_scaling();
   void scale_q();
   void scale_bounds();

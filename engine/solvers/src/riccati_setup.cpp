@@ -233,7 +233,7 @@ void RiccatiSolver<NX, NU, MaxX, MaxU>::update_q(const Eigen::Ref<const Eigen::V
   if (!accepts_data()) return;
   check_q_size(q);
   h_ = q;
-  q_valid_ = all_finite(h_);
+  q_valid_ = all_qp_finite(h_);
 }
 
 template <int NX, int NU, int MaxX, int MaxU>
@@ -247,12 +247,11 @@ void RiccatiSolver<NX, NU, MaxX, MaxU>::update_bounds(const Eigen::Ref<const Eig
 template <int NX, int NU, int MaxX, int MaxU>
 void RiccatiSolver<NX, NU, MaxX, MaxU>::load_bounds(const Eigen::Ref<const Eigen::VectorXd>& l,
                                                     const Eigen::Ref<const Eigen::VectorXd>& u) {
-  bounds_valid_ = true;
-  // Equality rows: x̂ and c_k, l = u required.
+  bounds_valid_ = all_bounds_ok(l, u);
+  // Equality rows: x̂ and c_k, l = u required (finite).
   for (int i = 0; i < ne_; ++i) {
     const double li = l[i], ui = u[i];
-    if (!std::isfinite(li) || !std::isfinite(ui) || std::abs(li) >= kInfinity ||
-        std::abs(ui - li) > kEqualityRowTolerance * std::max(1.0, std::abs(li))) {
+    if (!qp_finite(li) || !qp_finite(ui) || std::abs(ui - li) > kEqualityRowTolerance * std::max(1.0, std::abs(li))) {
       bounds_valid_ = false;
       b_[i] = 0.0;
       continue;
@@ -267,9 +266,8 @@ void RiccatiSolver<NX, NU, MaxX, MaxU>::load_bounds(const Eigen::Ref<const Eigen
   for (int j = nx_; j < n_; ++j) {
     const int row = ne_ + (j - nx_);
     const double li = l[row], ui = u[row];
-    if (std::isnan(li) || std::isnan(ui) || li > ui || li >= kInfinity || ui <= -kInfinity) bounds_valid_ = false;
-    const bool fl = li > -kInfinity && li < kInfinity;
-    const bool fu = ui < kInfinity && ui > -kInfinity;
+    const bool fl = qp_finite(li);  // a finite side (infinite ones are no bound)
+    const bool fu = qp_finite(ui);
     has_l_[j] = fl ? 1.0 : 0.0;
     has_u_[j] = fu ? 1.0 : 0.0;
     lb_[j] = fl ? li : 0.0;
@@ -281,7 +279,8 @@ void RiccatiSolver<NX, NU, MaxX, MaxU>::load_bounds(const Eigen::Ref<const Eigen
 template <int NX, int NU, int MaxX, int MaxU>
 bool RiccatiSolver<NX, NU, MaxX, MaxU>::update_matrices(const SparseMatrix& P_upper, const SparseMatrix& A) {
   if (!accepts_data()) return false;
-  if (!all_finite(P_upper) || !all_finite(A)) return false;
+  if (P_upper.rows() != n_ || P_upper.cols() != n_ || A.rows() != m_ || A.cols() != n_) return false;
+  if (!check_matrix_values(P_upper, A)) return true;  // refused by the next solve
   if (!extract_matrices(P_upper, A)) {
     setup_status_ = SolveStatus::invalid_input;  // stage data now inconsistent: a new setup is needed
     return false;

@@ -37,9 +37,24 @@ bool all_finite(const Eigen::Ref<const Eigen::VectorXd>& v) {
   return true;
 }
 
-bool all_finite(const SparseMatrix& M) {
+bool all_qp_finite(const Eigen::Ref<const Eigen::VectorXd>& v) {
+  for (Eigen::Index i = 0; i < v.size(); ++i) {
+    if (!qp_finite(v[i])) return false;
+  }
+  return true;
+}
+
+bool all_qp_finite(const SparseMatrix& M) {
   const double* v = M.valuePtr();
-  return std::all_of(v, v + M.nonZeros(), [](double x) { return std::isfinite(x); });
+  return std::all_of(v, v + M.nonZeros(), [](double x) { return qp_finite(x); });
+}
+
+bool all_bounds_ok(const Eigen::Ref<const Eigen::VectorXd>& l, const Eigen::Ref<const Eigen::VectorXd>& u) {
+  if (l.size() != u.size()) return false;
+  for (Eigen::Index i = 0; i < l.size(); ++i) {
+    if (!qp_bounds_ok(l[i], u[i])) return false;
+  }
+  return true;
 }
 
 bool same_pattern(const SparseMatrix& a, const SparseMatrix& b) {
@@ -117,7 +132,7 @@ bool SolverBase::take_matrix_values(const SparseMatrix& P_upper, const SparseMat
   if (!same_pattern(P_upper, qp.P) || !same_pattern(A, qp.A)) return false;
   std::copy(P_upper.valuePtr(), P_upper.valuePtr() + P_upper.nonZeros(), qp.P.valuePtr());
   std::copy(A.valuePtr(), A.valuePtr() + A.nonZeros(), qp.A.valuePtr());
-  matrices_valid_ = all_finite(qp.P) && all_finite(qp.A);
+  check_matrix_values(qp.P, qp.A);
   return true;
 }
 

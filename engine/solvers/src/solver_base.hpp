@@ -15,8 +15,13 @@ namespace mpc::detail {
 
 /// True if every entry of v is finite.
 bool all_finite(const Eigen::Ref<const Eigen::VectorXd>& v);
-/// True if every stored value of M is finite.
-bool all_finite(const SparseMatrix& M);
+/// The checks of every update, shared by the solvers (O(size), no allocation): every entry
+/// qp_finite (|v| < kInfinity: no NaN, no ±Inf, nothing at or beyond 1e20), every pair
+/// (l_i, u_i) qp_bounds_ok (no NaN, l ≤ u, no +infinite lower or −infinite upper bound). Data
+/// that fail make the next solve return invalid_input.
+bool all_qp_finite(const Eigen::Ref<const Eigen::VectorXd>& v);
+bool all_qp_finite(const SparseMatrix& M);
+bool all_bounds_ok(const Eigen::Ref<const Eigen::VectorXd>& l, const Eigen::Ref<const Eigen::VectorXd>& u);
 /// Same sizes, both compressed, same column pointers and row indices.
 bool same_pattern(const SparseMatrix& a, const SparseMatrix& b);
 
@@ -57,8 +62,14 @@ class SolverBase : public QpSolver {
   void check_q_size(const Eigen::Ref<const Eigen::VectorXd>& q) const;
   void check_bounds_size(const Eigen::Ref<const Eigen::VectorXd>& l, const Eigen::Ref<const Eigen::VectorXd>& u) const;
   /// The start of update_matrices for a solver keeping `qp`: false if P_upper or A differs from
-  /// qp's pattern, else their values are copied into qp and matrices_valid_ says if all are finite.
+  /// qp's pattern, else their values are copied into qp and matrices_valid_ says if all are
+  /// qp_finite.
   bool take_matrix_values(const SparseMatrix& P_upper, const SparseMatrix& A, Qp& qp);
+  /// matrices_valid_ ← every value of P_upper and A is qp_finite; returns it.
+  bool check_matrix_values(const SparseMatrix& P_upper, const SparseMatrix& A) {
+    matrices_valid_ = all_qp_finite(P_upper) && all_qp_finite(A);
+    return matrices_valid_;
+  }
 
   /// Starts a solve: the clock, the iteration record cleared, no iterations yet. Returns the
   /// status the solve must end with at once (end_early): the setup's failure, or invalid_input

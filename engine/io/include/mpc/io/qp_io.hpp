@@ -39,7 +39,8 @@ MatrixMarket read_matrix_market(const std::string& path);
 MatrixMarket parse_matrix_market(const std::string& text, const std::string& path);
 // read_matrix_market_size(path): in mpc/common/matrix_market.hpp.
 
-/// P as its upper triangle (CSC, compressed) from a Matrix Market P file. `symmetric`: every
+/// P as its upper triangle (CSC, compressed) from a Matrix Market P file; an entry of magnitude
+/// ≥ kInfinity is an InputError("<path>:<line>") (a coefficient must be finite). `symmetric`: every
 /// entry (i, j) is placed at (min, max), so either triangle (or a mix, without duplicates) is
 /// accepted. `general`: both triangles must agree, |P_ij − P_ji| ≤ 1e-10·max(|P_ij|, |P_ji|),
 /// else InputError("<path>", "not symmetric: P(i, j) = a but P(j, i) = b") (1-based indices).
@@ -69,8 +70,13 @@ struct QpSequence {
 
 /// Reads a QP sequence folder. q, l, u must have the same number of columns, or one column
 /// (repeated for every step). Bounds with |v| ≥ kInfinity become ±kInfiniteBound. Checks the
-/// sizes against each other and against meta.txt's n and m when present, and l ≤ u for every
-/// step. Throws InputError naming the file (and line, or column and row).
+/// sizes against each other (A's columns, q's rows against P; l's and u's rows against A, on
+/// their size lines, before any value is made dense; at most 10^8 values in q, l or u) and
+/// against meta.txt's n and m when present; and for every step the values Qp::validate
+/// requires (q and the entries of P and A below kInfinity in magnitude, no +infinite lower or
+/// −infinite upper bound, l ≤ u), each message with the value as the file gives it. Duplicate
+/// coordinate entries are refused, not summed. Throws InputError naming the file and the line
+/// (or column and row) and, for sizes, both sizes.
 QpSequence load_qp_sequence(const std::string& dir);
 
 /// Writes P.mtx (symmetric, lower triangle), A.mtx, q.mtx, l.mtx, u.mtx, meta.txt (name, n, m,

@@ -35,6 +35,10 @@ struct SparseLayout {
   int input_bound_row(int k) const { return (N + 1) * nx + N * nx + k * nu; }
 };
 
+/// The weights' positive semidefiniteness test (MpcProblem::validate, the solvers' stage blocks):
+/// W's smallest eigenvalue ≥ −1e-9 (1 + max |W_ij|) (W symmetric). `min_eig` gets that eigenvalue.
+bool weight_positive_semidefinite(const Eigen::MatrixXd& W, double* min_eig = nullptr);
+
 /// Unconstrained closed-loop spectral radius of the receding-horizon law u = K x̂ + ...
 /// (≥ 1 means the loop diverges even without active constraints: worth a warning).
 double unconstrained_spectral_radius(const MpcProblem& p);

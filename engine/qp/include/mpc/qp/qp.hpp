@@ -2,7 +2,8 @@
 // The standard-form QP every solver takes:
 //   minimize ½ xᵀ P x + qᵀ x   subject to   l ≤ A x ≤ u
 // P is stored as its upper triangle (diagonal included) in CSC; A in CSC.
-// Bounds with |v| ≥ kInfinity are infinite.
+// Numbers of magnitude ≥ kInfinity (1e20), ±Inf included, are infinite: in l and u an infinite
+// bound (no bound on that side), in P, A and q invalid (a coefficient must be a finite number).
 #include <Eigen/Dense>
 #include <Eigen/SparseCore>
 #include <string>
@@ -12,8 +13,17 @@
 
 namespace mpc {
 
-/// Bounds at or beyond this magnitude are treated as infinite.
+/// Bounds at or beyond this magnitude are treated as infinite; coefficients (P, A, q) must stay
+/// below it.
 inline constexpr double kInfinity = 1e20;
+
+/// A finite number in the QP's sense, |v| < kInfinity (false for NaN and ±Inf): what every
+/// entry of P, A and q must be, and what makes a side of a bound a bound.
+inline bool qp_finite(double v) { return v < kInfinity && v > -kInfinity; }
+/// A usable pair of bounds: no NaN, l ≤ u, l < kInfinity (a lower bound may not be +infinite)
+/// and u > −kInfinity (an upper bound not −infinite). l ≤ −kInfinity or u ≥ kInfinity (±Inf
+/// included) is no bound on that side.
+inline bool qp_bounds_ok(double l, double u) { return l <= u && l < kInfinity && u > -kInfinity; }
 
 struct Qp {
   SparseMatrix P;     ///< n x n, upper triangle only, compressed
@@ -23,7 +33,8 @@ struct Qp {
   Eigen::VectorXd u;  ///< m
   int n() const { return static_cast<int>(P.cols()); }
   int m() const { return static_cast<int>(A.rows()); }
-  /// Sizes, compression, upper-triangularity, l ≤ u, no NaN. Throws InputError naming the field.
+  /// Sizes, compression, upper-triangularity, every entry of P, A, q qp_finite, every pair of
+  /// bounds qp_bounds_ok. Throws InputError naming the field and the entry.
   void validate() const;
   /// ½ xᵀ P x + qᵀ x with P's upper triangle mirrored.
   double objective(const Eigen::Ref<const Eigen::VectorXd>& x) const;
@@ -76,7 +87,11 @@ class QpSolver {
   virtual ~QpSolver() = default;
   virtual const char* name() const = 0;
   /// Copies the QP and prepares the workspace. Returns invalid_input / non_convex on bad
-  /// data (never throws for numerics), unsolved when ready.
+  /// data (never throws for numerics), unsolved when ready. Every solver answers the same
+  /// faults the same way, at setup or in the solve after an update: NaN or a magnitude ≥
+  /// kInfinity (±Inf included) in q, P or A, NaN in l or u, l > u, a lower bound ≥ kInfinity or
+  /// an upper one ≤ −kInfinity → invalid_input; a P that is not positive semidefinite →
+  /// non_convex. Bounds ≤ −kInfinity (lower) or ≥ kInfinity (upper) are no bound.
   virtual SolveStatus setup(const Qp& qp) = 0;
   virtual void update_q(const Eigen::Ref<const Eigen::VectorXd>& q) = 0;
   virtual void update_bounds(const Eigen::Ref<const Eigen::VectorXd>& l,

@@ -37,7 +37,8 @@
 // normal with ‖d₂‖² ≤ 1e−12 ‖d‖² lies in the span of W (only a dual step is taken).
 // H must be positive definite; a positive semidefinite H (λ_min ≤ 1e−12 λ_max) is regularized
 // to H + δ I with δ = 1e−10 max(1, λ_max); an indefinite H (λ_min < −1e−9 max(1, λ_max)) gives
-// non_convex.
+// non_convex. A P whose stage blocks (Q_k, QN, R_k) are not positive semidefinite is non_convex
+// at setup and after update_matrices, before it is compared with the problem's.
 //
 // Results are in the sparse layout of QpBuilder: x = [q_0..q_N, u_0..u_{N-1}] (states expanded),
 // y for every sparse row with OSQP's sign convention; the equality-row multipliers come from the

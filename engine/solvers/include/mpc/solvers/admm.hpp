@@ -6,9 +6,10 @@
 // both sides are dropped at setup (their y is 0); an update_bounds that gives one of them a
 // finite bound rebuilds the structure (allocates, once). Statuses at the iteration or time
 // limit: solved_inaccurate if both residuals are within 10× their tolerances, else
-// max_iterations / time_limit. Optional polishing (settings.polish) and, with the MPC stage
-// layout, a shifted warm start (settings.shift_warm_start); info() (an AdmmInfo) says what a
-// solve did.
+// max_iterations / time_limit. non_convex when P + σI (scaled) has a pivot below
+// −1e-9 max(1, max |P_jj|); a KKT matrix that cannot be factored with a convex P is
+// invalid_input. Optional polishing (settings.polish) and, with the MPC stage layout, a shifted
+// warm start (settings.shift_warm_start); info() (an AdmmInfo) says what a solve did.
 #include <memory>
 #include <string>
 #include <vector>

@@ -79,12 +79,11 @@ struct RiccatiSettings {
 /// setup() returns invalid_input if the Qp does not have the SparseLayout structure of the
 /// problem (sizes, block-diagonal P, the dynamics/bound row pattern of A) and non_convex if a
 /// weight block is not positive semidefinite. solve() statuses: solved, max_iterations,
-/// time_limit (last iterate returned), invalid_input (non-finite data, dynamics or initial rows
-/// with l ≠ u), non_convex (the first Riccati factorization failed: the reduced Hessian is not
-/// positive definite; a failure in a later iteration is a numerical breakdown and returns
-/// max_iterations with that iterate), primal_infeasible (the box constraints cannot be met from
-/// x̂; the result carries the Farkas certificate).
-/// info() is a RiccatiInfo. Throws InputError("riccati.<field>") if the settings are invalid.
+/// time_limit (last iterate returned), invalid_input (the faults every solver refuses, see QpSolver::setup, and
+/// dynamics or initial rows with l ≠ u or infinite), non_convex (the first Riccati factorization failed: the reduced
+/// Hessian is not positive definite; a failure in a later iteration is a numerical breakdown and returns max_iterations
+/// with that iterate), primal_infeasible (the box constraints cannot be met from x̂; the result carries the Farkas
+/// certificate). info() is a RiccatiInfo. Throws InputError("riccati.<field>") if the settings are invalid.
 std::unique_ptr<QpSolver> make_riccati_solver(const MpcProblem& problem, const RiccatiSettings& settings = {});
 
 }  // namespace mpc
