@@ -8,6 +8,7 @@
 #include <map>
 #include <set>
 
+#include "exit_codes.hpp"
 #include "mpc/bench/qp_bench.hpp"
 #include "mpc/common/error.hpp"
 #include "mpc/io/qp_io.hpp"
@@ -95,7 +96,7 @@ int cmd_qp_bench(const QpBenchArgs& a) {
   }
   int failures = 0;
   for (const auto& r : results) failures += r.failures;
-  return failures > 0 ? 1 : 0;
+  return failures > 0 ? kExitRunFailed : kExitOk;
 }
 
 namespace {
@@ -125,47 +126,59 @@ std::vector<std::string> general_solvers(const std::vector<std::string>& names) 
 }
 
 void print_testset_row(const TestsetResult& r, const std::string& solver, double eps) {
-  if (!r.error.empty()) {
-    std::printf("%-10s %7d %7d %-8s %6s error: %s\n", r.name.c_str(), r.n, r.m, solver.c_str(), eps_str(eps).c_str(),
-                r.error.c_str());
-  } else {
-    std::printf("%-10s %7d %7d %-8s %6s %-18s %8d %10.4g %16.9g %9.2e %9.2e %9.2e %s\n", r.name.c_str(), r.n, r.m,
-                solver.c_str(), eps_str(eps).c_str(), to_string(r.status), r.iterations, r.time_s, r.objective,
-                r.prim_res, r.dual_res, r.gap, r.success_at(eps) ? "yes" : "no");
-  }
+  std::printf("%-10s %7d %7d %-8s %6s %-18s %8d %10.4g %16.9g %9.2e %9.2e %9.2e %s\n", r.name.c_str(), r.n, r.m,
+              solver.c_str(), eps_str(eps).c_str(), to_string(r.status), r.iterations, r.time_s, r.objective,
+              r.prim_res, r.dual_res, r.gap, r.success_at(eps) ? "yes" : "no");
   std::fflush(stdout);
 }
 
-/// One solve per problem, solver and tolerance (a problem that does not load is a row with its
-/// error); `names` collects the problems' names.
+/// The problem's QP, or why it could not be read (its size line, then the whole folder).
+std::string load_testset_problem(const TestsetProblem& p, QpSequence& seq) {
+  if (!p.error.empty()) return p.error;
+  try {
+    seq = load_qp_sequence(p.dir);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return {};
+}
+
+/// The result of every solver and tolerance for a problem that failed to load: a failure.
+TestsetResult failed_to_load(const TestsetProblem& p, const std::string& solver, double eps, const std::string& error) {
+  TestsetResult r;
+  r.name = p.name;
+  r.solver = solver;
+  r.n = static_cast<int>(p.n);
+  r.m = static_cast<int>(p.m);
+  r.eps = eps;
+  r.status = SolveStatus::invalid_input;
+  r.error = error;
+  return r;
+}
+
+/// One solve per problem, solver and tolerance. A problem that does not load is one row
+/// "failed to load: <message>" (printed with or without --verbose) and a failed result for
+/// every solver and tolerance; the run goes on. `names` collects the problems' names.
 std::vector<TestsetResult> solve_testset(const TestsetArgs& a, const std::vector<TestsetProblem>& problems,
                                          const std::vector<std::string>& solvers, ToleranceMode mode,
                                          std::set<std::string>& names) {
   std::vector<TestsetResult> results;
   for (const auto& p : problems) {
     QpSequence seq;
-    std::string error;
-    try {
-      seq = load_qp_sequence(p.dir);
-    } catch (const InputError& e) {
-      error = e.what();
-    }
+    const std::string error = load_testset_problem(p, seq);
     names.insert(p.name);
+    if (!error.empty()) {
+      std::printf("%-10s failed to load: %s\n", p.name.c_str(), error.c_str());
+      std::fflush(stdout);
+    }
     for (const auto& solver : solvers) {
       const SolverMaker maker = solver_maker(solver, mode);
       for (double eps : a.eps) {
-        TestsetResult r;
-        if (error.empty()) {
-          r = solve_testset_problem(seq, solver, maker, eps, a.time_limit);
-        } else {
-          r.name = p.name;
-          r.solver = solver;
-          r.n = static_cast<int>(p.n);
-          r.m = static_cast<int>(p.m);
-          r.eps = eps;
-          r.status = SolveStatus::invalid_input;
-          r.error = error;
+        if (!error.empty()) {
+          results.push_back(failed_to_load(p, solver, eps, error));
+          continue;
         }
+        TestsetResult r = solve_testset_problem(seq, solver, maker, eps, a.time_limit);
         r.name = p.name;
         if (a.verbose) print_testset_row(r, solver, eps);
         results.push_back(std::move(r));
@@ -178,11 +191,12 @@ std::vector<TestsetResult> solve_testset(const TestsetArgs& a, const std::vector
 /// Success rate and status counts per solver and tolerance.
 void print_testset_summary(const std::vector<TestsetResult>& results, const std::vector<std::string>& solvers,
                            const std::vector<double>& tolerances) {
-  std::printf("\n%-8s %6s %9s %8s %7s %7s %7s %7s %7s %7s %7s %18s\n", "solver", "eps", "success", "rate", "solved",
-              "inacc.", "maxit", "timeout", "p.inf", "d.inf", "other", "median time [s]");
+  std::printf("\n%-8s %6s %9s %8s %7s %7s %7s %7s %7s %7s %7s %7s %18s\n", "solver", "eps", "success", "rate", "solved",
+              "inacc.", "maxit", "timeout", "p.inf", "d.inf", "other", "unread", "median time [s]");
   for (const auto& solver : solvers)
     for (double eps : tolerances) {
       int total = 0, success = 0, solved = 0, inaccurate = 0, maxit = 0, timeout = 0, pinf = 0, dinf = 0, other = 0;
+      int unread = 0;
       std::vector<double> times;
       for (const auto& r : results) {
         if (r.solver != solver || r.eps != eps) continue;
@@ -190,6 +204,10 @@ void print_testset_summary(const std::vector<TestsetResult>& results, const std:
         if (r.success_at(eps)) {
           ++success;
           times.push_back(r.time_s);
+        }
+        if (!r.error.empty()) {
+          ++unread;
+          continue;
         }
         switch (r.status) {
           case SolveStatus::solved:
@@ -215,13 +233,14 @@ void print_testset_summary(const std::vector<TestsetResult>& results, const std:
             break;
         }
       }
-      std::printf("%-8s %6s %4d/%-4d %7.1f%% %7d %7d %7d %7d %7d %7d %7d %18.4g\n", solver.c_str(),
+      std::printf("%-8s %6s %4d/%-4d %7.1f%% %7d %7d %7d %7d %7d %7d %7d %7d %18.4g\n", solver.c_str(),
                   eps_str(eps).c_str(), success, total, total ? 100.0 * success / total : 0.0, solved, inaccurate,
-                  maxit, timeout, pinf, dinf, other, median(times));
+                  maxit, timeout, pinf, dinf, other, unread, median(times));
     }
   std::printf(
       "success = status solved and primal residual, dual residual and duality gap all <= eps (absolute,\n"
-      "as qpbenchmark counts); median time over the successes (setup + solve).\n");
+      "as qpbenchmark counts); median time over the successes (setup + solve); unread = failed to load\n"
+      "(a failure; its row above says why).\n");
 }
 
 /// The OSQP baseline of the folder (the Maros–Meszaros set ships one) on the same problems, with
@@ -269,15 +288,20 @@ int cmd_testset(const TestsetArgs& a) {
               problems.size(), a.filter.empty() ? "" : (" matching /" + a.filter + "/").c_str(),
               a.max_size > 0 ? (" with n + m <= " + std::to_string(a.max_size)).c_str() : "", a.time_limit,
               to_string(mode));
-  if (problems.empty()) return 0;
+  if (problems.empty()) return kExitOk;
   if (a.verbose)
     std::printf("%-10s %7s %7s %-8s %6s %-18s %8s %10s %16s %9s %9s %9s %s\n", "problem", "n", "m", "solver", "eps",
                 "status", "iter", "time [s]", "objective", "prim res", "dual res", "gap", "ok");
   std::set<std::string> names;
   const std::vector<TestsetResult> results = solve_testset(a, problems, solvers, mode, names);
   print_testset_summary(results, solvers, a.eps);
+  std::set<std::string> unread;
+  for (const auto& r : results)
+    if (!r.error.empty()) unread.insert(r.name);
+  if (!unread.empty()) std::printf("%zu of %zu problems failed to load.\n", unread.size(), problems.size());
   print_osqp_baseline(a.dir, names, a.eps);
-  return 0;
+  // A problem that did not load is a failed run, not bad input: the others were solved.
+  return unread.empty() ? kExitOk : kExitRunFailed;
 }
 
 }  // namespace mpc::cli

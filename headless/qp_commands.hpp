@@ -21,6 +21,8 @@ struct QpBenchArgs {
   int repeats = 5;                           ///< passes over the sequence (≥ 1)
   double eps = 0.0;                          ///< solver tolerance (abs = rel), 0 = solver default
 };
+/// Exit code 0, or kExitRunFailed if a step was not solved by some solver. A folder that does not
+/// load (a bad value in any step's column included) is bad input: InputError, nothing is run.
 int cmd_qp_bench(const QpBenchArgs& a);
 
 struct TestsetArgs {
@@ -33,6 +35,9 @@ struct TestsetArgs {
   std::string tolerance = "absolute";   ///< absolute | osqp-baseline (how eps is given to the solver)
   bool verbose = false;                 ///< one row per problem and tolerance
 };
+/// A problem that does not load (its size line, or the folder) is a row "failed to load:
+/// <message>" and a failure in the summary; the run goes on. Exit code 0, or kExitRunFailed if
+/// a problem failed to load.
 int cmd_testset(const TestsetArgs& a);
 
 }  // namespace mpc::cli

@@ -138,7 +138,7 @@ mpc_cli_test(cli.bench_runs
   MATCH "\ntumbller_sine +[a-z-]+ +20 +[1-9][0-9]* +${NUM} +${NUM} +${NUM} +${NUM} +[0-9]+ +[0-9]+ +0\n"
   RUN ${CLI} bench --horizons 10 --repeats 1 --random-nx 4 --random-steps 5 --session sessions/tumbller_sine.yaml)
 # bench --qp-dir: the sequence's sizes, and a row per solver with at least one iteration per
-# step and no failed step (the exit code is 1 when a step fails).
+# step and no failed step (the exit code is 3 when a step fails).
 mpc_cli_test(cli.bench_qp_dir
   MATCH "\\(double_integrator_N3\\): n = 11, m = 17, nnz\\(P upper\\) = 11, nnz\\(A\\) = 32, 3 steps, 1 repeats"
   MATCH "\nadmm +${NUM} +${NUM} +${NUM} +${NUM} +[1-9][0-9]* +[1-9][0-9]* +0\n"
@@ -169,6 +169,32 @@ mpc_cli_test(cli.testset_small
   MATCH "\nipm +1e-06 +4/4 +100.0% +4 +0 +0 +0 +0 +0 +0 "
   MATCH "OSQP 1.0.0 baseline at eps_abs = eps_rel = 1e-06 on these 4 problems"
   RUN ${CLI} testset tests/data/maros_meszaros --filter "^HS(21|35|51|76)$" --solver ipm --eps 1e-6 --verbose)
+# testset on a folder with one good and two bad problems (tests/data/testset_bad/README.md):
+# the good one solved, each bad one a row naming its file and line, the summary counting them
+# as failures, exit 3.
+mpc_cli_test(cli.testset_failed_to_load
+  EXIT 3
+  MATCH "testset: tests/data/testset_bad: 3 problems,"
+  MATCH "\nHS21 +2 +3 +ipm +1e-06 +solved +[1-9][0-9]* [^\n]* yes\n"
+  MATCH "\nbad_nnz +failed to load: tests/data/testset_bad/bad_nnz/P.mtx:4: size line: 99999999999999 entries do not fit in 2 x 2\n"
+  MATCH "\nbad_size_line failed to load: tests/data/testset_bad/bad_size_line/A.mtx:4: size line: expected 'rows columns ...', got '3 two 4'\n"
+  MATCH "\nipm +1e-06 +1/3 +33.3% +1 +0 +0 +0 +0 +0 +0 +2 "
+  MATCH "\n2 of 3 problems failed to load.\n"
+  RUN ${CLI} testset tests/data/testset_bad --solver ipm --eps 1e-6 --verbose)
+# bench --qp-dir on a sequence whose step 2 is infeasible: every step run, the failed one
+# counted, exit 3; on one whose step 2 has l > u: the folder is refused (exit 2) naming the file,
+# column and row (tests/data/qp_bad_steps/README.md).
+mpc_cli_test(cli.bench_qp_dir_infeasible_step
+  EXIT 3
+  MATCH "\\(infeasible_step\\): n = 1, m = 2, nnz\\(P upper\\) = 1, nnz\\(A\\) = 2, 3 steps, 1 repeats"
+  MATCH "\nadmm +${NUM} +${NUM} +${NUM} +${NUM} +[0-9]+ +[0-9]+ +1\n"
+  MATCH "\nipm +${NUM} +${NUM} +${NUM} +${NUM} +[0-9]+ +[0-9]+ +1\n"
+  RUN ${CLI} bench --qp-dir tests/data/qp_bad_steps/infeasible_step --repeats 1 --solver admm ipm)
+mpc_cli_test(cli.bench_qp_dir_crossed_bounds
+  EXIT 2
+  MATCH "error: tests/data/qp_bad_steps/crossed_bounds/l.mtx: column 2, row 2: l = 3 exceeds u = 1\n"
+  FORBID "\nadmm "
+  RUN ${CLI} bench --qp-dir tests/data/qp_bad_steps/crossed_bounds --repeats 1 --solver admm)
 # bench estimation: Figure 3 (the tilt KF beats the complementary filter: KF/CF below 1 at every
 # noise level) and Table III (MHE at horizons 6, 8, 10 with 33, 43, 53 variables, no failed
 # solve; mean position errors below 0.05 m, half the measurement noise, for them and the

@@ -10,6 +10,7 @@
 #include <limits>
 #include <map>
 #include <regex>
+#include <tuple>
 
 #include "mpc/common/error.hpp"
 #include "mpc/common/io.hpp"
@@ -244,10 +245,12 @@ std::vector<TestsetProblem> list_testset(const std::string& dir, const std::stri
     t.name = p.filename().string();
     t.dir = p.string();
     if (!std::regex_search(t.name, re)) continue;
-    const auto [m, n] = read_matrix_market_size((p / "A.mtx").string());
-    t.n = n;
-    t.m = m;
-    if (max_size > 0 && t.n + t.m > max_size) continue;
+    try {
+      std::tie(t.m, t.n) = read_matrix_market_size((p / "A.mtx").string());
+    } catch (const InputError& e) {
+      t.error = e.what();
+    }
+    if (t.error.empty() && max_size > 0 && t.n + t.m > max_size) continue;
     out.push_back(std::move(t));
   }
   std::sort(out.begin(), out.end(), [](const TestsetProblem& a, const TestsetProblem& b) { return a.name < b.name; });

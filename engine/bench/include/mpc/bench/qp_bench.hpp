@@ -100,11 +100,14 @@ TestsetResult solve_testset_problem(const QpSequence& seq, const std::string& so
 
 struct TestsetProblem {
   std::string name, dir;
-  long long n = 0, m = 0;
+  long long n = 0, m = 0;  ///< from A.mtx's size line (0 if it could not be read)
+  std::string error;       ///< why A.mtx's size line could not be read; empty if it could
 };
-/// Sub-folders of `dir` holding a P.mtx, sorted by name, whose name matches `filter`
-/// (ECMAScript regex, searched; empty = all) and with n + m ≤ max_size (0 = no limit). Sizes
-/// come from the Matrix Market size lines. Throws InputError for a bad folder or regex.
+/// Sub-folders of `dir` holding a P.mtx and an A.mtx, sorted by name, whose name matches
+/// `filter` (ECMAScript regex, searched; empty = all) and with n + m ≤ max_size (0 = no limit).
+/// Sizes come from A.mtx's size line; a problem whose size line cannot be read is listed with
+/// the message in `error` (whatever max_size), for the run to report as failed to load. Throws
+/// InputError for a bad folder or regex.
 std::vector<TestsetProblem> list_testset(const std::string& dir, const std::string& filter, long long max_size);
 
 /// One row of an OSQP baseline file (osqp_baseline.csv).
