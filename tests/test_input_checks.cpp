@@ -75,7 +75,7 @@ TEST_CASE("nesting past the parser's depth names the place and the likely cause"
 
 TEST_CASE("weights and values past double precision's range are refused", "[limits][checks]") {
   CHECK(refusal(tumbller_with("Q: [1000,", "Q: [1.0e+308,")) ==
-        "controller.Q[0]: 1e+308 is above the largest weight a double-precision QP can hold (1e+30); scale all the "
+        "controller.Q[0]: 1e+308 is above the largest weight a double-precision QP can hold (1e+16); scale all the "
         "weights down by the same factor (s.yaml, line 12, column 7)");
   CHECK(refusal(tumbller_with("amplitude: 0.3", "amplitude: 1.0e+300")) ==
         "reference.amplitude: 1e+300 (reference parameter amplitude) is beyond what a closed loop can reach or its "
@@ -87,7 +87,8 @@ TEST_CASE("weights and values past double precision's range are refused", "[limi
         "controller.R: is effectively zero (1e-300): the QP must be strictly convex in the inputs, so give every "
         "input a weight > 0 (input F has none) (s.yaml, line 14, column 6)");
   // The largest allowed weight and value read.
-  CHECK_NOTHROW(parse_session(tumbller_with("Q: [1000,", "Q: [1.0e+30,"), "s.yaml"));
+  CHECK_NOTHROW(parse_session(tumbller_with("Q: [1000,", "Q: [1.0e+16,"), "s.yaml"));
+  CHECK_THROWS(parse_session(tumbller_with("Q: [1000,", "Q: [1.0e+17,"), "s.yaml"));
   CHECK_NOTHROW(parse_session(tumbller_with("amplitude: 0.3", "amplitude: 1.0e+15"), "s.yaml"));
 }
 

@@ -21,8 +21,9 @@ struct RunLimits {
   /// Values (list entries) of a session file, counted before it is parsed: the YAML tree takes
   /// ~0.5 KB per value, so 100000 values are 50 MB and a 300 x 300 inline matrix still fits.
   long long max_session_values = 100000;
-  /// Largest weight (Q, QN, R entry): past it P's entries and the cost overflow or swamp the rest.
-  double max_weight = 1e30;
+  /// Largest weight (Q, QN, R entry): the solvers take coefficients below 1e20 only (1e20 and
+  /// beyond is infinite), and the condensed Hessian sums weights times the model's gains.
+  double max_weight = 1e16;
   /// Largest magnitude of an initial state, a reference parameter or a disturbance offset: no
   /// working loop reaches it, and its square overflows the cost (bounds past 1e20 are infinite).
   double max_value = 1e15;
